@@ -1,0 +1,263 @@
+"""The static cooperative planner: each step against brute force, the plan against geometry."""
+
+from __future__ import annotations
+
+import itertools
+import math
+
+import numpy as np
+import pytest
+
+from uav_coop_env.dubins import CSC_WORDS, shortest_length_codes, shortest_path
+from uav_coop_env.planning import PlannerConfig, plan_cooperative
+from uav_coop_env.planning.assignment import hungarian, min_variance_assignments
+from uav_coop_env.planning.intermediate import min_variance_selection
+from uav_coop_env.planning.radius import optimise_turn_radii
+from uav_coop_env.planning.slots import candidate_ring_radii, choose_terminal_slots, ring_slots
+from uav_coop_env.scenarios import paper_starts, random_starts
+
+
+def _lengths(q0, q1, r, words="all"):
+    return shortest_length_codes(q0, q1, r, words)[0]
+
+
+# ----- slots ---------------------------------------------------------------------------------
+@pytest.mark.parametrize("n", [1, 2, 4, 7])
+def test_ring_slots_are_even_on_the_ring_and_face_the_centre(n):
+    target = np.array([300.0, -200.0])
+    slots = ring_slots(n, 2500.0, 0.4, target)
+    rel = slots[:, :2] - target
+    np.testing.assert_allclose(np.hypot(rel[:, 0], rel[:, 1]), 2500.0)
+    bearings = np.arctan2(rel[:, 1], rel[:, 0])
+    gaps = np.mod(np.diff(np.append(bearings, bearings[0] + 2 * np.pi)), 2 * np.pi)
+    if n > 1:
+        np.testing.assert_allclose(gaps, 2 * np.pi / n)
+    heading = np.column_stack([np.cos(slots[:, 2]), np.sin(slots[:, 2])])
+    np.testing.assert_allclose(np.sum(heading * -rel / 2500.0, axis=1), 1.0)
+
+
+def test_slot_search_matches_brute_force():
+    """Plain loops over rotations and permutations, with scalar shortest_path, agree."""
+    starts = random_starts(3, np.random.default_rng(4), bearing_range_deg=(-120, 120))
+    cfg = PlannerConfig(ring_rotation_step_deg=7.0)
+    choice = choose_terminal_slots(starts, np.zeros(2), cfg)
+    best = math.inf
+    for rot in np.arange(0.0, 120.0 - 1e-9, 7.0):
+        slots = ring_slots(3, cfg.terminal_radius_m, np.deg2rad(rot))
+        for perm in itertools.permutations(range(3)):
+            lens = [shortest_path(starts[i], slots[perm[i]], cfg.min_turn_radius_m).length
+                    for i in range(3)]
+            best = min(best, float(np.var(lens)))
+    assert choice.variance_m2 == pytest.approx(best, rel=1e-9, abs=1e-6)
+    np.testing.assert_allclose(np.var(choice.lengths_m), choice.variance_m2)
+
+
+def test_annulus_search_never_worse_than_any_fixed_radius():
+    starts = paper_starts()
+    cfg = PlannerConfig(terminal_radius_range_m=(1500.0, 3000.0), terminal_radius_step_m=500.0)
+    np.testing.assert_allclose(candidate_ring_radii(cfg), [1500, 2000, 2500, 3000])
+    best = choose_terminal_slots(starts, np.zeros(2), cfg)
+    assert best.ring_radius_m in (1500.0, 2000.0, 2500.0, 3000.0)
+    for r in (1500.0, 2000.0, 2500.0, 3000.0):
+        fixed = choose_terminal_slots(starts, np.zeros(2), PlannerConfig(terminal_radius_m=r))
+        assert best.variance_m2 <= fixed.variance_m2 + 1e-9
+
+
+# ----- assignment ----------------------------------------------------------------------------
+@pytest.mark.parametrize("n", [1, 2, 5, 6])
+def test_hungarian_is_optimal(n):
+    rng = np.random.default_rng(n)
+    for _ in range(20):
+        cost = rng.uniform(0, 100, (n, n))
+        perm = hungarian(cost)
+        assert sorted(perm) == list(range(n))
+        brute = min(sum(cost[i, p[i]] for i in range(n)) for p in itertools.permutations(range(n)))
+        assert cost[np.arange(n), perm].sum() == pytest.approx(brute)
+
+
+def test_exact_assignment_is_the_brute_force_optimum():
+    rng = np.random.default_rng(2)
+    lengths = rng.uniform(2e4, 3e4, (10, 5, 5))
+    perms, variances = min_variance_assignments(lengths)
+    for c in range(10):
+        brute = min(np.var([lengths[c, i, p[i]] for i in range(5)])
+                    for p in itertools.permutations(range(5)))
+        assert variances[c] == pytest.approx(brute)
+        assert np.var(lengths[c, np.arange(5), perms[c]]) == pytest.approx(variances[c])
+
+
+def test_iterated_hungarian_beyond_exact_n_is_near_optimal():
+    """N = 7 (above exact_max_n): it is a local search, so measure how often it is optimal."""
+    rng = np.random.default_rng(0)
+    all_perms = np.array(list(itertools.permutations(range(7))))
+    ratios = []
+    for _ in range(30):
+        lengths = rng.uniform(2e4, 3e4, (7, 7))
+        perms, variances = min_variance_assignments(lengths[None], exact_max_n=6)
+        assert sorted(perms[0]) == list(range(7))
+        optimum = lengths[np.arange(7), all_perms].var(axis=1).min()
+        ratios.append(variances[0] / optimum)
+    ratios = np.array(ratios)
+    assert (ratios >= 1 - 1e-12).all()
+    assert np.mean(ratios < 1 + 1e-9) >= 0.9
+    assert ratios.max() < 1.2
+
+
+# ----- Eq. (4) selection ----------------------------------------------------------------------
+@pytest.mark.parametrize(("n", "k"), [(1, 5), (2, 30), (3, 12), (4, 7)])
+def test_min_variance_selection_is_exact(n, k):
+    rng = np.random.default_rng(n * 100 + k)
+    for trial in range(15):
+        values = rng.uniform(0, 1000, (n, k))
+        if trial % 3 == 0:
+            values = np.round(values / 50) * 50  # many ties and duplicates
+        picks, var = min_variance_selection(values)
+        brute = min(np.var([values[i, c[i]] for i in range(n)])
+                    for c in itertools.product(range(k), repeat=n))
+        assert var == pytest.approx(brute, abs=1e-9)
+        assert np.var(values[np.arange(n), picks]) == pytest.approx(var, abs=1e-12)
+
+
+def test_min_variance_selection_ignores_a_large_common_offset():
+    """Values near 3e4 m with sub-millimetre differences: centring prevents cancellation."""
+    rng = np.random.default_rng(9)
+    values = 29000.0 + rng.uniform(0, 1e-3, (4, 360))
+    picks, var = min_variance_selection(values)
+    picks_small, var_small = min_variance_selection(values - 29000.0)
+    assert var == pytest.approx(var_small, rel=1e-6)
+    np.testing.assert_array_equal(picks, picks_small)
+    assert var < 1e-9  # 360 candidates per row over 1 mm: the picks nearly coincide
+
+
+# ----- Eq. (3) radii -------------------------------------------------------------------------
+def test_radius_step_equalises_at_the_smallest_radius():
+    starts = paper_starts()
+    cfg = PlannerConfig()
+    choice = choose_terminal_slots(starts, np.zeros(2), cfg)
+    goals = choice.goals
+    radii, lengths = optimise_turn_radii(starts, goals, cfg)
+    at_min = _lengths(starts, goals, cfg.min_turn_radius_m)
+    target = at_min.max()
+    assert radii[np.argmax(at_min)] == cfg.min_turn_radius_m
+    assert (radii >= cfg.min_turn_radius_m).all() and (radii <= cfg.max_turn_radius_m).all()
+    np.testing.assert_allclose(lengths, _lengths(starts, goals, radii))
+    grid = np.arange(cfg.min_turn_radius_m, cfg.max_turn_radius_m + 1, 1.0)
+    for i in range(4):
+        curve = _lengths(np.repeat(starts[i:i + 1], grid.size, 0),
+                         np.repeat(goals[i:i + 1], grid.size, 0), grid)
+        if curve.max() >= target:
+            # Reached: within L_max of maxL, and no radius 1 m smaller gets there.
+            assert abs(lengths[i] - target) < cfg.length_tolerance_m
+            assert (curve[grid < radii[i] - 1.0] < target).all()
+        else:
+            assert lengths[i] >= curve.max() - cfg.length_tolerance_m
+
+
+# ----- the whole plan -------------------------------------------------------------------------
+def _check_plan_geometry(plan, cfg, n):
+    assert len(plan.uavs) == n
+    assert sorted(u.slot_index for u in plan.uavs) == list(range(n))
+    slots = ring_slots(n, plan.ring_radius_m, plan.ring_rotation_rad, plan.target)
+    for u in plan.uavs:
+        np.testing.assert_allclose(u.slot, slots[u.slot_index], atol=1e-9)
+        x, z, psi = u.path.end
+        assert math.hypot(x - u.slot[0], z - u.slot[1]) < 1e-6
+        assert abs(math.remainder(psi - u.slot[2], 2 * math.pi)) < 1e-9
+        # Heading at arrival points at the target centre.
+        bearing = math.atan2(plan.target[1] - z, plan.target[0] - x)
+        assert abs(math.remainder(psi - bearing, 2 * math.pi)) < 1e-9
+        assert u.path.start == pytest.approx(u.start)
+        assert cfg.min_turn_radius_m <= u.turn_radius_m <= cfg.max_turn_radius_m
+        assert all(seg.radius == u.turn_radius_m for seg in u.path.segments)
+        if cfg.words == "paper":
+            assert set(u.path.words) <= set(CSC_WORDS)
+    assert plan.arrival_time_s == pytest.approx(plan.lengths_m.max() / cfg.nominal_speed_mps)
+
+
+def test_paper_scenario_plan_is_equal_length_to_a_micrometre():
+    cfg = PlannerConfig()
+    plan = plan_cooperative(paper_starts(), (0.0, 0.0), cfg)
+    _check_plan_geometry(plan, cfg, 4)
+    assert plan.length_spread_m < 1e-6
+    spreads = plan.stage_spreads_m
+    assert list(spreads) == ["slots", "radius", "intermediate_grid", "intermediate_refined"]
+    # Each stage leaves the lengths at least as equal as the one before.
+    values = list(spreads.values())
+    assert all(b <= a + 1e-9 for a, b in itertools.pairwise(values))
+    for u in plan.uavs:
+        # The intermediate point is the midpoint of the direct (Eq. (3)) path.
+        direct = shortest_path(u.start, u.slot, u.turn_radius_m)
+        x, z, _, _ = direct.sample(np.array([0.5 * direct.length]))
+        assert u.intermediate[:2] == pytest.approx((x[0], z[0]), abs=1e-6)
+        assert u.path.segments[0].end[:2] == pytest.approx(u.intermediate[:2], abs=1e-6)
+
+
+def test_paper_grid_only_and_paper_words():
+    cfg = PlannerConfig(refine_intermediate_heading=False, words="paper")
+    plan = plan_cooperative(paper_starts(), (0.0, 0.0), cfg)
+    _check_plan_geometry(plan, cfg, 4)
+    assert plan.length_spread_m == pytest.approx(plan.stage_spreads_m["intermediate_grid"])
+    assert plan.length_spread_m < plan.stage_spreads_m["radius"]
+    for u in plan.uavs:  # the 1-deg grid (or the path's own tangent) only
+        on_grid = abs(math.remainder(math.degrees(u.intermediate[2]), 1.0)) < 1e-9
+        direct = shortest_path(u.start, u.slot, u.turn_radius_m, "paper")
+        tangent = direct.sample(np.array([0.5 * direct.length]))[2][0]
+        assert on_grid or abs(math.remainder(u.intermediate[2] - tangent, 2 * math.pi)) < 1e-9
+
+
+def test_without_intermediate_point_paths_are_single_dubins():
+    cfg = PlannerConfig(use_intermediate_point=False)
+    plan = plan_cooperative(paper_starts(), (0.0, 0.0), cfg)
+    _check_plan_geometry(plan, cfg, 4)
+    assert all(len(u.path.segments) == 1 and u.intermediate is None for u in plan.uavs)
+    assert plan.length_spread_m == pytest.approx(plan.stage_spreads_m["radius"])
+
+
+@pytest.mark.parametrize("n", [2, 3, 5, 8])
+def test_random_plans_are_equal_length(n):
+    cfg = PlannerConfig()
+    for seed in range(4):
+        starts = random_starts(n, np.random.default_rng(seed), bearing_range_deg=(-180, 180))
+        plan = plan_cooperative(starts, (0.0, 0.0), cfg)
+        _check_plan_geometry(plan, cfg, n)
+        assert plan.length_spread_m < 1e-3
+
+
+def test_plan_is_deterministic_and_ignores_rng():
+    a = plan_cooperative(paper_starts())
+    b = plan_cooperative(paper_starts(), rng=np.random.default_rng(123))
+    np.testing.assert_array_equal(a.lengths_m, b.lengths_m)
+
+
+# ----- validation ----------------------------------------------------------------------------
+@pytest.mark.parametrize(("field", "value", "match"), [
+    ("terminal_radius_m", -1.0, "terminal_radius_m"),
+    ("max_turn_radius_m", 500.0, r"max_turn_radius_m must be in \[1000.0"),
+    ("min_turn_radius_m", 0.0, "min_turn_radius_m"),
+    ("words", "some", "words"),
+    ("intermediate_heading_step_deg", 0.0, "intermediate_heading_step_deg"),
+    ("terminal_radius_range_m", (3000.0, 1000.0), r"terminal_radius_range_m\[1\]"),
+    ("exact_assignment_max_n", 9, "exact_assignment_max_n"),
+])
+def test_config_rejects_out_of_range(field, value, match):
+    with pytest.raises(ValueError, match=match):
+        PlannerConfig(**{field: value})
+
+
+def test_config_from_dict_rejects_unknown_keys():
+    assert PlannerConfig.from_dict({"words": "paper"}).words == "paper"
+    with pytest.raises(ValueError, match="terminal_radius"):
+        PlannerConfig.from_dict({"terminal_raduis_m": 2000.0})
+
+
+def test_plan_rejects_bad_inputs():
+    with pytest.raises(ValueError, match="starts"):
+        plan_cooperative(np.zeros((4, 2)))
+    with pytest.raises(ValueError, match="starts"):
+        plan_cooperative([[0.0, 0.0, float("nan")]])
+    with pytest.raises(ValueError, match="target"):
+        plan_cooperative(paper_starts(), target=(0.0, 0.0, 0.0))
+    with pytest.raises(TypeError, match="config"):
+        plan_cooperative(paper_starts(), config={"words": "all"})
+    with pytest.raises(TypeError, match="rng"):
+        plan_cooperative(paper_starts(), rng=42)

@@ -1,0 +1,43 @@
+"""Angle helpers shared by geometry, planning and (later) the plants.
+
+All angles are radians, measured from +x toward +z (DESIGN.md "Conventions").
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+TWO_PI = 2.0 * np.pi
+
+#: Arcs shorter than this (radians, on the unit circle) are snapped to zero so that
+#: round-off never turns "no turn" into a full 2*pi loop.
+ARC_SNAP_RAD = 1e-10
+
+
+def mod_2pi(angle: ArrayLike) -> NDArray[np.float64]:
+    """Map angles into ``[0, 2*pi)``, snapping values within ``ARC_SNAP_RAD`` of 2*pi to 0.
+
+    Used for arc lengths on the unit circle: a turn of ``2*pi - 1e-14`` rad is round-off for
+    "no turn", and treating it as a full loop would add ``2*pi*R`` to a path.
+
+    Args:
+        angle: any shape, radians.
+
+    Returns:
+        Same shape, float64, in ``[0, 2*pi)``.
+    """
+    wrapped = np.mod(np.asarray(angle, dtype=np.float64), TWO_PI)
+    return np.where(wrapped > TWO_PI - ARC_SNAP_RAD, 0.0, wrapped)
+
+
+def wrap_to_pi(angle: ArrayLike) -> NDArray[np.float64]:
+    """Map angles into ``[-pi, pi)`` (for heading errors and differences).
+
+    Args:
+        angle: any shape, radians.
+
+    Returns:
+        Same shape, float64.
+    """
+    return np.mod(np.asarray(angle, dtype=np.float64) + np.pi, TWO_PI) - np.pi

@@ -1,0 +1,133 @@
+"""The ``uav-coop`` command line.
+
+Subcommands: ``plan`` (the static cooperative planner on a scenario). Later issues add the
+evaluation harness and training.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from collections.abc import Sequence
+
+import numpy as np
+
+from uav_coop_env import __version__
+from uav_coop_env.atomic_io import atomic_write_text
+from uav_coop_env.planning import CooperativePlan, PlannerConfig, plan_cooperative
+from uav_coop_env.scenarios import PAPER_TARGET_M, paper_starts, random_starts
+
+
+def _build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(prog="uav-coop", description=__doc__.splitlines()[0])
+    parser.add_argument("--version", action="version", version=f"uav-coop {__version__}")
+    sub = parser.add_subparsers(dest="command", required=True)
+    plan = sub.add_parser("plan", help="run the static cooperative planner (Sec. 3.1.2)")
+    plan.add_argument("--scenario", choices=("paper", "random"), default="paper",
+                      help="paper: Table 2's four UAVs; random: Sec. 4.1 starts 20-22 km out")
+    plan.add_argument("--n-uavs", type=int, default=4, help="UAVs in the random scenario")
+    plan.add_argument("--seed", type=int, default=0, help="seed of the random scenario")
+    plan.add_argument("--words", choices=("all", "paper"), default="all",
+                      help="Dubins words: shortest of six, or the paper's Table 1 rule")
+    plan.add_argument("--terminal-radius-m", type=float, default=PlannerConfig.terminal_radius_m,
+                      help="terminal ring radius, m (not stated in the paper)")
+    plan.add_argument("--no-intermediate", action="store_true",
+                      help="skip the intermediate point of Eq. (4)")
+    plan.add_argument("--no-refine", action="store_true",
+                      help="stop at the paper's 1-deg intermediate heading grid")
+    plan.add_argument("--plot", metavar="PNG", help="draw the plan to this image file")
+    plan.add_argument("--json", metavar="PATH", help="write the plan as JSON to this file")
+    return parser
+
+
+def plan_to_dict(plan: CooperativePlan) -> dict:
+    """JSON-ready summary of a plan (SI units; headings in degrees where named ``_deg``)."""
+    def deg(a: float) -> float:
+        return float(np.rad2deg(np.mod(a, 2 * np.pi)))
+
+    return {
+        "target_m": list(plan.target),
+        "ring_radius_m": plan.ring_radius_m,
+        "ring_rotation_deg": deg(plan.ring_rotation_rad),
+        "arrival_time_s": plan.arrival_time_s,
+        "length_spread_m": plan.length_spread_m,
+        "length_variance_m2": plan.length_variance_m2,
+        "stage_spreads_m": dict(plan.stage_spreads_m),
+        "uavs": [{
+            "start_m": list(u.start[:2]), "start_heading_deg": deg(u.start[2]),
+            "slot_index": u.slot_index, "slot_m": list(u.slot[:2]),
+            "slot_heading_deg": deg(u.slot[2]), "turn_radius_m": u.turn_radius_m,
+            "words": list(u.path.words),
+            "intermediate_m": None if u.intermediate is None else list(u.intermediate[:2]),
+            "intermediate_heading_deg": None if u.intermediate is None else deg(u.intermediate[2]),
+            "segment_lengths_m": [s.length for s in u.path.segments],
+            "length_m": u.length_m,
+        } for u in plan.uavs],
+    }
+
+
+def format_plan(plan: CooperativePlan, heading: str) -> str:
+    """Human-readable table of a plan."""
+    d = plan_to_dict(plan)
+    lines = [heading,
+             f"terminal ring: radius {d['ring_radius_m']:.1f} m, rotation "
+             f"{d['ring_rotation_deg']:.1f} deg, target ({d['target_m'][0]:.1f}, "
+             f"{d['target_m'][1]:.1f}) m",
+             f"{'uav':>3} {'slot':>4} {'slot x, z (m)':>20} {'slot psi':>8} {'R (m)':>8} "
+             f"{'words':>9} {'mid psi':>8} {'segments (m)':>20} {'length (m)':>12}"]
+    for i, u in enumerate(d["uavs"]):
+        mid_psi = u["intermediate_heading_deg"]
+        mid = "-" if mid_psi is None else f"{mid_psi:.3f}"
+        segs = " + ".join(f"{v:.1f}" for v in u["segment_lengths_m"])
+        sx, sz = u["slot_m"]
+        lines.append(f"{i + 1:>3} {u['slot_index']:>4} {sx:>9.1f},{sz:>10.1f}"
+                     f" {u['slot_heading_deg']:>8.1f} {u['turn_radius_m']:>8.1f} "
+                     f"{'+'.join(u['words']):>9} {mid:>8} {segs:>20} {u['length_m']:>12.4f}")
+    stages = " -> ".join(f"{k} {v:.4g} m" for k, v in d["stage_spreads_m"].items())
+    lines += [f"length spread: {d['length_spread_m']:.3g} m (variance "
+              f"{d['length_variance_m2']:.3g} m^2)",
+              f"spread after each stage: {stages}",
+              f"planned common arrival: {d['arrival_time_s']:.2f} s at "
+              f"{plan.nominal_speed_mps:.0f} m/s"]
+    return "\n".join(lines)
+
+
+def _run_plan(args: argparse.Namespace) -> int:
+    if args.scenario == "paper":
+        starts, heading = paper_starts(), "Static cooperative plan: scenario 'paper' (Table 2)"
+    else:
+        if not 1 <= args.n_uavs <= 64:
+            raise SystemExit(f"--n-uavs must be in [1, 64]; got {args.n_uavs}")
+        starts = random_starts(args.n_uavs, np.random.default_rng(args.seed))
+        heading = (f"Static cooperative plan: scenario 'random', seed {args.seed}, "
+                   f"{args.n_uavs} UAVs")
+    try:
+        config = PlannerConfig(words=args.words, terminal_radius_m=args.terminal_radius_m,
+                               use_intermediate_point=not args.no_intermediate,
+                               refine_intermediate_heading=not args.no_refine)
+    except ValueError as exc:
+        raise SystemExit(f"uav-coop plan: {exc}") from exc
+    plan = plan_cooperative(starts, PAPER_TARGET_M, config)
+    print(format_plan(plan, f"{heading}, words={args.words}"))
+    if args.json:
+        atomic_write_text(args.json, json.dumps(plan_to_dict(plan), indent=2) + "\n")
+        print(f"wrote {args.json}")
+    if args.plot:
+        from uav_coop_env.plotting import plot_plan, save_figure
+
+        save_figure(plot_plan(plan), args.plot)
+        print(f"wrote {args.plot}")
+    return 0
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Entry point of the ``uav-coop`` console script."""
+    args = _build_parser().parse_args(argv)
+    if args.command == "plan":
+        return _run_plan(args)
+    raise AssertionError(f"unhandled command {args.command}")  # pragma: no cover
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,429 @@
+"""Exact, batched Dubins geometry (paper Sec. 3.1.1, Table 1, Appendix B).
+
+A Dubins path joins two planar poses ``q = (x, z, psi)`` with at most three pieces, each a
+circular arc of radius ``R`` or a straight line: the six "words" LSL, LSR, RSL, RSR, RLR, LRL.
+Conventions (DESIGN.md): ``psi`` in radians from +x toward +z; "L" turns toward increasing
+``psi``, so the left-turn centre lies at ``psi + pi/2`` (Appendix B: ``X_L = X + R cos(a + pi/2)``).
+
+How the segments are found: every construction works on the four turning circles (left/right
+at the start, left/right at the goal) scaled to unit radius, in world axes (no rotation into the
+start-goal frame is needed):
+
+* CSC words follow from the tangent lines between two circles. For two circles of the same
+  turning sense (LSL, RSR) the straight piece is parallel to the line of centres and as long as
+  the centre distance ``D``; for opposite senses (LSR, RSL) it is an inner tangent of length
+  ``sqrt(D^2 - 4)`` tilted by ``atan2(2, p)`` from the line of centres (Appendix B's angle ``q``).
+* CCC words (RLR, LRL) put a third circle tangent to both end circles; its centre sits at
+  distance 2 from each (``D <= 4``), on either side of the line of centres. Both sides are
+  evaluated and the shorter is the word's path.
+
+All candidate words are evaluated at once in numpy over ``M`` pose pairs; no Python loop over
+``M``. Lengths are exact up to floating-point round-off (about 1e-9 m at 30 km paths).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass
+from typing import Literal
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from uav_coop_env.angles import mod_2pi
+
+#: The six Dubins words in the order used for word codes everywhere in this module.
+WORDS: tuple[str, ...] = ("LSL", "LSR", "RSL", "RSR", "RLR", "LRL")
+#: The four CSC words the paper uses (Sec. 3.1.1: "the most commonly used in engineering").
+CSC_WORDS: tuple[str, ...] = WORDS[:4]
+_WORD_ARRAY = np.array(WORDS)
+_HALF_PI = 0.5 * np.pi
+
+#: Centre distances (unit radius) below this count as coincident circles: the tangent
+#: direction is then arbitrary and we pick the start heading, so the path is a single arc.
+_COINCIDENT_CENTRES = 1e-9
+#: Tolerance (unit radius, squared) on tangency conditions such as ``D^2 >= 4`` so that
+#: touching circles, which are feasible, are not lost to round-off.
+_TANGENCY_TOL = 1e-12
+
+WordSelection = Literal["all", "paper"] | Sequence[str]
+
+
+# --------------------------------------------------------------------------------------------
+# Input validation
+# --------------------------------------------------------------------------------------------
+def _as_pose_array(value: ArrayLike, name: str) -> NDArray[np.float64]:
+    """Return ``value`` as a finite float64 ``(M, 3)`` array, or raise ValueError naming it."""
+    try:
+        arr = np.asarray(value, dtype=np.float64)
+    except (TypeError, ValueError) as exc:
+        raise TypeError(f"{name} must be numeric poses (x, z, psi); got {value!r}") from exc
+    if arr.ndim == 1:
+        arr = arr[None, :]
+    if arr.ndim != 2 or arr.shape[1] != 3:
+        raise ValueError(f"{name} must have shape (3,) or (M, 3) as (x_m, z_m, psi_rad); "
+                         f"got shape {np.shape(value)}")
+    if np.isfinite(arr).all():
+        return arr
+    bad = ~np.isfinite(arr).all(axis=1)
+    if bad.any():
+        raise ValueError(f"{name} must be finite; row {int(np.flatnonzero(bad)[0])} is "
+                         f"{arr[bad][0].tolist()}")
+    return arr
+
+
+def _as_radii(radius: ArrayLike, m: int) -> NDArray[np.float64]:
+    """Return radii as a positive finite ``(m,)`` array (scalars broadcast)."""
+    try:
+        arr = np.asarray(radius, dtype=np.float64)
+    except (TypeError, ValueError) as exc:
+        raise TypeError(f"radius must be numeric metres; got {radius!r}") from exc
+    try:
+        arr = np.broadcast_to(arr, (m,))
+    except ValueError as exc:
+        raise ValueError(f"radius must be a scalar or have shape ({m},); got shape "
+                         f"{arr.shape}") from exc
+    if not (np.isfinite(arr).all() and (arr > 0).all()):
+        bad = arr[~(np.isfinite(arr) & (arr > 0))][0]
+        raise ValueError(f"radius must be finite and > 0 m; got {bad}")
+    return arr
+
+
+def _word_rows(words: WordSelection) -> NDArray[np.intp] | None:
+    """Word codes allowed by ``words``; None means the paper's Table 1 rule."""
+    if isinstance(words, str):
+        if words == "all":
+            return np.arange(len(WORDS))
+        if words == "paper":
+            return None
+        words = (words,)
+    rows = []
+    for w in words:
+        if w not in WORDS:
+            raise ValueError(f"words must be 'all', 'paper' or names from {WORDS}; got {w!r}")
+        rows.append(WORDS.index(w))
+    if not rows:
+        raise ValueError("words must name at least one Dubins word")
+    return np.array(sorted(set(rows)), dtype=np.intp)
+
+
+# --------------------------------------------------------------------------------------------
+# The batched core
+# --------------------------------------------------------------------------------------------
+def _circle_pair(ax, az, bx, bz, fallback):
+    """Distance and direction (rad) from centre a to centre b; ``fallback`` where they coincide."""
+    dx = bx - ax
+    dz = bz - az
+    dist = np.sqrt(dx * dx + dz * dz)
+    direction = np.where(dist > _COINCIDENT_CENTRES, np.arctan2(dz, dx), fallback)
+    return dist, direction
+
+
+def word_segments(q0: NDArray[np.float64], q1: NDArray[np.float64],
+                  radius: NDArray[np.float64]) -> NDArray[np.float64]:
+    """Segment lengths of every word, for validated inputs.
+
+    Args:
+        q0: ``(M, 3)`` start poses ``(x_m, z_m, psi_rad)``.
+        q1: ``(M, 3)`` goal poses.
+        radius: ``(M,)`` turning radii, m, > 0.
+
+    Returns:
+        ``(6, M, 3)`` segment lengths in metres, word order ``WORDS``; ``inf`` where the word
+        has no path (LSR/RSL with overlapping circles, CCC with circles more than 4R apart).
+    """
+    inv_r = 1.0 / radius
+    x0, z0, psi0 = q0[:, 0] * inv_r, q0[:, 1] * inv_r, q0[:, 2]
+    x1, z1, psi1 = q1[:, 0] * inv_r, q1[:, 1] * inv_r, q1[:, 2]
+    s0, c0, s1, c1 = np.sin(psi0), np.cos(psi0), np.sin(psi1), np.cos(psi1)
+    # Unit-radius turning centres (Appendix B): left at psi + pi/2, right at psi - pi/2.
+    l0x, l0z, r0x, r0z = x0 - s0, z0 + c0, x0 + s0, z0 - c0
+    l1x, l1z, r1x, r1z = x1 - s1, z1 + c1, x1 + s1, z1 - c1
+
+    seg = np.full((6, q0.shape[0], 3), np.inf)
+    d_ll, phi_ll = _circle_pair(l0x, l0z, l1x, l1z, psi0)
+    d_rr, phi_rr = _circle_pair(r0x, r0z, r1x, r1z, psi0)
+    d_lr, phi_lr = _circle_pair(l0x, l0z, r1x, r1z, psi0)
+    d_rl, phi_rl = _circle_pair(r0x, r0z, l1x, l1z, psi0)
+
+    # LSL / RSR: outer tangent, straight piece parallel to the line of centres.
+    seg[0, :, 0], seg[0, :, 1], seg[0, :, 2] = mod_2pi(phi_ll - psi0), d_ll, mod_2pi(psi1 - phi_ll)
+    seg[3, :, 0], seg[3, :, 1], seg[3, :, 2] = mod_2pi(psi0 - phi_rr), d_rr, mod_2pi(phi_rr - psi1)
+
+    # LSR / RSL: inner tangent, exists when the circles do not overlap (D >= 2).
+    for row, dist, phi, sense in ((1, d_lr, phi_lr, 1.0), (2, d_rl, phi_rl, -1.0)):
+        ok = dist * dist >= 4.0 - _TANGENCY_TOL
+        straight = np.sqrt(np.maximum(dist[ok] ** 2 - 4.0, 0.0))
+        theta = phi[ok] + sense * np.arctan2(2.0, straight)
+        seg[row, ok, 0] = mod_2pi(sense * (theta - psi0[ok]))
+        seg[row, ok, 1] = straight
+        seg[row, ok, 2] = mod_2pi(sense * (theta - psi1[ok]))
+
+    # RLR / LRL: a middle circle tangent to both, exists when D <= 4; two mirror solutions.
+    for row, dist, phi, sense in ((4, d_rr, phi_rr, -1.0), (5, d_ll, phi_ll, 1.0)):
+        ok = dist <= 4.0 + _TANGENCY_TOL
+        half_apex = np.arccos(np.clip(dist[ok] * 0.25, -1.0, 1.0))
+        best = np.full((int(ok.sum()), 3), np.inf)
+        for side in (1.0, -1.0):
+            # Headings at the two tangency points: a circle of turning sense s (+1 L, -1 R)
+            # touches its neighbour where the heading is (direction to neighbour) + s*pi/2.
+            # The middle circle turns the other way; by the isosceles triangle of centres
+            # (sides 2, 2, D) its direction to the goal circle is phi - side*half_apex.
+            theta1 = phi[ok] + side * half_apex + sense * _HALF_PI
+            theta2 = phi[ok] - side * half_apex - sense * _HALF_PI
+            cand = np.stack([mod_2pi(sense * (theta1 - psi0[ok])),
+                             mod_2pi(-sense * (theta2 - theta1)),
+                             mod_2pi(sense * (psi1[ok] - theta2))], axis=1)
+            shorter = cand.sum(axis=1) < best.sum(axis=1)
+            best[shorter] = cand[shorter]
+        seg[row, ok] = best
+
+    seg *= radius[None, :, None]
+    return seg
+
+
+def _paper_word_codes(q0: NDArray[np.float64], q1: NDArray[np.float64]) -> NDArray[np.intp]:
+    """The paper's Table 1 word for each pair, from the quadrants of alpha and beta.
+
+    alpha and beta are the start and goal headings measured from the start->goal line (Sec.
+    3.1.1, Fig. 2). "First/second quadrant" is read as ``[0, pi)``, "third/fourth" as
+    ``[pi, 2*pi)``. Coincident positions use the +x axis as the line.
+
+    Table 1: (I/II, I/II) -> RSL, (I/II, III/IV) -> RSR, (III/IV, I/II) -> LSL,
+    (III/IV, III/IV) -> LSR.
+    """
+    line = np.arctan2(q1[:, 1] - q0[:, 1], q1[:, 0] - q0[:, 0])
+    alpha_upper = mod_2pi(q0[:, 2] - line) < np.pi
+    beta_upper = mod_2pi(q1[:, 2] - line) < np.pi
+    rsl, rsr, lsl, lsr = (WORDS.index(w) for w in ("RSL", "RSR", "LSL", "LSR"))
+    return np.where(alpha_upper, np.where(beta_upper, rsl, rsr), np.where(beta_upper, lsl, lsr))
+
+
+def _choose_words(seg: NDArray[np.float64], q0: NDArray[np.float64], q1: NDArray[np.float64],
+                  words: WordSelection) -> NDArray[np.intp]:
+    """Word code per pair: the shortest allowed word, or the paper's Table 1 rule."""
+    lengths = seg.sum(axis=2)  # (6, M), inf where a word has no path
+    rows = _word_rows(words)
+    if rows is not None:
+        return rows[np.argmin(lengths[rows], axis=0)]
+    codes = _paper_word_codes(q0, q1)
+    infeasible = ~np.isfinite(lengths[codes, np.arange(lengths.shape[1])])
+    if infeasible.any():
+        # Table 1's inner-tangent words do not exist when the circles overlap; the paper is
+        # silent on that case, so fall back to the shortest CSC word, which always exists.
+        codes = np.where(infeasible, np.argmin(lengths[:4], axis=0), codes)
+    return codes
+
+
+def shortest_lengths(q0s: ArrayLike, q1s: ArrayLike, radii: ArrayLike,
+                     words: WordSelection = "all",
+                     backend: Literal["auto", "numba", "numpy"] = "auto",
+                     ) -> tuple[NDArray[np.float64], NDArray[np.str_]]:
+    """Dubins path lengths for many pose pairs at once.
+
+    Args:
+        q0s: ``(M, 3)`` start poses ``(x_m, z_m, psi_rad)`` (or ``(3,)`` for one pair).
+        q1s: ``(M, 3)`` goal poses.
+        radii: turning radius in metres, scalar or ``(M,)``; must be > 0.
+        words: ``"all"`` (shortest of the six words), ``"paper"`` (the word of the paper's
+            Table 1 quadrant rule among the four CSC words) or a list of allowed word names.
+        backend: ``"numba"`` (compiled loop, the fast path), ``"numpy"`` (the vectorised
+            reference) or ``"auto"`` (numba unless ``NUMBA_DISABLE_JIT`` is set).
+
+    Returns:
+        ``(lengths, words)``: ``(M,)`` float64 metres and ``(M,)`` word names.
+
+    Raises:
+        ValueError: wrong shapes, non-finite poses, radius <= 0, unknown word or backend.
+    """
+    lengths, codes = shortest_length_codes(q0s, q1s, radii, words, backend)
+    return lengths, _WORD_ARRAY[codes]
+
+
+def shortest_length_codes(q0s: ArrayLike, q1s: ArrayLike, radii: ArrayLike,
+                          words: WordSelection = "all",
+                          backend: Literal["auto", "numba", "numpy"] = "auto",
+                          ) -> tuple[NDArray[np.float64], NDArray[np.intp]]:
+    """As ``shortest_lengths`` but with integer word codes (indices into ``WORDS``)."""
+    q0 = _as_pose_array(q0s, "q0s")
+    q1 = _as_pose_array(q1s, "q1s")
+    if q0.shape != q1.shape:
+        raise ValueError(f"q0s and q1s must have the same shape; got {q0.shape} and {q1.shape}")
+    radius = _as_radii(radii, q0.shape[0])
+    rows = _word_rows(words)
+    if backend not in ("auto", "numba", "numpy"):
+        raise ValueError(f"backend must be 'auto', 'numba' or 'numpy'; got {backend!r}")
+    if backend == "auto":
+        backend = "numpy" if _jit_disabled() else "numba"
+    if backend == "numba":
+        from uav_coop_env._dubins_kernel import shortest_kernel
+
+        allowed = np.zeros(len(WORDS), dtype=np.bool_)
+        if rows is not None:
+            allowed[rows] = True
+        lengths = np.empty(q0.shape[0])
+        codes = np.empty(q0.shape[0], dtype=np.intp)
+        shortest_kernel(np.ascontiguousarray(q0), np.ascontiguousarray(q1),
+                        np.ascontiguousarray(radius), allowed, rows is None, lengths, codes)
+        return lengths, codes
+    seg = word_segments(q0, q1, radius)
+    codes = _choose_words(seg, q0, q1, words)
+    return seg[codes, np.arange(q0.shape[0])].sum(axis=1), codes
+
+
+def _jit_disabled() -> bool:
+    """True when numba's JIT is switched off (``NUMBA_DISABLE_JIT=1``), so loops are slow."""
+    from numba import config
+
+    return bool(config.DISABLE_JIT)
+
+
+# --------------------------------------------------------------------------------------------
+# One path, with sampling
+# --------------------------------------------------------------------------------------------
+def advance_pose(x, z, psi, length, curvature):
+    """Pose after flying ``length`` metres at constant signed ``curvature`` (1/m).
+
+    Exact for arcs (positive curvature turns toward increasing psi) and lines (curvature 0).
+    All arguments broadcast; returns ``(x, z, psi)`` arrays.
+    """
+    x, z, psi, length, curvature = np.broadcast_arrays(
+        *(np.asarray(v, dtype=np.float64) for v in (x, z, psi, length, curvature)))
+    turn = curvature * length
+    psi_end = psi + turn
+    straight = curvature == 0.0
+    safe_k = np.where(straight, 1.0, curvature)
+    x_arc = x + (np.sin(psi_end) - np.sin(psi)) / safe_k
+    z_arc = z - (np.cos(psi_end) - np.cos(psi)) / safe_k
+    x_new = np.where(straight, x + length * np.cos(psi), x_arc)
+    z_new = np.where(straight, z + length * np.sin(psi), z_arc)
+    return x_new, z_new, psi_end
+
+
+@dataclass(frozen=True)
+class DubinsPath:
+    """One Dubins path.
+
+    Attributes:
+        word: one of ``WORDS``; letter k is segment k's type (L: turn toward increasing psi,
+            R: toward decreasing psi, S: straight).
+        segment_lengths: three non-negative segment lengths, m.
+        radius: turning radius of the arcs, m.
+        start: start pose ``(x_m, z_m, psi_rad)``.
+    """
+
+    word: str
+    segment_lengths: tuple[float, float, float]
+    radius: float
+    start: tuple[float, float, float]
+
+    def __post_init__(self) -> None:
+        if self.word not in WORDS:
+            raise ValueError(f"word must be one of {WORDS}; got {self.word!r}")
+        if not (np.isfinite(self.radius) and self.radius > 0):
+            raise ValueError(f"radius must be finite and > 0 m; got {self.radius}")
+        if len(self.segment_lengths) != 3 or not all(
+                np.isfinite(v) and v >= 0 for v in self.segment_lengths):
+            raise ValueError("segment_lengths must be three finite lengths >= 0 m; got "
+                             f"{self.segment_lengths}")
+
+    @property
+    def length(self) -> float:
+        """Total length, m (the sum of ``segment_lengths``)."""
+        return float(sum(self.segment_lengths))
+
+    @property
+    def curvatures(self) -> tuple[float, float, float]:
+        """Signed curvature of each segment, 1/m (+1/R for L, -1/R for R, 0 for S)."""
+        sign = {"L": 1.0, "R": -1.0, "S": 0.0}
+        return tuple(sign[c] / self.radius for c in self.word)  # type: ignore[return-value]
+
+    @property
+    def end(self) -> tuple[float, float, float]:
+        """Pose at the end of the path, ``(x_m, z_m, psi_rad)``; psi is not wrapped."""
+        x, z, psi, _ = self.sample(np.array([self.length]))
+        return float(x[0]), float(z[0]), float(psi[0])
+
+    def _segment_starts(self) -> NDArray[np.float64]:
+        """``(4, 3)`` poses at the start of each segment and at the end."""
+        poses = np.empty((4, 3))
+        poses[0] = self.start
+        for k, (ell, kappa) in enumerate(zip(self.segment_lengths, self.curvatures, strict=True)):
+            poses[k + 1] = np.array(advance_pose(*poses[k], ell, kappa)).ravel()
+        return poses
+
+    def sample(self, s: ArrayLike) -> tuple[NDArray[np.float64], ...]:
+        """Pose and curvature at arc lengths ``s``.
+
+        Args:
+            s: arc lengths from the start, m, any shape. Values below 0 or above ``length``
+                extend the path along its start or end tangent (curvature 0 there), which is
+                what a path follower looking ahead past the end needs.
+
+        Returns:
+            ``(x, z, psi, curvature)``, each shaped like ``s``: m, m, rad (continuous, not
+            wrapped: start heading plus the turn flown so far), 1/m (signed).
+        """
+        s = np.asarray(s, dtype=np.float64)
+        if not np.isfinite(s).all():
+            raise ValueError("s must be finite arc lengths in metres")
+        starts = self._segment_starts()
+        bounds = np.cumsum((0.0,) + tuple(self.segment_lengths))
+        seg = np.clip(np.searchsorted(bounds, s, side="right") - 1, 0, 2)
+        kappa = np.asarray(self.curvatures)[seg]
+        local = s - bounds[seg]
+        # Past either end, continue straight along the tangent from the nearest end pose.
+        before, after = s < 0.0, s > bounds[-1]
+        origin = np.where(after[..., None], starts[3], starts[seg])
+        local = np.where(after, s - bounds[-1], local)
+        kappa = np.where(before | after, 0.0, kappa)
+        x, z, psi = advance_pose(origin[..., 0], origin[..., 1], origin[..., 2], local, kappa)
+        return x, z, psi, kappa
+
+
+def _path_from(q0, radius: float, word_code: int, seg_row) -> DubinsPath:
+    return DubinsPath(word=WORDS[word_code], segment_lengths=tuple(float(v) for v in seg_row),
+                      radius=float(radius), start=tuple(float(v) for v in q0))
+
+
+def shortest_path(q0: ArrayLike, q1: ArrayLike, radius: float,
+                  words: WordSelection = "all") -> DubinsPath:
+    """The shortest Dubins path from pose ``q0`` to pose ``q1``.
+
+    Args:
+        q0: start pose ``(x_m, z_m, psi_rad)``.
+        q1: goal pose.
+        radius: turning radius, m, > 0.
+        words: ``"all"``, ``"paper"`` (Table 1 rule) or a list of allowed word names.
+
+    Returns:
+        The chosen ``DubinsPath``; ``sample`` at its ``length`` reproduces ``q1``.
+    """
+    p0 = _as_pose_array(q0, "q0")
+    p1 = _as_pose_array(q1, "q1")
+    if p0.shape[0] != 1 or p1.shape[0] != 1:
+        raise ValueError("shortest_path takes one pose pair; use shortest_lengths for many")
+    r = _as_radii(radius, 1)
+    seg = word_segments(p0, p1, r)
+    code = int(_choose_words(seg, p0, p1, words)[0])
+    return _path_from(p0[0], r[0], code, seg[code, 0])
+
+
+def path_of_word(q0: ArrayLike, q1: ArrayLike, radius: float, word: str) -> DubinsPath:
+    """The Dubins path of one given word (for CCC words, the shorter of the two solutions).
+
+    Raises:
+        ValueError: unknown word, or the word has no path between these poses (LSR/RSL when
+            the turning circles overlap; RLR/LRL when they are more than 4R apart).
+    """
+    if word not in WORDS:
+        raise ValueError(f"word must be one of {WORDS}; got {word!r}")
+    p0 = _as_pose_array(q0, "q0")
+    p1 = _as_pose_array(q1, "q1")
+    r = _as_radii(radius, 1)
+    code = WORDS.index(word)
+    seg = word_segments(p0, p1, r)[code, 0]
+    if not np.isfinite(seg).all():
+        raise ValueError(f"word {word} has no path from {p0[0].tolist()} to {p1[0].tolist()} "
+                         f"with radius {r[0]} m")
+    return _path_from(p0[0], r[0], code, seg)

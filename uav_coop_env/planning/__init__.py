@@ -1,0 +1,7 @@
+"""Static cooperative planning (paper Sec. 3.1.2): terminal slots, Eq. (3) radii, Eq. (4)
+intermediate points. ``plan_cooperative`` is the entry point."""
+
+from uav_coop_env.planning.config import PlannerConfig
+from uav_coop_env.planning.plan import CooperativePlan, UAVPlan, plan_cooperative
+
+__all__ = ["CooperativePlan", "PlannerConfig", "UAVPlan", "plan_cooperative"]

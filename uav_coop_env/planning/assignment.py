@@ -1,0 +1,129 @@
+"""UAV-to-slot assignment that minimises the variance of path lengths (Sec. 3.1.2).
+
+Given a length matrix ``L[i, j]`` (UAV i flying to slot j), find the permutation ``perm``
+minimising ``var_i L[i, perm[i]]``.
+
+* N <= ``exact_max_n``: every permutation is evaluated, vectorised over many candidate rings
+  at once (exact).
+* Larger N: variance is ``mean_i (L[i, perm[i]] - T)^2`` at ``T`` = the mean, and for a fixed
+  ``T`` that is a linear assignment problem. We alternate: solve the assignment for ``T``
+  (Hungarian method, O(N^3)), set ``T`` to the mean of the assigned lengths, repeat until the
+  assignment stops changing, from several starting ``T``. Each pass cannot increase the
+  variance, but the result is a local optimum, not a proven global one.
+"""
+
+from __future__ import annotations
+
+import itertools
+import math
+
+import numpy as np
+from numba import njit
+from numpy.typing import NDArray
+
+
+@njit(cache=True)
+def hungarian(cost: NDArray[np.float64]) -> NDArray[np.int64]:
+    """Minimum-cost perfect assignment of a square cost matrix (Kuhn-Munkres, O(n^3)).
+
+    Shortest augmenting paths with row/column potentials: each row is added in turn and the
+    potentials are shifted by the smallest reduced cost until a free column is reached.
+
+    Args:
+        cost: ``(n, n)`` finite costs.
+
+    Returns:
+        ``(n,)`` column assigned to each row.
+    """
+    n = cost.shape[0]
+    u = np.zeros(n + 1)
+    v = np.zeros(n + 1)
+    owner = np.zeros(n + 1, dtype=np.int64)  # owner[j]: row (1-based) holding column j; 0 free
+    came_from = np.zeros(n + 1, dtype=np.int64)
+    for row in range(1, n + 1):
+        owner[0] = row
+        col = 0
+        min_reduced = np.full(n + 1, math.inf)
+        visited = np.zeros(n + 1, dtype=np.bool_)
+        while True:
+            visited[col] = True
+            r = owner[col]
+            delta = math.inf
+            next_col = 0
+            for j in range(1, n + 1):
+                if not visited[j]:
+                    reduced = cost[r - 1, j - 1] - u[r] - v[j]
+                    if reduced < min_reduced[j]:
+                        min_reduced[j] = reduced
+                        came_from[j] = col
+                    if min_reduced[j] < delta:
+                        delta = min_reduced[j]
+                        next_col = j
+            for j in range(n + 1):
+                if visited[j]:
+                    u[owner[j]] += delta
+                    v[j] -= delta
+                else:
+                    min_reduced[j] -= delta
+            col = next_col
+            if owner[col] == 0:
+                break
+        while col != 0:  # flip the augmenting path
+            prev = came_from[col]
+            owner[col] = owner[prev]
+            col = prev
+    result = np.empty(n, dtype=np.int64)
+    for j in range(1, n + 1):
+        result[owner[j] - 1] = j - 1
+    return result
+
+
+@njit(cache=True)
+def _iterated_assignment(lengths: NDArray[np.float64], n_starts: int) -> NDArray[np.int64]:
+    """Local minimum of the length variance for one ``(n, n)`` matrix (see module doc)."""
+    n = lengths.shape[0]
+    flat = np.sort(lengths.ravel())
+    best = np.arange(n)
+    best_var = math.inf
+    for k in range(n_starts):
+        target = flat[(k * (flat.size - 1)) // max(n_starts - 1, 1)]
+        perm = np.full(n, -1, dtype=np.int64)
+        for _ in range(50):
+            new = hungarian((lengths - target) ** 2)
+            if (new == perm).all():
+                break
+            perm = new
+            chosen = np.array([lengths[i, perm[i]] for i in range(n)])
+            target = chosen.mean()
+        chosen = np.array([lengths[i, perm[i]] for i in range(n)])
+        var = chosen.var()
+        if var < best_var:
+            best_var = var
+            best = perm.copy()
+    return best
+
+
+def min_variance_assignments(lengths: NDArray[np.float64], exact_max_n: int = 6,
+                             n_starts: int = 8) -> tuple[NDArray[np.intp], NDArray[np.float64]]:
+    """Best assignment for each of many candidate length matrices.
+
+    Args:
+        lengths: ``(C, N, N)`` path lengths, m: candidate c, UAV i, slot j.
+        exact_max_n: enumerate all N! permutations up to this N.
+        n_starts: starting targets for the iterated Hungarian method (larger N).
+
+    Returns:
+        ``(perms, variances)``: ``(C, N)`` slot of each UAV and ``(C,)`` length variance, m^2.
+    """
+    lengths = np.asarray(lengths, dtype=np.float64)
+    n_cand, n, _ = lengths.shape
+    rows = np.arange(n)
+    if n <= exact_max_n:
+        perms = np.array(list(itertools.permutations(range(n))), dtype=np.intp)  # (P, N)
+        chosen = lengths[:, rows[None, :], perms]  # (C, P, N)
+        variances = chosen.var(axis=2)
+        best = np.argmin(variances, axis=1)
+        return perms[best], variances[np.arange(n_cand), best]
+    perms = np.stack([_iterated_assignment(lengths[c], n_starts) for c in range(n_cand)])
+    chosen = lengths[np.arange(n_cand)[:, None], rows[None, :], perms]
+    return perms.astype(np.intp), chosen.var(axis=1)

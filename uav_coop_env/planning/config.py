@@ -1,0 +1,111 @@
+"""Configuration of the static cooperative planner (paper Sec. 3.1.2, Eq. (3), Eq. (4))."""
+
+from __future__ import annotations
+
+import dataclasses
+from dataclasses import dataclass
+from typing import Any
+
+from uav_coop_env.dubins import WORDS
+
+
+def _check_range(name: str, value: float, low: float, high: float,
+                 low_open: bool = False) -> None:
+    ok = (low < value if low_open else low <= value) and value <= high
+    if not ok:
+        bracket = "(" if low_open else "["
+        raise ValueError(f"{name} must be in {bracket}{low}, {high}]; got {value}")
+
+
+@dataclass(frozen=True)
+class PlannerConfig:
+    """Parameters of ``plan_cooperative``.
+
+    Values from the paper cite their source; the paper leaves the terminal ring and the search
+    resolutions unstated, so those defaults are ours and say so.
+    """
+
+    terminal_radius_m: float = 2000.0
+    """Radius of the ring of terminal slots around the target, m. Not stated in the paper
+    (Fig. 1 shows slots "uniformly distributed within a specified area"); 2 km keeps the slots
+    clear of each other (N = 4: 2.8 km apart) and twice the minimum turning radius."""
+
+    terminal_radius_range_m: tuple[float, float] | None = None
+    """Optional annulus ``(r_min, r_max)``, m: the ring radius is then searched over it in
+    steps of ``terminal_radius_step_m`` (Sec. 3.1.2 "target annular region") instead of fixed
+    at ``terminal_radius_m``."""
+
+    terminal_radius_step_m: float = 100.0
+    """Step of the ring-radius search inside the annulus, m (ours)."""
+
+    ring_rotation_step_deg: float = 1.0
+    """Step of the traversal search over ring rotation, deg (the paper's 1 deg resolution,
+    as for the intermediate headings of Eq. (4))."""
+
+    min_turn_radius_m: float = 1000.0
+    """R_min of Eq. (3), m. Table 2: 1000 m (the text of Sec. 3.1.2 says 2000 m; the table
+    is what the simulations used, so it is the default)."""
+
+    max_turn_radius_m: float = 3000.0
+    """R_max of Eq. (3), m. Table 2: 3000 m (the text says 4000 m)."""
+
+    turn_radius_step_m: float = 10.0
+    """Grid step of the Eq. (3) radius search, m; the crossing is then refined by bisection."""
+
+    length_tolerance_m: float = 1.0
+    """L_max of Eq. (3): a radius is accepted when its path is within this of the longest
+    path, m (the paper gives no value)."""
+
+    use_intermediate_point: bool = True
+    """Apply the virtual intermediate point of Eq. (4) after the radius step."""
+
+    intermediate_heading_step_deg: float = 1.0
+    """Heading grid at the intermediate point, deg (Eq. (4): 0, 1, ..., 359 deg)."""
+
+    refine_intermediate_heading: bool = True
+    """Beyond the paper: after the exact 1-deg search, move each intermediate heading
+    continuously (bisection between neighbouring grid headings) so that every path hits the
+    common length exactly. The 1-deg grid alone leaves metres to tens of metres of spread."""
+
+    words: str = "all"
+    """Dubins words: "all" (shortest of six) or "paper" (Table 1's CSC quadrant rule)."""
+
+    nominal_speed_mps: float = 100.0
+    """Nominal airspeed V0 for the planned arrival time, m/s (Table 2: 100 m/s)."""
+
+    exact_assignment_max_n: int = 6
+    """Up to this many UAVs the UAV-to-slot assignment enumerates all permutations (exact);
+    beyond it, an iterated Hungarian assignment on squared deviation from the mean length."""
+
+    def __post_init__(self) -> None:
+        _check_range("terminal_radius_m", self.terminal_radius_m, 0.0, 1e6, low_open=True)
+        if self.terminal_radius_range_m is not None:
+            if len(self.terminal_radius_range_m) != 2:
+                raise ValueError("terminal_radius_range_m must be (r_min, r_max) in metres")
+            low, high = self.terminal_radius_range_m
+            _check_range("terminal_radius_range_m[0]", low, 0.0, 1e6, low_open=True)
+            _check_range("terminal_radius_range_m[1]", high, low, 1e6)
+        _check_range("terminal_radius_step_m", self.terminal_radius_step_m, 0.0, 1e6,
+                     low_open=True)
+        _check_range("ring_rotation_step_deg", self.ring_rotation_step_deg, 0.0, 360.0,
+                     low_open=True)
+        _check_range("min_turn_radius_m", self.min_turn_radius_m, 0.0, 1e6, low_open=True)
+        _check_range("max_turn_radius_m", self.max_turn_radius_m, self.min_turn_radius_m, 1e6)
+        _check_range("turn_radius_step_m", self.turn_radius_step_m, 0.0, 1e6, low_open=True)
+        _check_range("length_tolerance_m", self.length_tolerance_m, 0.0, 1e6, low_open=True)
+        _check_range("intermediate_heading_step_deg", self.intermediate_heading_step_deg,
+                     0.0, 180.0, low_open=True)
+        if self.words not in ("all", "paper"):
+            raise ValueError(f"words must be 'all' or 'paper'; got {self.words!r} "
+                             f"(the six words are {WORDS})")
+        _check_range("nominal_speed_mps", self.nominal_speed_mps, 0.0, 1e4, low_open=True)
+        _check_range("exact_assignment_max_n", self.exact_assignment_max_n, 1, 8)
+
+    @classmethod
+    def from_dict(cls, values: dict[str, Any]) -> PlannerConfig:
+        """Build from a mapping, rejecting unknown keys (a typo must not fall back silently)."""
+        known = {f.name for f in dataclasses.fields(cls)}
+        unknown = sorted(set(values) - known)
+        if unknown:
+            raise ValueError(f"unknown PlannerConfig field(s) {unknown}; allowed: {sorted(known)}")
+        return cls(**values)

@@ -1,0 +1,189 @@
+"""The static cooperative planner (paper Sec. 3.1.2): slots, radii, intermediate points.
+
+``plan_cooperative`` runs the paper's three steps in order, each in its own module:
+
+1. ``slots.choose_terminal_slots``: ring rotation / radius / assignment (traversal search).
+2. ``radius.optimise_turn_radii``: per-UAV turning radius (Eq. (3)).
+3. ``intermediate``: virtual intermediate point and its heading (Eq. (4)), then (beyond the
+   paper, on by default) a continuous refinement to one common length.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from uav_coop_env.dubins import shortest_path
+from uav_coop_env.planning.config import PlannerConfig
+from uav_coop_env.planning.intermediate import (
+    min_variance_selection,
+    refine_to_common_length,
+    split_lengths,
+)
+from uav_coop_env.planning.radius import optimise_turn_radii
+from uav_coop_env.planning.slots import choose_terminal_slots
+from uav_coop_env.reference import ReferencePath
+
+
+@dataclass(frozen=True)
+class UAVPlan:
+    """One UAV's part of the plan.
+
+    Attributes:
+        start: start pose ``(x_m, z_m, psi_rad)``.
+        slot: terminal slot pose (on the ring, heading at the target centre).
+        slot_index: index of that slot on the ring (slot 0 at ``ring_rotation_rad``).
+        turn_radius_m: turning radius of every arc of the path (Eq. (3)), m.
+        intermediate: pose at the virtual intermediate point, or None without one.
+        path: the reference path (one Dubins path, or two joined at the intermediate point).
+    """
+
+    start: tuple[float, float, float]
+    slot: tuple[float, float, float]
+    slot_index: int
+    turn_radius_m: float
+    intermediate: tuple[float, float, float] | None
+    path: ReferencePath
+
+    @property
+    def length_m(self) -> float:
+        """Reference path length, m."""
+        return self.path.length
+
+
+@dataclass(frozen=True)
+class CooperativePlan:
+    """Static plan for the whole team.
+
+    Attributes:
+        uavs: per-UAV plans, in the order of the ``starts`` given to the planner.
+        target: target (ring centre) ``(x_m, z_m)``.
+        ring_radius_m: radius of the terminal ring, m.
+        ring_rotation_rad: bearing of ring slot 0 from the target, rad.
+        nominal_speed_mps: speed the arrival time is planned at, m/s.
+        stage_spreads_m: length spread (max - min, m) after each planning stage, in order:
+            "slots" (at R_min), "radius" (Eq. (3)), "intermediate_grid" (Eq. (4), 1 deg) and
+            "intermediate_refined" (when refinement is on).
+    """
+
+    uavs: tuple[UAVPlan, ...]
+    target: tuple[float, float]
+    ring_radius_m: float
+    ring_rotation_rad: float
+    nominal_speed_mps: float
+    stage_spreads_m: Mapping[str, float] = field(default_factory=dict)
+
+    @property
+    def lengths_m(self) -> NDArray[np.float64]:
+        """``(N,)`` reference path lengths, m."""
+        return np.array([u.length_m for u in self.uavs])
+
+    @property
+    def length_spread_m(self) -> float:
+        """Longest minus shortest reference path, m."""
+        return float(np.ptp(self.lengths_m))
+
+    @property
+    def length_variance_m2(self) -> float:
+        """Variance of the reference path lengths, m^2 (the objective of Eq. (4))."""
+        return float(np.var(self.lengths_m))
+
+    @property
+    def arrival_time_s(self) -> float:
+        """Planned common arrival time, s: the longest path at the nominal speed (the others
+        can make it by flying slightly slower; none would need to fly faster than V0)."""
+        return float(self.lengths_m.max() / self.nominal_speed_mps)
+
+    @property
+    def reference_paths(self) -> tuple[ReferencePath, ...]:
+        """Each UAV's reference path, in UAV order."""
+        return tuple(u.path for u in self.uavs)
+
+
+def _validate_inputs(starts: ArrayLike, target: ArrayLike):
+    s = np.asarray(starts, dtype=np.float64)
+    if s.ndim != 2 or s.shape[1] != 3 or s.shape[0] < 1:
+        raise ValueError(f"starts must have shape (N, 3) as (x_m, z_m, psi_rad), N >= 1; "
+                         f"got shape {np.shape(starts)}")
+    if not np.isfinite(s).all():
+        raise ValueError(f"starts must be finite; got {s.tolist()}")
+    t = np.asarray(target, dtype=np.float64)
+    if t.shape != (2,) or not np.isfinite(t).all():
+        raise ValueError(f"target must be a finite (x_m, z_m) pair; got {target!r}")
+    return s, t
+
+
+def _midpoints(paths) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """``(N, 2)`` midpoint positions (by arc length) and ``(N,)`` tangent headings there."""
+    samples = [p.sample(np.array([0.5 * p.length])) for p in paths]
+    positions = np.array([[x[0], z[0]] for x, z, _, _ in samples])
+    tangents = np.mod(np.array([psi[0] for _, _, psi, _ in samples]), 2.0 * np.pi)
+    return positions, tangents
+
+
+def plan_cooperative(starts: ArrayLike, target: ArrayLike = (0.0, 0.0),
+                     config: PlannerConfig | None = None,
+                     rng: np.random.Generator | None = None) -> CooperativePlan:
+    """Plan equal-length reference paths from ``starts`` to slots around ``target``.
+
+    Args:
+        starts: ``(N, 3)`` start poses ``(x_m, z_m, psi_rad)``.
+        target: ring centre ``(x_m, z_m)``.
+        config: planner parameters (defaults: Table 2 and the choices in ``PlannerConfig``).
+        rng: accepted so that every planner takes the same arguments; this planner is
+            deterministic (exhaustive searches, ties broken by order) and draws nothing.
+
+    Returns:
+        The ``CooperativePlan``.
+    """
+    cfg = PlannerConfig() if config is None else config
+    if not isinstance(cfg, PlannerConfig):
+        raise TypeError(f"config must be a PlannerConfig; got {type(config).__name__}")
+    if rng is not None and not isinstance(rng, np.random.Generator):
+        raise TypeError(f"rng must be a numpy.random.Generator or None; got {type(rng).__name__}")
+    s, t = _validate_inputs(starts, target)
+    n = s.shape[0]
+
+    choice = choose_terminal_slots(s, t, cfg)
+    goals = choice.goals
+    spreads = {"slots": float(np.ptp(choice.lengths_m))}
+    radii, lengths = optimise_turn_radii(s, goals, cfg)
+    spreads["radius"] = float(np.ptp(lengths))
+
+    direct = [shortest_path(s[i], goals[i], radii[i], cfg.words) for i in range(n)]
+    if not cfg.use_intermediate_point:
+        paths = [ReferencePath((p,)) for p in direct]
+        intermediates: list[tuple[float, float, float] | None] = [None] * n
+    else:
+        midpoints, tangents = _midpoints(direct)
+        grid = np.deg2rad(np.arange(0.0, 360.0, cfg.intermediate_heading_step_deg))
+        # Candidates: the paper's heading grid plus each path's own tangent at its midpoint,
+        # whose split length is the unsplit path's; so Eq. (4) never undoes Eq. (3).
+        candidates = np.column_stack([np.tile(grid, (n, 1)), tangents])
+        cand_len = split_lengths(s, midpoints, goals, radii, candidates, cfg.words)
+        picks, _ = min_variance_selection(cand_len)
+        headings = candidates[np.arange(n), picks]
+        picked_len = cand_len[np.arange(n), picks]
+        spreads["intermediate_grid"] = float(np.ptp(picked_len))
+        if cfg.refine_intermediate_heading:
+            headings, refined = refine_to_common_length(s, midpoints, goals, radii, grid,
+                                                        cand_len[:, :-1], headings, picked_len,
+                                                        cfg.words)
+            spreads["intermediate_refined"] = float(np.ptp(refined))
+        intermediates = [(float(midpoints[i, 0]), float(midpoints[i, 1]), float(headings[i]))
+                         for i in range(n)]
+        paths = [ReferencePath((shortest_path(s[i], intermediates[i], radii[i], cfg.words),
+                                shortest_path(intermediates[i], goals[i], radii[i], cfg.words)))
+                 for i in range(n)]
+
+    uavs = tuple(UAVPlan(start=tuple(float(v) for v in s[i]),
+                         slot=tuple(float(v) for v in goals[i]),
+                         slot_index=int(choice.assignment[i]), turn_radius_m=float(radii[i]),
+                         intermediate=intermediates[i], path=paths[i]) for i in range(n))
+    return CooperativePlan(uavs=uavs, target=(float(t[0]), float(t[1])),
+                           ring_radius_m=choice.ring_radius_m,
+                           ring_rotation_rad=choice.rotation_rad,
+                           nominal_speed_mps=cfg.nominal_speed_mps, stage_spreads_m=spreads)

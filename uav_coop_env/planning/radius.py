@@ -1,0 +1,69 @@
+"""Per-UAV turning radius that equalises path lengths at the least radius (Eq. (3)).
+
+Eq. (3): with ``maxL = max_i L_i(R_min)``, choose each ``R_i`` in ``[R_min, R_max]`` so that
+``|L_i(R_i) - maxL| < L_max`` while minimising ``sum_i R_i``. The longest UAV keeps R_min;
+every other one takes the smallest radius at which its path grows to ``maxL``. Where no
+radius gets there (short arcs: a bigger circle barely lengthens the path, the case that
+motivates the intermediate point of Eq. (4)), it takes the smallest radius whose length is
+within ``L_max`` of the longest it can reach, and Eq. (4) has to close the rest.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numpy.typing import NDArray
+
+from uav_coop_env.dubins import shortest_length_codes
+from uav_coop_env.planning.config import PlannerConfig
+
+_BISECTION_STEPS = 40  # grid step / 2^40: far below a micrometre of radius
+
+
+def _lengths(starts, goals, radii, words) -> NDArray[np.float64]:
+    return shortest_length_codes(starts, goals, radii, words)[0]
+
+
+def optimise_turn_radii(starts: NDArray[np.float64], goals: NDArray[np.float64],
+                        config: PlannerConfig) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """Turning radius of each UAV by Eq. (3).
+
+    Args:
+        starts: ``(N, 3)`` start poses. goals: ``(N, 3)`` terminal slot poses.
+        config: planner configuration (radius bounds, grid step, ``length_tolerance_m``).
+
+    Returns:
+        ``(radii, lengths)``: ``(N,)`` m each; ``lengths`` are the Dubins lengths at ``radii``.
+    """
+    n = starts.shape[0]
+    r_min, r_max = config.min_turn_radius_m, config.max_turn_radius_m
+    grid = np.arange(r_min, r_max, config.turn_radius_step_m)
+    grid = np.append(grid, r_max) if grid.size == 0 or grid[-1] < r_max else grid
+    k = grid.size
+    grid_len = _lengths(np.repeat(starts, k, axis=0), np.repeat(goals, k, axis=0),
+                        np.tile(grid, n), config.words).reshape(n, k)
+    target = grid_len[:, 0].max()
+    tol = config.length_tolerance_m
+
+    radii = np.full(n, r_min)
+    reaches = grid_len >= target
+    first = np.argmax(reaches, axis=1)
+    crossing = reaches.any(axis=1) & (first > 0)
+    # No grid radius reaches maxL: the smallest radius within tol of the best it can do.
+    short = ~reaches.any(axis=1)
+    best_reach = grid_len.max(axis=1, keepdims=True)
+    radii[short] = grid[np.argmax(grid_len >= best_reach - tol, axis=1)][short]
+
+    if crossing.any():
+        idx = np.flatnonzero(crossing)
+        lo, hi = grid[first[idx] - 1], grid[first[idx]]
+        for _ in range(_BISECTION_STEPS):
+            mid = 0.5 * (lo + hi)
+            grows = _lengths(starts[idx], goals[idx], mid, config.words) >= target
+            hi = np.where(grows, mid, hi)
+            lo = np.where(grows, lo, mid)
+        # A jump in L(R) (the shortest word switching) can sit inside the bracket; then keep
+        # whichever end is closer to maxL.
+        l_lo = _lengths(starts[idx], goals[idx], lo, config.words)
+        l_hi = _lengths(starts[idx], goals[idx], hi, config.words)
+        radii[idx] = np.where(np.abs(l_hi - target) <= np.abs(l_lo - target), hi, lo)
+    return radii, _lengths(starts, goals, radii, config.words)

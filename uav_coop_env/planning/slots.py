@@ -1,0 +1,117 @@
+"""Terminal slots on a ring around the target, and the traversal search that places them.
+
+Sec. 3.1.2: "The terminal point is selected using a traversal-based search strategy grounded
+in Dubins curves": N slots evenly spaced on a ring, each heading at the centre (Sec. 2.1,
+Fig. 1); the ring rotation, the ring radius within the annulus and the UAV-to-slot assignment
+are chosen to minimise the variance of the UAVs' Dubins lengths.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from uav_coop_env.angles import TWO_PI
+from uav_coop_env.dubins import shortest_length_codes
+from uav_coop_env.planning.assignment import min_variance_assignments
+from uav_coop_env.planning.config import PlannerConfig
+
+
+def ring_slots(n: int, radius_m: ArrayLike, rotation_rad: ArrayLike,
+               target: ArrayLike = (0.0, 0.0)) -> NDArray[np.float64]:
+    """Poses of ``n`` slots evenly spaced on a ring, each heading at the ring's centre.
+
+    Slot j sits at bearing ``rotation + 2*pi*j/n`` from the target; its heading is that
+    bearing plus pi, in ``[0, 2*pi)``.
+
+    Args:
+        n: number of slots, >= 1.
+        radius_m: ring radius, m; scalar or any shape S (broadcast with ``rotation_rad``).
+        rotation_rad: bearing of slot 0, rad; scalar or shape S.
+        target: ring centre ``(x_m, z_m)``.
+
+    Returns:
+        ``S + (n, 3)`` poses ``(x_m, z_m, psi_rad)``.
+    """
+    if n < 1:
+        raise ValueError(f"n must be >= 1 slot; got {n}")
+    radius, rotation = np.broadcast_arrays(np.asarray(radius_m, dtype=np.float64),
+                                           np.asarray(rotation_rad, dtype=np.float64))
+    bearing = rotation[..., None] + TWO_PI * np.arange(n) / n
+    centre = np.asarray(target, dtype=np.float64)
+    slots = np.empty(bearing.shape + (3,))
+    slots[..., 0] = centre[0] + radius[..., None] * np.cos(bearing)
+    slots[..., 1] = centre[1] + radius[..., None] * np.sin(bearing)
+    slots[..., 2] = np.mod(bearing + np.pi, TWO_PI)
+    return slots
+
+
+@dataclass(frozen=True)
+class SlotChoice:
+    """Outcome of the terminal-slot search.
+
+    Attributes:
+        ring_radius_m: chosen ring radius, m.
+        rotation_rad: bearing of ring slot 0 from the target, rad.
+        slots: ``(N, 3)`` ring slot poses in ring order.
+        assignment: ``(N,)`` ring slot index of each UAV.
+        lengths_m: ``(N,)`` Dubins length of each UAV to its slot at the minimum radius, m.
+        variance_m2: variance of ``lengths_m``, m^2.
+    """
+
+    ring_radius_m: float
+    rotation_rad: float
+    slots: NDArray[np.float64]
+    assignment: NDArray[np.intp]
+    lengths_m: NDArray[np.float64]
+    variance_m2: float
+
+    @property
+    def goals(self) -> NDArray[np.float64]:
+        """``(N, 3)`` slot pose assigned to each UAV, in UAV order."""
+        return self.slots[self.assignment]
+
+
+def candidate_ring_radii(config: PlannerConfig) -> NDArray[np.float64]:
+    """Ring radii searched: the fixed radius, or the annulus in ``terminal_radius_step_m``."""
+    if config.terminal_radius_range_m is None:
+        return np.array([config.terminal_radius_m])
+    low, high = config.terminal_radius_range_m
+    n_steps = int(np.floor((high - low) / config.terminal_radius_step_m + 1e-9))
+    radii = low + config.terminal_radius_step_m * np.arange(n_steps + 1)
+    return radii if np.isclose(radii[-1], high) else np.append(radii, high)
+
+
+def choose_terminal_slots(starts: NDArray[np.float64], target: NDArray[np.float64],
+                          config: PlannerConfig) -> SlotChoice:
+    """Traversal search over ring rotation, ring radius and assignment (Sec. 3.1.2).
+
+    Rotations run over ``[0, 2*pi/N)`` only: turning the ring by ``2*pi/N`` gives the same
+    slots renumbered, which the assignment search already covers. Lengths use the minimum
+    turning radius (the radius step, Eq. (3), comes after). Ties go to the first candidate
+    (smallest rotation, then smallest radius).
+
+    Args:
+        starts: ``(N, 3)`` start poses. target: ``(2,)`` ring centre, m.
+        config: planner configuration.
+    """
+    n = starts.shape[0]
+    step = np.deg2rad(config.ring_rotation_step_deg)
+    rotations = np.arange(0.0, TWO_PI / n - 1e-12, step)
+    radii = candidate_ring_radii(config)
+    rot_grid, rad_grid = np.meshgrid(rotations, radii, indexing="ij")
+    slots = ring_slots(n, rad_grid.ravel(), rot_grid.ravel(), target)  # (C, N, 3)
+    n_cand = slots.shape[0]
+    q0 = np.broadcast_to(starts[None, :, None, :], (n_cand, n, n, 3)).reshape(-1, 3)
+    q1 = np.broadcast_to(slots[:, None, :, :], (n_cand, n, n, 3)).reshape(-1, 3)
+    lengths, _ = shortest_length_codes(q0, q1, config.min_turn_radius_m, config.words)
+    lengths = lengths.reshape(n_cand, n, n)
+    perms, variances = min_variance_assignments(lengths, config.exact_assignment_max_n)
+    best = int(np.argmin(variances))
+    return SlotChoice(ring_radius_m=float(rad_grid.ravel()[best]),
+                      rotation_rad=float(rot_grid.ravel()[best]),
+                      slots=slots[best], assignment=perms[best],
+                      lengths_m=lengths[best, np.arange(n), perms[best]],
+                      variance_m2=float(variances[best]))
