@@ -1,0 +1,190 @@
+"""Seeded disturbances per decision step: constant wind, actuator bias, Dryden turbulence and
+1-cosine discrete gusts (the last two beyond the paper, which names stochastic disturbances
+as future work, Sec. 5).
+
+Everything random is drawn from the ``numpy.random.Generator`` handed in; same generator
+state, same disturbances. Draws iterate over arrays in a fixed order, never over sets.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+from numpy.typing import NDArray
+
+from uav_coop_env.disturbances.dryden import SEVERITIES, discretise, dryden_parameters
+from uav_coop_env.plants.base import Disturbance
+
+
+@dataclass(frozen=True)
+class GustConfig:
+    """Discrete 1-cosine gusts (MIL-F-8785C discrete gust shape, full bump).
+
+    A gust of amplitude A and half-length d (m) flown through at V0 adds
+    ``A/2 (1 - cos(2 pi t / T))`` for ``0 <= t <= T = 2 d / V0`` along a random horizontal
+    direction. Gusts arrive per UAV as a Poisson process; a new one starts only after the
+    previous one has passed.
+    """
+
+    rate_per_min: float = 0.0
+    """Mean gusts per minute per UAV; 0 switches gusts off."""
+    amplitude_mps: tuple[float, float] = (2.0, 6.0)
+    """Uniform range of the peak gust speed A, m/s."""
+    half_length_m: tuple[float, float] = (50.0, 400.0)
+    """Uniform range of the gust half-length d_m, m (MIL-F-8785C scales it with the
+    vehicle's response; 50-400 m spans 0.5-4 s at 100 m/s)."""
+
+    def __post_init__(self) -> None:
+        if not 0 <= self.rate_per_min <= 60:
+            raise ValueError(f"rate_per_min must be in [0, 60]; got {self.rate_per_min}")
+        for name in ("amplitude_mps", "half_length_m"):
+            low, high = getattr(self, name)
+            if not 0 < low <= high:
+                raise ValueError(f"{name} must satisfy 0 < low <= high; got {(low, high)}")
+
+
+@dataclass(frozen=True)
+class DisturbanceConfig:
+    """What disturbs the flight."""
+
+    wind_speed_mps: float = 0.0
+    """Constant wind speed, m/s (Table 2: 5.7 m/s; Sec. 4.1: up to 10 m/s)."""
+    wind_direction_deg: float = 0.0
+    """Direction the wind blows toward, deg, measured like heading (Table 2: 7.6 deg)."""
+    overload_bias_range: tuple[float, float] = (0.0, 0.0)
+    """Per-UAV actuator bias b drawn uniformly from this range (Sec. 4.1: 0-5 %)."""
+    turbulence: str = "none"
+    """Dryden turbulence severity: "none", "light", "moderate" or "severe"."""
+    turbulence_altitude_m: float = 1000.0
+    """Altitude for the MIL-F-8785C intensities and scale lengths, m."""
+    turbulence_airspeed_mps: float = 100.0
+    """Airspeed at which the frozen turbulence field is flown through, m/s (V0)."""
+    gusts: GustConfig = field(default_factory=GustConfig)
+
+    def __post_init__(self) -> None:
+        if not 0 <= self.wind_speed_mps <= 50:
+            raise ValueError(f"wind_speed_mps must be in [0, 50]; got {self.wind_speed_mps}")
+        if not np.isfinite(self.wind_direction_deg):
+            raise ValueError("wind_direction_deg must be finite")
+        low, high = self.overload_bias_range
+        if not -0.5 <= low <= high <= 0.5:
+            raise ValueError(f"overload_bias_range must satisfy -0.5 <= low <= high <= 0.5; "
+                             f"got {self.overload_bias_range}")
+        if self.turbulence not in ("none",) + SEVERITIES:
+            raise ValueError(f"turbulence must be 'none' or one of {SEVERITIES}; "
+                             f"got {self.turbulence!r}")
+        if not 1 <= self.turbulence_airspeed_mps <= 1000:
+            raise ValueError("turbulence_airspeed_mps must be in [1, 1000] m/s")
+
+    @property
+    def wind_mps(self) -> NDArray[np.float64]:
+        """Constant wind (w_x, w_z), m/s."""
+        a = np.deg2rad(self.wind_direction_deg)
+        return self.wind_speed_mps * np.array([np.cos(a), np.sin(a)])
+
+
+class DisturbanceModel:
+    """Generates one ``Disturbance`` per decision step for B episodes x N UAVs.
+
+    Turbulence components are laid out in the frame of the mean wind (u along it, v across
+    it, w vertical; along +x when there is no wind). MIL-F-8785C defines them in body axes;
+    for a vehicle that turns through large angles this only changes which spectrum applies to
+    which horizontal axis, not the intensities. UAVs are kilometres apart, far beyond the
+    533 m scale length, so each gets an independent realisation.
+
+    Args:
+        config: the disturbance settings.
+        batch, n_uavs: B and N.
+        rng: the episode's generator.
+        dt: decision step, s.
+        overload_bias: ``(B, N)`` bias to use instead of drawing from the configured range.
+    """
+
+    def __init__(self, config: DisturbanceConfig, batch: int, n_uavs: int,
+                 rng: np.random.Generator, dt: float = 0.5,
+                 overload_bias: NDArray[np.float64] | None = None) -> None:
+        if not isinstance(rng, np.random.Generator):
+            raise TypeError(f"rng must be a numpy.random.Generator; got {type(rng).__name__}")
+        self.config, self.dt, self._rng = config, float(dt), rng
+        self.shape = (batch, n_uavs)
+        self.time_s = 0.0
+        if overload_bias is None:
+            overload_bias = rng.uniform(*config.overload_bias_range, size=self.shape)
+        self.overload_bias = np.broadcast_to(np.asarray(overload_bias, float), self.shape).copy()
+        self._filters = []
+        self._states = []
+        if config.turbulence != "none":
+            params = dryden_parameters(config.turbulence_altitude_m, config.turbulence)
+            self.sigma_mps = np.array(params.sigma_mps)
+            for k in range(3):
+                filt = discretise(params.scale_m[k] / config.turbulence_airspeed_mps,
+                                  lateral=k > 0, dt=self.dt)
+                n = filt.ad.shape[0]
+                self._filters.append(filt)
+                self._states.append(rng.standard_normal(self.shape + (n,)) @ filt.chol_p.T)
+        else:
+            self.sigma_mps = np.zeros(3)
+        g = config.gusts
+        self._gust_on = g.rate_per_min > 0
+        if self._gust_on:
+            self._gust_start = rng.exponential(60.0 / g.rate_per_min, self.shape)
+            self._draw_gusts(np.ones(self.shape, dtype=bool))
+        self._current = self._wind_at_now()
+
+    # ------------------------------------------------------------------------------------
+    def _draw_gusts(self, which: NDArray[np.bool_]) -> None:
+        g = self.config.gusts
+        if not hasattr(self, "_gust_amp"):
+            self._gust_amp = np.zeros(self.shape)
+            self._gust_duration = np.ones(self.shape)
+            self._gust_dir = np.zeros(self.shape)
+        k = int(which.sum())
+        self._gust_amp[which] = self._rng.uniform(*g.amplitude_mps, k)
+        self._gust_duration[which] = (2.0 * self._rng.uniform(*g.half_length_m, k)
+                                      / self.config.turbulence_airspeed_mps)
+        self._gust_dir[which] = self._rng.uniform(0.0, 2.0 * np.pi, k)
+
+    def _gust_speed(self) -> NDArray[np.float64]:
+        local = self.time_s - self._gust_start
+        inside = (local >= 0) & (local <= self._gust_duration)
+        shape = 0.5 * (1.0 - np.cos(2.0 * np.pi * np.clip(local / self._gust_duration, 0, 1)))
+        return np.where(inside, self._gust_amp * shape, 0.0)
+
+    def _wind_at_now(self) -> NDArray[np.float64]:
+        """``(B, N, 3)`` wind (w_x, w_z, w_up) at the current time."""
+        wind = np.zeros(self.shape + (3,))
+        wind[..., :2] = self.config.wind_mps
+        if self._filters:
+            u, v, w = (self.sigma_mps[k] * (self._states[k] @ self._filters[k].c)
+                       for k in range(3))
+            a = np.deg2rad(self.config.wind_direction_deg)
+            wind[..., 0] += u * np.cos(a) - v * np.sin(a)
+            wind[..., 1] += u * np.sin(a) + v * np.cos(a)
+            wind[..., 2] += w
+        if self._gust_on:
+            speed = self._gust_speed()
+            wind[..., 0] += speed * np.cos(self._gust_dir)
+            wind[..., 1] += speed * np.sin(self._gust_dir)
+        return wind
+
+    def _advance(self) -> None:
+        self.time_s += self.dt
+        for k, filt in enumerate(self._filters):
+            noise = self._rng.standard_normal(self._states[k].shape)
+            self._states[k] = self._states[k] @ filt.ad.T + noise @ filt.chol_q.T
+        if self._gust_on:
+            ended = self.time_s > self._gust_start + self._gust_duration
+            if ended.any():
+                wait = self._rng.exponential(60.0 / self.config.gusts.rate_per_min,
+                                             int(ended.sum()))
+                self._gust_start[ended] = (self._gust_start + self._gust_duration)[ended] + wait
+                self._draw_gusts(ended)
+
+    def step(self) -> Disturbance:
+        """The disturbance of the next decision step (wind at its start and its rate)."""
+        start = self._current
+        self._advance()
+        self._current = self._wind_at_now()
+        return Disturbance(wind_mps=start, wind_rate_mps2=(self._current - start) / self.dt,
+                           overload_bias=self.overload_bias)

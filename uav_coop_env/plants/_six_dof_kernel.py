@@ -1,0 +1,325 @@
+"""Compiled 6-DOF step: Eq. (1) (and Eq. (2) in level flight), actuators, autopilot, RK4.
+
+Everything here works on one body at a time inside a loop over all B*N bodies, so numba
+keeps the state in registers; the parameter vector is built from the frozen dataclasses by
+``six_dof.pack_parameters`` (the dataclasses are the one source of every number).
+
+Equations (paper Eq. (1), signs restored from the standard form of the trajectory-frame
+equations, e.g. Qian, "Missile Flight Dynamics"; the text extraction lost the minus signs):
+
+    m dV/dt            = P cos a cos b - X - m g sin th                      - m w'.x_t
+    m V dth/dt         = P (sin a cos gV + cos a sin b sin gV) + Y cos gV - Z sin gV
+                         - m g cos th                                        - m w'.y_t
+    -m V cos th dpV/dt = P (sin a sin gV - cos a sin b cos gV) + Y sin gV + Z cos gV
+                                                                             - m w'.z_t
+    J_x dwx/dt + (J_z - J_y) wz wy = M_x   (and cyclic)
+    dvartheta/dt = wy sin g + wz cos g
+    dpsi/dt      = (wy cos g - wz sin g) / cos vartheta
+    dgamma/dt    = wx - tan vartheta (wy cos g - wz sin g)
+
+with alpha, beta and gamma_V from the angle relations of Eq. (1). Eq. (2) (level flight) sets
+dth/dt = 0 and dy/dt = 0. V, theta and psi_V are relative to the air; the ``- m w'`` terms are
+the inertial force of a time-varying wind (turbulence, gusts): a constant wind only moves the
+ground track (dx/dt = V cos th cos pV + w_x, dz/dt = V cos th sin pV + w_z in plane axes).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+from uav_coop_env.atmosphere import GRAVITY_MPS2, isa_density_jit
+from uav_coop_env.plants.layout import SIX_DOF_INTEGRATED, SixDof
+
+G = GRAVITY_MPS2
+NX = SIX_DOF_INTEGRATED
+
+# State columns as plain ints (compile-time constants for numba).
+X, ALT, Z, V, TH, PV, PITCH, YAW, ROLL, WX, WY, WZ, DX, DY, DZ, P, ALT_REF, N_Z, ALPHA, BETA = (
+    int(c) for c in SixDof)
+
+# Parameter vector layout (see six_dof.pack_parameters).
+PARAM_NAMES = (
+    "mass", "S", "L", "Jx", "Jy", "Jz", "max_thrust",
+    "cl0", "cl_alpha", "cl_dz", "alpha_lin", "alpha_stall", "cd0", "k_ind",
+    "cz_beta", "cz_dy", "mx_beta", "mx_dx", "mx_p", "my_beta", "my_dy", "my_r",
+    "mz0", "mz_alpha", "mz_dz", "mz_q",
+    "tau_fin", "fin_rate", "max_aileron", "max_rudder", "max_elevator", "tau_thrust",
+    "roll_w", "roll_z", "pitch_w", "pitch_z", "yaw_w", "yaw_z", "speed_gain",
+    "alt_gain", "alt_rate_gain", "max_bank", "max_alpha", "n_max", "v_min", "v_max",
+    "level",
+)
+(I_MASS, I_S, I_L, I_JX, I_JY, I_JZ, I_PMAX, I_CL0, I_CLA, I_CLD, I_ALIN, I_ASTALL, I_CD0,
+ I_K, I_CZB, I_CZD, I_MXB, I_MXD, I_MXP, I_MYB, I_MYD, I_MYR, I_MZ0, I_MZA, I_MZD, I_MZQ,
+ I_TAUF, I_FRATE, I_DXMAX, I_DYMAX, I_DZMAX, I_TAUP, I_RW, I_RZ, I_PW, I_PZ, I_YW, I_YZ,
+ I_KV, I_KH, I_KHD, I_BANK, I_AMAX, I_NMAX, I_VMIN, I_VMAX, I_LEVEL) = range(len(PARAM_NAMES))
+
+
+@njit(cache=True, fastmath=True, inline="always")
+def effective_alpha(alpha, a_lin, a_stall):
+    """Alpha seen by the lift curve: linear to a_lin, then bending smoothly (C^1) toward
+    a_stall, which it never exceeds (soft stall)."""
+    mag = abs(alpha)
+    if mag <= a_lin:
+        return alpha
+    span = a_stall - a_lin
+    eff = a_lin + span * (1.0 - math.exp(-(mag - a_lin) / span))
+    return eff if alpha > 0 else -eff
+
+
+@njit(cache=True, fastmath=True, inline="always")
+def flow_trig(cth, sth, cp, sp, cg, sg, cd, sd):
+    """alpha, beta and the sines/cosines of alpha, beta, gamma_V (angle relations of Eq. (1)).
+
+    Inputs are cos/sin of theta, pitch, roll and (yaw - psi_V); taking them precomputed lets
+    the derivative evaluate each trigonometric function once.
+    """
+    sb = min(1.0, max(-1.0, cth * (cg * sd + sp * sg * cd) - sth * cp * sg))
+    cb = math.sqrt(1.0 - sb * sb)
+    sa = min(1.0, max(-1.0, (cth * (sp * cg * cd - sg * sd) - sth * cp * cg) / cb))
+    ca = math.sqrt(1.0 - sa * sa)
+    sgv = min(1.0, max(-1.0, (ca * sb * sp - sa * sb * cg * cp + cb * sg * cp) / cth))
+    cgv = math.sqrt(1.0 - sgv * sgv)
+    return math.asin(sa), math.asin(sb), sa, ca, sb, cb, sgv, cgv
+
+
+@njit(cache=True, fastmath=True)
+def flow_angles(th, pv, pitch, yaw, roll):
+    """alpha, beta, gamma_V (rad) from the attitude and path angles."""
+    d = yaw - pv
+    alpha, beta, _, _, _, _, sgv, cgv = flow_trig(
+        math.cos(th), math.sin(th), math.cos(pitch), math.sin(pitch), math.cos(roll),
+        math.sin(roll), math.cos(d), math.sin(d))
+    return alpha, beta, math.atan2(sgv, cgv)
+
+
+@njit(cache=True, fastmath=True, inline="always")
+def aero_coefficients(alpha, beta, p, q_bar_x, q_bar_y, q_bar_z, dx, dy, dz):
+    """Lift, side, drag and moment coefficients (see aero.AeroModel)."""
+    cl = p[I_CL0] + p[I_CLA] * effective_alpha(alpha, p[I_ALIN], p[I_ASTALL]) + p[I_CLD] * dz
+    cz = p[I_CZB] * beta + p[I_CZD] * dy
+    cd = p[I_CD0] + p[I_K] * (cl * cl + cz * cz)
+    mx = p[I_MXB] * beta + p[I_MXD] * dx + p[I_MXP] * q_bar_x
+    my = p[I_MYB] * beta + p[I_MYD] * dy + p[I_MYR] * q_bar_y
+    mz = p[I_MZ0] + p[I_MZA] * alpha + p[I_MZD] * dz + p[I_MZQ] * q_bar_z
+    return cl, cz, cd, mx, my, mz
+
+
+@njit(cache=True, fastmath=True)
+def derivatives(y, u, wind, wind_rate, rho, p, out):
+    """Time derivative of the integrated state ``y[:NX]`` into ``out``.
+
+    Args:
+        y: state row. u: (aileron, rudder, elevator, thrust) commands, already limited.
+        wind: (w_x, w_z, w_up) at this instant, m/s (plane axes). wind_rate: its rate, m/s^2.
+        rho: air density, kg/m^3 (evaluated once per substep by the caller: the altitude
+            changes by centimetres within one).
+        p: parameter vector.
+
+    Returns:
+        (alpha, beta), rad, at ``y``.
+    """
+    vel, th, pv = y[V], y[TH], y[PV]
+    cth, sth = math.cos(th), math.sin(th)
+    cpv, spv = math.cos(pv), math.sin(pv)
+    cp, sp = math.cos(y[PITCH]), math.sin(y[PITCH])
+    cg, sg = math.cos(y[ROLL]), math.sin(y[ROLL])
+    d = y[YAW] - pv
+    alpha, beta, sa, ca, sb, cb, sgv, cgv = flow_trig(cth, sth, cp, sp, cg, sg, math.cos(d),
+                                                      math.sin(d))
+    qs = 0.5 * rho * vel * vel * p[I_S]
+    qsl = qs * p[I_L]
+    lv = p[I_L] / vel
+    cl, cz, cd, mx, my, mz = aero_coefficients(alpha, beta, p, y[WX] * lv, y[WY] * lv,
+                                               y[WZ] * lv, y[DX], y[DY], y[DZ])
+    lift, side, drag = cl * qs, cz * qs, cd * qs
+    m = p[I_MASS]
+    thrust = y[P]
+    # Wind acceleration in the paper's ground axes (x, y up, z = -plane z), then trajectory
+    # axes: x_t = (cth cpv, sth, -cth spv), y_t = (-sth cpv, cth, sth spv), z_t = (spv, 0, cpv).
+    ax, ay, az = wind_rate[0], wind_rate[2], -wind_rate[1]
+    w_xt = ax * cth * cpv + ay * sth - az * cth * spv
+    w_yt = -ax * sth * cpv + ay * cth + az * sth * spv
+    w_zt = ax * spv + az * cpv
+    f_xt = thrust * ca * cb - drag - m * G * sth - m * w_xt
+    f_yt = (thrust * (sa * cgv + ca * sb * sgv) + lift * cgv - side * sgv - m * G * cth
+            - m * w_yt)
+    f_zt = thrust * (sa * sgv - ca * sb * cgv) + lift * sgv + side * cgv - m * w_zt
+    level = p[I_LEVEL] > 0.5
+    out[V] = f_xt / m
+    out[TH] = 0.0 if level else f_yt / (m * vel)
+    out[PV] = -f_zt / (m * vel * cth)
+    out[X] = vel * cth * cpv + wind[0]
+    out[Z] = vel * cth * spv + wind[1]
+    out[ALT] = 0.0 if level else vel * sth + wind[2]
+    jx, jy, jz = p[I_JX], p[I_JY], p[I_JZ]
+    wx, wy, wz = y[WX], y[WY], y[WZ]
+    out[WX] = (mx * qsl - (jz - jy) * wz * wy) / jx
+    out[WY] = (my * qsl - (jx - jz) * wx * wz) / jy
+    out[WZ] = (mz * qsl - (jy - jx) * wy * wx) / jz
+    yaw_part = wy * cg - wz * sg
+    out[PITCH] = wy * sg + wz * cg
+    out[YAW] = yaw_part / cp
+    out[ROLL] = wx - sp / cp * yaw_part
+    # Fin servos: first-order lag with a rate limit; throttle: first-order lag.
+    tau, rate = p[I_TAUF], p[I_FRATE]
+    for k in range(3):
+        out[DX + k] = min(rate, max(-rate, (u[k] - y[DX + k]) / tau))
+    out[P] = (u[3] - thrust) / p[I_TAUP]
+    return alpha, beta
+
+
+@njit(cache=True, fastmath=True, inline="always")
+def _loop_gains(z_a, m_a, m_q, m_d, omega, zeta):
+    """Gains (K_x, K_rate) placing a short-period-like loop at (omega, zeta).
+
+    Plant: x' = r - z_a x, r' = m_a x + m_q r + m_d d, law d = -K_x x - K_rate r. The closed
+    loop's characteristic polynomial s^2 + (z_a - m_q') s + (-z_a m_q' - m_a') with
+    m_q' = m_q - m_d K_rate, m_a' = m_a - m_d K_x is matched to s^2 + 2 zeta omega s + omega^2.
+    """
+    mq_new = z_a - 2.0 * zeta * omega
+    ma_new = -z_a * mq_new - omega * omega
+    return (m_a - ma_new) / m_d, (m_q - mq_new) / m_d
+
+
+@njit(cache=True, fastmath=True)
+def autopilot(y, n_cmd, v_cmd, rho, p, u):
+    """Inner loops: (horizontal overload, airspeed) commands -> fin and thrust commands.
+
+    Bank-to-turn: the overload is produced by banking the lift vector to
+    gamma_V = -atan2(n_h, n_v) (negative bank turns toward increasing psi) with total load
+    sqrt(n_h^2 + n_v^2); alpha is commanded by inverting the lift model; sideslip is driven to
+    zero by the rudder. Each loop is model-based: feed-forward deflection that trims the
+    coordinated-turn rates, plus feedback with gains scheduled on dynamic pressure so the
+    closed loops keep the bandwidths and damping set in ``AutopilotGains``. Speed: the
+    autothrottle cancels drag and gravity and adds ``speed_gain * (V_cmd - V)``. In the full
+    mode n_v comes from an altitude-hold loop; in level flight n_v = 1.
+    """
+    vel, th = y[V], y[TH]
+    alpha, beta, gv = flow_angles(th, y[PV], y[PITCH], y[YAW], y[ROLL])
+    qs = 0.5 * rho * vel * vel * p[I_S]
+    qsl = qs * p[I_L]
+    lv = p[I_L] / vel
+    m = p[I_MASS]
+    level = p[I_LEVEL] > 0.5
+    if level:
+        n_v = 1.0
+    else:
+        climb = vel * math.sin(th)
+        n_v = math.cos(th) + (p[I_KH] * (y[ALT_REF] - y[ALT]) - p[I_KHD] * climb) / G
+        n_v = min(2.0, max(0.3, n_v))
+    bank = -math.atan2(n_cmd, n_v)
+    bank = min(p[I_BANK], max(-p[I_BANK], bank))
+    n_total = math.sqrt(n_cmd * n_cmd + n_v * n_v)
+    # Body rates of the coordinated turn (turn rate about the vertical, commanded).
+    turn = G * n_cmd / vel
+    cp, sp = math.cos(y[PITCH]), math.sin(y[PITCH])
+    cg, sg = math.cos(y[ROLL]), math.sin(y[ROLL])
+    wx_ref, wy_ref, wz_ref = turn * sp, turn * cp * cg, -turn * cp * sg
+    # Moments that hold those rates steady against the gyroscopic coupling (omega x J omega),
+    # as coefficients; each loop's feed-forward deflection supplies them.
+    jx, jy, jz = p[I_JX], p[I_JY], p[I_JZ]
+    gyro_x = (jz - jy) * wz_ref * wy_ref / qsl
+    gyro_y = (jx - jz) * wx_ref * wz_ref / qsl
+    gyro_z = (jy - jx) * wy_ref * wx_ref / qsl
+    # Pitch: alpha for the total load (lift model inverted with the elevator that trims it).
+    thrust = y[P]
+    cl_req = (n_total * m * G - thrust * math.sin(alpha)) / qs
+    dz_bias = (gyro_z - p[I_MZ0] - p[I_MZQ] * wz_ref * lv) / p[I_MZD]
+    dz_slope = -p[I_MZA] / p[I_MZD]
+    alpha_cmd = (cl_req - p[I_CL0] - p[I_CLD] * dz_bias) / (p[I_CLA] + p[I_CLD] * dz_slope)
+    alpha_cmd = min(p[I_AMAX], max(-p[I_AMAX], alpha_cmd))
+    z_a = 0.0 if level else qs * p[I_CLA] / (m * vel)
+    k_a, k_q = _loop_gains(z_a, qsl * p[I_MZA] / p[I_JZ], qsl * p[I_MZQ] * lv / p[I_JZ],
+                           qsl * p[I_MZD] / p[I_JZ], p[I_PW], p[I_PZ])
+    elevator = (dz_bias + dz_slope * alpha_cmd + k_a * (alpha_cmd - alpha)
+                - k_q * (y[WZ] - wz_ref))
+    # Yaw: sideslip to zero, yaw rate to the coordinated-turn rate.
+    y_b = -qs * p[I_CZB] / (m * vel)
+    k_b, k_r = _loop_gains(y_b, qsl * p[I_MYB] / p[I_JY], qsl * p[I_MYR] * lv / p[I_JY],
+                           qsl * p[I_MYD] / p[I_JY], p[I_YW], p[I_YZ])
+    # Roll about the velocity vector, not the body axis: at angle of attack alpha that needs
+    # a body yaw rate of -omega_x tan(alpha), else rolling in trades alpha for sideslip.
+    wy_roll = -y[WX] * math.tan(alpha)
+    rudder = ((gyro_y - p[I_MYR] * wy_ref * lv) / p[I_MYD] - k_b * beta
+              - k_r * (y[WY] - wy_ref - wy_roll))
+    # Roll: velocity bank angle to the command (second-order loop on gamma_V).
+    b_x = qsl * p[I_MXD] / p[I_JX]
+    a_x = -qsl * p[I_MXP] * lv / p[I_JX]
+    k_g = p[I_RW] * p[I_RW] / b_x
+    k_p = (2.0 * p[I_RZ] * p[I_RW] - a_x) / b_x
+    aileron = ((gyro_x - p[I_MXP] * wx_ref * lv) / p[I_MXD] + k_g * (bank - gv)
+               - k_p * (y[WX] - wx_ref))
+    # Speed: thrust = drag + gravity along the path + m * K_V * (V_cmd - V).
+    cl = p[I_CL0] + p[I_CLA] * effective_alpha(alpha, p[I_ALIN], p[I_ASTALL]) + p[I_CLD] * y[DZ]
+    cz = p[I_CZB] * beta + p[I_CZD] * y[DY]
+    drag = (p[I_CD0] + p[I_K] * (cl * cl + cz * cz)) * qs
+    thrust_cmd = (drag + m * G * math.sin(th) + m * p[I_KV] * (v_cmd - vel)) / (
+        math.cos(alpha) * math.cos(beta))
+    u[0] = min(p[I_DXMAX], max(-p[I_DXMAX], aileron))
+    u[1] = min(p[I_DYMAX], max(-p[I_DYMAX], rudder))
+    u[2] = min(p[I_DZMAX], max(-p[I_DZMAX], elevator))
+    u[3] = min(p[I_PMAX], max(0.0, thrust_cmd))
+
+
+@njit(cache=True, fastmath=True)
+def step_bodies(state, command, wind, wind_rate, bias, p, n_sub, h, out):
+    """Advance every body one decision step of ``n_sub`` RK4 substeps of ``h`` seconds.
+
+    Args:
+        state: ``(M, NS)`` states (SixDof layout). command: ``(M, 2)`` (n_z, V) commands,
+            finite. wind, wind_rate: ``(M, 3)`` plane-axis wind at the step start and its
+            (constant) rate over the step. bias: ``(M,)`` actuator overload bias b.
+        p: parameter vector. out: ``(M, NS)`` receives the new states.
+    """
+    nx = NX
+    y = np.empty(state.shape[1])  # whole row: the autopilot reads ALT_REF too
+    yt = np.empty(state.shape[1])
+    k1 = np.empty(nx)
+    k2 = np.empty(nx)
+    k3 = np.empty(nx)
+    k4 = np.empty(nx)
+    u = np.empty(4)
+    w = np.empty(3)
+    for m in range(state.shape[0]):
+        for j in range(state.shape[1]):
+            y[j] = state[m, j]
+            yt[j] = state[m, j]
+        # Table 2 limits on the command, then the actuator bias of Sec. 4.1.
+        n_cmd = min(p[I_NMAX], max(-p[I_NMAX], command[m, 0])) * (1.0 + bias[m])
+        v_cmd = min(p[I_VMAX], max(p[I_VMIN], command[m, 1]))
+        t = 0.0
+        for _ in range(n_sub):
+            rho = isa_density_jit(y[ALT])
+            autopilot(y, n_cmd, v_cmd, rho, p, u)  # digital autopilot: held over the substep
+            for j in range(3):
+                w[j] = wind[m, j] + wind_rate[m, j] * t
+            derivatives(y, u, w, wind_rate[m], rho, p, k1)
+            for j in range(nx):
+                yt[j] = y[j] + 0.5 * h * k1[j]
+            for j in range(3):
+                w[j] = wind[m, j] + wind_rate[m, j] * (t + 0.5 * h)
+            derivatives(yt, u, w, wind_rate[m], rho, p, k2)
+            for j in range(nx):
+                yt[j] = y[j] + 0.5 * h * k2[j]
+            derivatives(yt, u, w, wind_rate[m], rho, p, k3)
+            for j in range(nx):
+                yt[j] = y[j] + h * k3[j]
+            for j in range(3):
+                w[j] = wind[m, j] + wind_rate[m, j] * (t + h)
+            derivatives(yt, u, w, wind_rate[m], rho, p, k4)
+            for j in range(nx):
+                y[j] += h / 6.0 * (k1[j] + 2.0 * k2[j] + 2.0 * k3[j] + k4[j])
+            t += h
+        for j in range(nx):
+            out[m, j] = y[j]
+        out[m, ALT_REF] = state[m, ALT_REF]
+        # Outputs: executed overload and flow angles at the end of the step.
+        rho = isa_density_jit(y[ALT])
+        autopilot(y, n_cmd, v_cmd, rho, p, u)
+        alpha, beta = derivatives(y, u, w, wind_rate[m], rho, p, k1)
+        out[m, N_Z] = y[V] * math.cos(y[TH]) * k1[PV] / G
+        out[m, ALPHA] = alpha
+        out[m, BETA] = beta

@@ -1,0 +1,277 @@
+"""The 6-DOF plant: paper Eq. (1), level-flight form Eq. (2), with actuators and autopilot.
+
+Physics lives in ``_six_dof_kernel`` (compiled); this module holds the configuration
+dataclasses (one source for every number), trims the initial state and validates input.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from dataclasses import dataclass, field
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from uav_coop_env.atmosphere import GRAVITY_MPS2, isa_density
+from uav_coop_env.plants import _six_dof_kernel as kernel
+from uav_coop_env.plants.aero import AeroModel
+from uav_coop_env.plants.base import (
+    CommandLimits,
+    Disturbance,
+    check_command,
+    check_disturbance,
+    check_state,
+    substeps,
+)
+from uav_coop_env.plants.layout import SixDof
+
+
+@dataclass(frozen=True)
+class ActuatorConfig:
+    """Fin servos (first-order lag, rate and position limits) and throttle lag."""
+
+    fin_time_constant_s: float = 0.04
+    """Servo lag: 25 rad/s, four times the fastest autopilot loop (6 rad/s)."""
+    fin_rate_limit_deg_s: float = 150.0
+    """Typical of small electric fin servos (0.1 s per 15 deg)."""
+    max_aileron_deg: float = 15.0
+    max_rudder_deg: float = 20.0
+    max_elevator_deg: float = 20.0
+    throttle_time_constant_s: float = 0.5
+    """Engine spool-up lag of a small turbojet/turbofan."""
+
+    def __post_init__(self) -> None:
+        for f in dataclasses.fields(self):
+            if not (np.isfinite(getattr(self, f.name)) and getattr(self, f.name) > 0):
+                raise ValueError(f"ActuatorConfig.{f.name} must be finite and > 0; "
+                                 f"got {getattr(self, f.name)}")
+
+
+@dataclass(frozen=True)
+class AutopilotGains:
+    """Closed-loop targets of the inner loops; feedback gains are computed from them and the
+    aero model at every step (scheduled on dynamic pressure), so they hold across 0.8-1.2 V0.
+    """
+
+    roll_bandwidth_rps: float = 5.0
+    """Bank loop natural frequency: 45 deg of bank in ~0.7 s, so an overload step reaches 90 %
+    within ~1 s (Issue target 1.5 s) while staying 5x below the servo bandwidth."""
+    roll_damping: float = 0.8
+    """Near-critical damping: < 2 % overshoot of bank (overload overshoot target 15 %)."""
+    pitch_bandwidth_rps: float = 6.0
+    """Alpha loop: a bit faster than roll so the load builds while the bank does."""
+    pitch_damping: float = 0.7
+    yaw_bandwidth_rps: float = 6.0
+    """Sideslip loop, as fast as the alpha loop: rolling in at 8 deg alpha couples into
+    sideslip, and at 4 rad/s the transient reached 1.6 deg (0.6 deg at 6 rad/s)."""
+    yaw_damping: float = 0.7
+    speed_gain_per_s: float = 0.15
+    """Autothrottle: airspeed error decays with a 6.7 s time constant (settles in ~30 s when
+    the thrust limit does not bind)."""
+    altitude_gain_per_s2: float = 0.04
+    """Altitude hold (full mode): 0.2 rad/s natural frequency ..."""
+    altitude_rate_gain_per_s: float = 0.4
+    """... critically damped (2 * 1.0 * 0.2)."""
+    max_bank_deg: float = 60.0
+    """Bank limit: 1.73 g horizontal, above any n_max the env allows by default."""
+    max_alpha_deg: float = 11.0
+    """Alpha command limit, below the end of the linear lift range (12 deg)."""
+
+    def __post_init__(self) -> None:
+        for f in dataclasses.fields(self):
+            if not (np.isfinite(getattr(self, f.name)) and getattr(self, f.name) > 0):
+                raise ValueError(f"AutopilotGains.{f.name} must be finite and > 0; "
+                                 f"got {getattr(self, f.name)}")
+
+
+@dataclass(frozen=True)
+class SixDofConfig:
+    """Everything the 6-DOF plant needs."""
+
+    aero: AeroModel = field(default_factory=AeroModel)
+    actuators: ActuatorConfig = field(default_factory=ActuatorConfig)
+    autopilot: AutopilotGains = field(default_factory=AutopilotGains)
+    limits: CommandLimits = field(default_factory=CommandLimits)
+    level_flight: bool = True
+    """Eq. (2), the paper's simulated mode: theta = 0 and altitude constant. False: the full
+    Eq. (1) with altitude held by the autopilot."""
+    altitude_m: float = 1000.0
+    """Default flight altitude, m (not stated in the paper)."""
+    internal_dt_s: float = 0.01
+    """RK4 step, s; a decision step must be a whole multiple of it."""
+
+    def __post_init__(self) -> None:
+        if not 0 <= self.altitude_m <= 11000:
+            raise ValueError(f"altitude_m must be in [0, 11000] m (ISA troposphere); "
+                             f"got {self.altitude_m}")
+        if not 1e-4 <= self.internal_dt_s <= 0.05:
+            raise ValueError(f"internal_dt_s must be in [1e-4, 0.05] s; got {self.internal_dt_s}")
+
+
+def pack_parameters(config: SixDofConfig) -> NDArray[np.float64]:
+    """The kernel's parameter vector (layout ``_six_dof_kernel.PARAM_NAMES``)."""
+    a, act, ap, lim = config.aero, config.actuators, config.autopilot, config.limits
+    v_min, v_max = lim.speed_range_mps
+    values = {
+        "mass": a.mass_kg, "S": a.ref_area_m2, "L": a.ref_length_m,
+        "Jx": a.inertia_kgm2[0], "Jy": a.inertia_kgm2[1], "Jz": a.inertia_kgm2[2],
+        "max_thrust": a.max_thrust_n, "cl0": a.cl0, "cl_alpha": a.cl_alpha,
+        "cl_dz": a.cl_delta_z, "alpha_lin": np.deg2rad(a.alpha_linear_deg),
+        "alpha_stall": np.deg2rad(a.alpha_stall_deg), "cd0": a.cd0, "k_ind": a.cd_induced_k,
+        "cz_beta": a.cz_beta, "cz_dy": a.cz_delta_y, "mx_beta": a.mx_beta,
+        "mx_dx": a.mx_delta_x, "mx_p": a.mx_p, "my_beta": a.my_beta, "my_dy": a.my_delta_y,
+        "my_r": a.my_r, "mz0": a.mz0, "mz_alpha": a.mz_alpha, "mz_dz": a.mz_delta_z,
+        "mz_q": a.mz_q, "tau_fin": act.fin_time_constant_s,
+        "fin_rate": np.deg2rad(act.fin_rate_limit_deg_s),
+        "max_aileron": np.deg2rad(act.max_aileron_deg),
+        "max_rudder": np.deg2rad(act.max_rudder_deg),
+        "max_elevator": np.deg2rad(act.max_elevator_deg),
+        "tau_thrust": act.throttle_time_constant_s,
+        "roll_w": ap.roll_bandwidth_rps, "roll_z": ap.roll_damping,
+        "pitch_w": ap.pitch_bandwidth_rps, "pitch_z": ap.pitch_damping,
+        "yaw_w": ap.yaw_bandwidth_rps, "yaw_z": ap.yaw_damping,
+        "speed_gain": ap.speed_gain_per_s, "alt_gain": ap.altitude_gain_per_s2,
+        "alt_rate_gain": ap.altitude_rate_gain_per_s, "max_bank": np.deg2rad(ap.max_bank_deg),
+        "max_alpha": np.deg2rad(ap.max_alpha_deg), "n_max": lim.max_overload,
+        "v_min": v_min, "v_max": v_max, "level": 1.0 if config.level_flight else 0.0,
+    }
+    return np.array([float(values[name]) for name in kernel.PARAM_NAMES])
+
+
+@dataclass(frozen=True)
+class TrimPoint:
+    """Straight and level trim: alpha (rad), thrust (N), fin deflections (rad)."""
+
+    speed_mps: float
+    altitude_m: float
+    alpha_rad: float
+    thrust_n: float
+    elevator_rad: float
+    aileron_rad: float = 0.0
+    rudder_rad: float = 0.0
+
+
+def trim_level(aero: AeroModel, speed_mps: ArrayLike, altitude_m: ArrayLike) -> TrimPoint:
+    """Straight and level trim (arrays broadcast): lift + thrust sin(alpha) = m g with the
+    elevator that zeroes the pitching moment, and thrust = drag / cos(alpha).
+
+    Solved by fixed-point iteration on the thrust term (it converges in a few passes: thrust
+    contributes ~1 % of the lift).
+    """
+    v = np.asarray(speed_mps, dtype=np.float64)
+    qs = 0.5 * isa_density(np.asarray(altitude_m, dtype=np.float64)) * v * v * aero.ref_area_m2
+    weight = aero.mass_kg * GRAVITY_MPS2
+    # With delta_z = -(mz0 + mz_alpha alpha) / mz_dz, C_L is linear in alpha:
+    c1 = aero.cl_alpha - aero.cl_delta_z * aero.mz_alpha / aero.mz_delta_z
+    c0 = aero.cl0 - aero.cl_delta_z * aero.mz0 / aero.mz_delta_z
+    thrust = np.full_like(qs, aero.nominal_thrust_n)
+    alpha = np.zeros_like(qs)
+    for _ in range(30):
+        alpha = ((weight - thrust * np.sin(alpha)) / qs - c0) / c1
+        cl = c0 + c1 * alpha
+        thrust = (aero.cd0 + aero.cd_induced_k * cl * cl) * qs / np.cos(alpha)
+    elevator = -(aero.mz0 + aero.mz_alpha * alpha) / aero.mz_delta_z
+    return TrimPoint(speed_mps=v, altitude_m=np.asarray(altitude_m), alpha_rad=alpha,
+                     thrust_n=thrust, elevator_rad=elevator)
+
+
+class SixDofPlant:
+    """Batched 6-DOF plant (paper Eq. (1)/(2)). State layout: ``layout.SixDof``."""
+
+    layout = SixDof
+    name = "six_dof"
+
+    def __init__(self, config: SixDofConfig | None = None) -> None:
+        self.config = SixDofConfig() if config is None else config
+        if not isinstance(self.config, SixDofConfig):
+            raise TypeError(f"config must be a SixDofConfig; got {type(config).__name__}")
+        self._params = pack_parameters(self.config)
+
+    @property
+    def limits(self) -> CommandLimits:
+        return self.config.limits
+
+    def initial_state(self, poses: ArrayLike, speed_mps: ArrayLike | None = None,
+                      altitude_m: ArrayLike | None = None) -> NDArray[np.float64]:
+        """Trimmed straight-and-level states at the given poses.
+
+        Args:
+            poses: ``(B, N, 3)`` (or ``(N, 3)``) plane poses ``(x_m, z_m, psi_rad)``.
+            speed_mps: airspeed, broadcast to ``(B, N)``; default V0.
+            altitude_m: altitude, broadcast; default ``config.altitude_m``.
+
+        Returns:
+            ``(B, N, len(SixDof))`` states.
+        """
+        q = np.asarray(poses, dtype=np.float64)
+        q = q[None] if q.ndim == 2 else q
+        if q.ndim != 3 or q.shape[2] != 3 or not np.isfinite(q).all():
+            raise ValueError(f"poses must be finite with shape (B, N, 3); got {np.shape(poses)}")
+        shape = q.shape[:2]
+        v = np.broadcast_to(self.limits.nominal_speed_mps if speed_mps is None else speed_mps,
+                            shape).astype(np.float64)
+        h = np.broadcast_to(self.config.altitude_m if altitude_m is None else altitude_m,
+                            shape).astype(np.float64)
+        v_min, v_max = self.limits.speed_range_mps
+        if (v < v_min - 1e-9).any() or (v > v_max + 1e-9).any():
+            raise ValueError(f"speed_mps must be in [{v_min}, {v_max}] m/s")
+        trim = trim_level(self.config.aero, v, h)
+        s = np.zeros(shape + (len(SixDof),))
+        s[..., SixDof.X], s[..., SixDof.Z] = q[..., 0], q[..., 1]
+        s[..., SixDof.ALT] = s[..., SixDof.ALT_REF] = h
+        s[..., SixDof.V] = v
+        s[..., SixDof.PSI_V] = s[..., SixDof.YAW] = q[..., 2]
+        s[..., SixDof.PITCH] = s[..., SixDof.ALPHA] = trim.alpha_rad
+        s[..., SixDof.ELEVATOR] = trim.elevator_rad
+        s[..., SixDof.THRUST] = trim.thrust_n
+        return s
+
+    def step(self, state: ArrayLike, command: ArrayLike, disturbance: Disturbance | None = None,
+             dt: float = 0.5) -> NDArray[np.float64]:
+        """Advance every UAV by one decision step of ``dt`` seconds.
+
+        Args:
+            state: ``(B, N, len(SixDof))``.
+            command: ``(B, N, 2)``: (n_z, airspeed m/s); clipped to the ``CommandLimits``,
+                then the overload is scaled by (1 + bias).
+            disturbance: wind, wind rate and bias per UAV; None for calm air.
+            dt: decision step, s, a whole multiple of ``internal_dt_s``.
+
+        Returns:
+            The new state (a new array).
+        """
+        s = check_state(state, len(SixDof), "6-DOF")
+        shape = s.shape[:2]
+        cmd = check_command(command, shape)
+        d = check_disturbance(disturbance, shape)
+        n_sub = substeps(dt, self.config.internal_dt_s)
+        flat = np.ascontiguousarray(s.reshape(-1, s.shape[2]))
+        out = np.empty_like(flat)
+        kernel.step_bodies(flat, np.ascontiguousarray(cmd.reshape(-1, 2)),
+                           np.ascontiguousarray(np.reshape(d.wind_mps, (-1, 3)), dtype=np.float64),
+                           np.ascontiguousarray(np.reshape(d.wind_rate_mps2, (-1, 3)),
+                                                dtype=np.float64),
+                           np.ascontiguousarray(np.reshape(d.overload_bias, -1), dtype=np.float64),
+                           self._params, n_sub, self.config.internal_dt_s, out)
+        return out.reshape(s.shape)
+
+    # Reported quantities, in the plane conventions --------------------------------------
+    @staticmethod
+    def positions(state: NDArray[np.float64]) -> NDArray[np.float64]:
+        """``(B, N, 2)`` plane positions (x, z), m."""
+        return state[..., [SixDof.X, SixDof.Z]]
+
+    @staticmethod
+    def headings(state: NDArray[np.float64]) -> NDArray[np.float64]:
+        """``(B, N)`` air-relative heading psi_V, rad (continuous, not wrapped)."""
+        return state[..., SixDof.PSI_V]
+
+    @staticmethod
+    def airspeeds(state: NDArray[np.float64]) -> NDArray[np.float64]:
+        """``(B, N)`` airspeed, m/s."""
+        return state[..., SixDof.V]
+
+    @staticmethod
+    def overloads(state: NDArray[np.float64]) -> NDArray[np.float64]:
+        """``(B, N)`` executed horizontal overload at the end of the last step."""
+        return state[..., SixDof.N_Z]
