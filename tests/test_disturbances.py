@@ -60,8 +60,9 @@ def test_turbulence_intensity_and_correlation(severity):
             assert r == pytest.approx(expected, abs=0.02)
 
 
-def test_turbulence_is_along_the_mean_wind_and_reproducible():
-    cfg = DisturbanceConfig(wind_speed_mps=5.0, wind_direction_deg=90.0, turbulence="light")
+def test_turbulence_and_gusts_are_along_the_mean_wind_and_reproducible():
+    cfg = DisturbanceConfig(wind_speed_mps=5.0, wind_direction_deg=90.0, turbulence="light",
+                            gusts=GustConfig(rate_per_min=4.0))
     _, a = _winds(cfg, steps=50, batch=2, n=3, seed=11)
     _, b = _winds(cfg, steps=50, batch=2, n=3, seed=11)
     _, c = _winds(cfg, steps=50, batch=2, n=3, seed=12)

@@ -55,6 +55,10 @@ PARAM_NAMES = (
  I_K, I_CZB, I_CZD, I_MXB, I_MXD, I_MXP, I_MYB, I_MYD, I_MYR, I_MZ0, I_MZA, I_MZD, I_MZQ,
  I_TAUF, I_FRATE, I_DXMAX, I_DYMAX, I_DZMAX, I_TAUP, I_RW, I_RZ, I_PW, I_PZ, I_YW, I_YZ,
  I_KV, I_KH, I_KHD, I_BANK, I_AMAX, I_NMAX, I_VMIN, I_VMAX, I_LEVEL) = range(len(PARAM_NAMES))
+# What rigid_body hands the autopilot (state-dependent quantities it would otherwise recompute).
+(F_ALPHA, F_BETA, F_SA, F_CA, F_CB, F_SGV, F_CGV, F_CTH, F_STH, F_CP, F_SP, F_CG, F_SG, F_QS,
+ F_DRAG) = range(15)
+N_FLOW = 15
 
 
 @njit(cache=True, fastmath=True, inline="always")
@@ -107,19 +111,17 @@ def aero_coefficients(alpha, beta, p, q_bar_x, q_bar_y, q_bar_z, dx, dy, dz):
     return cl, cz, cd, mx, my, mz
 
 
-@njit(cache=True, fastmath=True)
-def derivatives(y, u, wind, wind_rate, rho, p, out):
-    """Time derivative of the integrated state ``y[:NX]`` into ``out``.
+@njit(cache=True, fastmath=True, inline="always")
+def rigid_body(y, wind, wind_rate, rho, p, out, flow):
+    """Rigid-body part of the derivative (columns X .. OMEGA_Z) into ``out``.
 
     Args:
-        y: state row. u: (aileron, rudder, elevator, thrust) commands, already limited.
-        wind: (w_x, w_z, w_up) at this instant, m/s (plane axes). wind_rate: its rate, m/s^2.
-        rho: air density, kg/m^3 (evaluated once per substep by the caller: the altitude
-            changes by centimetres within one).
+        y: state row. wind: (w_x, w_z, w_up) at this instant, m/s (plane axes).
+        wind_rate: its rate, m/s^2. rho: air density, kg/m^3 (the caller evaluates it once
+            per decision step: the altitude changes by metres within one, density by < 0.1 %).
         p: parameter vector.
-
-    Returns:
-        (alpha, beta), rad, at ``y``.
+        flow: receives what the autopilot needs at ``y`` (see the ``F_*`` indices), so it
+            does not evaluate the trigonometry again.
     """
     vel, th, pv = y[V], y[TH], y[PV]
     cth, sth = math.cos(th), math.sin(th)
@@ -163,12 +165,27 @@ def derivatives(y, u, wind, wind_rate, rho, p, out):
     out[PITCH] = wy * sg + wz * cg
     out[YAW] = yaw_part / cp
     out[ROLL] = wx - sp / cp * yaw_part
-    # Fin servos: first-order lag with a rate limit; throttle: first-order lag.
+    flow[F_ALPHA], flow[F_BETA], flow[F_SA], flow[F_CA], flow[F_CB] = alpha, beta, sa, ca, cb
+    flow[F_SGV], flow[F_CGV], flow[F_CTH], flow[F_STH] = sgv, cgv, cth, sth
+    flow[F_CP], flow[F_SP], flow[F_CG], flow[F_SG] = cp, sp, cg, sg
+    flow[F_QS], flow[F_DRAG] = qs, drag
+
+
+@njit(cache=True, fastmath=True, inline="always")
+def actuator_rates(y, u, p, out):
+    """Fin servos (first-order lag with a rate limit) and throttle (first-order lag)."""
     tau, rate = p[I_TAUF], p[I_FRATE]
     for k in range(3):
         out[DX + k] = min(rate, max(-rate, (u[k] - y[DX + k]) / tau))
-    out[P] = (u[3] - thrust) / p[I_TAUP]
-    return alpha, beta
+    out[P] = (u[3] - y[P]) / p[I_TAUP]
+
+
+@njit(cache=True, fastmath=True, inline="always")
+def derivatives(y, u, wind, wind_rate, rho, p, out, flow):
+    """Time derivative of the integrated state ``y[:NX]`` into ``out`` (u: the four
+    actuator commands, already limited); ``flow`` as in ``rigid_body``."""
+    rigid_body(y, wind, wind_rate, rho, p, out, flow)
+    actuator_rates(y, u, p, out)
 
 
 @njit(cache=True, fastmath=True, inline="always")
@@ -184,8 +201,8 @@ def _loop_gains(z_a, m_a, m_q, m_d, omega, zeta):
     return (m_a - ma_new) / m_d, (m_q - mq_new) / m_d
 
 
-@njit(cache=True, fastmath=True)
-def autopilot(y, n_cmd, v_cmd, rho, p, u):
+@njit(cache=True, fastmath=True, inline="always")
+def autopilot(y, flow, n_cmd, v_cmd, p, u):
     """Inner loops: (horizontal overload, airspeed) commands -> fin and thrust commands.
 
     Bank-to-turn: the overload is produced by banking the lift vector to
@@ -196,10 +213,15 @@ def autopilot(y, n_cmd, v_cmd, rho, p, u):
     closed loops keep the bandwidths and damping set in ``AutopilotGains``. Speed: the
     autothrottle cancels drag and gravity and adds ``speed_gain * (V_cmd - V)``. In the full
     mode n_v comes from an altitude-hold loop; in level flight n_v = 1.
+
+    ``flow`` holds the flow angles, their trigonometry, q S and drag at ``y`` (from
+    ``rigid_body``).
     """
-    vel, th = y[V], y[TH]
-    alpha, beta, gv = flow_angles(th, y[PV], y[PITCH], y[YAW], y[ROLL])
-    qs = 0.5 * rho * vel * vel * p[I_S]
+    vel = y[V]
+    alpha, beta = flow[F_ALPHA], flow[F_BETA]
+    sa, ca = flow[F_SA], flow[F_CA]
+    gv = math.atan2(flow[F_SGV], flow[F_CGV])
+    qs = flow[F_QS]
     qsl = qs * p[I_L]
     lv = p[I_L] / vel
     m = p[I_MASS]
@@ -207,16 +229,15 @@ def autopilot(y, n_cmd, v_cmd, rho, p, u):
     if level:
         n_v = 1.0
     else:
-        climb = vel * math.sin(th)
-        n_v = math.cos(th) + (p[I_KH] * (y[ALT_REF] - y[ALT]) - p[I_KHD] * climb) / G
+        climb = vel * flow[F_STH]
+        n_v = flow[F_CTH] + (p[I_KH] * (y[ALT_REF] - y[ALT]) - p[I_KHD] * climb) / G
         n_v = min(2.0, max(0.3, n_v))
     bank = -math.atan2(n_cmd, n_v)
     bank = min(p[I_BANK], max(-p[I_BANK], bank))
     n_total = math.sqrt(n_cmd * n_cmd + n_v * n_v)
     # Body rates of the coordinated turn (turn rate about the vertical, commanded).
     turn = G * n_cmd / vel
-    cp, sp = math.cos(y[PITCH]), math.sin(y[PITCH])
-    cg, sg = math.cos(y[ROLL]), math.sin(y[ROLL])
+    cp, sp, cg, sg = flow[F_CP], flow[F_SP], flow[F_CG], flow[F_SG]
     wx_ref, wy_ref, wz_ref = turn * sp, turn * cp * cg, -turn * cp * sg
     # Moments that hold those rates steady against the gyroscopic coupling (omega x J omega),
     # as coefficients; each loop's feed-forward deflection supplies them.
@@ -226,7 +247,7 @@ def autopilot(y, n_cmd, v_cmd, rho, p, u):
     gyro_z = (jy - jx) * wy_ref * wx_ref / qsl
     # Pitch: alpha for the total load (lift model inverted with the elevator that trims it).
     thrust = y[P]
-    cl_req = (n_total * m * G - thrust * math.sin(alpha)) / qs
+    cl_req = (n_total * m * G - thrust * sa) / qs
     dz_bias = (gyro_z - p[I_MZ0] - p[I_MZQ] * wz_ref * lv) / p[I_MZD]
     dz_slope = -p[I_MZA] / p[I_MZD]
     alpha_cmd = (cl_req - p[I_CL0] - p[I_CLD] * dz_bias) / (p[I_CLA] + p[I_CLD] * dz_slope)
@@ -242,7 +263,7 @@ def autopilot(y, n_cmd, v_cmd, rho, p, u):
                            qsl * p[I_MYD] / p[I_JY], p[I_YW], p[I_YZ])
     # Roll about the velocity vector, not the body axis: at angle of attack alpha that needs
     # a body yaw rate of -omega_x tan(alpha), else rolling in trades alpha for sideslip.
-    wy_roll = -y[WX] * math.tan(alpha)
+    wy_roll = -y[WX] * sa / ca
     rudder = ((gyro_y - p[I_MYR] * wy_ref * lv) / p[I_MYD] - k_b * beta
               - k_r * (y[WY] - wy_ref - wy_roll))
     # Roll: velocity bank angle to the command (second-order loop on gamma_V).
@@ -253,11 +274,8 @@ def autopilot(y, n_cmd, v_cmd, rho, p, u):
     aileron = ((gyro_x - p[I_MXP] * wx_ref * lv) / p[I_MXD] + k_g * (bank - gv)
                - k_p * (y[WX] - wx_ref))
     # Speed: thrust = drag + gravity along the path + m * K_V * (V_cmd - V).
-    cl = p[I_CL0] + p[I_CLA] * effective_alpha(alpha, p[I_ALIN], p[I_ASTALL]) + p[I_CLD] * y[DZ]
-    cz = p[I_CZB] * beta + p[I_CZD] * y[DY]
-    drag = (p[I_CD0] + p[I_K] * (cl * cl + cz * cz)) * qs
-    thrust_cmd = (drag + m * G * math.sin(th) + m * p[I_KV] * (v_cmd - vel)) / (
-        math.cos(alpha) * math.cos(beta))
+    thrust_cmd = (flow[F_DRAG] + m * G * flow[F_STH] + m * p[I_KV] * (v_cmd - vel)) / (
+        ca * flow[F_CB])
     u[0] = min(p[I_DXMAX], max(-p[I_DXMAX], aileron))
     u[1] = min(p[I_DYMAX], max(-p[I_DYMAX], rudder))
     u[2] = min(p[I_DZMAX], max(-p[I_DZMAX], elevator))
@@ -283,6 +301,7 @@ def step_bodies(state, command, wind, wind_rate, bias, p, n_sub, h, out):
     k4 = np.empty(nx)
     u = np.empty(4)
     w = np.empty(3)
+    flow = np.empty(N_FLOW)
     for m in range(state.shape[0]):
         for j in range(state.shape[1]):
             y[j] = state[m, j]
@@ -290,26 +309,29 @@ def step_bodies(state, command, wind, wind_rate, bias, p, n_sub, h, out):
         # Table 2 limits on the command, then the actuator bias of Sec. 4.1.
         n_cmd = min(p[I_NMAX], max(-p[I_NMAX], command[m, 0])) * (1.0 + bias[m])
         v_cmd = min(p[I_VMAX], max(p[I_VMIN], command[m, 1]))
+        rho = isa_density_jit(y[ALT])
         t = 0.0
         for _ in range(n_sub):
-            rho = isa_density_jit(y[ALT])
-            autopilot(y, n_cmd, v_cmd, rho, p, u)  # digital autopilot: held over the substep
             for j in range(3):
                 w[j] = wind[m, j] + wind_rate[m, j] * t
-            derivatives(y, u, w, wind_rate[m], rho, p, k1)
+            # The digital autopilot samples the state once per substep and holds its output;
+            # it reuses the first RK4 stage's trigonometry (same state).
+            rigid_body(y, w, wind_rate[m], rho, p, k1, flow)
+            autopilot(y, flow, n_cmd, v_cmd, p, u)
+            actuator_rates(y, u, p, k1)
             for j in range(nx):
                 yt[j] = y[j] + 0.5 * h * k1[j]
             for j in range(3):
                 w[j] = wind[m, j] + wind_rate[m, j] * (t + 0.5 * h)
-            derivatives(yt, u, w, wind_rate[m], rho, p, k2)
+            derivatives(yt, u, w, wind_rate[m], rho, p, k2, flow)
             for j in range(nx):
                 yt[j] = y[j] + 0.5 * h * k2[j]
-            derivatives(yt, u, w, wind_rate[m], rho, p, k3)
+            derivatives(yt, u, w, wind_rate[m], rho, p, k3, flow)
             for j in range(nx):
                 yt[j] = y[j] + h * k3[j]
             for j in range(3):
                 w[j] = wind[m, j] + wind_rate[m, j] * (t + h)
-            derivatives(yt, u, w, wind_rate[m], rho, p, k4)
+            derivatives(yt, u, w, wind_rate[m], rho, p, k4, flow)
             for j in range(nx):
                 y[j] += h / 6.0 * (k1[j] + 2.0 * k2[j] + 2.0 * k3[j] + k4[j])
             t += h
@@ -317,9 +339,7 @@ def step_bodies(state, command, wind, wind_rate, bias, p, n_sub, h, out):
             out[m, j] = y[j]
         out[m, ALT_REF] = state[m, ALT_REF]
         # Outputs: executed overload and flow angles at the end of the step.
-        rho = isa_density_jit(y[ALT])
-        autopilot(y, n_cmd, v_cmd, rho, p, u)
-        alpha, beta = derivatives(y, u, w, wind_rate[m], rho, p, k1)
-        out[m, N_Z] = y[V] * math.cos(y[TH]) * k1[PV] / G
-        out[m, ALPHA] = alpha
-        out[m, BETA] = beta
+        rigid_body(y, w, wind_rate[m], rho, p, k1, flow)
+        out[m, N_Z] = y[V] * flow[F_CTH] * k1[PV] / G
+        out[m, ALPHA] = flow[F_ALPHA]
+        out[m, BETA] = flow[F_BETA]
