@@ -16,7 +16,7 @@ from numba import njit
 
 from uav_coop_env.angles import ARC_SNAP_RAD, TWO_PI
 
-_COINCIDENT = 1e-9
+_COINCIDENT = 1e-10
 _TANGENCY_TOL = 1e-12
 _HALF_PI = 0.5 * math.pi
 _INV_TWO_PI = 1.0 / TWO_PI

@@ -41,7 +41,9 @@ _HALF_PI = 0.5 * np.pi
 
 #: Centre distances (unit radius) below this count as coincident circles: the tangent
 #: direction is then arbitrary and we pick the start heading, so the path is a single arc.
-_COINCIDENT_CENTRES = 1e-9
+#: 1e-10 R (0.3 um at R = 3 km) is far above the round-off of the centres (~1e-14 R at 30 km)
+#: and far below the 1e-6 m to which paths are exact.
+_COINCIDENT_CENTRES = 1e-10
 #: Tolerance (unit radius, squared) on tangency conditions such as ``D^2 >= 4`` so that
 #: touching circles, which are feasible, are not lost to round-off.
 _TANGENCY_TOL = 1e-12

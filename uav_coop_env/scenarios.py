@@ -1,10 +1,9 @@
-"""Initial conditions: the paper's Table 2 scenario and seeded random starts (Sec. 4.1).
-
-The environment issue grows this into full scenario objects (wind, bias, turbulence); the
-planner and CLI only need start poses and the target.
-"""
+"""Initial conditions: the paper's Table 2 scenario, the Monte Carlo of Sec. 4.1, and a
+``Scenario`` dataclass for anything custom. Everything random takes an explicit Generator."""
 
 from __future__ import annotations
+
+from dataclasses import dataclass
 
 import numpy as np
 from numpy.typing import NDArray
@@ -54,3 +53,61 @@ def random_starts(n: int, rng: np.random.Generator,
     heading = rng.uniform(0.0, 2.0 * np.pi, n)
     return np.column_stack([target[0] + radius * np.cos(bearing),
                             target[1] + radius * np.sin(bearing), heading])
+
+
+@dataclass(frozen=True)
+class Scenario:
+    """Initial conditions of one episode.
+
+    Attributes:
+        starts: ``(N, 3)`` start poses ``(x_m, z_m, psi_rad)``.
+        target: target (ring centre) ``(x_m, z_m)``.
+        wind_speed_mps: constant wind speed, m/s.
+        wind_direction_deg: direction the wind blows toward, deg (measured like heading).
+        terminal_radius_m: ring radius for this scenario; None keeps the planner's default.
+        name: label for reports.
+    """
+
+    starts: NDArray[np.float64]
+    target: tuple[float, float] = (0.0, 0.0)
+    wind_speed_mps: float = 0.0
+    wind_direction_deg: float = 0.0
+    terminal_radius_m: float | None = None
+    name: str = "custom"
+
+    def __post_init__(self) -> None:
+        starts = np.asarray(self.starts, dtype=np.float64)
+        if starts.ndim != 2 or starts.shape[1] != 3 or starts.shape[0] < 1:
+            raise ValueError(f"Scenario.starts must have shape (N, 3); got {starts.shape}")
+        if not np.isfinite(starts).all():
+            raise ValueError("Scenario.starts must be finite")
+        object.__setattr__(self, "starts", starts)
+        if len(self.target) != 2 or not np.isfinite(self.target).all():
+            raise ValueError(f"Scenario.target must be a finite (x, z) pair; got {self.target}")
+        if not 0 <= self.wind_speed_mps <= 50:
+            raise ValueError(f"Scenario.wind_speed_mps must be in [0, 50]; "
+                             f"got {self.wind_speed_mps}")
+        if self.terminal_radius_m is not None and not self.terminal_radius_m > 0:
+            raise ValueError(f"Scenario.terminal_radius_m must be > 0; "
+                             f"got {self.terminal_radius_m}")
+
+    @property
+    def n_uavs(self) -> int:
+        return int(self.starts.shape[0])
+
+
+def paper_scenario() -> Scenario:
+    """Table 2 exactly: four UAVs, target at the origin, wind 5.7 m/s toward 7.6 deg."""
+    return Scenario(starts=paper_starts(), target=PAPER_TARGET_M,
+                    wind_speed_mps=PAPER_WIND_SPEED_MPS,
+                    wind_direction_deg=PAPER_WIND_DIRECTION_DEG, name="paper")
+
+
+def random_scenario(n: int, rng: np.random.Generator, wind_max_mps: float = 5.0,
+                    distance_range_m: tuple[float, float] = (20000.0, 22000.0),
+                    bearing_range_deg: tuple[float, float] = (-45.0, 45.0)) -> Scenario:
+    """The Monte Carlo of Sec. 4.1: starts 20-22 km out in a sector, headings 0-360 deg, wind
+    speed uniform in [0, wind_max_mps] toward a uniform direction."""
+    starts = random_starts(n, rng, distance_range_m, bearing_range_deg)
+    return Scenario(starts=starts, wind_speed_mps=float(rng.uniform(0.0, wind_max_mps)),
+                    wind_direction_deg=float(rng.uniform(0.0, 360.0)), name="random")

@@ -1,0 +1,191 @@
+"""What the environment does: scenarios, events, rewards, metrics, rendering."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from uav_coop_env import uav_coop_v0
+from uav_coop_env.metrics import closest_approach
+from uav_coop_env.rewards import TERMS
+from uav_coop_env.scenarios import (
+    PAPER_START_HEADINGS_DEG,
+    PAPER_START_POSITIONS_M,
+    Scenario,
+)
+
+FAST = {"plant": "point_mass"}
+
+
+def _zero(env):
+    return {a: np.zeros(2, np.float32) for a in env.agents}
+
+
+def _run(env, policy=_zero, seed=0):
+    """Play one episode; return the infos of its final step."""
+    obs, infos = env.reset(seed=seed)
+    while env.agents:
+        obs, rew, term, trunc, infos = env.step(policy(env))
+    return infos
+
+
+# ----- scenarios ---------------------------------------------------------------------------------
+def test_paper_scenario_is_table_2():
+    env = uav_coop_v0.parallel_env(**FAST)
+    env.reset(seed=0)
+    scen = env.core.scenarios[0]
+    np.testing.assert_allclose(scen.starts[:, :2], PAPER_START_POSITIONS_M)
+    np.testing.assert_allclose(np.degrees(scen.starts[:, 2]), PAPER_START_HEADINGS_DEG)
+    assert (scen.wind_speed_mps, scen.wind_direction_deg) == (5.7, 7.6)
+    cfg = env.config
+    assert cfg.dt == 0.5 and cfg.safety_distance_m == 500.0
+    assert (cfg.planner.min_turn_radius_m, cfg.planner.max_turn_radius_m) == (1000.0, 3000.0)
+    assert env.core.limits.max_overload == 1.0 and env.core.limits.nominal_speed_mps == 100.0
+    # Reset draws only what Table 2 leaves open: the bias.
+    bias0 = env.core.bias.copy()
+    env.reset(seed=1)
+    np.testing.assert_allclose(env.core.scenarios[0].starts, scen.starts)
+    assert not np.allclose(env.core.bias, bias0)
+    assert ((env.core.bias >= 0) & (env.core.bias <= 0.05)).all()
+
+
+def test_random_scenario_follows_sec_4_1():
+    env = uav_coop_v0.parallel_env(scenario="random", n_uavs=6, **FAST)
+    for seed in range(30):
+        env.reset(seed=seed)
+        s = env.core.scenarios[0]
+        r = np.hypot(s.starts[:, 0], s.starts[:, 1])
+        bearing = np.degrees(np.arctan2(s.starts[:, 1], s.starts[:, 0]))
+        assert ((r >= 20000) & (r <= 22000)).all()
+        assert ((bearing >= -45) & (bearing <= 45)).all()
+        assert 0 <= s.wind_speed_mps <= 5.0
+        assert ((env.core.bias >= 0) & (env.core.bias <= 0.05)).all()
+
+
+def test_plan_and_reference_paths_are_exposed():
+    env = uav_coop_v0.parallel_env(**FAST)
+    env.reset(seed=0)
+    paths = env.unwrapped.reference_paths
+    assert len(paths) == 4 and env.unwrapped.plan.length_spread_m < 1e-3
+    for path, uav in zip(paths, env.unwrapped.plan.uavs, strict=True):
+        end = path.end
+        assert math.hypot(end[0] - uav.slot[0], end[1] - uav.slot[1]) < 1e-6
+
+
+# ----- events ------------------------------------------------------------------------------------
+def test_residual_zero_action_flies_the_plan_and_arrives():
+    env = uav_coop_v0.parallel_env(action_mode="residual", **FAST)
+    infos = _run(env)
+    m = env.unwrapped.episode_metrics
+    assert m["all_arrived"] and m["terminal_miss_distance_m"] < env.config.capture_radius_m
+    traj = env.unwrapped.trajectory
+    for i in range(4):
+        # The arrival lies where the step's closest approach is, inside the step.
+        t = traj.arrival_time_s[i]
+        k = int(np.searchsorted(traj.time_s, t, side="right")) - 1
+        tau, dist = closest_approach(traj.positions_m[k, i], traj.positions_m[k + 1, i],
+                                     traj.slots[i, :2])
+        assert t == pytest.approx(traj.time_s[k] + tau * env.config.dt, abs=1e-9)
+        assert dist <= env.config.capture_radius_m
+        pose = traj.arrival_pose[i]
+        assert math.hypot(pose[0] - traj.slots[i, 0], pose[1] - traj.slots[i, 1]) == \
+            pytest.approx(dist, abs=1e-6)
+    # The final step's infos (the agents still present then) carry the episode metrics.
+    assert infos and all(infos[a]["episode_metrics"] == m for a in infos)
+    assert m["mean_path_length_m"] == pytest.approx(env.unwrapped.plan.lengths_m.mean(), rel=0.05)
+
+
+def test_agents_leave_when_they_arrive():
+    env = uav_coop_v0.parallel_env(action_mode="residual", **FAST)
+    env.reset(seed=0)
+    seen_counts = set()
+    while env.agents:
+        before = list(env.agents)
+        _, _, term, trunc, infos = env.step(_zero(env))
+        for a in before:
+            if term[a]:
+                assert a not in env.agents and "arrival_time_s" in infos[a]
+        seen_counts.add(len(env.agents))
+    assert len(seen_counts) > 1  # they arrive at different steps, one by one
+
+
+def test_head_on_collision_terminates_both():
+    scen = Scenario(starts=np.array([[-1000.0, 0.0, 0.0], [1000.0, 0.0, math.pi]]),
+                    target=(0.0, 30000.0))
+    env = uav_coop_v0.parallel_env(scenario=scen, n_uavs=2, **FAST)
+    env.reset(seed=0)
+    straight = {a: np.array([0.0, 0.0], np.float32) for a in env.agents}  # n = 0 at V0
+    for _ in range(30):
+        _, _, term, _, infos = env.step(straight)
+        if any(term.values()):
+            break
+    assert all(term.values()) and env.agents == []
+    assert all(infos[a].get("collision") for a in infos)
+    assert all(infos[a]["reward_terms"]["collision"] < 0 for a in infos)
+    m = env.unwrapped.episode_metrics
+    assert m["min_separation_m"] < 50.0 and not m["success"]
+    (t, i, j, d), = env.unwrapped.trajectory.collisions
+    assert (i, j) == (0, 1) and t == pytest.approx(10.0, abs=0.6) and d < 50.0
+
+
+def test_truncation_and_final_infos():
+    env = uav_coop_v0.parallel_env(max_cycles=5, **FAST)
+    env.reset(seed=0)
+    for _ in range(5):
+        _, _, term, trunc, infos = env.step(_zero(env))
+    assert all(trunc.values()) and not any(term.values())
+    for info in infos.values():
+        assert info["reward_terms"]["miss"] < 0
+        assert info["episode_metrics"]["all_arrived"] is False
+
+
+def test_reward_is_the_sum_of_its_terms():
+    env = uav_coop_v0.parallel_env(action_mode="residual", **FAST)
+    env.reset(seed=0)
+    for _ in range(5):
+        _, rew, _, _, infos = env.step(_zero(env))
+        for a, r in rew.items():
+            terms = infos[a]["reward_terms"]
+            assert set(terms) == set(TERMS)
+            assert r == pytest.approx(sum(terms.values()))
+            assert terms["progress"] == pytest.approx(1.0, abs=0.15)  # on path at V0
+
+
+def test_observation_layout_reads_features_by_name():
+    env = uav_coop_v0.parallel_env(action_mode="residual", **FAST)
+    obs, _ = env.reset(seed=0)
+    layout = env.unwrapped.observation_layout
+    assert layout.size == env.observation_space("uav_0").shape[0]
+    o = obs["uav_0"]
+    assert o[layout.slice("speed")][0] == pytest.approx(0.0, abs=1e-6)  # trimmed at V0
+    assert o[layout.slice("progress")][0] == pytest.approx(0.0, abs=1e-3)
+    assert o[layout.slice("neighbour_0_present")][0] == 1.0
+    with pytest.raises(KeyError, match="no observation feature"):
+        layout.slice("altitude")
+
+
+def test_small_teams_pad_neighbours():
+    scen = Scenario(starts=np.array([[-20000.0, 0.0, 0.0], [20000.0, 1000.0, math.pi]]))
+    env = uav_coop_v0.parallel_env(scenario=scen, n_uavs=2, n_neighbors=3, **FAST)
+    obs, _ = env.reset(seed=0)
+    layout = env.unwrapped.observation_layout
+    o = obs["uav_0"]
+    assert o[layout.slice("neighbour_0_present")][0] == 1.0
+    assert o[layout.slice("neighbour_1_present")][0] == 0.0
+    assert (o[layout.slice("neighbour_2_pos")] == 0).all()
+
+
+# ----- rendering --------------------------------------------------------------------------------
+def test_rgb_array_frame_and_idempotent_close():
+    env = uav_coop_v0.parallel_env(render_mode="rgb_array", **FAST)
+    env.reset(seed=0)
+    for _ in range(3):
+        env.step(_zero(env))
+    frame = env.render()
+    assert frame.dtype == np.uint8 and frame.ndim == 3 and frame.shape[2] == 3
+    assert frame.std() > 5  # something was drawn
+    env.close()
+    env.close()
+    assert uav_coop_v0.parallel_env(**FAST).render() is None  # no render_mode: nothing

@@ -1,0 +1,106 @@
+"""Episode metrics on hand-built trajectories whose answers are known in closed form."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from uav_coop_env.metrics import (
+    Trajectory,
+    closest_approach,
+    episode_metrics,
+    max_command_overload_change,
+    min_separation_m,
+    pairwise_closest,
+    path_lengths_m,
+    terminal_miss_distance_m,
+)
+
+
+def _straight_pair():
+    """Two UAVs on parallel lines z = +-300 m flying +x at 100 m/s for 20 steps of 0.5 s,
+    slots at x = 520 (UAV 0, arrives at 5.2 s) and x = 760 (UAV 1, 7.6 s); target (1000, 0)."""
+    t = 0.5 * np.arange(21)
+    pos = np.zeros((21, 2, 2))
+    pos[:, 0, 0] = pos[:, 1, 0] = 100.0 * t
+    pos[:, 0, 1], pos[:, 1, 1] = 300.0, -300.0
+    cmd = np.zeros((20, 2, 2))
+    cmd[:5, 0, 0] = [0, 0, 0.2, 0.2, -0.1]
+    cmd[:, 1, 0] = 0.6
+    cmd[:3, 1, 0] = 0.9
+    slots = np.array([[520.0, 300.0, 0.0], [760.0, -300.0, 0.0]])
+    arrival = np.array([5.2, 7.6])
+    pose = np.column_stack([[520.0, 760.0], [300.0, -300.0], [0.0, 0.0]])
+    active = np.ones((20, 2), dtype=bool)
+    active[11:, 0] = False  # arrived during step 10, [5.0, 5.5) s
+    active[16:, 1] = False  # arrived during step 15, [7.5, 8.0) s
+    return Trajectory(time_s=t, positions_m=pos, headings_rad=np.zeros((21, 2)),
+                      speeds_mps=np.full((21, 2), 100.0), commands=cmd, active=active,
+                      slots=slots,
+                      target=np.array([1000.0, 0.0]), arrival_time_s=arrival,
+                      arrival_pose=pose)
+
+
+def test_closest_approach_against_dense_sampling():
+    rng = np.random.default_rng(0)
+    for _ in range(200):
+        p0, p1, g = rng.uniform(-100, 100, (3, 2))
+        tau, dist = closest_approach(p0, p1, g)
+        grid = np.linspace(0, 1, 20001)
+        d = np.linalg.norm(p0 + grid[:, None] * (p1 - p0) - g, axis=1)
+        assert dist == pytest.approx(d.min(), abs=1e-4)
+        assert abs(tau - grid[np.argmin(d)]) < 1e-3 or abs(d[np.argmin(d)] - dist) < 1e-9
+    tau, dist = closest_approach(np.zeros(2), np.zeros(2), np.array([3.0, 4.0]))
+    assert (tau, dist) == (0.0, 5.0)  # a UAV that does not move
+
+
+def test_pairwise_closest_head_on():
+    p0 = np.array([[-100.0, 10.0], [100.0, -10.0]])
+    p1 = np.array([[100.0, 10.0], [-100.0, -10.0]])
+    tau, dist = pairwise_closest(p0, p1)
+    assert tau[0, 1] == pytest.approx(0.5) and dist[0, 1] == pytest.approx(20.0)
+
+
+def test_metrics_of_a_known_trajectory():
+    traj = _straight_pair()
+    m = episode_metrics(traj)
+    assert m["arrival_time_spread_s"] == pytest.approx(2.4)
+    # Heading 0 at (520, 300) vs bearing to (1000, 0): atan2(-300, 480).
+    expected = max(abs(math.degrees(math.atan2(-300, 480))),
+                   abs(math.degrees(math.atan2(300, 240))))
+    assert m["max_terminal_heading_error_deg"] == pytest.approx(expected)
+    assert m["max_command_overload_change"] == pytest.approx(0.3)  # 0.2 -> -0.1 and 0.9 -> 0.6
+    assert m["min_separation_m"] == pytest.approx(600.0)  # both flying until 5.5 s
+    assert m["terminal_miss_distance_m"] == pytest.approx(0.0, abs=1e-9)
+    assert m["all_arrived"] and not m["success"]  # heading error ~ 51 deg
+    # Flown length up to the interpolated arrival: 100 m/s x arrival time.
+    np.testing.assert_allclose(path_lengths_m(traj), [520.0, 760.0])
+    assert m["mean_path_length_m"] == pytest.approx(640.0)
+
+
+def test_inactive_steps_do_not_count():
+    traj = _straight_pair()
+    active = traj.active.copy()
+    active[3:, 0] = False  # UAV 0 stopped flying after step 2
+    cmd = traj.commands.copy()
+    cmd[5, 0, 0] = 9.0  # a jump while inactive is not a command change
+    t = Trajectory(**{**traj.__dict__, "active": active, "commands": cmd})
+    assert max_command_overload_change(t) == pytest.approx(0.3)
+    assert min_separation_m(t) == pytest.approx(600.0)
+    # UAV 0's closest approach to its slot while flying (x <= 150 m): 370 m.
+    assert terminal_miss_distance_m(t) == pytest.approx(370.0)
+
+
+def test_not_all_arrived_and_collision_fail_success():
+    traj = _straight_pair()
+    late = Trajectory(**{**traj.__dict__, "arrival_time_s": np.array([5.2, np.nan])})
+    m = episode_metrics(late)
+    assert m["arrival_time_spread_s"] == 0.0 and not m["all_arrived"] and not m["success"]
+    close = traj.positions_m.copy()
+    close[:, 1, 1] = 280.0  # 20 m apart the whole time
+    aligned = {**traj.__dict__, "positions_m": close,
+               "arrival_pose": np.array([[520.0, 300.0, -0.5586], [760.0, 280.0, 0.0]])}
+    m = episode_metrics(Trajectory(**aligned))
+    assert m["min_separation_m"] == pytest.approx(20.0) and not m["success"]

@@ -1,0 +1,166 @@
+"""Configuration of the ``uav_coop_v0`` environment: keyword arguments -> frozen dataclasses.
+
+``EnvConfig.from_kwargs`` rejects unknown keywords and out-of-range values with a ValueError
+that names the field and the allowed range (a typo must never fall back to a default).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from dataclasses import dataclass, field
+from typing import Any
+
+from uav_coop_env.planning import PlannerConfig
+from uav_coop_env.scenarios import Scenario
+
+PLANT_NAMES = ("six_dof", "point_mass")
+ACTION_MODES = ("absolute", "residual")
+RENDER_MODES = ("human", "rgb_array")
+TURBULENCE = ("none", "light", "moderate", "severe")
+
+
+def _in_range(name: str, value: float, low: float, high: float) -> None:
+    if not low <= value <= high:
+        raise ValueError(f"{name} must be in [{low}, {high}]; got {value}")
+
+
+@dataclass(frozen=True)
+class RewardWeights:
+    """Weights of the per-step and terminal reward terms (see ``rewards.py`` for the formula).
+
+    Shaping defaults are ours (the paper trains nothing); they make one step of on-path
+    flight at V0 worth about +1 and a late arrival, a heading error or a jerk cost about as
+    much as the task's tolerances (5 s, 5 deg) suggest.
+    """
+
+    progress: float = 1.0
+    """Per step: along-path progress / (V0 dt)."""
+    cross_track: float = 0.2
+    """Per step: -|cross-track error| / 1 km."""
+    timing: float = 0.2
+    """Per step: -|own ETA - team mean ETA| / 10 s."""
+    smoothness: float = 0.5
+    """Per step: -|n_z command change| (the paper's command smoothness, Table 3)."""
+    separation: float = 1.0
+    """Per step: -(intrusion into the 500 m safety distance) / 500 m, nearest teammate."""
+    arrival_spread: float = 5.0
+    """At arrival: -|own arrival time - team mean expected arrival| / 5 s."""
+    heading_error: float = 5.0
+    """At arrival: -terminal heading error / 5 deg."""
+    arrival_bonus: float = 10.0
+    """At arrival: +this."""
+    collision: float = 50.0
+    """At a collision (< 50 m): -this, to both agents."""
+    miss: float = 20.0
+    """At truncation without arrival: -this."""
+
+    def __post_init__(self) -> None:
+        for f in dataclasses.fields(self):
+            _in_range(f"reward_weights.{f.name}", getattr(self, f.name), 0.0, 1e4)
+
+
+@dataclass(frozen=True)
+class EnvConfig:
+    """Everything that defines a ``uav_coop_v0`` environment (one field per keyword)."""
+
+    scenario: str | Scenario = "paper"
+    """"paper" (Table 2), "random" (Sec. 4.1 Monte Carlo) or a ``Scenario``."""
+    plant: str = "six_dof"
+    """"six_dof" (paper Eq. (1)/(2)) or "point_mass" (fast)."""
+    n_uavs: int = 4
+    """Team size N (the paper scenario has exactly 4)."""
+    max_cycles: int = 1200
+    """Decision steps before truncation: 600 s at dt = 0.5, enough for the longest random
+    plan (~35 km) at 0.8 V0 (440 s) with margin."""
+    dt: float = 0.5
+    """Decision step, s (Table 2)."""
+    wind_max_mps: float = 5.0
+    """Random scenario: wind speed uniform in [0, this] (Sec. 4.1 / Table A2)."""
+    bias_range: tuple[float, float] = (0.0, 0.05)
+    """Per-UAV actuator bias b drawn uniformly (Sec. 4.1: 0-5 %), every scenario."""
+    turbulence: str = "none"
+    """Dryden turbulence: "none", "light", "moderate", "severe" (beyond the paper)."""
+    gust_rate_per_min: float = 0.0
+    """1-cosine gusts per minute per UAV (beyond the paper); 0 = none."""
+    action_mode: str = "absolute"
+    """"absolute": the action is the command; "residual": it is added to the reference-path
+    follower's nominal command."""
+    capture_radius_m: float = 100.0
+    """Arrival: first closest approach within this distance of the terminal slot."""
+    collision_distance_m: float = 50.0
+    """Separation below this is a collision (Sec. 3.2.2)."""
+    safety_distance_m: float = 500.0
+    """Planners' separation margin (Table 2); the separation reward starts here."""
+    n_neighbors: int = 3
+    """K nearest teammates in each observation (padded and masked when N - 1 < K)."""
+    reward_weights: RewardWeights = field(default_factory=RewardWeights)
+    planner: PlannerConfig = field(default_factory=PlannerConfig)
+    random_bearing_range_deg: tuple[float, float] = (-45.0, 45.0)
+    """Random scenario: sector of start bearings from the target (Fig. 5 / Fig. 9)."""
+    render_mode: str | None = None
+    """None, "human" or "rgb_array"."""
+
+    def __post_init__(self) -> None:
+        if isinstance(self.scenario, str):
+            if self.scenario not in ("paper", "random"):
+                raise ValueError(f"scenario must be 'paper', 'random' or a Scenario; "
+                                 f"got {self.scenario!r}")
+        elif isinstance(self.scenario, Scenario):
+            if self.scenario.n_uavs != self.n_uavs:
+                raise ValueError(f"n_uavs must equal the Scenario's {self.scenario.n_uavs} "
+                                 f"starts; got {self.n_uavs}")
+        else:
+            raise ValueError(f"scenario must be 'paper', 'random' or a Scenario; "
+                             f"got {type(self.scenario).__name__}")
+        if self.plant not in PLANT_NAMES:
+            raise ValueError(f"plant must be one of {PLANT_NAMES}; got {self.plant!r}")
+        if not isinstance(self.n_uavs, int) or isinstance(self.n_uavs, bool):
+            raise ValueError(f"n_uavs must be an int in [1, 64]; got {self.n_uavs!r}")
+        _in_range("n_uavs", self.n_uavs, 1, 64)
+        if self.scenario == "paper" and self.n_uavs != 4:
+            raise ValueError(f"n_uavs must be 4 for scenario 'paper' (Table 2 has four UAVs); "
+                             f"got {self.n_uavs}")
+        if not isinstance(self.max_cycles, int) or isinstance(self.max_cycles, bool):
+            raise ValueError(f"max_cycles must be an int in [1, 100000]; got {self.max_cycles!r}")
+        _in_range("max_cycles", self.max_cycles, 1, 100000)
+        _in_range("dt", self.dt, 0.05, 5.0)
+        _in_range("wind_max_mps", self.wind_max_mps, 0.0, 30.0)
+        low, high = self.bias_range
+        if not -0.5 <= low <= high <= 0.5:
+            raise ValueError(f"bias_range must satisfy -0.5 <= low <= high <= 0.5; "
+                             f"got {self.bias_range}")
+        if self.turbulence not in TURBULENCE:
+            raise ValueError(f"turbulence must be one of {TURBULENCE}; got {self.turbulence!r}")
+        _in_range("gust_rate_per_min", self.gust_rate_per_min, 0.0, 60.0)
+        if self.action_mode not in ACTION_MODES:
+            raise ValueError(f"action_mode must be one of {ACTION_MODES}; "
+                             f"got {self.action_mode!r}")
+        _in_range("capture_radius_m", self.capture_radius_m, 1.0, 5000.0)
+        _in_range("collision_distance_m", self.collision_distance_m, 0.0, 1000.0)
+        _in_range("safety_distance_m", self.safety_distance_m, self.collision_distance_m, 1e4)
+        _in_range("n_neighbors", self.n_neighbors, 0, 15)
+        if not isinstance(self.reward_weights, RewardWeights):
+            raise ValueError("reward_weights must be a RewardWeights (or a dict of its fields)")
+        if not isinstance(self.planner, PlannerConfig):
+            raise ValueError("planner must be a PlannerConfig (or a dict of its fields)")
+        if self.render_mode is not None and self.render_mode not in RENDER_MODES:
+            raise ValueError(f"render_mode must be None or one of {RENDER_MODES}; "
+                             f"got {self.render_mode!r}")
+
+    @classmethod
+    def from_kwargs(cls, **kwargs: Any) -> EnvConfig:
+        """Build from keyword arguments; dicts are accepted for the nested dataclasses."""
+        known = {f.name for f in dataclasses.fields(cls)}
+        unknown = sorted(set(kwargs) - known)
+        if unknown:
+            raise ValueError(f"unknown keyword(s) {unknown}; allowed: {sorted(known)}")
+        if isinstance(kwargs.get("reward_weights"), dict):
+            rw = kwargs["reward_weights"]
+            allowed = {f.name for f in dataclasses.fields(RewardWeights)}
+            bad = sorted(set(rw) - allowed)
+            if bad:
+                raise ValueError(f"unknown reward weight(s) {bad}; allowed: {sorted(allowed)}")
+            kwargs["reward_weights"] = RewardWeights(**rw)
+        if isinstance(kwargs.get("planner"), dict):
+            kwargs["planner"] = PlannerConfig.from_dict(kwargs["planner"])
+        return cls(**kwargs)

@@ -1,0 +1,207 @@
+"""``uav_coop_v0``: the PettingZoo ParallelEnv over the batched core (B = 1).
+
+Agents ``uav_0 ... uav_{N-1}`` fly from 20-22 km out to evenly spaced slots on a ring around
+the target, each to arrive at the same time heading at the centre (Liu, Fan & Hao 2026).
+
+**Action** (per agent, ``Box(-1, 1, (2,), float32)``), mode ``action_mode``:
+- ``"absolute"``: overload command ``a0 * n_max`` (n_max = 1, Table 2) and speed command
+  ``V0 (1 + 0.2 a1)``, i.e. a1 maps linearly onto [0.8, 1.2] V0 (an absolute speed, not a rate).
+- ``"residual"``: the action is added to the reference-path follower's nominal command
+  (L1 guidance at V0, ``guidance.py``): ``n = n_nom + a0 n_max``, ``V = V0 + 0.2 V0 a1``, so the
+  zero action flies the static plan.
+Actions outside [-1, 1] are clipped, commands then clipped to the limits; NaN/inf or a wrong
+shape raise ValueError naming the agent. An action for an agent that has already left is
+ignored; a missing action for a live agent, or an unknown agent name, raises ValueError.
+
+**Observation**: see ``observation.py`` (fixed size for any N, float32, inside its bounds).
+``state()`` concatenates, for every possible agent in order, an alive flag and its
+observation (zeros once it has left).
+
+**Reward**: see ``rewards.py``; ``infos[agent]["reward_terms"]`` holds each term.
+
+**Episode end**: an agent terminates when it arrives (first closest approach to its slot
+within ``capture_radius_m``, time and pose interpolated inside the step) or collides (< 50 m,
+both agents); all are truncated after ``max_cycles`` steps. Agents that end leave
+``env.agents``. The infos of the agents present at the last step carry ``"episode_metrics"``;
+``env.unwrapped.episode_metrics`` holds them after the end, and ``env.unwrapped.trajectory``
+the recorded trajectory.
+
+**Arguments**: every field of ``EnvConfig`` (unknown keywords raise ValueError).
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+from gymnasium import spaces
+from pettingzoo import ParallelEnv
+
+from uav_coop_env.core import CoopCore
+from uav_coop_env.env_config import EnvConfig
+from uav_coop_env.rewards import TERMS
+
+
+def check_seed(seed: Any) -> int | None:
+    """Seeds are None or integers (numpy integers accepted), >= 0."""
+    if seed is None:
+        return None
+    if isinstance(seed, bool) or not isinstance(seed, int | np.integer):
+        raise TypeError(f"seed must be an int or None; got {type(seed).__name__}")
+    if seed < 0:
+        raise ValueError(f"seed must be >= 0; got {seed}")
+    return int(seed)
+
+
+class raw_env(ParallelEnv):  # noqa: N801 (PettingZoo naming convention)
+    __doc__ = __doc__
+    metadata = {"name": "uav_coop_v0", "render_modes": ["human", "rgb_array"],
+                "render_fps": 10, "is_parallelizable": True}
+
+    def __init__(self, **kwargs: Any) -> None:
+        self.config = EnvConfig.from_kwargs(**kwargs)
+        self.render_mode = self.config.render_mode
+        self.possible_agents = [f"uav_{i}" for i in range(self.config.n_uavs)]
+        self.agents: list[str] = []
+        self._index = {a: i for i, a in enumerate(self.possible_agents)}
+        self.core = CoopCore(self.config, batch=1)
+        self.max_cycles = self.config.max_cycles
+        low, high = self.core.layout.bounds()
+        obs_space = spaces.Box(low, high, dtype=np.float32)
+        self.observation_spaces = {a: obs_space for a in self.possible_agents}
+        self.action_spaces = {a: spaces.Box(-1.0, 1.0, (2,), np.float32)
+                              for a in self.possible_agents}
+        n = self.config.n_uavs
+        self.state_space = spaces.Box(np.tile(np.concatenate([[0.0], low]), n).astype(np.float32),
+                                      np.tile(np.concatenate([[1.0], high]), n).astype(np.float32),
+                                      dtype=np.float32)
+        self._np_random: np.random.Generator | None = None
+        self._renderer = None
+        self.episode_metrics: dict[str, float] | None = None
+        self._obs = None
+
+    # PettingZoo asks for these by agent; they are built once (PITFALLS: no lru_cache).
+    def observation_space(self, agent: str) -> spaces.Box:
+        return self.observation_spaces[agent]
+
+    def action_space(self, agent: str) -> spaces.Box:
+        return self.action_spaces[agent]
+
+    @property
+    def observation_layout(self):
+        """``ObservationLayout``: feature names, slices and bounds."""
+        return self.core.layout
+
+    @property
+    def plan(self):
+        """The static cooperative plan of the current episode."""
+        return self.core.plans[0]
+
+    @property
+    def reference_paths(self):
+        """Each agent's reference path (``ReferencePath``), in agent order."""
+        return self.core.plans[0].reference_paths
+
+    @property
+    def trajectory(self):
+        """``metrics.Trajectory`` recorded so far."""
+        return self.core.trajectory(0)
+
+    def reset(self, seed: int | None = None, options: dict | None = None):
+        seed = check_seed(seed)
+        if seed is not None or self._np_random is None:
+            self._np_random = np.random.default_rng(seed)
+        # Unknown option keys are tolerated (pettingzoo's parallel_api_test sends some).
+        self.max_cycles = int(self.max_cycles)
+        self.core.max_cycles = self.max_cycles
+        obs = self.core.reset([self._np_random.spawn(1)[0]])[0]
+        self.agents = list(self.possible_agents)
+        self.episode_metrics = None
+        self._obs = obs
+        observations = {a: obs[i] for i, a in enumerate(self.agents)}
+        infos = {a: {"planned_arrival_s": float(self.core.planned_arrival_s[0]),
+                     "overload_bias": float(self.core.bias[0, i])}
+                 for i, a in enumerate(self.agents)}
+        return observations, infos
+
+    def _action_array(self, actions: dict) -> np.ndarray:
+        if not isinstance(actions, dict):
+            raise TypeError(f"actions must be a dict agent -> action; got {type(actions).__name__}")
+        arr = np.zeros((1, len(self.possible_agents), 2))
+        for agent, action in actions.items():
+            if agent not in self._index:
+                raise ValueError(f"unknown agent {agent!r}; agents are {self.possible_agents}")
+            if agent not in self.agents:
+                continue  # documented: actions for agents that have left are ignored
+            a = np.asarray(action, dtype=np.float64)
+            if a.shape != (2,):
+                raise ValueError(f"action of {agent} must have shape (2,); got {a.shape}")
+            if not np.isfinite(a).all():
+                raise ValueError(f"action of {agent} must be finite; got {a.tolist()}")
+            arr[0, self._index[agent]] = a
+        missing = [a for a in self.agents if a not in actions]
+        if missing:
+            raise ValueError(f"missing actions for live agents {missing}")
+        return arr
+
+    def step(self, actions: dict):
+        if not self.agents:
+            # SuperSuit's black_death calls step({}) once more after the last agent ended.
+            return {}, {}, {}, {}, {}
+        arr = self._action_array(actions)
+        self.core.max_cycles = int(self.max_cycles)
+        res = self.core.step(arr)
+        obs = res.observations[0]
+        self._obs = obs
+        ended = res.terminated[0] | res.truncated[0]
+        observations, rewards, terms, truncs, infos = {}, {}, {}, {}, {}
+        for agent in self.agents:
+            i = self._index[agent]
+            observations[agent] = obs[i]
+            rewards[agent] = float(res.rewards[0, i])
+            terms[agent] = bool(res.terminated[0, i])
+            truncs[agent] = bool(res.truncated[0, i])
+            info = {"reward_terms": {k: float(res.terms[k][0, i]) for k in TERMS}}
+            if res.arrived[0, i]:
+                info["arrival_time_s"] = float(self.core.arrival_time[0, i])
+                info["arrival_pose"] = tuple(float(v) for v in self.core.arrival_pose[0, i])
+            if res.collided[0, i]:
+                info["collision"] = True
+            infos[agent] = info
+        self.agents = [a for a in self.agents if not ended[self._index[a]]]
+        if not self.agents:
+            self.episode_metrics = self.core.metrics(0)
+            for info in infos.values():
+                info["episode_metrics"] = dict(self.episode_metrics)
+        if self.render_mode == "human":
+            self.render()
+        return observations, rewards, terms, truncs, infos
+
+    def state(self) -> np.ndarray:
+        n, obs = len(self.possible_agents), self._obs
+        if obs is None:
+            raise RuntimeError("call reset() before state()")
+        alive = np.array([a in self.agents for a in self.possible_agents], dtype=np.float32)
+        body = np.where(alive[:, None] > 0, obs, 0.0).astype(np.float32)
+        return np.concatenate([alive[:, None], body], axis=1).reshape(n * (obs.shape[1] + 1))
+
+    def render(self):
+        if self.render_mode is None:
+            return None
+        if self._obs is None:
+            raise RuntimeError("call reset() before render()")
+        if self._renderer is None:
+            from uav_coop_env.render import Renderer
+
+            self._renderer = Renderer(self.render_mode)
+        return self._renderer.frame(self.core)
+
+    def close(self) -> None:
+        if self._renderer is not None:
+            self._renderer.close()
+            self._renderer = None
+
+    def __getstate__(self):
+        state = self.__dict__.copy()
+        state["_renderer"] = None  # figures do not pickle; a new one is made on demand
+        return state

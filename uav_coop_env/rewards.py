@@ -1,0 +1,46 @@
+"""Reward terms (pure functions of the step's quantities); weights in ``RewardWeights``.
+
+Per agent and step, with w the weights:
+
+    r = w_progress   * ds / (V0 dt)                          along-path progress
+      - w_cross      * |cross-track| / 1000 m
+      - w_timing     * |ETA - team mean ETA| / 10 s
+      - w_smooth     * |n_cmd(k) - n_cmd(k-1)|                command smoothness (Table 3)
+      - w_separation * max(0, 1 - d_nearest / d_safety)       intrusion into 500 m (Table 2)
+    at arrival:
+      + w_bonus - w_spread * |t_arrival - T_team| / 5 s - w_heading * heading error / 5 deg
+    at a collision: - w_collision;   at truncation without arrival: - w_miss
+
+T_team is the team's mean expected arrival (arrival times of those who arrived, ETAs of the
+others). Each term is returned separately so ``infos[agent]["reward_terms"]`` shows them.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numpy.typing import NDArray
+
+from uav_coop_env.env_config import RewardWeights
+
+TERMS = ("progress", "cross_track", "timing", "smoothness", "separation", "arrival",
+         "arrival_spread", "heading_error", "collision", "miss")
+
+
+def reward_terms(w: RewardWeights, *, progress_m, nominal_step_m, cross_track_m, timing_s,
+                 overload_change, nearest_m, safety_m, arrived, arrival_offset_s,
+                 heading_error_deg, collided, missed) -> dict[str, NDArray[np.float64]]:
+    """Every term, each ``(B, N)`` (zero where it does not apply)."""
+    zero = np.zeros_like(progress_m)
+    return {
+        "progress": w.progress * progress_m / nominal_step_m,
+        "cross_track": -w.cross_track * np.abs(cross_track_m) / 1000.0,
+        "timing": -w.timing * np.abs(timing_s) / 10.0,
+        "smoothness": -w.smoothness * np.abs(overload_change),
+        "separation": -w.separation * np.clip(1.0 - nearest_m / safety_m, 0.0, 1.0),
+        "arrival": np.where(arrived, w.arrival_bonus, zero),
+        "arrival_spread": np.where(arrived, -w.arrival_spread * np.abs(arrival_offset_s) / 5.0,
+                                   zero),
+        "heading_error": np.where(arrived, -w.heading_error * heading_error_deg / 5.0, zero),
+        "collision": np.where(collided, -w.collision, zero),
+        "miss": np.where(missed, -w.miss, zero),
+    }
