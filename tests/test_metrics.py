@@ -104,3 +104,27 @@ def test_not_all_arrived_and_collision_fail_success():
                "arrival_pose": np.array([[520.0, 300.0, -0.5586], [760.0, 280.0, 0.0]])}
     m = episode_metrics(Trajectory(**aligned))
     assert m["min_separation_m"] == pytest.approx(20.0) and not m["success"]
+
+
+def test_compiled_step_events_equal_the_metrics_geometry():
+    """The core's compiled event geometry is the same as metrics.py's (one definition)."""
+    from uav_coop_env._env_kernels import step_events
+
+    rng = np.random.default_rng(4)
+    b, n = 3, 5
+    p0 = rng.uniform(-500, 500, (b, n, 2))
+    p1 = p0 + rng.uniform(-60, 60, (b, n, 2))
+    p1[0, 1] = p0[0, 1]  # one UAV that does not move
+    slots = np.concatenate([rng.uniform(-500, 500, (b, n, 2)), np.zeros((b, n, 1))], -1)
+    flying = rng.uniform(size=(b, n)) > 0.2
+    tau, dist = np.empty((b, n)), np.empty((b, n))
+    ptau, pdist = np.empty((b, n, n)), np.empty((b, n, n))
+    step_events(p0, p1, slots, flying, tau, dist, ptau, pdist)
+    ref_tau, ref_dist = closest_approach(p0, p1, slots[..., :2])
+    np.testing.assert_allclose(tau, ref_tau, atol=1e-12)
+    np.testing.assert_allclose(dist, ref_dist, atol=1e-9)
+    rt, rd = pairwise_closest(p0, p1)
+    both = flying[:, :, None] & flying[:, None, :] & ~np.eye(n, dtype=bool)
+    np.testing.assert_allclose(pdist[both], rd[both], atol=1e-9)
+    np.testing.assert_allclose(ptau[both], rt[both], atol=1e-12)
+    assert np.isinf(pdist[~both]).all()

@@ -14,13 +14,15 @@ from dataclasses import dataclass, replace
 import numpy as np
 from numpy.typing import NDArray
 
+from uav_coop_env._env_kernels import observations, step_events
 from uav_coop_env.disturbances import DisturbanceConfig, DisturbanceModel, GustConfig
 from uav_coop_env.env_config import EnvConfig
 from uav_coop_env.guidance import l1_overload
-from uav_coop_env.metrics import Trajectory, closest_approach, episode_metrics, pairwise_closest
-from uav_coop_env.observation import ObservationLayout, build_observations
+from uav_coop_env.metrics import Trajectory, episode_metrics
+from uav_coop_env.observation import ObservationLayout
 from uav_coop_env.planning import CooperativePlan, plan_cooperative
 from uav_coop_env.plants import CommandLimits, Disturbance, make_plant
+from uav_coop_env.plants.base import substeps
 from uav_coop_env.plants.point_mass import PointMassConfig
 from uav_coop_env.plants.six_dof import SixDofConfig
 from uav_coop_env.reference_table import ReferenceTable
@@ -41,12 +43,6 @@ class StepResult:
     collided: NDArray[np.bool_]    # collided this step
 
 
-def _to_own_frame(vec, cos_psi, sin_psi):
-    """Rotate ``(..., 2)`` plane vectors into a frame with x along the heading, y to its left."""
-    c, s = cos_psi[..., 0], sin_psi[..., 0]
-    return np.stack([vec[..., 0] * c + vec[..., 1] * s, -vec[..., 0] * s + vec[..., 1] * c], -1)
-
-
 class CoopCore:
     """B episodes of the cooperative arrival task.
 
@@ -65,6 +61,9 @@ class CoopCore:
         self.plant = make_plant(config.plant, plant_cfg)
         self.limits = limits
         self.layout = ObservationLayout(config.n_neighbors)
+        self._n_sub = substeps(config.dt, self.plant.config.internal_dt_s)
+        self._obs_bounds = self.layout.bounds()
+        self._obs_size = self.layout.size
         self.max_cycles = config.max_cycles
         self.plans: list[CooperativePlan] = []
 
@@ -176,26 +175,26 @@ class CoopCore:
         overload_change = np.where(flying, np.abs(cmd[..., 0] - self.last_command[..., 0]), 0.0)
         if self.steps == 0:
             overload_change[:] = 0.0  # the first command has no predecessor (metrics.py)
-        new_state = self.plant.step(self.state, cmd, self._disturbance, dt)
+        new_state = self.plant.step_trusted(self.state, cmd, self._disturbance, self._n_sub)
         self.state = np.where(flying[..., None], new_state, self.state)
         pos0, pos1 = self.pos, self.plant.positions(self.state)
         t0 = self.time_s
 
         # Events inside the step: arrival = first closest approach within the capture radius.
-        tau, dist = closest_approach(pos0, pos1, self.slots[..., :2])
+        b, n = self.batch, self.n
+        tau, dist = np.empty((b, n)), np.empty((b, n))
+        tau_pair, d_pair = np.empty((b, n, n)), np.empty((b, n, n))
+        step_events(pos0, pos1, self.slots, flying, tau, dist, tau_pair, d_pair)
         arrived = flying & (dist <= c.capture_radius_m) & (tau < 1.0)
-        tau_pair, d_pair = pairwise_closest(pos0, pos1)
-        both = flying[:, :, None] & flying[:, None, :] & ~np.eye(self.n, dtype=bool)
-        d_pair = np.where(both, d_pair, np.inf)
         crash_pair = d_pair < c.collision_distance_m
         collided = crash_pair.any(axis=2)
         if collided.any():
             crash_tau = np.where(crash_pair, tau_pair, np.inf).min(axis=2)
             arrived &= ~collided | (tau < crash_tau)  # whichever happened first
             collided &= ~arrived
-            for b, i, j in np.argwhere(np.triu(crash_pair)):
-                self._collisions[b].append((t0 + float(tau_pair[b, i, j]) * dt, int(i), int(j),
-                                            float(d_pair[b, i, j])))
+            for eb, i, j in np.argwhere(np.triu(crash_pair)):
+                self._collisions[eb].append((t0 + float(tau_pair[eb, i, j]) * dt, int(i),
+                                             int(j), float(d_pair[eb, i, j])))
         psi0, psi1 = self._record["psi"][-1], self.plant.headings(self.state)
         if arrived.any():
             at = pos0 + tau[..., None] * (pos1 - pos0)
@@ -220,9 +219,9 @@ class CoopCore:
         self.active = flying & ~done_now & ~truncated
         eta = self.expected_arrival()
         team = self._team_mean(eta, flying | np.isfinite(self.arrival_time))
-        heading_err = self._terminal_heading_error_deg()
-        nearest = np.where(both, d_pair, np.inf).min(axis=2) if self.n > 1 else \
-            np.full((self.batch, 1), np.inf)
+        heading_err = (self._terminal_heading_error_deg() if arrived.any()
+                       else np.zeros((self.batch, self.n)))
+        nearest = d_pair.min(axis=2)
         terms = reward_terms(
             c.reward_weights, progress_m=np.where(flying, self.proj.s - s_prev, 0.0),
             nominal_step_m=self.limits.nominal_speed_mps * dt,
@@ -240,8 +239,11 @@ class CoopCore:
         self._record["cmd"].append(cmd.copy())
         self._record["active"].append(flying)
         self._next_disturbance()
-        return StepResult(self.observations(), rewards, terms, done_now, truncated, arrived,
-                          collided)
+        # Observations take the team mean over agents still flying (or arrived); it equals the
+        # step's unless someone left by collision or truncation.
+        same_team = not (collided | truncated).any()
+        obs = self.observations(eta, team) if same_team else self.observations()
+        return StepResult(obs, rewards, terms, done_now, truncated, arrived, collided)
 
     # ----- derived quantities ----------------------------------------------------------------
     def expected_arrival(self) -> NDArray[np.float64]:
@@ -263,58 +265,22 @@ class CoopCore:
                              self.targets[:, None, 0] - pose[..., 0])
         return np.degrees(np.abs(np.mod(pose[..., 2] - bearing + np.pi, 2 * np.pi) - np.pi))
 
-    def observations(self) -> NDArray[np.float32]:
-        """``(B, N, obs)`` per-agent observations (see ``observation.py``)."""
-        v0 = self.limits.nominal_speed_mps
-        psi = self.plant.headings(self.state)
-        v = self.plant.airspeeds(self.state)
-        rel_path = psi - self.proj.psi
-        to_slot = self.slots[..., :2] - self.pos
-        bearing = np.arctan2(to_slot[..., 1], to_slot[..., 0]) - psi
-        slot_err = self.slots[..., 2] - psi
-        eta = self.expected_arrival()
-        team = self._team_mean(eta, self.active | np.isfinite(self.arrival_time))[:, None]
-        features = {
-            "speed": v / v0 - 1.0,
-            "heading_to_path": np.stack([np.sin(rel_path), np.cos(rel_path)], -1),
-            "cross_track": self.proj.cross / 1000.0,
-            "progress": self.proj.s / self.table.lengths,
-            "distance_to_go": (self.table.lengths - self.proj.s) / 10000.0,
-            "timing": (eta - team) / 60.0,
-            "slot_bearing": np.stack([np.sin(bearing), np.cos(bearing)], -1),
-            "slot_range": np.hypot(to_slot[..., 0], to_slot[..., 1]) / 10000.0,
-            "slot_heading_error": np.stack([np.sin(slot_err), np.cos(slot_err)], -1),
-            "last_action": self.last_action,
-            "time": np.full(psi.shape, min(self.steps / self.max_cycles, 1.0)),
-        }
-        features.update(self._neighbour_features(psi))
-        return build_observations(self.layout, features)
-
-    def _neighbour_features(self, psi: NDArray[np.float64]) -> dict[str, NDArray[np.float64]]:
-        k_max = self.layout.n_neighbors
-        if k_max == 0:
-            return {}
-        rel = self.pos[:, None, :, :] - self.pos[:, :, None, :]  # (B, i, j, 2): j seen from i
-        dist = np.hypot(rel[..., 0], rel[..., 1])
-        valid = self.active[:, None, :] & ~np.eye(self.n, dtype=bool)[None]
-        dist = np.where(valid, dist, np.inf)
-        order = np.argsort(dist, axis=2, kind="stable")[..., :k_max]  # (B, N, k<=N)
-        c, s = np.cos(psi)[..., None], np.sin(psi)[..., None]
-        rel_v = self.ground_velocity[:, None, :, :] - self.ground_velocity[:, :, None, :]
-        out = {}
-        for k in range(k_max):
-            if k < order.shape[2]:
-                j = order[..., k]
-                take = (np.arange(self.batch)[:, None], np.arange(self.n)[None, :], j)
-                present = np.isfinite(dist[take])
-                r, dv = rel[take], rel_v[take]
-            else:
-                present = np.zeros((self.batch, self.n), dtype=bool)
-                r = dv = np.zeros((self.batch, self.n, 2))
-            mask = present[..., None]
-            out[f"neighbour_{k}_pos"] = np.where(mask, _to_own_frame(r, c, s) / 5000.0, 0.0)
-            out[f"neighbour_{k}_vel"] = np.where(mask, _to_own_frame(dv, c, s) / 100.0, 0.0)
-            out[f"neighbour_{k}_present"] = present.astype(float)
+    def observations(self, eta: NDArray[np.float64] | None = None,
+                     team: NDArray[np.float64] | None = None) -> NDArray[np.float32]:
+        """``(B, N, obs)`` per-agent observations (see ``observation.py``); ``eta`` and the
+        team mean may be passed in when the caller already has them."""
+        if eta is None or team is None:
+            eta = self.expected_arrival()
+            team = self._team_mean(eta, self.active | np.isfinite(self.arrival_time))
+        out = np.empty((self.batch, self.n, self._obs_size), dtype=np.float32)
+        low, high = self._obs_bounds
+        observations(out, low, high, self.limits.nominal_speed_mps,
+                     np.ascontiguousarray(self.plant.headings(self.state)),
+                     np.ascontiguousarray(self.plant.airspeeds(self.state)),
+                     self.proj.s, self.proj.cross, self.proj.psi, self.table.lengths,
+                     self.slots, self.pos, self.ground_velocity, eta, team, self.last_action,
+                     min(self.steps / self.max_cycles, 1.0), self.active,
+                     self.layout.n_neighbors)
         return out
 
     # ----- records -------------------------------------------------------------------------

@@ -24,7 +24,8 @@ Features (frames: "own" means rotated into the agent's heading, x forward, y to 
 | neighbour_k_present | 1 | 1 if that teammate exists and flies | [0, 1] |
 
 ETA = now + distance to go / airspeed; the team mean covers flying agents' ETAs and the
-arrival times of those already arrived.
+arrival times of those already arrived. The values are computed by
+``_env_kernels.observations``.
 """
 
 from __future__ import annotations
@@ -41,6 +42,10 @@ _BASE = (
     ("slot_heading_error", 2, -1.0, 1.0), ("last_action", 2, -1.0, 1.0), ("time", 1, 0.0, 1.0),
 )
 _NEIGHBOUR = ((2, -10.0, 10.0), (2, -5.0, 5.0), (1, 0.0, 1.0))
+#: Sizes of the fixed part and of each neighbour block (the compiled builder in
+#: ``_env_kernels.observations`` writes the features in exactly this order).
+BASE_SIZE = sum(f[1] for f in _BASE)
+NEIGHBOUR_SIZE = sum(f[0] for f in _NEIGHBOUR)
 
 
 @dataclass(frozen=True)
@@ -82,14 +87,3 @@ class ObservationLayout:
         low = np.concatenate([np.full(size, lo) for _, size, lo, _ in self.fields])
         high = np.concatenate([np.full(size, hi) for _, size, _, hi in self.fields])
         return low.astype(np.float32), high.astype(np.float32)
-
-
-def build_observations(layout: ObservationLayout, features: dict[str, NDArray[np.float64]],
-                       ) -> NDArray[np.float32]:
-    """Stack named feature arrays ``(B, N, size)`` into clipped float32 ``(B, N, obs)``."""
-    parts = []
-    for name, size, low, high in layout.fields:
-        value = features[name]
-        value = value[..., None] if size == 1 and value.ndim == 2 else value
-        parts.append(np.clip(value, low, high))
-    return np.concatenate(parts, axis=-1).astype(np.float32)

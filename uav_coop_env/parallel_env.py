@@ -155,13 +155,17 @@ class raw_env(ParallelEnv):  # noqa: N801 (PettingZoo naming convention)
         self._obs = obs
         ended = res.terminated[0] | res.truncated[0]
         observations, rewards, terms, truncs, infos = {}, {}, {}, {}, {}
+        # One conversion to Python floats/bools per array (SB3/RLlib want Python scalars).
+        reward_list = res.rewards[0].tolist()
+        term_list, trunc_list = res.terminated[0].tolist(), res.truncated[0].tolist()
+        term_rows = np.stack([res.terms[k][0] for k in TERMS], axis=1).tolist()
         for agent in self.agents:
             i = self._index[agent]
             observations[agent] = obs[i]
-            rewards[agent] = float(res.rewards[0, i])
-            terms[agent] = bool(res.terminated[0, i])
-            truncs[agent] = bool(res.truncated[0, i])
-            info = {"reward_terms": {k: float(res.terms[k][0, i]) for k in TERMS}}
+            rewards[agent] = reward_list[i]
+            terms[agent] = term_list[i]
+            truncs[agent] = trunc_list[i]
+            info = {"reward_terms": dict(zip(TERMS, term_rows[i], strict=True))}
             if res.arrived[0, i]:
                 info["arrival_time_s"] = float(self.core.arrival_time[0, i])
                 info["arrival_pose"] = tuple(float(v) for v in self.core.arrival_pose[0, i])

@@ -75,33 +75,11 @@ class ReferenceTable:
         return tuple(out)
 
     def project(self, pos: NDArray[np.float64], s_prev: NDArray[np.float64]) -> Projection:
-        """Project ``(B, N, 2)`` positions onto the paths near ``s_prev`` (B, N)."""
-        b, n, k = self.x.shape
-        start = np.clip((s_prev / self.ds).astype(np.intp) - self._back, 0,
-                        max(k - self._window - 1, 0))
-        idx = start[..., None] + np.arange(min(self._window, k - 1))  # (B, N, W)
-        px = np.take_along_axis(self.x, idx, axis=2)
-        pz = np.take_along_axis(self.z, idx, axis=2)
-        dx, dz = pos[..., 0:1] - px, pos[..., 1:2] - pz
-        best = np.argmin(dx * dx + dz * dz, axis=2)
-        j = np.take_along_axis(idx, best[..., None], axis=2)[..., 0]
-        # Refine on the segment (j, j+1) or (j-1, j), whichever holds the foot point.
-        j = np.clip(j, 0, k - 2)
-        b_i, n_i = np.arange(b)[:, None], np.arange(n)[None, :]
-        x0, z0 = self.x[b_i, n_i, j], self.z[b_i, n_i, j]
-        x1, z1 = self.x[b_i, n_i, j + 1], self.z[b_i, n_i, j + 1]
-        ex, ez = x1 - x0, z1 - z0
-        seg2 = np.maximum(ex * ex + ez * ez, 1e-12)
-        t = ((pos[..., 0] - x0) * ex + (pos[..., 1] - z0) * ez) / seg2
-        back = (t < 0) & (j > 0)
-        j = np.where(back, j - 1, j)
-        x0, z0 = self.x[b_i, n_i, j], self.z[b_i, n_i, j]
-        x1, z1 = self.x[b_i, n_i, j + 1], self.z[b_i, n_i, j + 1]
-        ex, ez = x1 - x0, z1 - z0
-        seg2 = np.maximum(ex * ex + ez * ez, 1e-12)
-        rx, rz = pos[..., 0] - x0, pos[..., 1] - z0
-        t = np.clip((rx * ex + rz * ez) / seg2, 0.0, 1.0)
-        seg = np.sqrt(seg2)
-        cross = (ex * rz - ez * rx) / seg
-        psi0, psi1 = self.psi[b_i, n_i, j], self.psi[b_i, n_i, j + 1]
-        return Projection(s=(j + t) * self.ds, cross=cross, psi=psi0 + t * (psi1 - psi0))
+        """Project ``(B, N, 2)`` positions onto the paths near ``s_prev`` (B, N): the nearest
+        sample in the window, then the foot point on the segment beside it that holds it."""
+        from uav_coop_env._env_kernels import project
+
+        out = [np.empty(s_prev.shape) for _ in range(3)]
+        project(self.x, self.z, self.psi, self.ds, np.ascontiguousarray(pos, dtype=np.float64),
+                np.ascontiguousarray(s_prev, dtype=np.float64), self._back, self._window, *out)
+        return Projection(s=out[0], cross=out[1], psi=out[2])

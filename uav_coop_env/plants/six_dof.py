@@ -244,16 +244,21 @@ class SixDofPlant:
         shape = s.shape[:2]
         cmd = check_command(command, shape)
         d = check_disturbance(disturbance, shape)
-        n_sub = substeps(dt, self.config.internal_dt_s)
-        flat = np.ascontiguousarray(s.reshape(-1, s.shape[2]))
+        return self.step_trusted(s, cmd, d, substeps(dt, self.config.internal_dt_s))
+
+    def step_trusted(self, state: NDArray[np.float64], command: NDArray[np.float64],
+                     disturbance: Disturbance, n_sub: int) -> NDArray[np.float64]:
+        """``step`` without input validation, for callers that built the inputs themselves
+        (the environment core); ``n_sub`` internal steps of ``config.internal_dt_s``."""
+        flat = np.ascontiguousarray(state.reshape(-1, state.shape[2]))
         out = np.empty_like(flat)
-        kernel.step_bodies(flat, np.ascontiguousarray(cmd.reshape(-1, 2)),
-                           np.ascontiguousarray(np.reshape(d.wind_mps, (-1, 3)), dtype=np.float64),
-                           np.ascontiguousarray(np.reshape(d.wind_rate_mps2, (-1, 3)),
-                                                dtype=np.float64),
-                           np.ascontiguousarray(np.reshape(d.overload_bias, -1), dtype=np.float64),
-                           self._params, n_sub, self.config.internal_dt_s, out)
-        return out.reshape(s.shape)
+        d = disturbance
+        kernel.step_bodies(flat, np.ascontiguousarray(command.reshape(-1, 2)),
+                    np.ascontiguousarray(np.reshape(d.wind_mps, (-1, 3)), dtype=np.float64),
+                    np.ascontiguousarray(np.reshape(d.wind_rate_mps2, (-1, 3)), dtype=np.float64),
+                    np.ascontiguousarray(np.reshape(d.overload_bias, -1), dtype=np.float64),
+                    self._params, n_sub, self.config.internal_dt_s, out)
+        return out.reshape(state.shape)
 
     # Reported quantities, in the plane conventions --------------------------------------
     @staticmethod

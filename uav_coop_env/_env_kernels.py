@@ -1,0 +1,130 @@
+"""Compiled per-step work of the core: path projection and observation building.
+
+A ParallelEnv step with N = 4 is a few dozen numbers; in numpy each operation costs a
+microsecond of overhead, so these loops over (B, N) run compiled instead. Formulas are
+documented where they are used (``reference_table.py``, ``observation.py``); this module is
+their only implementation.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+from uav_coop_env.observation import BASE_SIZE, NEIGHBOUR_SIZE
+
+
+@njit(cache=True)
+def project(tx, tz, tpsi, ds, pos, s_prev, back, window, out_s, out_cross, out_psi):
+    """Project positions onto sampled paths in a window around ``s_prev`` (see
+    ``ReferenceTable.project``): nearest sample, then the foot point on the segment
+    (j, j+1) or (j-1, j) that holds it."""
+    nb, nn, k = tx.shape
+    for b in range(nb):
+        for i in range(nn):
+            px, pz = pos[b, i, 0], pos[b, i, 1]
+            start = min(max(int(s_prev[b, i] / ds) - back, 0), max(k - window - 1, 0))
+            stop = min(start + window, k - 1)
+            best, best_d = start, math.inf
+            for j in range(start, stop):
+                dx, dz = px - tx[b, i, j], pz - tz[b, i, j]
+                d = dx * dx + dz * dz
+                if d < best_d:
+                    best_d, best = d, j
+            j = min(best, k - 2)
+            ex, ez = tx[b, i, j + 1] - tx[b, i, j], tz[b, i, j + 1] - tz[b, i, j]
+            seg2 = max(ex * ex + ez * ez, 1e-12)
+            t = ((px - tx[b, i, j]) * ex + (pz - tz[b, i, j]) * ez) / seg2
+            if t < 0.0 and j > 0:
+                j -= 1
+                ex, ez = tx[b, i, j + 1] - tx[b, i, j], tz[b, i, j + 1] - tz[b, i, j]
+                seg2 = max(ex * ex + ez * ez, 1e-12)
+            rx, rz = px - tx[b, i, j], pz - tz[b, i, j]
+            t = min(1.0, max(0.0, (rx * ex + rz * ez) / seg2))
+            out_s[b, i] = (j + t) * ds
+            out_cross[b, i] = (ex * rz - ez * rx) / math.sqrt(seg2)
+            out_psi[b, i] = tpsi[b, i, j] + t * (tpsi[b, i, j + 1] - tpsi[b, i, j])
+
+
+@njit(cache=True)
+def observations(out, low, high, v0, psi, v, s, cross, path_psi, lengths, slots, pos,
+                 ground_vel, eta, team, last_action, time_frac, active, n_neighbors):
+    """Fill ``out`` (B, N, obs) in the order of ``ObservationLayout`` and clip to bounds."""
+    nb, nn = psi.shape
+    order = np.empty(nn, dtype=np.int64)
+    dist = np.empty(nn)
+    for b in range(nb):
+        for i in range(nn):
+            o = out[b, i]
+            h = psi[b, i]
+            ch, sh = math.cos(h), math.sin(h)
+            rel = h - path_psi[b, i]
+            bx, bz = slots[b, i, 0] - pos[b, i, 0], slots[b, i, 1] - pos[b, i, 1]
+            bearing = math.atan2(bz, bx) - h
+            slot_err = slots[b, i, 2] - h
+            o[0] = v[b, i] / v0 - 1.0
+            o[1], o[2] = math.sin(rel), math.cos(rel)
+            o[3] = cross[b, i] / 1000.0
+            o[4] = s[b, i] / lengths[b, i]
+            o[5] = (lengths[b, i] - s[b, i]) / 10000.0
+            o[6] = (eta[b, i] - team[b]) / 60.0
+            o[7], o[8] = math.sin(bearing), math.cos(bearing)
+            o[9] = math.sqrt(bx * bx + bz * bz) / 10000.0
+            o[10], o[11] = math.sin(slot_err), math.cos(slot_err)
+            o[12], o[13] = last_action[b, i, 0], last_action[b, i, 1]
+            o[14] = time_frac
+            # K nearest flying teammates, nearest first (stable for ties: lower index first).
+            for j in range(nn):
+                dx, dz = pos[b, j, 0] - pos[b, i, 0], pos[b, j, 1] - pos[b, i, 1]
+                dist[j] = math.sqrt(dx * dx + dz * dz) if (active[b, j] and j != i) else math.inf
+            order[:] = np.argsort(dist, kind="mergesort")
+            for k in range(n_neighbors):
+                base = BASE_SIZE + NEIGHBOUR_SIZE * k
+                j = order[k] if k < nn else 0
+                if k < nn and math.isfinite(dist[j]):
+                    rx, rz = pos[b, j, 0] - pos[b, i, 0], pos[b, j, 1] - pos[b, i, 1]
+                    wx = ground_vel[b, j, 0] - ground_vel[b, i, 0]
+                    wz = ground_vel[b, j, 1] - ground_vel[b, i, 1]
+                    o[base] = (rx * ch + rz * sh) / 5000.0
+                    o[base + 1] = (-rx * sh + rz * ch) / 5000.0
+                    o[base + 2] = (wx * ch + wz * sh) / 100.0
+                    o[base + 3] = (-wx * sh + wz * ch) / 100.0
+                    o[base + 4] = 1.0
+                else:
+                    for q in range(NEIGHBOUR_SIZE):
+                        o[base + q] = 0.0
+            for q in range(o.shape[0]):
+                o[q] = min(high[q], max(low[q], o[q]))
+
+
+@njit(cache=True, inline="always")
+def _closest(r0x, r0z, dx, dz):
+    """Closest approach of r0 + tau d to the origin: (tau in [0, 1], distance)."""
+    dd = dx * dx + dz * dz
+    tau = 0.0 if dd <= 0.0 else min(1.0, max(0.0, -(r0x * dx + r0z * dz) / dd))
+    cx, cz = r0x + tau * dx, r0z + tau * dz
+    return tau, math.sqrt(cx * cx + cz * cz)
+
+
+@njit(cache=True)
+def step_events(pos0, pos1, slots, flying, slot_tau, slot_dist, pair_tau, pair_dist):
+    """Within-step closest approaches (the geometry of ``metrics.closest_approach``): of each
+    flying UAV to its slot, and of each pair of flying UAVs (inf where either is not)."""
+    nb, nn = flying.shape
+    for b in range(nb):
+        for i in range(nn):
+            slot_tau[b, i], slot_dist[b, i] = _closest(
+                pos0[b, i, 0] - slots[b, i, 0], pos0[b, i, 1] - slots[b, i, 1],
+                pos1[b, i, 0] - pos0[b, i, 0], pos1[b, i, 1] - pos0[b, i, 1])
+            pair_tau[b, i, i], pair_dist[b, i, i] = 0.0, math.inf
+            for j in range(i + 1, nn):
+                if flying[b, i] and flying[b, j]:
+                    r0x, r0z = pos0[b, i, 0] - pos0[b, j, 0], pos0[b, i, 1] - pos0[b, j, 1]
+                    tau, d = _closest(r0x, r0z, pos1[b, i, 0] - pos1[b, j, 0] - r0x,
+                                      pos1[b, i, 1] - pos1[b, j, 1] - r0z)
+                else:
+                    tau, d = 0.0, math.inf
+                pair_tau[b, i, j] = pair_tau[b, j, i] = tau
+                pair_dist[b, i, j] = pair_dist[b, j, i] = d
