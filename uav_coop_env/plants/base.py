@@ -8,6 +8,7 @@ overload n_z (positive turns toward increasing psi) and ``command[..., 1]`` the 
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -127,3 +128,87 @@ def substeps(dt: float, internal_dt: float) -> int:
         raise ValueError(f"dt = {dt} s must be a whole multiple of the internal step "
                          f"{internal_dt} s")
     return n
+
+
+class BatchedPlant:
+    """What both plants share: input validation, the compiled step, reported quantities.
+
+    Subclasses set ``layout`` (an IntEnum with at least X, Z, V, PSI_V, N_Z columns),
+    ``name``, ``_kernel`` (the compiled ``step_bodies``), ``config`` (with ``limits`` and
+    ``internal_dt_s``) and ``_params`` (the kernel's parameter vector).
+    """
+
+    layout: Any
+    name: str
+    _kernel: Any
+    config: Any
+    _params: NDArray[np.float64]
+
+    @property
+    def limits(self) -> CommandLimits:
+        return self.config.limits
+
+    def _initial_poses_and_speeds(self, poses: ArrayLike, speed_mps: ArrayLike | None,
+                                  ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        """Validated ``(B, N, 3)`` poses and ``(B, N)`` speeds (default V0) for a new state."""
+        q = np.asarray(poses, dtype=np.float64)
+        q = q[None] if q.ndim == 2 else q
+        if q.ndim != 3 or q.shape[2] != 3 or not np.isfinite(q).all():
+            raise ValueError(f"poses must be finite with shape (B, N, 3); got {np.shape(poses)}")
+        v = np.broadcast_to(self.limits.nominal_speed_mps if speed_mps is None else speed_mps,
+                            q.shape[:2]).astype(np.float64)
+        v_min, v_max = self.limits.speed_range_mps
+        if (v < v_min - 1e-9).any() or (v > v_max + 1e-9).any():
+            raise ValueError(f"speed_mps must be in [{v_min}, {v_max}] m/s")
+        return q, v
+
+    def step(self, state: ArrayLike, command: ArrayLike, disturbance: Disturbance | None = None,
+             dt: float = 0.5) -> NDArray[np.float64]:
+        """Advance every UAV by one decision step of ``dt`` seconds.
+
+        Args:
+            state: ``(B, N, len(layout))``.
+            command: ``(B, N, 2)``: (n_z, airspeed m/s); clipped to the ``CommandLimits``,
+                then the overload is scaled by (1 + bias).
+            disturbance: wind, wind rate and bias per UAV; None for calm air.
+            dt: decision step, s, a whole multiple of ``config.internal_dt_s``.
+
+        Returns:
+            The new state (a new array).
+        """
+        s = check_state(state, len(self.layout), self.name)
+        shape = s.shape[:2]
+        cmd = check_command(command, shape)
+        d = check_disturbance(disturbance, shape)
+        return self.step_trusted(s, cmd, d, substeps(dt, self.config.internal_dt_s))
+
+    def step_trusted(self, state: NDArray[np.float64], command: NDArray[np.float64],
+                     disturbance: Disturbance, n_sub: int) -> NDArray[np.float64]:
+        """``step`` without input validation, for callers that built the inputs themselves
+        (the environment core); ``n_sub`` internal steps of ``config.internal_dt_s``."""
+        flat = np.ascontiguousarray(state.reshape(-1, state.shape[2]))
+        out = np.empty_like(flat)
+        d = disturbance
+        self._kernel(flat, np.ascontiguousarray(command.reshape(-1, 2)),
+                     np.ascontiguousarray(np.reshape(d.wind_mps, (-1, 3)), dtype=np.float64),
+                     np.ascontiguousarray(np.reshape(d.wind_rate_mps2, (-1, 3)), dtype=np.float64),
+                     np.ascontiguousarray(np.reshape(d.overload_bias, -1), dtype=np.float64),
+                     self._params, n_sub, self.config.internal_dt_s, out)
+        return out.reshape(state.shape)
+
+    # Reported quantities, in the plane conventions of DESIGN.md -------------------------
+    def positions(self, state: NDArray[np.float64]) -> NDArray[np.float64]:
+        """``(B, N, 2)`` plane positions (x, z), m."""
+        return state[..., [self.layout.X, self.layout.Z]]
+
+    def headings(self, state: NDArray[np.float64]) -> NDArray[np.float64]:
+        """``(B, N)`` air-relative heading psi_V, rad (continuous, not wrapped)."""
+        return state[..., self.layout.PSI_V]
+
+    def airspeeds(self, state: NDArray[np.float64]) -> NDArray[np.float64]:
+        """``(B, N)`` airspeed, m/s."""
+        return state[..., self.layout.V]
+
+    def overloads(self, state: NDArray[np.float64]) -> NDArray[np.float64]:
+        """``(B, N)`` executed horizontal overload at the end of the last step."""
+        return state[..., self.layout.N_Z]

@@ -28,14 +28,7 @@ from numba import njit
 from numpy.typing import ArrayLike, NDArray
 
 from uav_coop_env.atmosphere import GRAVITY_MPS2 as G
-from uav_coop_env.plants.base import (
-    CommandLimits,
-    Disturbance,
-    check_command,
-    check_disturbance,
-    check_state,
-    substeps,
-)
+from uav_coop_env.plants.base import BatchedPlant, CommandLimits
 from uav_coop_env.plants.layout import PointMass
 
 
@@ -130,11 +123,12 @@ def step_bodies(state, command, wind, wind_rate, bias, p, n_sub, h, out):
         out[m, 5] = n
 
 
-class PointMassPlant:
+class PointMassPlant(BatchedPlant):
     """Batched point-mass plant. State layout: ``layout.PointMass``."""
 
     layout = PointMass
     name = "point_mass"
+    _kernel = staticmethod(step_bodies)
 
     def __init__(self, config: PointMassConfig | None = None) -> None:
         self.config = PointMassConfig() if config is None else config
@@ -146,68 +140,13 @@ class PointMassPlant:
                                  c.max_acceleration_mps2, c.max_deceleration_mps2,
                                  c.limits.max_overload, v_min, v_max])
 
-    @property
-    def limits(self) -> CommandLimits:
-        return self.config.limits
-
     def initial_state(self, poses: ArrayLike, speed_mps: ArrayLike | None = None,
                       altitude_m: ArrayLike | None = None) -> NDArray[np.float64]:
         """States at the given plane poses ``(B, N, 3)`` (or ``(N, 3)``), flying straight."""
-        q = np.asarray(poses, dtype=np.float64)
-        q = q[None] if q.ndim == 2 else q
-        if q.ndim != 3 or q.shape[2] != 3 or not np.isfinite(q).all():
-            raise ValueError(f"poses must be finite with shape (B, N, 3); got {np.shape(poses)}")
-        v = np.broadcast_to(self.limits.nominal_speed_mps if speed_mps is None else speed_mps,
-                            q.shape[:2])
-        v_min, v_max = self.limits.speed_range_mps
-        if (v < v_min - 1e-9).any() or (v > v_max + 1e-9).any():
-            raise ValueError(f"speed_mps must be in [{v_min}, {v_max}] m/s")
+        q, v = self._initial_poses_and_speeds(poses, speed_mps)
         s = np.zeros(q.shape[:2] + (len(PointMass),))
         s[..., PointMass.X], s[..., PointMass.Z] = q[..., 0], q[..., 1]
         s[..., PointMass.PSI_V] = q[..., 2]
         s[..., PointMass.V] = v
         s[..., PointMass.ALT] = self.config.altitude_m if altitude_m is None else altitude_m
         return s
-
-    def step(self, state: ArrayLike, command: ArrayLike, disturbance: Disturbance | None = None,
-             dt: float = 0.5) -> NDArray[np.float64]:
-        """Advance every UAV by one decision step (same contract as ``SixDofPlant.step``)."""
-        s = check_state(state, len(PointMass), "point-mass")
-        shape = s.shape[:2]
-        cmd = check_command(command, shape)
-        d = check_disturbance(disturbance, shape)
-        return self.step_trusted(s, cmd, d, substeps(dt, self.config.internal_dt_s))
-
-    def step_trusted(self, state: NDArray[np.float64], command: NDArray[np.float64],
-                     disturbance: Disturbance, n_sub: int) -> NDArray[np.float64]:
-        """``step`` without input validation, for callers that built the inputs themselves
-        (the environment core); ``n_sub`` internal steps of ``config.internal_dt_s``."""
-        flat = np.ascontiguousarray(state.reshape(-1, state.shape[2]))
-        out = np.empty_like(flat)
-        d = disturbance
-        step_bodies(flat, np.ascontiguousarray(command.reshape(-1, 2)),
-                    np.ascontiguousarray(np.reshape(d.wind_mps, (-1, 3)), dtype=np.float64),
-                    np.ascontiguousarray(np.reshape(d.wind_rate_mps2, (-1, 3)), dtype=np.float64),
-                    np.ascontiguousarray(np.reshape(d.overload_bias, -1), dtype=np.float64),
-                    self._params, n_sub, self.config.internal_dt_s, out)
-        return out.reshape(state.shape)
-
-    @staticmethod
-    def positions(state: NDArray[np.float64]) -> NDArray[np.float64]:
-        """``(B, N, 2)`` plane positions (x, z), m."""
-        return state[..., [PointMass.X, PointMass.Z]]
-
-    @staticmethod
-    def headings(state: NDArray[np.float64]) -> NDArray[np.float64]:
-        """``(B, N)`` air-relative heading, rad (continuous)."""
-        return state[..., PointMass.PSI_V]
-
-    @staticmethod
-    def airspeeds(state: NDArray[np.float64]) -> NDArray[np.float64]:
-        """``(B, N)`` airspeed, m/s."""
-        return state[..., PointMass.V]
-
-    @staticmethod
-    def overloads(state: NDArray[np.float64]) -> NDArray[np.float64]:
-        """``(B, N)`` executed horizontal overload."""
-        return state[..., PointMass.N_Z]

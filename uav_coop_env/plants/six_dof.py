@@ -15,14 +15,7 @@ from numpy.typing import ArrayLike, NDArray
 from uav_coop_env.atmosphere import GRAVITY_MPS2, isa_density
 from uav_coop_env.plants import _six_dof_kernel as kernel
 from uav_coop_env.plants.aero import AeroModel
-from uav_coop_env.plants.base import (
-    CommandLimits,
-    Disturbance,
-    check_command,
-    check_disturbance,
-    check_state,
-    substeps,
-)
+from uav_coop_env.plants.base import BatchedPlant, CommandLimits
 from uav_coop_env.plants.layout import SixDof
 
 
@@ -175,21 +168,18 @@ def trim_level(aero: AeroModel, speed_mps: ArrayLike, altitude_m: ArrayLike) -> 
                      thrust_n=thrust, elevator_rad=elevator)
 
 
-class SixDofPlant:
+class SixDofPlant(BatchedPlant):
     """Batched 6-DOF plant (paper Eq. (1)/(2)). State layout: ``layout.SixDof``."""
 
     layout = SixDof
     name = "six_dof"
+    _kernel = staticmethod(kernel.step_bodies)
 
     def __init__(self, config: SixDofConfig | None = None) -> None:
         self.config = SixDofConfig() if config is None else config
         if not isinstance(self.config, SixDofConfig):
             raise TypeError(f"config must be a SixDofConfig; got {type(config).__name__}")
         self._params = pack_parameters(self.config)
-
-    @property
-    def limits(self) -> CommandLimits:
-        return self.config.limits
 
     def initial_state(self, poses: ArrayLike, speed_mps: ArrayLike | None = None,
                       altitude_m: ArrayLike | None = None) -> NDArray[np.float64]:
@@ -203,18 +193,10 @@ class SixDofPlant:
         Returns:
             ``(B, N, len(SixDof))`` states.
         """
-        q = np.asarray(poses, dtype=np.float64)
-        q = q[None] if q.ndim == 2 else q
-        if q.ndim != 3 or q.shape[2] != 3 or not np.isfinite(q).all():
-            raise ValueError(f"poses must be finite with shape (B, N, 3); got {np.shape(poses)}")
+        q, v = self._initial_poses_and_speeds(poses, speed_mps)
         shape = q.shape[:2]
-        v = np.broadcast_to(self.limits.nominal_speed_mps if speed_mps is None else speed_mps,
-                            shape).astype(np.float64)
         h = np.broadcast_to(self.config.altitude_m if altitude_m is None else altitude_m,
                             shape).astype(np.float64)
-        v_min, v_max = self.limits.speed_range_mps
-        if (v < v_min - 1e-9).any() or (v > v_max + 1e-9).any():
-            raise ValueError(f"speed_mps must be in [{v_min}, {v_max}] m/s")
         trim = trim_level(self.config.aero, v, h)
         s = np.zeros(shape + (len(SixDof),))
         s[..., SixDof.X], s[..., SixDof.Z] = q[..., 0], q[..., 1]
@@ -225,58 +207,3 @@ class SixDofPlant:
         s[..., SixDof.ELEVATOR] = trim.elevator_rad
         s[..., SixDof.THRUST] = trim.thrust_n
         return s
-
-    def step(self, state: ArrayLike, command: ArrayLike, disturbance: Disturbance | None = None,
-             dt: float = 0.5) -> NDArray[np.float64]:
-        """Advance every UAV by one decision step of ``dt`` seconds.
-
-        Args:
-            state: ``(B, N, len(SixDof))``.
-            command: ``(B, N, 2)``: (n_z, airspeed m/s); clipped to the ``CommandLimits``,
-                then the overload is scaled by (1 + bias).
-            disturbance: wind, wind rate and bias per UAV; None for calm air.
-            dt: decision step, s, a whole multiple of ``internal_dt_s``.
-
-        Returns:
-            The new state (a new array).
-        """
-        s = check_state(state, len(SixDof), "6-DOF")
-        shape = s.shape[:2]
-        cmd = check_command(command, shape)
-        d = check_disturbance(disturbance, shape)
-        return self.step_trusted(s, cmd, d, substeps(dt, self.config.internal_dt_s))
-
-    def step_trusted(self, state: NDArray[np.float64], command: NDArray[np.float64],
-                     disturbance: Disturbance, n_sub: int) -> NDArray[np.float64]:
-        """``step`` without input validation, for callers that built the inputs themselves
-        (the environment core); ``n_sub`` internal steps of ``config.internal_dt_s``."""
-        flat = np.ascontiguousarray(state.reshape(-1, state.shape[2]))
-        out = np.empty_like(flat)
-        d = disturbance
-        kernel.step_bodies(flat, np.ascontiguousarray(command.reshape(-1, 2)),
-                    np.ascontiguousarray(np.reshape(d.wind_mps, (-1, 3)), dtype=np.float64),
-                    np.ascontiguousarray(np.reshape(d.wind_rate_mps2, (-1, 3)), dtype=np.float64),
-                    np.ascontiguousarray(np.reshape(d.overload_bias, -1), dtype=np.float64),
-                    self._params, n_sub, self.config.internal_dt_s, out)
-        return out.reshape(state.shape)
-
-    # Reported quantities, in the plane conventions --------------------------------------
-    @staticmethod
-    def positions(state: NDArray[np.float64]) -> NDArray[np.float64]:
-        """``(B, N, 2)`` plane positions (x, z), m."""
-        return state[..., [SixDof.X, SixDof.Z]]
-
-    @staticmethod
-    def headings(state: NDArray[np.float64]) -> NDArray[np.float64]:
-        """``(B, N)`` air-relative heading psi_V, rad (continuous, not wrapped)."""
-        return state[..., SixDof.PSI_V]
-
-    @staticmethod
-    def airspeeds(state: NDArray[np.float64]) -> NDArray[np.float64]:
-        """``(B, N)`` airspeed, m/s."""
-        return state[..., SixDof.V]
-
-    @staticmethod
-    def overloads(state: NDArray[np.float64]) -> NDArray[np.float64]:
-        """``(B, N)`` executed horizontal overload at the end of the last step."""
-        return state[..., SixDof.N_Z]
