@@ -64,6 +64,18 @@ def test_random_scenario_follows_sec_4_1():
         assert ((env.core.bias >= 0) & (env.core.bias <= 0.05)).all()
 
 
+def test_each_reset_flies_its_own_wind_and_bias():
+    """A second reset must not keep the first episode's constant wind and bias."""
+    env = uav_coop_v0.parallel_env(scenario="random", **FAST)
+    for seed in (1, 2, 3):
+        env.reset(seed=seed)
+        scen, used = env.core.scenarios[0], env.core._disturbance
+        a = np.deg2rad(scen.wind_direction_deg)
+        expected = scen.wind_speed_mps * np.array([np.cos(a), np.sin(a)])
+        np.testing.assert_allclose(used.wind_mps[0, :, :2], np.tile(expected, (4, 1)))
+        np.testing.assert_array_equal(used.overload_bias, env.core.bias)
+
+
 def test_plan_and_reference_paths_are_exposed():
     env = uav_coop_v0.parallel_env(**FAST)
     env.reset(seed=0)

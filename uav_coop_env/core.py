@@ -115,7 +115,7 @@ class CoopCore:
         self.last_action = np.zeros((b, n, 2))
         self.last_command = np.zeros((b, n, 2))
         self.last_command[..., 1] = self.limits.nominal_speed_mps
-        self._next_disturbance()
+        self._next_disturbance(new_episode=True)
         self.pos = self.plant.positions(self.state).copy()
         self.ground_velocity = self._air_velocity() + self._disturbance.wind_mps[..., :2]
         self.proj = self.table.project(self.pos, np.zeros((b, n)))
@@ -126,10 +126,11 @@ class CoopCore:
                         "cmd": [], "active": []}
         return self.observations()
 
-    def _next_disturbance(self) -> None:
-        models = self._disturbances
-        if self._stochastic_wind or not hasattr(self, "_disturbance"):
-            parts = [m.step() for m in models]
+    def _next_disturbance(self, new_episode: bool = False) -> None:
+        """The disturbance of the coming step; a constant wind and bias are built once per
+        episode (the per-episode loop only runs every step for turbulence and gusts)."""
+        if self._stochastic_wind or new_episode:
+            parts = [m.step() for m in self._disturbances]
             self._disturbance = Disturbance(
                 np.concatenate([p.wind_mps for p in parts]),
                 np.concatenate([p.wind_rate_mps2 for p in parts]),
