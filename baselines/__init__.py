@@ -1,6 +1,9 @@
-"""Scripted comparators and the evaluation harness.
+"""Scripted comparators and the Monte Carlo evaluation harness.
 
-Empty for now: the Dubins, PSO, Dubins-CPSO and guidance policies and the Monte Carlo
-harness arrive with the baselines issue. The package exists so that the install layout
-(three import packages) is fixed from the start.
+- ``policy.Policy``: the interface (``reset(env, seed)``, ``act(observations, env)``).
+- ``guidance.DubinsPolicy``: pure static planning (the paper's "Dubins" row).
+- ``guidance.GuidancePolicy``: vector-field follower + arrival-time consensus (beyond the paper).
+- ``evaluate``: the harness behind ``uav-coop evaluate``.
+
+PSO and Dubins-CPSO (Sec. 3.2) are not implemented yet.
 """

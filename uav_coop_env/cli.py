@@ -1,7 +1,7 @@
 """The ``uav-coop`` command line.
 
-Subcommands: ``plan`` (the static cooperative planner on a scenario). Later issues add the
-evaluation harness and training.
+Subcommands: ``plan`` (the static cooperative planner on a scenario) and ``evaluate`` (the
+Monte Carlo comparison of the policies in ``baselines``). Training arrives with a later issue.
 """
 
 from __future__ import annotations
@@ -9,6 +9,7 @@ from __future__ import annotations
 import argparse
 import json
 import sys
+import time
 from collections.abc import Sequence
 
 import numpy as np
@@ -38,6 +39,16 @@ def _build_parser() -> argparse.ArgumentParser:
                       help="stop at the paper's 1-deg intermediate heading grid")
     plan.add_argument("--plot", metavar="PNG", help="draw the plan to this image file")
     plan.add_argument("--json", metavar="PATH", help="write the plan as JSON to this file")
+    ev = sub.add_parser("evaluate", help="run the policies on the same seeded trials")
+    ev.add_argument("--policies", default="dubins,guidance",
+                    help="comma-separated: dubins, guidance (pso, dubins-cpso: not yet)")
+    ev.add_argument("--scenario", choices=("paper", "random"), default="random")
+    ev.add_argument("--trials", type=int, default=50)
+    ev.add_argument("--seed", type=int, default=0, help="trial k uses env seed SEED + k")
+    ev.add_argument("--plant", choices=("six_dof", "point_mass"), default="six_dof")
+    ev.add_argument("--workers", type=int, default=2)
+    ev.add_argument("--out", default="results", help="output folder (resumes if it exists)")
+    ev.add_argument("--no-plots", action="store_true")
     return parser
 
 
@@ -121,11 +132,31 @@ def _run_plan(args: argparse.Namespace) -> int:
     return 0
 
 
+def _run_evaluate(args: argparse.Namespace) -> int:
+    from baselines.evaluate import EvalConfig, evaluate, summary_markdown
+
+    try:
+        config = EvalConfig(policies=tuple(p.strip() for p in args.policies.split(",") if p),
+                            scenario=args.scenario, trials=args.trials, seed=args.seed,
+                            plant=args.plant, workers=args.workers, out=args.out)
+    except ValueError as exc:
+        raise SystemExit(f"uav-coop evaluate: {exc}") from exc
+    start = time.perf_counter()
+    summary = evaluate(config, plots=not args.no_plots)
+    print(summary_markdown(summary, config))
+    print(f"wrote {args.out}/episodes.csv, summary.md, summary.json"
+          + ("" if args.no_plots else ", trajectories_paper.png, distributions.png")
+          + f" in {time.perf_counter() - start:.1f} s")
+    return 0
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of the ``uav-coop`` console script."""
     args = _build_parser().parse_args(argv)
     if args.command == "plan":
         return _run_plan(args)
+    if args.command == "evaluate":
+        return _run_evaluate(args)
     raise AssertionError(f"unhandled command {args.command}")  # pragma: no cover
 
 

@@ -107,6 +107,77 @@ class raw_env(ParallelEnv):  # noqa: N801 (PettingZoo naming convention)
         """``metrics.Trajectory`` recorded so far."""
         return self.core.trajectory(0)
 
+    # Privileged state for scripted planners (read-only views; arrays in agent order) -------
+    @property
+    def time_s(self) -> float:
+        """Simulated time since reset, s."""
+        return float(self.core.time_s)
+
+    def agent_index(self, agent: str) -> int:
+        """Index of ``agent`` in ``possible_agents`` (and in the arrays below)."""
+        return self._index[agent]
+
+    @property
+    def poses(self) -> np.ndarray:
+        """``(N, 3)`` plane poses (x_m, z_m, psi_rad), psi the air-relative heading."""
+        c = self.core
+        return np.column_stack([c.pos[0], c.plant.headings(c.state)[0]])
+
+    @property
+    def airspeeds(self) -> np.ndarray:
+        """``(N,)`` airspeeds, m/s."""
+        return self.core.plant.airspeeds(self.core.state)[0].copy()
+
+    @property
+    def ground_velocities(self) -> np.ndarray:
+        """``(N, 2)`` ground velocity over the last step, m/s."""
+        return self.core.ground_velocity[0].copy()
+
+    @property
+    def wind_estimate(self) -> np.ndarray:
+        """``(2,)`` the scenario's mean wind (w_x, w_z), m/s: what a wind estimator on board
+        would converge to (turbulence and gusts excluded)."""
+        s = self.core.scenarios[0]
+        a = np.deg2rad(s.wind_direction_deg)
+        return s.wind_speed_mps * np.array([np.cos(a), np.sin(a)])
+
+    @property
+    def reference_table(self):
+        """``ReferenceTable``: every agent's reference path sampled on one arc-length grid."""
+        return self.core.table
+
+    @property
+    def path_progress(self):
+        """``Projection`` of each agent on its path: along-track s, cross-track, tangent."""
+        p = self.core.proj
+        return type(p)(s=p.s[0].copy(), cross=p.cross[0].copy(), psi=p.psi[0].copy())
+
+    @property
+    def limits(self):
+        """``CommandLimits`` (n_max, V0, speed range) of the plant."""
+        return self.core.limits
+
+    @property
+    def scenario(self):
+        """The ``Scenario`` of the current episode (starts, target, wind)."""
+        return self.core.scenarios[0]
+
+    @property
+    def overload_bias(self) -> np.ndarray:
+        """``(N,)`` actuator bias b drawn for this episode (executed = (1 + b) command)."""
+        return self.core.bias[0].copy()
+
+    def action_for_command(self, n_z: np.ndarray, speed_mps: np.ndarray) -> np.ndarray:
+        """``(N, 2)`` absolute-mode actions that command overload ``n_z`` and airspeed
+        ``speed_mps`` (the inverse of the action mapping; clipped to [-1, 1])."""
+        if self.config.action_mode != "absolute":
+            raise ValueError("action_for_command needs action_mode='absolute'")
+        lim = self.core.limits
+        v0, v_max = lim.nominal_speed_mps, lim.speed_range_mps[1]
+        a = np.column_stack([np.asarray(n_z, float) / lim.max_overload,
+                             (np.asarray(speed_mps, float) - v0) / (v_max - v0)])
+        return np.clip(a, -1.0, 1.0).astype(np.float32)
+
     def reset(self, seed: int | None = None, options: dict | None = None):
         seed = check_seed(seed)
         if seed is not None or self._np_random is None:

@@ -52,15 +52,22 @@ class ReferenceTable:
         self.x = np.empty((b, n, k))
         self.z = np.empty((b, n, k))
         self.psi = np.empty((b, n, k))
+        self.kappa = np.empty((b, n, k))
         for i, row in enumerate(paths):
             for j, path in enumerate(row):  # reset only: once per path
-                self.x[i, j], self.z[i, j], self.psi[i, j], _ = path.sample(grid)
+                self.x[i, j], self.z[i, j], self.psi[i, j], self.kappa[i, j] = path.sample(grid)
         self._window = int(np.ceil((_BACK_M + _AHEAD_M) / ds))
         self._back = int(np.ceil(_BACK_M / ds))
 
     @property
     def n_samples(self) -> int:
         return self.x.shape[2]
+
+    def curvature(self, s: NDArray[np.float64]) -> NDArray[np.float64]:
+        """Signed curvature (1/m) at arc lengths ``s`` (B, N): that of the sample at or
+        before s (curvature is piecewise constant along a Dubins path)."""
+        j = np.clip((s / self.ds).astype(np.intp), 0, self.n_samples - 1)
+        return np.take_along_axis(self.kappa, j[..., None], axis=2)[..., 0]
 
     def point(self, s: NDArray[np.float64]) -> tuple[NDArray[np.float64], ...]:
         """Position and tangent heading at arc lengths ``s`` (B, N), linearly interpolated."""

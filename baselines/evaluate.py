@@ -1,0 +1,225 @@
+"""Monte Carlo evaluation of the comparators on the same seeded trials (Sec. 4, Table A2).
+
+Trial k of a run with seed S resets the environment with seed S + k for every policy, so
+each policy meets the same starts, wind and actuator bias. Results go to ``out/``:
+
+- ``episodes.csv``: one row per trial x policy (every metric, the trial's wind and bias,
+  compute time per decision). It is rewritten atomically after every finished trial, and a
+  re-run with the same ``out`` resumes, skipping what is there (after checking the scenario,
+  plant and seed match).
+- ``summary.json`` / ``summary.md``: per policy, mean / median / max of each metric, success
+  rate, compute time per decision step.
+- ``trajectories_paper.png`` (every policy on the paper scenario, as Fig. 6-8) and
+  ``distributions.png`` (arrival spread and heading error over the trials, as Fig. 10-11).
+"""
+
+from __future__ import annotations
+
+import csv
+import io
+import json
+import math
+import os
+import time
+from collections.abc import Callable, Sequence
+from concurrent.futures import ProcessPoolExecutor, as_completed
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from baselines.guidance import DubinsPolicy, GuidancePolicy
+from uav_coop_env.atomic_io import atomic_write_text
+
+#: Policy name -> constructor. "pso" and "dubins-cpso" are the paper's other two methods.
+POLICIES: dict[str, Callable[[], Any]] = {"dubins": DubinsPolicy, "guidance": GuidancePolicy}
+NOT_YET = ("pso", "dubins-cpso")
+
+METRICS = ("arrival_time_spread_s", "max_terminal_heading_error_deg",
+           "max_command_overload_change", "mean_path_length_m", "min_separation_m",
+           "terminal_miss_distance_m", "all_arrived", "success")
+COLUMNS = ("policy", "trial", "seed", "scenario", "plant", "wind_speed_mps",
+           "wind_direction_deg", "bias_min", "bias_max") + METRICS + (
+           "decision_ms", "steps")
+
+
+@dataclass(frozen=True)
+class EvalConfig:
+    """One evaluation run."""
+
+    policies: tuple[str, ...] = ("dubins", "guidance")
+    scenario: str = "random"
+    trials: int = 50
+    seed: int = 0
+    plant: str = "six_dof"
+    workers: int = 2
+    out: str = "results"
+
+    def __post_init__(self) -> None:
+        for name in self.policies:
+            if name in NOT_YET:
+                raise ValueError(f"policy {name!r} is not implemented yet; available: "
+                                 f"{sorted(POLICIES)}")
+            if name not in POLICIES:
+                raise ValueError(f"unknown policy {name!r}; available: {sorted(POLICIES)}")
+        if not self.policies:
+            raise ValueError("policies must name at least one policy")
+        if self.scenario not in ("paper", "random"):
+            raise ValueError(f"scenario must be 'paper' or 'random'; got {self.scenario!r}")
+        if not 1 <= self.trials <= 100000:
+            raise ValueError(f"trials must be in [1, 100000]; got {self.trials}")
+        if self.seed < 0:
+            raise ValueError(f"seed must be >= 0; got {self.seed}")
+        if not 1 <= self.workers <= 64:
+            raise ValueError(f"workers must be in [1, 64]; got {self.workers}")
+
+
+def run_episode(policy_name: str, scenario: str, plant: str, seed: int) -> tuple[dict, Any]:
+    """Fly one episode; returns (row without the run fields, the env after the episode)."""
+    from uav_coop_env import uav_coop_v0
+
+    env = uav_coop_v0.parallel_env(scenario=scenario, plant=plant, action_mode="absolute")
+    obs, _ = env.reset(seed=seed)
+    policy = POLICIES[policy_name]()
+    policy.reset(env, seed)
+    compute, steps = 0.0, 0
+    while env.agents:
+        t0 = time.perf_counter()
+        actions = policy.act(obs, env)
+        compute += time.perf_counter() - t0
+        obs, *_ = env.step(actions)
+        steps += 1
+    metrics = env.unwrapped.episode_metrics
+    scen, bias = env.unwrapped.scenario, env.unwrapped.overload_bias
+    row = {"wind_speed_mps": scen.wind_speed_mps, "wind_direction_deg": scen.wind_direction_deg,
+           "bias_min": float(bias.min()), "bias_max": float(bias.max()),
+           **{k: metrics[k] for k in METRICS},
+           "decision_ms": 1e3 * compute / max(steps, 1), "steps": steps}
+    return row, env
+
+
+def _trial(task: tuple[str, int, str, str, int]) -> dict:
+    policy, trial, scenario, plant, seed = task
+    row, _ = run_episode(policy, scenario, plant, seed)
+    return {"policy": policy, "trial": trial, "seed": seed, "scenario": scenario,
+            "plant": plant, **row}
+
+
+def _read_rows(path: Path) -> list[dict]:
+    if not path.exists():
+        return []
+    with path.open(newline="") as f:
+        rows = list(csv.DictReader(f))
+    for r in rows:
+        r["trial"], r["seed"] = int(r["trial"]), int(r["seed"])
+    return rows
+
+
+def _write_rows(path: Path, rows: list[dict]) -> None:
+    buf = io.StringIO()
+    writer = csv.DictWriter(buf, fieldnames=COLUMNS, lineterminator="\n")
+    writer.writeheader()
+    for r in sorted(rows, key=lambda r: (r["policy"], r["trial"])):
+        writer.writerow({k: r[k] for k in COLUMNS})
+    atomic_write_text(path, buf.getvalue())
+
+
+def _as_float(value: Any) -> float:
+    """A CSV cell (or an in-memory value) as a float; booleans as 0/1, empty as NaN."""
+    if isinstance(value, str):
+        if value in ("True", "False"):
+            return 1.0 if value == "True" else 0.0
+        return float(value) if value else math.nan
+    return float(value)
+
+
+def summarise(rows: list[dict], policies: Sequence[str]) -> dict[str, dict]:
+    """Per policy: mean / median / max of each metric, success rate, decision time."""
+    out = {}
+    for name in policies:
+        mine = [r for r in rows if r["policy"] == name]
+        if not mine:
+            continue
+        stats: dict[str, Any] = {"trials": len(mine)}
+        for key in METRICS[:6] + ("decision_ms",):
+            v = np.array([_as_float(r[key]) for r in mine])
+            v = v[np.isfinite(v)]
+            stats[key] = ({"mean": float(v.mean()), "median": float(np.median(v)),
+                           "max": float(v.max())} if v.size else None)
+        stats["all_arrived_rate"] = float(np.mean([_as_float(r["all_arrived"]) for r in mine]))
+        stats["success_rate"] = float(np.mean([_as_float(r["success"]) for r in mine]))
+        out[name] = stats
+    return out
+
+
+def summary_markdown(summary: dict[str, dict], config: EvalConfig) -> str:
+    """The summary as a Markdown table (mean / median / max)."""
+    head = (f"Scenario `{config.scenario}`, plant `{config.plant}`, {config.trials} trial(s), "
+            f"seed {config.seed}.\n\n")
+    cols = [("arrival_time_spread_s", "arrival spread (s)"),
+            ("max_terminal_heading_error_deg", "max heading error (deg)"),
+            ("max_command_overload_change", "max Δn"), ("mean_path_length_m", "mean path (m)"),
+            ("min_separation_m", "min separation (m)"), ("decision_ms", "ms / decision")]
+    lines = ["| policy | trials | success | " + " | ".join(c[1] for c in cols) + " |",
+             "|---|---|---|" + "---|" * len(cols)]
+    for name, s in summary.items():
+        cells = []
+        for key, _ in cols:
+            st = s[key]
+            cells.append("-" if st is None else
+                         f"{st['mean']:.3g} / {st['median']:.3g} / {st['max']:.3g}")
+        lines.append(f"| {name} | {s['trials']} | {100 * s['success_rate']:.0f} % | "
+                     + " | ".join(cells) + " |")
+    return head + "\n".join(lines) + "\n\n(cells: mean / median / max over trials)\n"
+
+
+def _check_resume(rows: list[dict], config: EvalConfig) -> None:
+    for r in rows:
+        mismatch = [k for k, v in (("scenario", config.scenario), ("plant", config.plant))
+                    if r[k] != v]
+        if mismatch or r["seed"] != config.seed + r["trial"]:
+            raise ValueError(f"{config.out}/episodes.csv was written by a different run "
+                             f"({', '.join(mismatch) or 'seed'} differ); use another --out")
+
+
+def evaluate(config: EvalConfig, progress: bool = True, plots: bool = True) -> dict[str, dict]:
+    """Run (or resume) an evaluation; returns the summary."""
+    from tqdm import tqdm
+
+    out = Path(config.out)
+    out.mkdir(parents=True, exist_ok=True)
+    csv_path = out / "episodes.csv"
+    rows = _read_rows(csv_path)
+    _check_resume(rows, config)
+    done = {(r["policy"], r["trial"]) for r in rows}
+    tasks = [(p, k, config.scenario, config.plant, config.seed + k)
+             for k in range(config.trials) for p in config.policies if (p, k) not in done]
+    bar = tqdm(total=len(tasks), desc="episodes", disable=not progress, unit="ep")
+    if config.workers == 1:
+        for task in tasks:
+            rows.append(_trial(task))
+            _write_rows(csv_path, rows)
+            bar.update()
+    else:
+        with ProcessPoolExecutor(max_workers=config.workers) as pool:
+            for fut in as_completed([pool.submit(_trial, t) for t in tasks]):
+                rows.append(fut.result())
+                _write_rows(csv_path, rows)
+                bar.update()
+    bar.close()
+    summary = summarise(rows, config.policies)
+    atomic_write_text(out / "summary.json", json.dumps(
+        {"config": config.__dict__ | {"policies": list(config.policies)}, "policies": summary},
+        indent=2, default=float) + "\n")
+    atomic_write_text(out / "summary.md", summary_markdown(summary, config))
+    if plots:
+        from baselines.plots import plot_distributions, plot_paper_trajectories
+
+        plot_paper_trajectories(config.policies, config.plant, out / "trajectories_paper.png")
+        plot_distributions(rows, config.policies, out / "distributions.png")
+    return summary
+
+
+def default_workers() -> int:
+    return max(1, min(2, os.cpu_count() or 1))
