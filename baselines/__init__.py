@@ -4,6 +4,6 @@
 - ``guidance.DubinsPolicy``: pure static planning (the paper's "Dubins" row).
 - ``guidance.GuidancePolicy``: vector-field follower + arrival-time consensus (beyond the paper).
 - ``evaluate``: the harness behind ``uav-coop evaluate``.
-
-PSO and Dubins-CPSO (Sec. 3.2) are not implemented yet.
+- ``swarm``: the (chaotic) particle-swarm optimiser, batched over particles, for the PSO and
+  Dubins-CPSO planners of Sec. 3.2, which are not implemented yet.
 """
