@@ -4,6 +4,7 @@
 - ``guidance.DubinsPolicy``: pure static planning (the paper's "Dubins" row).
 - ``guidance.GuidancePolicy``: vector-field follower + arrival-time consensus (beyond the paper).
 - ``evaluate``: the harness behind ``uav-coop evaluate``.
-- ``swarm``: the (chaotic) particle-swarm optimiser, batched over particles, for the PSO and
-  Dubins-CPSO planners of Sec. 3.2, which are not implemented yet.
+- ``swarm``: the (chaotic) particle-swarm optimiser, batched over particles.
+- ``swarm_policies.PSOPolicy`` / ``DubinsCPSOPolicy``: the paper's planners of Sec. 3.2 (work
+  in progress: the Dubins-CPSO's terminal heading is not yet within the paper's bounds).
 """

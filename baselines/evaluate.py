@@ -30,11 +30,12 @@ from typing import Any
 import numpy as np
 
 from baselines.guidance import DubinsPolicy, GuidancePolicy
+from baselines.swarm_policies import DubinsCPSOPolicy, PSOPolicy
 from uav_coop_env.atomic_io import atomic_write_text
 
-#: Policy name -> constructor. "pso" and "dubins-cpso" are the paper's other two methods.
-POLICIES: dict[str, Callable[[], Any]] = {"dubins": DubinsPolicy, "guidance": GuidancePolicy}
-NOT_YET = ("pso", "dubins-cpso")
+#: Policy name -> constructor.
+POLICIES: dict[str, Callable[[], Any]] = {"dubins": DubinsPolicy, "guidance": GuidancePolicy,
+                                          "pso": PSOPolicy, "dubins-cpso": DubinsCPSOPolicy}
 
 METRICS = ("arrival_time_spread_s", "max_terminal_heading_error_deg",
            "max_command_overload_change", "mean_path_length_m", "min_separation_m",
@@ -48,7 +49,7 @@ COLUMNS = ("policy", "trial", "seed", "scenario", "plant", "wind_speed_mps",
 class EvalConfig:
     """One evaluation run."""
 
-    policies: tuple[str, ...] = ("dubins", "guidance")
+    policies: tuple[str, ...] = ("dubins", "pso", "dubins-cpso", "guidance")
     scenario: str = "random"
     trials: int = 50
     seed: int = 0
@@ -58,9 +59,6 @@ class EvalConfig:
 
     def __post_init__(self) -> None:
         for name in self.policies:
-            if name in NOT_YET:
-                raise ValueError(f"policy {name!r} is not implemented yet; available: "
-                                 f"{sorted(POLICIES)}")
             if name not in POLICIES:
                 raise ValueError(f"unknown policy {name!r}; available: {sorted(POLICIES)}")
         if not self.policies:

@@ -102,10 +102,41 @@ def test_plots_are_written(tmp_path):
 
 
 @pytest.mark.parametrize(("kwargs", "match"), [
-    ({"policies": ("pso",)}, "not implemented yet"),
     ({"policies": ("cpso",)}, "unknown policy"),
     ({"trials": 0}, "trials"), ({"scenario": "moon"}, "scenario"),
 ])
 def test_eval_config_validation(kwargs, match):
     with pytest.raises(ValueError, match=match):
         EvalConfig(**kwargs)
+
+
+@pytest.mark.parametrize("name", ["pso", "dubins-cpso"])
+def test_swarm_planners_respect_limits_and_replay(name):
+    from baselines.evaluate import POLICIES
+
+    def fly(seed):
+        env = uav_coop_v0.parallel_env(scenario="random", plant="point_mass", max_cycles=30)
+        obs, _ = env.reset(seed=seed)
+        policy = POLICIES[name]()
+        assert isinstance(policy, Policy)
+        policy.reset(env, seed)
+        acts = []
+        while env.agents:
+            a = policy.act(obs, env)
+            acts.append(np.stack([a[k] for k in sorted(a)]))
+            obs, *_ = env.step(a)
+        return env, np.array(acts)
+
+    env, first = fly(4)
+    traj = env.unwrapped.trajectory
+    cmd = traj.commands[traj.active]
+    lim = env.unwrapped.limits
+    assert np.abs(cmd[:, 0]).max() <= lim.max_overload + 1e-9
+    v_min, v_max = lim.speed_range_mps
+    assert cmd[:, 1].min() >= v_min - 1e-9 and cmd[:, 1].max() <= v_max + 1e-9
+    if name == "dubins-cpso":  # its search window bounds the command change per step
+        assert env.unwrapped.episode_metrics["max_command_overload_change"] <= 0.4 + 1e-6
+    _, second = fly(4)
+    np.testing.assert_array_equal(first, second)
+    _, other = fly(5)
+    assert not np.array_equal(first[:5], other[:5])

@@ -40,8 +40,8 @@ def _build_parser() -> argparse.ArgumentParser:
     plan.add_argument("--plot", metavar="PNG", help="draw the plan to this image file")
     plan.add_argument("--json", metavar="PATH", help="write the plan as JSON to this file")
     ev = sub.add_parser("evaluate", help="run the policies on the same seeded trials")
-    ev.add_argument("--policies", default="dubins,guidance",
-                    help="comma-separated: dubins, guidance (pso, dubins-cpso: not yet)")
+    ev.add_argument("--policies", default="dubins,pso,dubins-cpso,guidance",
+                    help="comma-separated, from: dubins, guidance, pso, dubins-cpso")
     ev.add_argument("--scenario", choices=("paper", "random"), default="random")
     ev.add_argument("--trials", type=int, default=50)
     ev.add_argument("--seed", type=int, default=0, help="trial k uses env seed SEED + k")

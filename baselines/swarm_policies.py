@@ -1,0 +1,240 @@
+"""The paper's two swarm planners: ``DubinsCPSOPolicy`` (Sec. 3.2) and ``PSOPolicy``.
+
+Both choose, every decision step and jointly for the whole team (one particle = every UAV's
+decision, since the fitness couples them), each UAV's overload n (equivalently
+dpsi_V/dt = g n / V, Sec. 3.2.2) and airspeed rate dV/dt. Each particle's decision is held
+over a prediction horizon of H decision steps and flown with Sec. 3.2.2's model (the wind
+estimate added to the ground velocity):
+
+    psi(k+1) = psi(k) + dt g n / V(k)          V(k+1) = V(k) + dt dV/dt
+    X(k+1)   = X(k) + dt (V(k) cos psi(k+1) + w_x),   Z likewise with sin and w_z
+
+The paper predicts one step (H = 1). We found that too myopic to steer: in 0.5 s the heading
+changes by at most 0.05 rad, so the distance to a waypoint 50 m ahead hardly depends on n and
+the chaotic search lets the heading wander off the path (56 km flown on the paper scenario).
+With H = 10 (5 s, ``horizon_steps``) the heading's effect on the predicted position grows
+~H^2 and the planner re-plans every step (receding horizon), as a 250 m lookahead would.
+
+Constraints (Sec. 3.2.2): |n| <= n_max, 0.8 V0 <= V <= 1.2 V0, predicted separation > 50 m,
+with the 500 m safety distance of Table 2 as a penalty margin.
+
+**Dubins-CPSO** fitness (Sec. 3.2.2): mean over UAVs of the distance from the predicted
+position to the reference waypoint the UAV should reach then, plus the mean deviation of the
+predicted speeds from their mean. The paper's waypoint is i + 1, i the waypoint nearest the UAV
+(waypoints one decision step of flight at V0 apart along the static Dubins reference); ours is
+the plan's schedule at t + H dt by default (``schedule``). Reaching one waypoint per step is a
+ground speed of V0 whatever the wind, which (with the equal-length plan) synchronises the
+arrivals. The search for each UAV's overload is confined to within ``max_overload_change`` of
+its previous command (ours: the paper reports Delta n <= 0.5 without saying how).
+
+**PSO** (pure dynamic planning, no reference): the predicted distance to the terminal point
+plus the spread of predicted arrival times; it knows nothing of the terminal heading.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from baselines.policy import actions_from_commands
+from baselines.swarm import SwarmConfig, optimise
+from uav_coop_env.atmosphere import GRAVITY_MPS2
+
+#: Speed-loop gain of the plants' autothrottle (1/s): a commanded rate a is obtained by
+#: commanding the airspeed V + a / K_V.
+_SPEED_GAIN = 0.15
+
+
+@dataclass(frozen=True)
+class SwarmPlannerConfig:
+    """Shared parameters of the two swarm planners (Table 2 where it has them)."""
+
+    swarm: SwarmConfig = field(default_factory=SwarmConfig)
+    max_speed_rate_mps2: float = 1.5
+    """|dV/dt| bound, m/s^2: what the vehicle's thrust margin gives (ours)."""
+    safety_distance_m: float = 500.0
+    """Table 2: safety distance between UAVs; predicted separations below it are penalised."""
+    collision_distance_m: float = 50.0
+    """Sec. 3.2.2: predicted separation must exceed 50 m."""
+    separation_weight: float = 200.0
+    """Cost per unit of intrusion into the safety distance (relative to 1 m of waypoint miss)."""
+    max_overload_change: float = 0.4
+    """Dubins-CPSO: search window half-width around the previous overload command."""
+    horizon_steps: int = 10
+    """H: decision steps each particle's decision is held and predicted for (see above)."""
+    heading_weight_m_per_rad: float = 0.0
+    """Dubins-CPSO, experimental (ours, off): cost of the predicted heading's deviation from
+    the reference tangent at the target waypoint, metres of miss per radian. Alone it breaks
+    arrivals (a decision held over the horizon cannot match position and heading on a curve).
+    With ``curvature_feedforward`` and 300 it gives 0.3-1.5 deg on the paper scenario, but only
+    4/12 random trials then arrive (misses of up to 170 m), so both stay off by default."""
+    curvature_feedforward: bool = False
+    """Dubins-CPSO, experimental (ours, off): predict with the reference path's own turn
+    (n = V V0 kappa / g along the predicted progress) plus the particle's overload as an
+    offset, so the prediction follows arcs instead of cutting them like a 250 m pure-pursuit
+    lookahead (the cause of the default's 5-8 deg terminal heading errors on 1 km arcs).
+    See ``heading_weight_m_per_rad`` for what it gave."""
+    schedule: str = "time"
+    """Which reference waypoint Dubins-CPSO aims at. "position" (the paper): H waypoints past
+    the one nearest the UAV; a UAV that falls behind (a headwind it cannot fully cancel while
+    the speed-equality term holds it near the team's speed) never catches up: 452 m = 4.5 s of
+    lag on the paper scenario. "time" (ours, default): where the plan's schedule at V0 puts it
+    at t + H dt, so it does."""
+
+
+def _predict(env: Any, x: np.ndarray, dt: float, steps: int,
+             feedforward: np.ndarray | None = None):
+    """Predicted positions ``(H, P, N, 2)``, final speeds and final headings ``(P, N)`` for
+    particles ``x`` ``(P, 2N)`` holding their decisions for ``steps`` decision steps.
+    ``feedforward`` ``(H, N)``: overload added at each predicted step (the decision's n is then
+    an offset on top of it)."""
+    n_uav = len(env.possible_agents)
+    n, rate = x[:, :n_uav], x[:, n_uav:]
+    pose = env.poses
+    w = env.wind_estimate
+    v_min, v_max = env.limits.speed_range_mps
+    psi = np.broadcast_to(pose[:, 2], n.shape)
+    v = np.broadcast_to(env.airspeeds, n.shape)
+    px = np.broadcast_to(pose[:, 0], n.shape)
+    pz = np.broadcast_to(pose[:, 1], n.shape)
+    out = np.empty((steps,) + n.shape + (2,))
+    for k in range(steps):  # a short loop over the horizon; every particle at once
+        n_k = n if feedforward is None else n + feedforward[k]
+        psi = psi + dt * GRAVITY_MPS2 * n_k / v
+        px = px + dt * (v * np.cos(psi) + w[0])
+        pz = pz + dt * (v * np.sin(psi) + w[1])
+        v = np.clip(v + dt * rate, v_min, v_max)
+        out[k, ..., 0], out[k, ..., 1] = px, pz
+    return out, v, psi
+
+
+def _separation_cost(path: np.ndarray, flying: np.ndarray, cfg: SwarmPlannerConfig):
+    """Penalty ``(P,)`` for predicted intrusions into the safety distance over the horizon
+    (``path``: ``(H, P, N, 2)``), prohibitive below the collision distance."""
+    diff = path[:, :, :, None, :] - path[:, :, None, :, :]
+    dist = np.sqrt(np.sum(diff * diff, axis=-1)).min(axis=0)
+    pair = flying[:, None] & flying[None, :] & ~np.eye(flying.size, dtype=bool)
+    intrusion = np.clip(1.0 - dist / cfg.safety_distance_m, 0.0, None) * pair
+    crash = (dist < cfg.collision_distance_m) & pair
+    return cfg.separation_weight * intrusion.sum(axis=(1, 2)) + 1e6 * crash.any(axis=(1, 2))
+
+
+def _wrap(angle: np.ndarray) -> np.ndarray:
+    return np.mod(angle + np.pi, 2 * np.pi) - np.pi
+
+
+class _SwarmPolicy:
+    name = "swarm"
+
+    def __init__(self, config: SwarmPlannerConfig | None = None) -> None:
+        self.config = SwarmPlannerConfig() if config is None else config
+
+    def reset(self, env: Any, seed: int | None = None) -> None:
+        self.rng = np.random.default_rng(seed)
+        self._last: np.ndarray | None = None
+
+    def _bounds(self, env: Any, window: float | None, offset: np.ndarray | None = None):
+        lim = env.limits
+        n_uav = len(env.possible_agents)
+        v = env.airspeeds
+        dt = env.unwrapped.config.dt
+        v_min, v_max = lim.speed_range_mps
+        a = self.config.max_speed_rate_mps2
+        low_n = np.full(n_uav, -lim.max_overload)
+        high_n = np.full(n_uav, lim.max_overload)
+        if window is not None and self._last is not None:
+            low_n = np.maximum(low_n, self._last[:n_uav] - window)
+            high_n = np.minimum(high_n, self._last[:n_uav] + window)
+        if offset is not None:  # the decision is an offset on top of a feed-forward
+            low_n, high_n = low_n - offset, high_n - offset
+        low_a = np.maximum(-a, (v_min - v) / dt)
+        high_a = np.minimum(a, (v_max - v) / dt)
+        return np.concatenate([low_n, low_a]), np.concatenate([high_n, high_a])
+
+    def _solve(self, env: Any, fitness, window: float | None,
+               offset: np.ndarray | None = None) -> dict[str, np.ndarray]:
+        """Optimise, remember the commanded decision (for the window and the warm start),
+        and turn it into actions; ``offset`` is a feed-forward added to the overload."""
+        low, high = self._bounds(env, window, offset)
+        n_uav = len(env.possible_agents)
+        seeds = None
+        if self._last is not None:
+            seeds = self._last.copy()[None]
+            if offset is not None:
+                seeds[0, :n_uav] -= offset
+        best, _ = optimise(fitness, low, high, self.config.swarm, self.rng, seeds)
+        command = best.copy()
+        if offset is not None:
+            command[:n_uav] += offset
+        self._last = command
+        speed = env.airspeeds + command[n_uav:] / _SPEED_GAIN
+        return actions_from_commands(env, command[:n_uav], speed)
+
+
+class DubinsCPSOPolicy(_SwarmPolicy):
+    """The paper's method (Sec. 3.2): chaotic PSO tracking the static Dubins reference."""
+
+    name = "dubins-cpso"
+
+    def act(self, observations: dict, env: Any) -> dict[str, np.ndarray]:
+        cfg = self.config
+        dt = env.unwrapped.config.dt
+        table = env.reference_table
+        v0 = env.limits.nominal_speed_mps
+        spacing = v0 * dt
+        s = env.path_progress.s
+        h = cfg.horizon_steps
+        if cfg.schedule == "time":
+            # Where the equal-length plan flown at V0 puts the UAV at t + H dt.
+            target_s = np.full(s.shape, v0 * (env.time_s + h * dt))
+        else:  # the paper's: H waypoints past the nearest one
+            target_s = (np.round(s / spacing) + h) * spacing
+        wx, wz, wpsi = table.point(target_s[None])
+        waypoint = np.stack([wx[0], wz[0]], axis=-1)
+        tangent = wpsi[0]
+        flying = np.array([a in env.agents for a in env.possible_agents])
+        feedforward = None
+        if cfg.curvature_feedforward:
+            # The path's own turn along the predicted progress: n = V V0 kappa / g.
+            ahead = s[None, :] + spacing * np.arange(h)[:, None]
+            kappa = np.stack([table.curvature(row[None])[0] for row in ahead])
+            feedforward = env.airspeeds * v0 * kappa / GRAVITY_MPS2
+
+        def fitness(x: np.ndarray) -> np.ndarray:
+            path, v1, psi1 = _predict(env, x, dt, h, feedforward)
+            miss = np.linalg.norm(path[-1] - waypoint, axis=-1)
+            miss = miss + cfg.heading_weight_m_per_rad * np.abs(_wrap(psi1 - tangent))
+            mean_v = np.sum(v1 * flying, axis=1, keepdims=True) / flying.sum()
+            spread = np.abs(v1 - mean_v)
+            return (np.mean(miss[:, flying], axis=1) + np.mean(spread[:, flying], axis=1)
+                    + _separation_cost(path, flying, cfg))
+
+        offset = None if feedforward is None else feedforward[0]
+        return self._solve(env, fitness, cfg.max_overload_change, offset)
+
+
+class PSOPolicy(_SwarmPolicy):
+    """Pure dynamic planning: no reference path, no terminal heading (Table 3's "PSO")."""
+
+    name = "pso"
+
+    def act(self, observations: dict, env: Any) -> dict[str, np.ndarray]:
+        dt = env.unwrapped.config.dt
+        slots = np.array([u.slot[:2] for u in env.plan.uavs])
+        flying = np.array([a in env.agents for a in env.possible_agents])
+        cfg = self.config
+        h = self.config.horizon_steps
+        t1 = env.time_s + h * dt
+
+        def fitness(x: np.ndarray) -> np.ndarray:
+            path, v1, _ = _predict(env, x, dt, h)
+            dist = np.linalg.norm(path[-1] - slots, axis=-1)
+            eta = t1 + dist / v1
+            eta_f = np.where(flying, eta, np.nan)
+            spread = np.nanmax(eta_f, axis=1) - np.nanmin(eta_f, axis=1)
+            return (np.mean(dist[:, flying], axis=1) + 100.0 * spread
+                    + _separation_cost(path, flying, cfg))
+
+        return self._solve(env, fitness, None)
