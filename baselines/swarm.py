@@ -1,9 +1,7 @@
 """Particle swarm optimisation, with the chaotic perturbation of the paper's CPSO (Sec. 3.2.1).
 
 One generation is a handful of array operations over all particles at once (no Python loop
-over particles); the fitness is called once per generation with every particle's position.
-
-Per generation (x: positions, v: velocities, c: chaos states in (0, 1)):
+over particles). Per generation (x: positions, v: velocities, c: chaos states in (0, 1)):
 
     v <- w v + c1 r1 (pbest - x) + c2 r2 (gbest - x)
     c <- mu c (1 - c)                                  logistic map, mu = 4: fully chaotic
@@ -14,6 +12,10 @@ Per generation (x: positions, v: velocities, c: chaos states in (0, 1)):
 
 then clip to the bounds, evaluate, update the personal and global bests. Without chaos
 (``chaos_factor = 0``) it is a plain PSO with the same genetic operators.
+
+The generation step is compiled (``move``, ``keep_best``) and shared by ``optimise`` (any
+numpy fitness) and the compiled team planner of ``_team_kernel``; both draw from the
+``numpy.random.Generator`` handed in, in the same order, so they replay each other.
 """
 
 from __future__ import annotations
@@ -22,6 +24,7 @@ from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
+from numba import njit
 from numpy.typing import NDArray
 
 
@@ -58,6 +61,66 @@ class SwarmConfig:
         if not 0 <= self.chaos_factor <= 1:
             raise ValueError(f"chaos_factor must be in [0, 1]; got {self.chaos_factor}")
 
+    def as_array(self) -> NDArray[np.float64]:
+        """(w, c1, c2, crossover, mutation, xi, mu) for the compiled steps."""
+        return np.array([self.inertia, self.cognitive, self.social, self.crossover_probability,
+                         self.mutation_probability, self.chaos_factor, self.chaos_mu])
+
+
+@njit(cache=True)
+def initial(gen, low, high, particles, seeds):
+    """Uniform positions (the first ``len(seeds)`` replaced by the seeds), zero velocities,
+    chaos states uniform in (0.05, 0.95)."""
+    d = low.size
+    x = low + gen.random((particles, d)) * (high - low)
+    for k in range(min(seeds.shape[0], particles)):
+        for j in range(d):
+            x[k, j] = min(high[j], max(low[j], seeds[k, j]))
+    return x, np.zeros((particles, d)), gen.uniform(0.05, 0.95, (particles, d))
+
+
+@njit(cache=True)
+def move(gen, x, v, chaos, pbest, gbest, low, high, params, xi):
+    """One generation's move of every particle (module docstring); returns the new x and
+    updates ``v`` and ``chaos`` in place."""
+    p, d = x.shape
+    w, c1, c2, cross_p, mut_p, mu = params[0], params[1], params[2], params[3], params[4], \
+        params[6]
+    span = high - low
+    r1 = gen.random((p, d))
+    r2 = gen.random((p, d))
+    cross = gen.random(p)
+    partner = gen.integers(0, p, p)
+    take = gen.random((p, d))
+    mutate = gen.random((p, d))
+    fresh = gen.random((p, d))
+    out = np.empty_like(x)
+    for i in range(p):
+        for j in range(d):
+            v[i, j] = w * v[i, j] + c1 * r1[i, j] * (pbest[i, j] - x[i, j]) + \
+                c2 * r2[i, j] * (gbest[j] - x[i, j])
+            chaos[i, j] = mu * chaos[i, j] * (1.0 - chaos[i, j])
+            y = x[i, j] + v[i, j] + xi * (chaos[i, j] - 0.5) * span[j]
+            if cross[i] < cross_p and take[i, j] < 0.5:
+                y = pbest[partner[i], j]
+            if mutate[i, j] < mut_p:
+                y = low[j] + fresh[i, j] * span[j]
+            out[i, j] = min(high[j], max(low[j], y))
+    return out
+
+
+@njit(cache=True)
+def keep_best(x, cost, pbest, pbest_cost):
+    """Update the personal bests in place; returns the index of the best one."""
+    best = 0
+    for i in range(x.shape[0]):
+        if cost[i] < pbest_cost[i]:
+            pbest_cost[i] = cost[i]
+            pbest[i] = x[i]
+        if pbest_cost[i] < pbest_cost[best]:
+            best = i
+    return best
+
 
 def optimise(fitness: Callable[[NDArray[np.float64]], NDArray[np.float64]],
              low: NDArray[np.float64], high: NDArray[np.float64], config: SwarmConfig,
@@ -75,38 +138,15 @@ def optimise(fitness: Callable[[NDArray[np.float64]], NDArray[np.float64]],
     Returns:
         ``(best position (D,), best cost)``.
     """
-    p, d = config.particles, low.size
-    span = high - low
-    x = low + rng.random((p, d)) * span
-    if seed_positions is not None:
-        k = min(len(seed_positions), p)
-        x[:k] = np.clip(seed_positions[:k], low, high)
-    v = np.zeros((p, d))
-    chaos = rng.uniform(0.05, 0.95, (p, d))
-    cost = fitness(x)
-    pbest, pbest_cost = x.copy(), cost.copy()
-    g = int(np.argmin(cost))
-    gbest, gbest_cost = x[g].copy(), float(cost[g])
+    low, high = np.asarray(low, float), np.asarray(high, float)
+    seeds = np.zeros((0, low.size)) if seed_positions is None else np.asarray(seed_positions,
+                                                                            float)
+    params = config.as_array()
+    x, v, chaos = initial(rng, low, high, config.particles, seeds)
+    pbest, pbest_cost = x.copy(), np.asarray(fitness(x), float).copy()
+    g = int(np.argmin(pbest_cost))
     for gen in range(config.generations):
-        # The chaotic kick shrinks linearly to zero over the generations (ours: the paper gives
-        # no schedule), so the swarm explores early and can settle at the end.
         xi = config.chaos_factor * (1.0 - gen / config.generations)
-        r1, r2 = rng.random((p, d)), rng.random((p, d))
-        v = (config.inertia * v + config.cognitive * r1 * (pbest - x)
-             + config.social * r2 * (gbest - x))
-        chaos = config.chaos_mu * chaos * (1.0 - chaos)
-        x = x + v + xi * (chaos - 0.5) * span
-        cross = rng.random(p) < config.crossover_probability
-        partner = pbest[rng.integers(0, p, p)]
-        take = cross[:, None] & (rng.random((p, d)) < 0.5)
-        x = np.where(take, partner, x)
-        mutate = rng.random((p, d)) < config.mutation_probability
-        x = np.where(mutate, low + rng.random((p, d)) * span, x)
-        x = np.clip(x, low, high)
-        cost = fitness(x)
-        better = cost < pbest_cost
-        pbest[better], pbest_cost[better] = x[better], cost[better]
-        g = int(np.argmin(pbest_cost))
-        if pbest_cost[g] < gbest_cost:
-            gbest, gbest_cost = pbest[g].copy(), float(pbest_cost[g])
-    return gbest, gbest_cost
+        x = move(rng, x, v, chaos, pbest, pbest[g].copy(), low, high, params, xi)
+        g = keep_best(x, np.asarray(fitness(x), float), pbest, pbest_cost)
+    return pbest[g].copy(), float(pbest_cost[g])

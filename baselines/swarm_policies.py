@@ -38,8 +38,9 @@ from typing import Any
 
 import numpy as np
 
+from baselines._team_kernel import CPSO, PSO, optimise_team
 from baselines.policy import actions_from_commands
-from baselines.swarm import SwarmConfig, optimise
+from baselines.swarm import SwarmConfig
 from uav_coop_env.atmosphere import GRAVITY_MPS2
 
 #: Speed-loop gain of the plants' autothrottle (1/s): a commanded rate a is obtained by
@@ -84,49 +85,13 @@ class SwarmPlannerConfig:
     at t + H dt, so it does."""
 
 
-def _predict(env: Any, x: np.ndarray, dt: float, steps: int,
-             feedforward: np.ndarray | None = None):
-    """Predicted positions ``(H, P, N, 2)``, final speeds and final headings ``(P, N)`` for
-    particles ``x`` ``(P, 2N)`` holding their decisions for ``steps`` decision steps.
-    ``feedforward`` ``(H, N)``: overload added at each predicted step (the decision's n is then
-    an offset on top of it)."""
-    n_uav = len(env.possible_agents)
-    n, rate = x[:, :n_uav], x[:, n_uav:]
-    pose = env.poses
-    w = env.wind_estimate
-    v_min, v_max = env.limits.speed_range_mps
-    psi = np.broadcast_to(pose[:, 2], n.shape)
-    v = np.broadcast_to(env.airspeeds, n.shape)
-    px = np.broadcast_to(pose[:, 0], n.shape)
-    pz = np.broadcast_to(pose[:, 1], n.shape)
-    out = np.empty((steps,) + n.shape + (2,))
-    for k in range(steps):  # a short loop over the horizon; every particle at once
-        n_k = n if feedforward is None else n + feedforward[k]
-        psi = psi + dt * GRAVITY_MPS2 * n_k / v
-        px = px + dt * (v * np.cos(psi) + w[0])
-        pz = pz + dt * (v * np.sin(psi) + w[1])
-        v = np.clip(v + dt * rate, v_min, v_max)
-        out[k, ..., 0], out[k, ..., 1] = px, pz
-    return out, v, psi
-
-
-def _separation_cost(path: np.ndarray, flying: np.ndarray, cfg: SwarmPlannerConfig):
-    """Penalty ``(P,)`` for predicted intrusions into the safety distance over the horizon
-    (``path``: ``(H, P, N, 2)``), prohibitive below the collision distance."""
-    diff = path[:, :, :, None, :] - path[:, :, None, :, :]
-    dist = np.sqrt(np.sum(diff * diff, axis=-1)).min(axis=0)
-    pair = flying[:, None] & flying[None, :] & ~np.eye(flying.size, dtype=bool)
-    intrusion = np.clip(1.0 - dist / cfg.safety_distance_m, 0.0, None) * pair
-    crash = (dist < cfg.collision_distance_m) & pair
-    return cfg.separation_weight * intrusion.sum(axis=(1, 2)) + 1e6 * crash.any(axis=(1, 2))
-
-
 def _wrap(angle: np.ndarray) -> np.ndarray:
     return np.mod(angle + np.pi, 2 * np.pi) - np.pi
 
 
 class _SwarmPolicy:
     name = "swarm"
+    _mode = -1
 
     def __init__(self, config: SwarmPlannerConfig | None = None) -> None:
         self.config = SwarmPlannerConfig() if config is None else config
@@ -135,7 +100,7 @@ class _SwarmPolicy:
         self.rng = np.random.default_rng(seed)
         self._last: np.ndarray | None = None
 
-    def _bounds(self, env: Any, window: float | None, offset: np.ndarray | None = None):
+    def _bounds(self, env: Any, window: float | None, offset: np.ndarray | None):
         lim = env.limits
         n_uav = len(env.possible_agents)
         v = env.airspeeds
@@ -153,18 +118,30 @@ class _SwarmPolicy:
         high_a = np.minimum(a, (v_max - v) / dt)
         return np.concatenate([low_n, low_a]), np.concatenate([high_n, high_a])
 
-    def _solve(self, env: Any, fitness, window: float | None,
-               offset: np.ndarray | None = None) -> dict[str, np.ndarray]:
-        """Optimise, remember the commanded decision (for the window and the warm start),
-        and turn it into actions; ``offset`` is a feed-forward added to the overload."""
-        low, high = self._bounds(env, window, offset)
+    def _solve(self, env: Any, target: np.ndarray, tangent: np.ndarray, heading_weight: float,
+               feedforward: np.ndarray | None, window: float | None, t_end: float
+               ) -> dict[str, np.ndarray]:
+        """Optimise (compiled), remember the commanded decision (for the window and the
+        warm start), and turn it into actions."""
+        cfg = self.config
         n_uav = len(env.possible_agents)
-        seeds = None
+        h = cfg.horizon_steps
+        offset = None if feedforward is None else feedforward[0]
+        low, high = self._bounds(env, window, offset)
+        seeds = np.zeros((0, 2 * n_uav))
         if self._last is not None:
             seeds = self._last.copy()[None]
             if offset is not None:
                 seeds[0, :n_uav] -= offset
-        best, _ = optimise(fitness, low, high, self.config.swarm, self.rng, seeds)
+        flying = np.array([a in env.agents for a in env.possible_agents])
+        v_min, v_max = env.limits.speed_range_mps
+        ff = np.zeros((h, n_uav)) if feedforward is None else feedforward
+        best, _ = optimise_team(
+            self.rng, low, high, cfg.swarm.particles, cfg.swarm.generations,
+            cfg.swarm.as_array(), seeds, self._mode, np.ascontiguousarray(env.poses),
+            env.airspeeds, env.wind_estimate, env.unwrapped.config.dt, h, v_min, v_max,
+            np.ascontiguousarray(target), tangent, heading_weight, flying, ff,
+            cfg.safety_distance_m, cfg.collision_distance_m, cfg.separation_weight, t_end)
         command = best.copy()
         if offset is not None:
             command[:n_uav] += offset
@@ -177,6 +154,7 @@ class DubinsCPSOPolicy(_SwarmPolicy):
     """The paper's method (Sec. 3.2): chaotic PSO tracking the static Dubins reference."""
 
     name = "dubins-cpso"
+    _mode = CPSO
 
     def act(self, observations: dict, env: Any) -> dict[str, np.ndarray]:
         cfg = self.config
@@ -192,49 +170,25 @@ class DubinsCPSOPolicy(_SwarmPolicy):
         else:  # the paper's: H waypoints past the nearest one
             target_s = (np.round(s / spacing) + h) * spacing
         wx, wz, wpsi = table.point(target_s[None])
-        waypoint = np.stack([wx[0], wz[0]], axis=-1)
-        tangent = wpsi[0]
-        flying = np.array([a in env.agents for a in env.possible_agents])
         feedforward = None
         if cfg.curvature_feedforward:
             # The path's own turn along the predicted progress: n = V V0 kappa / g.
             ahead = s[None, :] + spacing * np.arange(h)[:, None]
             kappa = np.stack([table.curvature(row[None])[0] for row in ahead])
             feedforward = env.airspeeds * v0 * kappa / GRAVITY_MPS2
-
-        def fitness(x: np.ndarray) -> np.ndarray:
-            path, v1, psi1 = _predict(env, x, dt, h, feedforward)
-            miss = np.linalg.norm(path[-1] - waypoint, axis=-1)
-            miss = miss + cfg.heading_weight_m_per_rad * np.abs(_wrap(psi1 - tangent))
-            mean_v = np.sum(v1 * flying, axis=1, keepdims=True) / flying.sum()
-            spread = np.abs(v1 - mean_v)
-            return (np.mean(miss[:, flying], axis=1) + np.mean(spread[:, flying], axis=1)
-                    + _separation_cost(path, flying, cfg))
-
-        offset = None if feedforward is None else feedforward[0]
-        return self._solve(env, fitness, cfg.max_overload_change, offset)
+        return self._solve(env, np.stack([wx[0], wz[0]], axis=-1), wpsi[0],
+                           cfg.heading_weight_m_per_rad, feedforward, cfg.max_overload_change,
+                           0.0)
 
 
 class PSOPolicy(_SwarmPolicy):
     """Pure dynamic planning: no reference path, no terminal heading (Table 3's "PSO")."""
 
     name = "pso"
+    _mode = PSO
 
     def act(self, observations: dict, env: Any) -> dict[str, np.ndarray]:
-        dt = env.unwrapped.config.dt
         slots = np.array([u.slot[:2] for u in env.plan.uavs])
-        flying = np.array([a in env.agents for a in env.possible_agents])
-        cfg = self.config
-        h = self.config.horizon_steps
-        t1 = env.time_s + h * dt
-
-        def fitness(x: np.ndarray) -> np.ndarray:
-            path, v1, _ = _predict(env, x, dt, h)
-            dist = np.linalg.norm(path[-1] - slots, axis=-1)
-            eta = t1 + dist / v1
-            eta_f = np.where(flying, eta, np.nan)
-            spread = np.nanmax(eta_f, axis=1) - np.nanmin(eta_f, axis=1)
-            return (np.mean(dist[:, flying], axis=1) + 100.0 * spread
-                    + _separation_cost(path, flying, cfg))
-
-        return self._solve(env, fitness, None)
+        n_uav = len(env.possible_agents)
+        t_end = env.time_s + self.config.horizon_steps * env.unwrapped.config.dt
+        return self._solve(env, slots, np.zeros(n_uav), 0.0, None, None, t_end)

@@ -140,3 +140,54 @@ def test_swarm_planners_respect_limits_and_replay(name):
     np.testing.assert_array_equal(first, second)
     _, other = fly(5)
     assert not np.array_equal(first[:5], other[:5])
+
+
+def _numpy_team_cost(x, mode, pose, speed, wind, dt, h, v_min, v_max, target, tangent, hw,
+                     flying, ff, safety, collision, sep_w, t_end):
+    """Plain numpy oracle of ``_team_kernel.team_cost`` (same model, written independently)."""
+    n = pose.shape[0]
+    turn_cmd, rate = x[:, :n], x[:, n:]
+    psi = np.broadcast_to(pose[:, 2], turn_cmd.shape).copy()
+    v = np.broadcast_to(speed, turn_cmd.shape).copy()
+    px = np.broadcast_to(pose[:, 0], turn_cmd.shape).copy()
+    pz = np.broadcast_to(pose[:, 1], turn_cmd.shape).copy()
+    path = []
+    for k in range(h):
+        psi = psi + dt * 9.80665 * (turn_cmd + ff[k]) / v
+        px = px + dt * (v * np.cos(psi) + wind[0])
+        pz = pz + dt * (v * np.sin(psi) + wind[1])
+        v = np.clip(v + dt * rate, v_min, v_max)
+        path.append(np.stack([px, pz], -1))
+    path = np.array(path)
+    end = path[-1]
+    f = flying
+    if mode == 0:
+        miss = np.linalg.norm(end - target, axis=-1)
+        err = np.mod(psi - tangent + np.pi, 2 * np.pi) - np.pi
+        mean_v = v[:, f].mean(axis=1, keepdims=True)
+        cost = (miss + hw * np.abs(err) + np.abs(v - mean_v))[:, f].mean(axis=1)
+    else:
+        dist = np.linalg.norm(end - target, axis=-1)
+        eta = t_end + dist / v
+        cost = dist[:, f].mean(axis=1) + 100.0 * np.ptp(eta[:, f], axis=1)
+    d = np.linalg.norm(path[:, :, :, None] - path[:, :, None, :], axis=-1).min(axis=0)
+    pair = f[:, None] & f[None, :] & ~np.eye(n, dtype=bool)
+    cost = cost + sep_w * (np.clip(1 - d / safety, 0, None) * pair).sum(axis=(1, 2))
+    return cost + 1e6 * ((d < collision) & pair).any(axis=(1, 2))
+
+
+@pytest.mark.parametrize("mode", [0, 1])
+def test_compiled_team_cost_matches_numpy(mode):
+    from baselines._team_kernel import team_cost
+
+    rng = np.random.default_rng(mode)
+    n, p, h = 4, 64, 10
+    pose = np.column_stack([rng.uniform(-800, 800, (n, 2)), rng.uniform(-3, 3, n)])
+    speed = rng.uniform(85, 115, n)
+    x = np.column_stack([rng.uniform(-1, 1, (p, n)), rng.uniform(-1.5, 1.5, (p, n))])
+    args = (pose, speed, np.array([3.0, -2.0]), 0.5, h, 80.0, 120.0,
+            rng.uniform(-1000, 1000, (n, 2)), rng.uniform(-3, 3, n), 150.0,
+            np.array([True, True, False, True]), rng.uniform(-0.3, 0.3, (h, n)), 500.0, 50.0,
+            200.0, 12.0)
+    np.testing.assert_allclose(team_cost(x, mode, *args), _numpy_team_cost(x, mode, *args),
+                               rtol=1e-9, atol=1e-6)

@@ -1,0 +1,116 @@
+"""Compiled fitness and optimiser loop of the swarm planners (``swarm_policies``).
+
+The cost of every particle (one decision for every UAV of the team) is its predicted flight
+over the horizon (``swarm_policies`` module docstring), evaluated in one compiled loop. The
+headings' cos/sin are advanced by rotating through each step's small heading change (series,
+error < 1e-10 below 0.1 rad), so the prediction needs no trigonometric call per step.
+``tests/test_baselines.py`` checks it against a plain numpy implementation.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+from baselines.swarm import initial, keep_best, move
+from uav_coop_env.atmosphere import GRAVITY_MPS2 as G
+
+CPSO, PSO = 0, 1
+
+
+@njit(cache=True, inline="always")
+def _rotate(c, s, d):
+    if abs(d) > 0.1:
+        return c * math.cos(d) - s * math.sin(d), s * math.cos(d) + c * math.sin(d)
+    d2 = d * d
+    sd = d * (1.0 - d2 / 6.0 * (1.0 - d2 / 20.0 * (1.0 - d2 / 42.0)))
+    cd = 1.0 - d2 / 2.0 * (1.0 - d2 / 12.0 * (1.0 - d2 / 30.0 * (1.0 - d2 / 56.0)))
+    return c * cd - s * sd, s * cd + c * sd
+
+
+@njit(cache=True)
+def team_cost(x, mode, pose, speed, wind, dt, horizon, v_min, v_max, target, tangent,
+              heading_weight, flying, feedforward, safety, collision, separation_weight, t_end):
+    """``(P,)`` cost of particles ``x`` ``(P, 2N)`` = (overloads, speed rates)."""
+    n_p, d = x.shape
+    n_uav = d // 2
+    out = np.empty(n_p)
+    pos = np.empty((horizon, n_uav, 2))
+    v_end = np.empty(n_uav)
+    psi_end = np.empty(n_uav)
+    n_fly = 0
+    for i in range(n_uav):
+        n_fly += flying[i]
+    for p in range(n_p):
+        for i in range(n_uav):
+            psi = pose[i, 2]
+            c, s = math.cos(psi), math.sin(psi)
+            v, px, pz = speed[i], pose[i, 0], pose[i, 1]
+            for k in range(horizon):
+                turn = dt * G * (x[p, i] + feedforward[k, i]) / v
+                c, s = _rotate(c, s, turn)
+                psi += turn
+                px += dt * (v * c + wind[0])
+                pz += dt * (v * s + wind[1])
+                v = min(v_max, max(v_min, v + dt * x[p, n_uav + i]))
+                pos[k, i, 0], pos[k, i, 1] = px, pz
+            v_end[i], psi_end[i] = v, psi
+        cost = 0.0
+        if mode == CPSO:
+            mean_v = 0.0
+            for i in range(n_uav):
+                if flying[i]:
+                    mean_v += v_end[i] / n_fly
+            for i in range(n_uav):
+                if flying[i]:
+                    miss = math.hypot(pos[horizon - 1, i, 0] - target[i, 0],
+                                      pos[horizon - 1, i, 1] - target[i, 1])
+                    err = (psi_end[i] - tangent[i] + math.pi) % (2 * math.pi) - math.pi
+                    cost += (miss + heading_weight * abs(err) + abs(v_end[i] - mean_v)) / n_fly
+        else:
+            lo, hi = math.inf, -math.inf
+            for i in range(n_uav):
+                if flying[i]:
+                    dist = math.hypot(pos[horizon - 1, i, 0] - target[i, 0],
+                                      pos[horizon - 1, i, 1] - target[i, 1])
+                    eta = t_end + dist / v_end[i]
+                    lo, hi = min(lo, eta), max(hi, eta)
+                    cost += dist / n_fly
+            cost += 100.0 * (hi - lo)
+        crash = False
+        for i in range(n_uav):
+            for j in range(i + 1, n_uav):
+                if flying[i] and flying[j]:
+                    closest2 = math.inf
+                    for k in range(horizon):
+                        dx, dz = pos[k, i, 0] - pos[k, j, 0], pos[k, i, 1] - pos[k, j, 1]
+                        closest2 = min(closest2, dx * dx + dz * dz)
+                    closest = math.sqrt(closest2)
+                    # Both orders of the pair count, as in the numpy reference.
+                    cost += 2.0 * separation_weight * max(0.0, 1.0 - closest / safety)
+                    crash |= closest < collision
+        out[p] = cost + (1e6 if crash else 0.0)
+    return out
+
+
+@njit(cache=True)
+def optimise_team(gen, low, high, particles, generations, params, seeds, mode, pose, speed,
+                  wind, dt, horizon, v_min, v_max, target, tangent, heading_weight, flying,
+                  feedforward, safety, collision, separation_weight, t_end):
+    """``swarm.optimise`` with ``team_cost`` as the fitness, compiled end to end."""
+    x, v, chaos = initial(gen, low, high, particles, seeds)
+    pbest = x.copy()
+    pbest_cost = team_cost(x, mode, pose, speed, wind, dt, horizon, v_min, v_max, target,
+                           tangent, heading_weight, flying, feedforward, safety, collision,
+                           separation_weight, t_end)
+    g = np.argmin(pbest_cost)
+    for k in range(generations):
+        xi = params[5] * (1.0 - k / generations)
+        x = move(gen, x, v, chaos, pbest, pbest[g].copy(), low, high, params, xi)
+        cost = team_cost(x, mode, pose, speed, wind, dt, horizon, v_min, v_max, target,
+                         tangent, heading_weight, flying, feedforward, safety, collision,
+                         separation_weight, t_end)
+        g = keep_best(x, cost, pbest, pbest_cost)
+    return pbest[g].copy(), pbest_cost[g]
