@@ -31,9 +31,10 @@ def _rotate(c, s, d):
 
 
 @njit(cache=True)
-def team_cost(x, mode, pose, speed, wind, dt, horizon, v_min, v_max, target, tangent,
+def team_cost(x, mode, pose, speed, wind, dt, horizon, v_min, v_max, n_max, target, tangent,
               heading_weight, flying, feedforward, safety, collision, separation_weight, t_end):
-    """``(P,)`` cost of particles ``x`` ``(P, 2N)`` = (overloads, speed rates)."""
+    """``(P,)`` cost of particles ``x`` ``(P, 2N)`` = (overloads, speed rates); each predicted
+    step's overload (decision + feed-forward) is limited to ``n_max`` as the plant does."""
     n_p, d = x.shape
     n_uav = d // 2
     out = np.empty(n_p)
@@ -49,7 +50,8 @@ def team_cost(x, mode, pose, speed, wind, dt, horizon, v_min, v_max, target, tan
             c, s = math.cos(psi), math.sin(psi)
             v, px, pz = speed[i], pose[i, 0], pose[i, 1]
             for k in range(horizon):
-                turn = dt * G * (x[p, i] + feedforward[k, i]) / v
+                n_k = min(n_max, max(-n_max, x[p, i] + feedforward[k, i]))
+                turn = dt * G * n_k / v
                 c, s = _rotate(c, s, turn)
                 psi += turn
                 px += dt * (v * c + wind[0])
@@ -97,19 +99,19 @@ def team_cost(x, mode, pose, speed, wind, dt, horizon, v_min, v_max, target, tan
 
 @njit(cache=True)
 def optimise_team(gen, low, high, particles, generations, params, seeds, mode, pose, speed,
-                  wind, dt, horizon, v_min, v_max, target, tangent, heading_weight, flying,
+                  wind, dt, horizon, v_min, v_max, n_max, target, tangent, heading_weight, flying,
                   feedforward, safety, collision, separation_weight, t_end):
     """``swarm.optimise`` with ``team_cost`` as the fitness, compiled end to end."""
     x, v, chaos = initial(gen, low, high, particles, seeds)
     pbest = x.copy()
-    pbest_cost = team_cost(x, mode, pose, speed, wind, dt, horizon, v_min, v_max, target,
+    pbest_cost = team_cost(x, mode, pose, speed, wind, dt, horizon, v_min, v_max, n_max, target,
                            tangent, heading_weight, flying, feedforward, safety, collision,
                            separation_weight, t_end)
     g = np.argmin(pbest_cost)
     for k in range(generations):
         xi = params[5] * (1.0 - k / generations)
         x = move(gen, x, v, chaos, pbest, pbest[g].copy(), low, high, params, xi)
-        cost = team_cost(x, mode, pose, speed, wind, dt, horizon, v_min, v_max, target,
+        cost = team_cost(x, mode, pose, speed, wind, dt, horizon, v_min, v_max, n_max, target,
                          tangent, heading_weight, flying, feedforward, safety, collision,
                          separation_weight, t_end)
         g = keep_best(x, cost, pbest, pbest_cost)

@@ -69,8 +69,11 @@ class SwarmPlannerConfig:
     """Dubins-CPSO, experimental (ours, off): cost of the predicted heading's deviation from
     the reference tangent at the target waypoint, metres of miss per radian. Alone it breaks
     arrivals (a decision held over the horizon cannot match position and heading on a curve).
-    With ``curvature_feedforward`` and 300 it gives 0.3-1.5 deg on the paper scenario, but only
-    4/12 random trials then arrive (misses of up to 170 m), so both stay off by default."""
+    With ``curvature_feedforward`` and 300 it gives 0.3-1.5 deg on the paper scenario, but on
+    12 random point-mass trials only 8 then arrive (without the heading term, 4): with the
+    path's turn fed forward, a decision held over the horizon is a weak lateral corrector (a
+    0.1 overload offset moves the UAV 12 m in 5 s) and UAVs settle 100-140 m beside the path.
+    Both stay off by default (then: 12/12 arrive, terminal heading 5-7 deg)."""
     curvature_feedforward: bool = False
     """Dubins-CPSO, experimental (ours, off): predict with the reference path's own turn
     (n = V V0 kappa / g along the predicted progress) plus the particle's overload as an
@@ -140,8 +143,9 @@ class _SwarmPolicy:
             self.rng, low, high, cfg.swarm.particles, cfg.swarm.generations,
             cfg.swarm.as_array(), seeds, self._mode, np.ascontiguousarray(env.poses),
             env.airspeeds, env.wind_estimate, env.unwrapped.config.dt, h, v_min, v_max,
-            np.ascontiguousarray(target), tangent, heading_weight, flying, ff,
-            cfg.safety_distance_m, cfg.collision_distance_m, cfg.separation_weight, t_end)
+            env.limits.max_overload, np.ascontiguousarray(target), tangent, heading_weight,
+            flying, ff, cfg.safety_distance_m, cfg.collision_distance_m, cfg.separation_weight,
+            t_end)
         command = best.copy()
         if offset is not None:
             command[:n_uav] += offset

@@ -142,8 +142,8 @@ def test_swarm_planners_respect_limits_and_replay(name):
     assert not np.array_equal(first[:5], other[:5])
 
 
-def _numpy_team_cost(x, mode, pose, speed, wind, dt, h, v_min, v_max, target, tangent, hw,
-                     flying, ff, safety, collision, sep_w, t_end):
+def _numpy_team_cost(x, mode, pose, speed, wind, dt, h, v_min, v_max, n_max, target, tangent,
+                     hw, flying, ff, safety, collision, sep_w, t_end):
     """Plain numpy oracle of ``_team_kernel.team_cost`` (same model, written independently)."""
     n = pose.shape[0]
     turn_cmd, rate = x[:, :n], x[:, n:]
@@ -153,7 +153,7 @@ def _numpy_team_cost(x, mode, pose, speed, wind, dt, h, v_min, v_max, target, ta
     pz = np.broadcast_to(pose[:, 1], turn_cmd.shape).copy()
     path = []
     for k in range(h):
-        psi = psi + dt * 9.80665 * (turn_cmd + ff[k]) / v
+        psi = psi + dt * 9.80665 * np.clip(turn_cmd + ff[k], -n_max, n_max) / v
         px = px + dt * (v * np.cos(psi) + wind[0])
         pz = pz + dt * (v * np.sin(psi) + wind[1])
         v = np.clip(v + dt * rate, v_min, v_max)
@@ -185,7 +185,7 @@ def test_compiled_team_cost_matches_numpy(mode):
     pose = np.column_stack([rng.uniform(-800, 800, (n, 2)), rng.uniform(-3, 3, n)])
     speed = rng.uniform(85, 115, n)
     x = np.column_stack([rng.uniform(-1, 1, (p, n)), rng.uniform(-1.5, 1.5, (p, n))])
-    args = (pose, speed, np.array([3.0, -2.0]), 0.5, h, 80.0, 120.0,
+    args = (pose, speed, np.array([3.0, -2.0]), 0.5, h, 80.0, 120.0, 1.0,
             rng.uniform(-1000, 1000, (n, 2)), rng.uniform(-3, 3, n), 150.0,
             np.array([True, True, False, True]), rng.uniform(-0.3, 0.3, (h, n)), 500.0, 50.0,
             200.0, 12.0)
