@@ -29,16 +29,21 @@ def _fly(policy, seed=0, scenario="paper"):
     return env, actions
 
 
-@pytest.mark.parametrize("cls", [DubinsPolicy, GuidancePolicy])
-def test_policies_respect_the_limits_and_are_deterministic(cls):
-    assert isinstance(cls(), Policy)
-    env, first = _fly(cls(), seed=3, scenario="random")
+def _assert_commands_within_limits(env):
+    """Every executed command of the episode obeyed |n_z| <= n_max and the speed range."""
     traj = env.unwrapped.trajectory
     cmd = traj.commands[traj.active]
     lim = env.unwrapped.limits
     assert np.abs(cmd[:, 0]).max() <= lim.max_overload + 1e-9
     v_min, v_max = lim.speed_range_mps
     assert cmd[:, 1].min() >= v_min - 1e-9 and cmd[:, 1].max() <= v_max + 1e-9
+
+
+@pytest.mark.parametrize("cls", [DubinsPolicy, GuidancePolicy])
+def test_policies_respect_the_limits_and_are_deterministic(cls):
+    assert isinstance(cls(), Policy)
+    env, first = _fly(cls(), seed=3, scenario="random")
+    _assert_commands_within_limits(env)
     # Smooth commands: the follower limits the change per step (Table 3's quantity).
     assert env.unwrapped.episode_metrics["max_command_overload_change"] <= 0.25 + 1e-6
     _, second = _fly(cls(), seed=3, scenario="random")
@@ -128,12 +133,7 @@ def test_swarm_planners_respect_limits_and_replay(name):
         return env, np.array(acts)
 
     env, first = fly(4)
-    traj = env.unwrapped.trajectory
-    cmd = traj.commands[traj.active]
-    lim = env.unwrapped.limits
-    assert np.abs(cmd[:, 0]).max() <= lim.max_overload + 1e-9
-    v_min, v_max = lim.speed_range_mps
-    assert cmd[:, 1].min() >= v_min - 1e-9 and cmd[:, 1].max() <= v_max + 1e-9
+    _assert_commands_within_limits(env)
     if name == "dubins-cpso":  # its search window bounds the command change per step
         assert env.unwrapped.episode_metrics["max_command_overload_change"] <= 0.4 + 1e-6
     _, second = fly(4)
