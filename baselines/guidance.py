@@ -161,9 +161,10 @@ class GuidancePolicy:
         v_min, v_max = env.limits.speed_range_mps
         t = env.time_s
         flying = np.array([a in env.agents for a in env.possible_agents])
-        arrived = np.isfinite(env.trajectory.arrival_time_s)
+        arrival = env.arrival_times
+        arrived = np.isfinite(arrival)
         if arrived.any():
-            target = float(np.mean(env.trajectory.arrival_time_s[arrived]))
+            target = float(np.mean(arrival[arrived]))
         else:
             early = t + remaining / np.maximum(v_max + tail, 1.0)
             late = t + remaining / np.maximum(v_min + tail, 1.0)

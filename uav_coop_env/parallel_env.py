@@ -163,6 +163,11 @@ class raw_env(ParallelEnv):  # noqa: N801 (PettingZoo naming convention)
         return self.core.scenarios[0]
 
     @property
+    def arrival_times(self) -> np.ndarray:
+        """``(N,)`` interpolated arrival times so far, s (NaN: not arrived)."""
+        return self.core.arrival_time[0].copy()
+
+    @property
     def overload_bias(self) -> np.ndarray:
         """``(N,)`` actuator bias b drawn for this episode (executed = (1 + b) command)."""
         return self.core.bias[0].copy()
