@@ -10,7 +10,10 @@ fitness is timed beside them when pyswarms is installed.
 from __future__ import annotations
 
 import argparse
+import logging
 import time
+
+import numpy as np
 
 from baselines.evaluate import POLICIES
 from uav_coop_env import uav_coop_v0
@@ -31,6 +34,7 @@ def per_decision_ms(name: str, steps: int) -> float:
 
 
 def main() -> None:
+    logging.getLogger("pyswarms").setLevel(logging.ERROR)
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--quick", action="store_true")
     args = parser.parse_args()
@@ -40,10 +44,40 @@ def main() -> None:
         note = " (target 0.2 ms)" if name in ("pso", "dubins-cpso") else ""
         print(f"{name:12s} {ms:8.3f} ms per decision step, 4 UAVs{note}")
     try:
-        import pyswarms  # noqa: F401
+        import pyswarms
     except ImportError:
         print("pyswarms: not installed (measured here before: ~2 ms per 2-D 100 x 10 decision "
               "for one agent)")
+    else:
+        print(f"pyswarms.single.GlobalBestPSO, 100 x 10 on the same compiled Dubins-CPSO cost: "
+              f"{pyswarms_ms(pyswarms, steps):.3f} ms per decision step")
+
+
+def pyswarms_ms(pyswarms, steps: int) -> float:
+    """GlobalBestPSO with the same budget on the Dubins-CPSO team cost of the paper scenario's
+    first decision (the cost is compiled; pyswarms' own loop is numpy)."""
+    from baselines._team_kernel import CPSO, team_cost
+
+    env = uav_coop_v0.parallel_env(plant="point_mass", action_mode="absolute")
+    env.reset(seed=0)
+    n = len(env.possible_agents)
+    table, dt = env.reference_table, env.config.dt
+    target_s = np.full(n, 100.0 * 10 * dt)
+    wx, wz, wpsi = table.point(target_s[None])
+    args = (CPSO, np.ascontiguousarray(env.poses), env.airspeeds, env.wind_estimate, dt, 10,
+            80.0, 120.0, 1.0, np.stack([wx[0], wz[0]], -1), wpsi[0], 0.0, np.ones(n, bool),
+            np.zeros((10, n)), 500.0, 50.0, 200.0, 0.0)
+    bounds = (np.concatenate([np.full(n, -1.0), np.full(n, -1.5)]),
+              np.concatenate([np.full(n, 1.0), np.full(n, 1.5)]))
+    opt_args = {"c1": 1.5, "c2": 1.5, "w": 0.7}
+    cost = lambda x: team_cost(np.ascontiguousarray(x), *args)  # noqa: E731
+    cost(np.zeros((2, 2 * n)))
+    t0 = time.perf_counter()
+    for _ in range(steps):
+        optimizer = pyswarms.single.GlobalBestPSO(n_particles=100, dimensions=2 * n,
+                                                  options=opt_args, bounds=bounds)
+        optimizer.optimize(cost, iters=10, verbose=False)
+    return 1e3 * (time.perf_counter() - t0) / steps
 
 
 if __name__ == "__main__":
