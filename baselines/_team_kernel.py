@@ -32,15 +32,21 @@ def _rotate(c, s, d):
 
 @njit(cache=True)
 def team_cost(x, mode, pose, speed, wind, dt, horizon, v_min, v_max, n_max, target, tangent,
-              heading_weight, flying, feedforward, safety, collision, separation_weight, t_end):
+              heading_weight, flying, feedforward, safety, collision, separation_weight, t_end,
+              slots, terminal):
     """``(P,)`` cost of particles ``x`` ``(P, 2N)`` = (overloads, speed rates); each predicted
-    step's overload (decision + feed-forward) is limited to ``n_max`` as the plant does."""
+    step's overload (decision + feed-forward) is limited to ``n_max`` as the plant does.
+    Dubins-CPSO UAVs flagged ``terminal`` are scored as the mission scores them: the closest
+    predicted approach to their slot (``slots`` (N, 3)) plus ``heading_weight`` times the
+    heading error at that moment, instead of the distance to the waypoint."""
     n_p, d = x.shape
     n_uav = d // 2
     out = np.empty(n_p)
     pos = np.empty((horizon, n_uav, 2))
     v_end = np.empty(n_uav)
     psi_end = np.empty(n_uav)
+    slot_dist = np.empty(n_uav)
+    slot_psi = np.empty(n_uav)
     n_fly = 0
     for i in range(n_uav):
         n_fly += flying[i]
@@ -49,6 +55,7 @@ def team_cost(x, mode, pose, speed, wind, dt, horizon, v_min, v_max, n_max, targ
             psi = pose[i, 2]
             c, s = math.cos(psi), math.sin(psi)
             v, px, pz = speed[i], pose[i, 0], pose[i, 1]
+            best2 = math.inf
             for k in range(horizon):
                 n_k = min(n_max, max(-n_max, x[p, i] + feedforward[k, i]))
                 turn = dt * G * n_k / v
@@ -58,7 +65,11 @@ def team_cost(x, mode, pose, speed, wind, dt, horizon, v_min, v_max, n_max, targ
                 pz += dt * (v * s + wind[1])
                 v = min(v_max, max(v_min, v + dt * x[p, n_uav + i]))
                 pos[k, i, 0], pos[k, i, 1] = px, pz
+                d2 = (px - slots[i, 0]) ** 2 + (pz - slots[i, 1]) ** 2
+                if d2 < best2:
+                    best2, slot_psi[i] = d2, psi
             v_end[i], psi_end[i] = v, psi
+            slot_dist[i] = math.sqrt(best2)
         cost = 0.0
         if mode == CPSO:
             mean_v = 0.0
@@ -67,10 +78,14 @@ def team_cost(x, mode, pose, speed, wind, dt, horizon, v_min, v_max, n_max, targ
                     mean_v += v_end[i] / n_fly
             for i in range(n_uav):
                 if flying[i]:
-                    miss = math.hypot(pos[horizon - 1, i, 0] - target[i, 0],
-                                      pos[horizon - 1, i, 1] - target[i, 1])
-                    err = (psi_end[i] - tangent[i] + math.pi) % (2 * math.pi) - math.pi
-                    cost += (miss + heading_weight * abs(err) + abs(v_end[i] - mean_v)) / n_fly
+                    if terminal[i]:
+                        miss = slot_dist[i]
+                        err = (slot_psi[i] - slots[i, 2] + math.pi) % (2 * math.pi) - math.pi
+                    else:
+                        miss = math.hypot(pos[horizon - 1, i, 0] - target[i, 0],
+                                          pos[horizon - 1, i, 1] - target[i, 1])
+                        err = (psi_end[i] - tangent[i] + math.pi) % (2 * math.pi) - math.pi
+                    cost += (miss + heading_weight[i] * abs(err) + abs(v_end[i] - mean_v)) / n_fly
         else:
             lo, hi = math.inf, -math.inf
             for i in range(n_uav):
@@ -100,19 +115,19 @@ def team_cost(x, mode, pose, speed, wind, dt, horizon, v_min, v_max, n_max, targ
 @njit(cache=True)
 def optimise_team(gen, low, high, particles, generations, params, seeds, mode, pose, speed,
                   wind, dt, horizon, v_min, v_max, n_max, target, tangent, heading_weight, flying,
-                  feedforward, safety, collision, separation_weight, t_end):
+                  feedforward, safety, collision, separation_weight, t_end, slots, terminal):
     """``swarm.optimise`` with ``team_cost`` as the fitness, compiled end to end."""
     x, v, chaos = initial(gen, low, high, particles, seeds)
     pbest = x.copy()
     pbest_cost = team_cost(x, mode, pose, speed, wind, dt, horizon, v_min, v_max, n_max, target,
                            tangent, heading_weight, flying, feedforward, safety, collision,
-                           separation_weight, t_end)
+                           separation_weight, t_end, slots, terminal)
     g = np.argmin(pbest_cost)
     for k in range(generations):
         xi = params[5] * (1.0 - k / generations)
         x = move(gen, x, v, chaos, pbest, pbest[g].copy(), low, high, params, xi)
         cost = team_cost(x, mode, pose, speed, wind, dt, horizon, v_min, v_max, n_max, target,
                          tangent, heading_weight, flying, feedforward, safety, collision,
-                         separation_weight, t_end)
+                         separation_weight, t_end, slots, terminal)
         g = keep_best(x, cost, pbest, pbest_cost)
     return pbest[g].copy(), pbest_cost[g]

@@ -74,6 +74,16 @@ class SwarmPlannerConfig:
     path's turn fed forward, a decision held over the horizon is a weak lateral corrector (a
     0.1 overload offset moves the UAV 12 m in 5 s) and UAVs settle 100-140 m beside the path.
     Both stay off by default (then: 12/12 arrive, terminal heading 5-7 deg)."""
+    terminal_heading_distance_m: float = 800.0
+    """Dubins-CPSO (ours): UAVs within this distance of their slot are scored on their
+    predicted closest approach to it and the heading error there (the mission's terminal
+    condition), with ``terminal_heading_weight_m_per_rad``, instead of on the waypoint. On the
+    50 random 6-DOF trials it took heading < 1.5 deg from 0/50 to 9/50 (< 3 deg: 24/50) with
+    arrivals unchanged (46/50); on the paper scenario 6.7 -> 3.7 deg. Beyond the horizon's
+    reach (~500 m; 1.5 km tried) the closest approach degenerates to the horizon's end and
+    arrivals fail (0-1/12)."""
+    terminal_heading_weight_m_per_rad: float = 300.0
+    """Heading weight in that terminal stretch, m per rad."""
     curvature_feedforward: bool = False
     """Dubins-CPSO, experimental (ours, off): predict with the reference path's own turn
     (n = V V0 kappa / g along the predicted progress) plus the particle's overload as an
@@ -121,9 +131,10 @@ class _SwarmPolicy:
         high_a = np.minimum(a, (v_max - v) / dt)
         return np.concatenate([low_n, low_a]), np.concatenate([high_n, high_a])
 
-    def _solve(self, env: Any, target: np.ndarray, tangent: np.ndarray, heading_weight: float,
-               feedforward: np.ndarray | None, window: float | None, t_end: float
-               ) -> dict[str, np.ndarray]:
+    def _solve(self, env: Any, target: np.ndarray, tangent: np.ndarray,
+               heading_weight: np.ndarray,
+               feedforward: np.ndarray | None, window: float | None, t_end: float,
+               terminal: np.ndarray) -> dict[str, np.ndarray]:
         """Optimise (compiled), remember the commanded decision (for the window and the
         warm start), and turn it into actions."""
         cfg = self.config
@@ -145,7 +156,7 @@ class _SwarmPolicy:
             env.airspeeds, env.wind_estimate, env.unwrapped.config.dt, h, v_min, v_max,
             env.limits.max_overload, np.ascontiguousarray(target), tangent, heading_weight,
             flying, ff, cfg.safety_distance_m, cfg.collision_distance_m, cfg.separation_weight,
-            t_end)
+            t_end, np.array([u.slot for u in env.plan.uavs]), terminal)
         command = best.copy()
         if offset is not None:
             command[:n_uav] += offset
@@ -180,9 +191,11 @@ class DubinsCPSOPolicy(_SwarmPolicy):
             ahead = s[None, :] + spacing * np.arange(h)[:, None]
             kappa = np.stack([table.curvature(row[None])[0] for row in ahead])
             feedforward = env.airspeeds * v0 * kappa / GRAVITY_MPS2
-        return self._solve(env, np.stack([wx[0], wz[0]], axis=-1), wpsi[0],
-                           cfg.heading_weight_m_per_rad, feedforward, cfg.max_overload_change,
-                           0.0)
+        near = table.lengths[0] - s < cfg.terminal_heading_distance_m
+        weight = np.where(near, cfg.terminal_heading_weight_m_per_rad,
+                          cfg.heading_weight_m_per_rad)
+        return self._solve(env, np.stack([wx[0], wz[0]], axis=-1), wpsi[0], weight,
+                           feedforward, cfg.max_overload_change, 0.0, near)
 
 
 class PSOPolicy(_SwarmPolicy):
@@ -195,4 +208,5 @@ class PSOPolicy(_SwarmPolicy):
         slots = np.array([u.slot[:2] for u in env.plan.uavs])
         n_uav = len(env.possible_agents)
         t_end = env.time_s + self.config.horizon_steps * env.unwrapped.config.dt
-        return self._solve(env, slots, np.zeros(n_uav), 0.0, None, None, t_end)
+        return self._solve(env, slots, np.zeros(n_uav), np.zeros(n_uav), None, None, t_end,
+                           np.zeros(n_uav, dtype=bool))

@@ -143,7 +143,7 @@ def test_swarm_planners_respect_limits_and_replay(name):
 
 
 def _numpy_team_cost(x, mode, pose, speed, wind, dt, h, v_min, v_max, n_max, target, tangent,
-                     hw, flying, ff, safety, collision, sep_w, t_end):
+                     hw, flying, ff, safety, collision, sep_w, t_end, slots, terminal):
     """Plain numpy oracle of ``_team_kernel.team_cost`` (same model, written independently)."""
     n = pose.shape[0]
     turn_cmd, rate = x[:, :n], x[:, n:]
@@ -151,19 +151,26 @@ def _numpy_team_cost(x, mode, pose, speed, wind, dt, h, v_min, v_max, n_max, tar
     v = np.broadcast_to(speed, turn_cmd.shape).copy()
     px = np.broadcast_to(pose[:, 0], turn_cmd.shape).copy()
     pz = np.broadcast_to(pose[:, 1], turn_cmd.shape).copy()
-    path = []
+    path, headings = [], []
     for k in range(h):
         psi = psi + dt * 9.80665 * np.clip(turn_cmd + ff[k], -n_max, n_max) / v
         px = px + dt * (v * np.cos(psi) + wind[0])
         pz = pz + dt * (v * np.sin(psi) + wind[1])
         v = np.clip(v + dt * rate, v_min, v_max)
         path.append(np.stack([px, pz], -1))
-    path = np.array(path)
+        headings.append(psi)
+    path, headings = np.array(path), np.array(headings)  # (H, P, N, 2), (H, P, N)
     end = path[-1]
     f = flying
     if mode == 0:
         miss = np.linalg.norm(end - target, axis=-1)
-        err = np.mod(psi - tangent + np.pi, 2 * np.pi) - np.pi
+        err = np.mod(psi - tangent + np.pi, 2 * np.pi) - np.pi  # hw: (N,) weights
+        to_slot = np.linalg.norm(path - slots[:, :2], axis=-1)  # (H, P, N)
+        k = np.argmin(to_slot, axis=0)
+        at = np.take_along_axis(headings, k[None], 0)[0]
+        slot_err = np.mod(at - slots[:, 2] + np.pi, 2 * np.pi) - np.pi
+        miss = np.where(terminal, to_slot.min(axis=0), miss)
+        err = np.where(terminal, slot_err, err)
         mean_v = v[:, f].mean(axis=1, keepdims=True)
         cost = (miss + hw * np.abs(err) + np.abs(v - mean_v))[:, f].mean(axis=1)
     else:
@@ -186,8 +193,9 @@ def test_compiled_team_cost_matches_numpy(mode):
     speed = rng.uniform(85, 115, n)
     x = np.column_stack([rng.uniform(-1, 1, (p, n)), rng.uniform(-1.5, 1.5, (p, n))])
     args = (pose, speed, np.array([3.0, -2.0]), 0.5, h, 80.0, 120.0, 1.0,
-            rng.uniform(-1000, 1000, (n, 2)), rng.uniform(-3, 3, n), 150.0,
+            rng.uniform(-1000, 1000, (n, 2)), rng.uniform(-3, 3, n), rng.uniform(0, 300, n),
             np.array([True, True, False, True]), rng.uniform(-0.3, 0.3, (h, n)), 500.0, 50.0,
-            200.0, 12.0)
+            200.0, 12.0, np.column_stack([rng.uniform(-600, 600, (n, 2)), rng.uniform(-3, 3, n)]),
+            np.array([True, False, True, False]))
     np.testing.assert_allclose(team_cost(x, mode, *args), _numpy_team_cost(x, mode, *args),
                                rtol=1e-9, atol=1e-6)
