@@ -77,13 +77,14 @@ class SwarmPlannerConfig:
     terminal_heading_distance_m: float = 800.0
     """Dubins-CPSO (ours): UAVs within this distance of their slot are scored on their
     predicted closest approach to it and the heading error there (the mission's terminal
-    condition), with ``terminal_heading_weight_m_per_rad``, instead of on the waypoint. On the
-    50 random 6-DOF trials it took heading < 1.5 deg from 0/50 to 9/50 (< 3 deg: 24/50) with
-    arrivals unchanged (46/50); on the paper scenario 6.7 -> 3.7 deg. Beyond the horizon's
-    reach (~500 m; 1.5 km tried) the closest approach degenerates to the horizon's end and
-    arrivals fail (0-1/12)."""
-    terminal_heading_weight_m_per_rad: float = 300.0
-    """Heading weight in that terminal stretch, m per rad."""
+    condition), instead of on the waypoint. Beyond the horizon's reach (~500 m; 1.5 km tried)
+    the closest approach degenerates to the horizon's end and arrivals fail (0-1/12)."""
+    terminal_heading_weight_m_per_rad: float = 3000.0
+    """Cost of that terminal heading error, metres of slot miss per radian (ours). It trades
+    the crab angle a crosswind needs against the slot miss: 3.3 deg at 5.7 m/s would cost
+    170 m. On the 50 random 6-DOF trials (seed 0) heading < 1.5 deg went from 0/50 (no
+    terminal cost) and 9/50 (weight 300) to 34/50 (3000); heavier weights saturate (12 point
+    mass trials: median 1.31 deg at 3000, 1.40 at 30000)."""
     curvature_feedforward: bool = False
     """Dubins-CPSO, experimental (ours, off): predict with the reference path's own turn
     (n = V V0 kappa / g along the predicted progress) plus the particle's overload as an

@@ -199,3 +199,26 @@ def test_compiled_team_cost_matches_numpy(mode):
             np.array([True, False, True, False]))
     np.testing.assert_allclose(team_cost(x, mode, *args), _numpy_team_cost(x, mode, *args),
                                rtol=1e-9, atol=1e-6)
+
+
+def _cpso_paper_metrics(plant):
+    row, _ = run_episode("dubins-cpso", "paper", plant, 0)
+    return row
+
+
+def _assert_paper_cpso_bounds(row):
+    """Issue 5 / Table 3: Dubins-CPSO on the paper scenario."""
+    assert row["all_arrived"]
+    assert row["arrival_time_spread_s"] <= 2.0
+    assert row["max_terminal_heading_error_deg"] <= 2.0
+    assert row["max_command_overload_change"] <= 0.5
+    assert row["min_separation_m"] >= 50.0
+
+
+def test_dubins_cpso_meets_the_paper_bounds_point_mass():
+    _assert_paper_cpso_bounds(_cpso_paper_metrics("point_mass"))
+
+
+@pytest.mark.slow
+def test_dubins_cpso_meets_the_paper_bounds_six_dof():
+    _assert_paper_cpso_bounds(_cpso_paper_metrics("six_dof"))
