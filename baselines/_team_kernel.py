@@ -106,7 +106,10 @@ def team_cost(x, mode, pose, speed, wind, dt, horizon, v_min, v_max, n_max, targ
                         closest2 = min(closest2, dx * dx + dz * dz)
                     closest = math.sqrt(closest2)
                     # Both orders of the pair count, as in the numpy reference.
-                    cost += 2.0 * separation_weight * max(0.0, 1.0 - closest / safety)
+                    # Quadratic: gentle at the edge of the safety distance (paths that merge
+                    # near the ring pass 300-500 m apart harmlessly), steep close in.
+                    intrusion = max(0.0, 1.0 - closest / safety)
+                    cost += 2.0 * separation_weight * intrusion * intrusion
                     crash |= closest < collision
         out[p] = cost + (1e6 if crash else 0.0)
     return out

@@ -16,7 +16,7 @@ With H = 10 (5 s, ``horizon_steps``) the heading's effect on the predicted posit
 ~H^2 and the planner re-plans every step (receding horizon), as a 250 m lookahead would.
 
 Constraints (Sec. 3.2.2): |n| <= n_max, 0.8 V0 <= V <= 1.2 V0, predicted separation > 50 m,
-with the 500 m safety distance of Table 2 as a penalty margin.
+with the 500 m safety distance of Table 2 as a (quadratic) penalty margin.
 
 **Dubins-CPSO** fitness (Sec. 3.2.2): mean over UAVs of the distance from the predicted
 position to the reference waypoint the UAV should reach then, plus the mean deviation of the
@@ -60,7 +60,10 @@ class SwarmPlannerConfig:
     collision_distance_m: float = 50.0
     """Sec. 3.2.2: predicted separation must exceed 50 m."""
     separation_weight: float = 200.0
-    """Cost per unit of intrusion into the safety distance (relative to 1 m of waypoint miss)."""
+    """Cost of a predicted intrusion into the safety distance: weight * (1 - d / 500 m)^2 per
+    pair (quadratic, ours). A linear penalty pushed UAVs whose paths merge near the ring
+    (300-500 m apart, far from the 50 m collision distance) off their paths: 4/50 random
+    trials missed a slot; quadratic: 1/50, with no pair ever closer than 204 m."""
     max_overload_change: float = 0.4
     """Dubins-CPSO: search window half-width around the previous overload command."""
     horizon_steps: int = 10

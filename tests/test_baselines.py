@@ -179,7 +179,7 @@ def _numpy_team_cost(x, mode, pose, speed, wind, dt, h, v_min, v_max, n_max, tar
         cost = dist[:, f].mean(axis=1) + 100.0 * np.ptp(eta[:, f], axis=1)
     d = np.linalg.norm(path[:, :, :, None] - path[:, :, None, :], axis=-1).min(axis=0)
     pair = f[:, None] & f[None, :] & ~np.eye(n, dtype=bool)
-    cost = cost + sep_w * (np.clip(1 - d / safety, 0, None) * pair).sum(axis=(1, 2))
+    cost = cost + sep_w * (np.clip(1 - d / safety, 0, None) ** 2 * pair).sum(axis=(1, 2))
     return cost + 1e6 * ((d < collision) & pair).any(axis=(1, 2))
 
 
