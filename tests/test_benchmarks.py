@@ -1,0 +1,32 @@
+"""The benchmark scripts still run (they print figures; nothing here checks speed)."""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def _run(script: str) -> str:
+    out = subprocess.run([sys.executable, str(ROOT / "benchmarks" / script), "--quick"],
+                         capture_output=True, text=True, timeout=600, cwd=ROOT)
+    assert out.returncode == 0, out.stderr[-2000:]
+    return out.stdout
+
+
+def test_bench_planners_runs():
+    assert "dubins-cpso" in _run("bench_planners.py")
+
+
+def test_bench_dubins_runs():
+    assert "plan_cooperative" in _run("bench_dubins.py")
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("script", ["bench_plants.py", "bench_env.py"])
+def test_slow_benchmarks_run(script):
+    assert "/s" in _run(script)
