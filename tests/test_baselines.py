@@ -222,3 +222,19 @@ def test_dubins_cpso_meets_the_paper_bounds_point_mass():
 @pytest.mark.slow
 def test_dubins_cpso_meets_the_paper_bounds_six_dof():
     _assert_paper_cpso_bounds(_cpso_paper_metrics("six_dof"))
+
+
+def test_dubins_cpso_experimental_options_fly_within_limits():
+    """The documented, off-by-default options still produce valid commands."""
+    from baselines.swarm_policies import DubinsCPSOPolicy, SwarmPlannerConfig
+
+    cfg = SwarmPlannerConfig(curvature_feedforward=True, heading_weight_m_per_rad=300.0,
+                             schedule="position", terminal_heading_distance_m=0.0)
+    env = uav_coop_v0.parallel_env(scenario="random", plant="point_mass", max_cycles=30)
+    obs, _ = env.reset(seed=2)
+    policy = DubinsCPSOPolicy(cfg)
+    policy.reset(env, 2)
+    while env.agents:
+        obs, *_ = env.step(policy.act(obs, env))
+    _assert_commands_within_limits(env)
+    assert env.unwrapped.episode_metrics["max_command_overload_change"] <= 0.4 + 1e-6
