@@ -19,7 +19,6 @@ import csv
 import io
 import json
 import math
-import os
 import time
 from collections.abc import Callable, Sequence
 from concurrent.futures import ProcessPoolExecutor, as_completed
@@ -218,6 +217,3 @@ def evaluate(config: EvalConfig, progress: bool = True, plots: bool = True) -> d
         plot_distributions(rows, config.policies, out / "distributions.png")
     return summary
 
-
-def default_workers() -> int:
-    return max(1, min(2, os.cpu_count() or 1))

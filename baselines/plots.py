@@ -8,14 +8,14 @@ from pathlib import Path
 
 import numpy as np
 
-from uav_coop_env.plotting import _pyplot, save_figure
+from uav_coop_env.plotting import pyplot, save_figure
 
 
 def plot_paper_trajectories(policies: Sequence[str], plant: str, path: Path) -> None:
     """Fly every policy once on the paper scenario (seed 0) and draw the ground tracks."""
     from baselines.evaluate import run_episode
 
-    plt = _pyplot()
+    plt = pyplot()
     fig, axes = plt.subplots(1, len(policies), figsize=(5.5 * len(policies), 5.5), squeeze=False)
     for ax, name in zip(axes[0], policies, strict=True):
         row, env = run_episode(name, "paper", plant, 0)
@@ -46,7 +46,7 @@ def plot_paper_trajectories(policies: Sequence[str], plant: str, path: Path) -> 
 
 def plot_distributions(rows: list[dict], policies: Sequence[str], path: Path) -> None:
     """Box plots over trials of arrival-time spread and max terminal heading error."""
-    plt = _pyplot()
+    plt = pyplot()
     fig, axes = plt.subplots(1, 2, figsize=(11, 4.5))
     for ax, key, label, limit in ((axes[0], "arrival_time_spread_s", "arrival spread (s)", 5.0),
                                   (axes[1], "max_terminal_heading_error_deg",

@@ -20,7 +20,8 @@ if TYPE_CHECKING:  # pragma: no cover
     from uav_coop_env.planning import CooperativePlan
 
 
-def _pyplot():
+def pyplot():
+    """matplotlib.pyplot, with the Agg backend unless one is chosen (no display needed)."""
     import matplotlib
 
     if "MPLBACKEND" not in os.environ:
@@ -41,7 +42,7 @@ def plot_plan(plan: CooperativePlan, ax: Axes | None = None, title: str | None =
     Returns:
         The figure drawn into.
     """
-    plt = _pyplot()
+    plt = pyplot()
     if ax is None:
         fig, ax = plt.subplots(figsize=(8, 8))
     else:
@@ -83,4 +84,4 @@ def save_figure(fig: Figure, path: str | os.PathLike, dpi: int = 120) -> None:
     """Save ``fig`` atomically (format from the file suffix) and close it."""
     fmt = os.path.splitext(os.fspath(path))[1].lstrip(".") or "png"
     atomic_write(path, lambda f: fig.savefig(f, format=fmt, dpi=dpi, bbox_inches="tight"))
-    _pyplot().close(fig)
+    pyplot().close(fig)
