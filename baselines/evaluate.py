@@ -32,9 +32,22 @@ from baselines.guidance import DubinsPolicy, GuidancePolicy
 from baselines.swarm_policies import DubinsCPSOPolicy, PSOPolicy
 from uav_coop_env.atomic_io import atomic_write_text
 
-#: Policy name -> constructor.
+#: Scripted policy name -> constructor. Learned ones are named "ppo", "sac" (the shipped
+#: models in training/models/) or "ppo:PATH" / "sac:PATH" (``baselines.learned``).
 POLICIES: dict[str, Callable[[], Any]] = {"dubins": DubinsPolicy, "guidance": GuidancePolicy,
                                           "pso": PSOPolicy, "dubins-cpso": DubinsCPSOPolicy}
+
+
+def make_policy(name: str, load: bool = True) -> Any:
+    """The policy called ``name`` (scripted or learned); ``load=False`` only checks it."""
+    if name in POLICIES:
+        return POLICIES[name]() if load else None
+    if name.partition(":")[0] in ("ppo", "sac"):
+        from baselines.learned import LearnedPolicy, resolve_model
+
+        return LearnedPolicy(name) if load else resolve_model(name)
+    raise ValueError(f"unknown policy {name!r}; available: {sorted(POLICIES)} and "
+                     f"ppo, sac, ppo:PATH, sac:PATH (learned)")
 
 METRICS = ("arrival_time_spread_s", "max_terminal_heading_error_deg",
            "max_command_overload_change", "mean_path_length_m", "min_separation_m",
@@ -58,8 +71,7 @@ class EvalConfig:
 
     def __post_init__(self) -> None:
         for name in self.policies:
-            if name not in POLICIES:
-                raise ValueError(f"unknown policy {name!r}; available: {sorted(POLICIES)}")
+            make_policy(name, load=False)  # raises ValueError naming what is available
         if not self.policies:
             raise ValueError("policies must name at least one policy")
         if self.scenario not in ("paper", "random"):
@@ -76,9 +88,10 @@ def run_episode(policy_name: str, scenario: str, plant: str, seed: int) -> tuple
     """Fly one episode; returns (row without the run fields, the env after the episode)."""
     from uav_coop_env import uav_coop_v0
 
-    env = uav_coop_v0.parallel_env(scenario=scenario, plant=plant, action_mode="absolute")
+    policy = make_policy(policy_name)
+    env = uav_coop_v0.parallel_env(scenario=scenario, plant=plant,
+                                   action_mode=getattr(policy, "action_mode", "absolute"))
     obs, _ = env.reset(seed=seed)
-    policy = POLICIES[policy_name]()
     policy.reset(env, seed)
     compute, steps = 0.0, 0
     while env.agents:

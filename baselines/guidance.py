@@ -1,16 +1,9 @@
 """Reference-path following baselines: ``DubinsPolicy`` (the paper's pure static planning) and
 ``GuidancePolicy`` (a vector-field follower with arrival-time consensus, beyond the paper).
 
-The follower is the vector-field law of Nelson, Barber, McLain & Beard (IEEE T-RO 2007; the
-family of the paper's Ref. [23]) on the ground course chi:
-
-    chi_d    = psi_path - chi_inf * (2 / pi) * atan(e / e_scale)     desired course
-    dchi/dt  = V_g * kappa_path + k_chi * wrap(chi_d - chi)          curvature feed-forward
-    n_z      = V * dchi/dt / g                                       (clipped to n_max)
-
-with e the signed cross-track error (positive left of the path) and kappa_path the
-reference curvature (previewed, see ``FollowerGains``). Acting on the ground course makes it
-hold the path in wind. Commands are rate-limited, and the last stretch steers the heading.
+The follower is the vector-field law of ``uav_coop_env.guidance`` (Nelson et al. 2007, the
+family of the paper's Ref. [23]; formulas there), rate-limited; the last stretch steers the
+air heading. The same law is the nominal command of the env's residual action mode.
 """
 
 from __future__ import annotations
@@ -21,32 +14,10 @@ from typing import Any
 import numpy as np
 
 from baselines.policy import actions_from_commands
-from uav_coop_env.atmosphere import GRAVITY_MPS2
+from uav_coop_env.guidance import FollowerGains, rate_limit, vector_field_overload
 
-
-@dataclass(frozen=True)
-class FollowerGains:
-    """Vector-field path follower (values ours; the paper gives none for its Dubins run)."""
-
-    course_gain_per_s: float = 0.8
-    """k_chi: course error decays at 0.8 /s, well inside the ~4 rad/s bank loop."""
-    approach_angle_deg: float = 60.0
-    """chi_inf: course offset far from the path (Nelson et al.: < 90 deg for convergence)."""
-    cross_track_scale_m: float = 250.0
-    """e_scale: at 250 m off the path the commanded offset is half of chi_inf."""
-    max_overload_change: float = 0.25
-    """Largest command change per decision step: the smoothness the paper asks of commands
-    (Table 3: Dubins 0.28, Dubins-CPSO 0.4)."""
-    curvature_preview_s: float = 2.0
-    """The curvature feed-forward is the path's mean curvature over +-1 s of flight around
-    the UAV, so the rate-limited ramp is centred on each arc/line joint."""
-    terminal_distance_m: float = 1500.0
-    """In the last 1.5 km the follower compares the *air heading* (not the ground course) with
-    the path tangent: the mission asks for the heading at the centre, and in a crosswind the
-    course and the heading differ by the crab angle (3.3 deg at 5.7 m/s)."""
-    terminal_cross_track_scale_m: float = 2000.0
-    """e_scale in that final stretch: a gentle pull back to the path, so that the crosswind
-    drift (< 90 m over 15 s at 5.7 m/s) is traded against heading error, not removed."""
+__all__ = ["DubinsConfig", "DubinsPolicy", "FollowerGains", "GuidanceConfig", "GuidancePolicy",
+           "PathFollower"]
 
 
 class PathFollower:
@@ -60,39 +31,14 @@ class PathFollower:
         self._last = None
 
     def overload(self, env: Any) -> np.ndarray:
-        """``(N,)`` overload commands (see the module docstring)."""
-        g = self.gains
+        """``(N,)`` overload commands (``uav_coop_env.guidance.vector_field_overload``)."""
         prog = env.path_progress
-        table = env.reference_table
-        v = env.airspeeds
-        vg = env.ground_velocities
-        chi = np.arctan2(vg[:, 1], vg[:, 0])
-        speed_g = np.hypot(vg[:, 0], vg[:, 1])
-        half = 0.5 * g.curvature_preview_s * speed_g
-        offsets = np.linspace(-1.0, 1.0, 9)[:, None] * half
-        kappa = np.mean([table.curvature((prog.s + o)[None])[0] for o in offsets], axis=0)
-        # Near the slot, steer the air heading (not the ground course) along the path tangent,
-        # with a softer cross-track pull: the tangent ends on the slot heading, so the heading
-        # at arrival points at the centre whatever the crosswind; the drift it costs is small.
-        near = table.lengths[0] - prog.s < g.terminal_distance_m
-        psi = env.poses[:, 2]
-        scale = np.where(near, g.terminal_cross_track_scale_m, g.cross_track_scale_m)
-        chi_d = prog.psi - np.deg2rad(g.approach_angle_deg) * (2 / np.pi) * np.arctan(
-            prog.cross / scale)
-        heading = np.where(near, psi, chi)
-        chi_rate = speed_g * kappa + g.course_gain_per_s * _wrap(chi_d - heading)
-        n = v * chi_rate / GRAVITY_MPS2
-        n_max = env.limits.max_overload
-        n = np.clip(n, -n_max, n_max)
-        if self._last is not None:
-            n = self._last + np.clip(n - self._last, -g.max_overload_change,
-                                     g.max_overload_change)
-        self._last = n
-        return n
-
-
-def _wrap(angle: np.ndarray) -> np.ndarray:
-    return np.mod(angle + np.pi, 2 * np.pi) - np.pi
+        proj = type(prog)(s=prog.s[None], cross=prog.cross[None], psi=prog.psi[None])
+        n = vector_field_overload(env.reference_table, proj, env.airspeeds[None],
+                                  env.ground_velocities[None], env.poses[None, :, 2],
+                                  env.limits.max_overload, self.gains)[0]
+        self._last = rate_limit(n, self._last, self.gains.max_overload_change)
+        return self._last
 
 
 @dataclass(frozen=True)

@@ -17,35 +17,44 @@ from uav_coop_env.observation import BASE_SIZE, NEIGHBOUR_SIZE
 
 
 @njit(cache=True)
-def project(tx, tz, tpsi, ds, pos, s_prev, back, window, out_s, out_cross, out_psi):
+def project(tx_all, tz_all, tpsi_all, rows, ds, pos, s_prev, back, window, out_s, out_cross,
+            out_psi):
     """Project positions onto sampled paths in a window around ``s_prev`` (see
     ``ReferenceTable.project``): nearest sample, then the foot point on the segment
-    (j, j+1) or (j-1, j) that holds it."""
-    nb, nn, k = tx.shape
+    (j, j+1) or (j-1, j) that holds it. Episode b reads stored row ``rows[b]``."""
+    nb, nn = s_prev.shape
+    k = tx_all.shape[2]
+    buf = np.empty(window + 1)
     for b in range(nb):
+        tx, tz, tpsi = tx_all[rows[b]], tz_all[rows[b]], tpsi_all[rows[b]]
         for i in range(nn):
             px, pz = pos[b, i, 0], pos[b, i, 1]
             start = min(max(int(s_prev[b, i] / ds) - back, 0), max(k - window - 1, 0))
             stop = min(start + window, k - 1)
-            best, best_d = start, math.inf
-            for j in range(start, stop):
-                dx, dz = px - tx[b, i, j], pz - tz[b, i, j]
-                d = dx * dx + dz * dz
-                if d < best_d:
-                    best_d, best = d, j
+            # Squared distances in one branch-free (vectorised) pass, then the first minimum.
+            row_x, row_z = tx[i, start:stop], tz[i, start:stop]
+            m = stop - start
+            for q in range(m):
+                dx, dz = px - row_x[q], pz - row_z[q]
+                buf[q] = dx * dx + dz * dz
+            best, best_d = 0, math.inf
+            for q in range(m):
+                if buf[q] < best_d:
+                    best_d, best = buf[q], q
+            best += start
             j = min(best, k - 2)
-            ex, ez = tx[b, i, j + 1] - tx[b, i, j], tz[b, i, j + 1] - tz[b, i, j]
+            ex, ez = tx[i, j + 1] - tx[i, j], tz[i, j + 1] - tz[i, j]
             seg2 = max(ex * ex + ez * ez, 1e-12)
-            t = ((px - tx[b, i, j]) * ex + (pz - tz[b, i, j]) * ez) / seg2
+            t = ((px - tx[i, j]) * ex + (pz - tz[i, j]) * ez) / seg2
             if t < 0.0 and j > 0:
                 j -= 1
-                ex, ez = tx[b, i, j + 1] - tx[b, i, j], tz[b, i, j + 1] - tz[b, i, j]
+                ex, ez = tx[i, j + 1] - tx[i, j], tz[i, j + 1] - tz[i, j]
                 seg2 = max(ex * ex + ez * ez, 1e-12)
-            rx, rz = px - tx[b, i, j], pz - tz[b, i, j]
+            rx, rz = px - tx[i, j], pz - tz[i, j]
             t = min(1.0, max(0.0, (rx * ex + rz * ez) / seg2))
             out_s[b, i] = (j + t) * ds
             out_cross[b, i] = (ex * rz - ez * rx) / math.sqrt(seg2)
-            out_psi[b, i] = tpsi[b, i, j] + t * (tpsi[b, i, j + 1] - tpsi[b, i, j])
+            out_psi[b, i] = tpsi[i, j] + t * (tpsi[i, j + 1] - tpsi[i, j])
 
 
 @njit(cache=True)
@@ -53,7 +62,7 @@ def observations(out, low, high, v0, psi, v, s, cross, path_psi, lengths, slots,
                  ground_vel, eta, team, last_action, time_frac, active, n_neighbors):
     """Fill ``out`` (B, N, obs) in the order of ``ObservationLayout`` and clip to bounds."""
     nb, nn = psi.shape
-    order = np.empty(nn, dtype=np.int64)
+    taken = np.zeros(nn, dtype=np.bool_)
     dist = np.empty(nn)
     for b in range(nb):
         for i in range(nn):
@@ -74,16 +83,21 @@ def observations(out, low, high, v0, psi, v, s, cross, path_psi, lengths, slots,
             o[9] = math.sqrt(bx * bx + bz * bz) / 10000.0
             o[10], o[11] = math.sin(slot_err), math.cos(slot_err)
             o[12], o[13] = last_action[b, i, 0], last_action[b, i, 1]
-            o[14] = time_frac
+            o[14] = time_frac[b]
             # K nearest flying teammates, nearest first (stable for ties: lower index first).
             for j in range(nn):
                 dx, dz = pos[b, j, 0] - pos[b, i, 0], pos[b, j, 1] - pos[b, i, 1]
                 dist[j] = math.sqrt(dx * dx + dz * dz) if (active[b, j] and j != i) else math.inf
-            order[:] = np.argsort(dist, kind="mergesort")
+            # Selection of the K smallest (K is tiny; a sort per agent would allocate).
+            taken[:] = False
             for k in range(n_neighbors):
                 base = BASE_SIZE + NEIGHBOUR_SIZE * k
-                j = order[k] if k < nn else 0
-                if k < nn and math.isfinite(dist[j]):
+                j, dj = -1, math.inf
+                for q in range(nn):
+                    if not taken[q] and dist[q] < dj:
+                        j, dj = q, dist[q]
+                if j >= 0:
+                    taken[j] = True
                     rx, rz = pos[b, j, 0] - pos[b, i, 0], pos[b, j, 1] - pos[b, i, 1]
                     wx = ground_vel[b, j, 0] - ground_vel[b, i, 0]
                     wz = ground_vel[b, j, 1] - ground_vel[b, i, 1]

@@ -1,7 +1,8 @@
 """The ``uav-coop`` command line.
 
-Subcommands: ``plan`` (the static cooperative planner on a scenario) and ``evaluate`` (the
-Monte Carlo comparison of the policies in ``baselines``). Training arrives with a later issue.
+Subcommands: ``plan`` (the static cooperative planner on a scenario), ``evaluate`` (the
+Monte Carlo comparison of the policies in ``baselines``) and ``train`` (PPO / SAC on the
+parameter-shared VecEnv, ``training.train``; needs the ``train`` extra).
 """
 
 from __future__ import annotations
@@ -14,10 +15,14 @@ from collections.abc import Sequence
 
 import numpy as np
 
+from training.config import TrainConfig
 from uav_coop_env import __version__
 from uav_coop_env.atomic_io import atomic_write_text
 from uav_coop_env.planning import CooperativePlan, PlannerConfig, plan_cooperative
 from uav_coop_env.scenarios import PAPER_TARGET_M, paper_starts, random_starts
+
+#: Defaults shown by ``train --help`` (the config needs no RL library; training does).
+TRAIN_DEFAULTS = TrainConfig()
 
 
 def _build_parser() -> argparse.ArgumentParser:
@@ -49,6 +54,22 @@ def _build_parser() -> argparse.ArgumentParser:
     ev.add_argument("--workers", type=int, default=2)
     ev.add_argument("--out", default="results", help="output folder (resumes if it exists)")
     ev.add_argument("--no-plots", action="store_true")
+    tr = sub.add_parser("train", help="train a parameter-shared PPO / SAC policy")
+    tr.add_argument("--algo", choices=("ppo", "sac"), default="ppo")
+    tr.add_argument("--plant", choices=("six_dof", "point_mass"), default="point_mass")
+    tr.add_argument("--scenario", choices=("random", "paper"), default="random")
+    tr.add_argument("--action-mode", choices=("residual", "absolute"), default="residual")
+    tr.add_argument("--timesteps", type=int, default=TRAIN_DEFAULTS.timesteps,
+                    help="agent-steps of experience")
+    tr.add_argument("--n-envs", type=int, default=TRAIN_DEFAULTS.n_envs,
+                    help="teams B stepped together (B * N sub-envs)")
+    tr.add_argument("--seed", type=int, default=0)
+    tr.add_argument("--out", default=None, help="run folder (default runs/ALGO); resumes")
+    tr.add_argument("--config", metavar="JSON",
+                    help="TrainConfig fields as a JSON file (command-line flags win)")
+    tr.add_argument("--eval-freq", type=int, default=None)
+    tr.add_argument("--eval-episodes", type=int, default=None)
+    tr.add_argument("--plan-pool", type=int, default=None)
     return parser
 
 
@@ -150,6 +171,35 @@ def _run_evaluate(args: argparse.Namespace) -> int:
     return 0
 
 
+def _run_train(args: argparse.Namespace, argv: Sequence[str] | None) -> int:
+    from training.train import train
+
+    given = set(argv if argv is not None else sys.argv[1:])
+    fields = json.loads(open(args.config).read()) if args.config else {}
+
+    def flag(name: str) -> bool:
+        return f"--{name.replace('_', '-')}" in given or any(
+            a.startswith(f"--{name.replace('_', '-')}=") for a in given)
+
+    for name in ("algo", "plant", "scenario", "action_mode", "timesteps", "n_envs", "seed",
+                 "eval_freq", "eval_episodes", "plan_pool"):
+        value = getattr(args, name)
+        if value is not None and (flag(name) or name not in fields):
+            fields[name] = value
+    fields["out"] = args.out or fields.get("out") or f"runs/{fields['algo']}"
+    try:
+        config = TrainConfig.from_dict(fields)
+    except ValueError as exc:
+        raise SystemExit(f"uav-coop train: {exc}") from exc
+    try:
+        info = train(config)
+    except ValueError as exc:
+        raise SystemExit(f"uav-coop train: {exc}") from exc
+    print(json.dumps(info["final_eval"], indent=2))
+    print(f"wrote {config.out}/model.zip after {info['num_timesteps']} timesteps")
+    return 0
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of the ``uav-coop`` console script."""
     args = _build_parser().parse_args(argv)
@@ -157,6 +207,8 @@ def main(argv: Sequence[str] | None = None) -> int:
         return _run_plan(args)
     if args.command == "evaluate":
         return _run_evaluate(args)
+    if args.command == "train":
+        return _run_train(args, argv)
     raise AssertionError(f"unhandled command {args.command}")  # pragma: no cover
 
 

@@ -9,7 +9,7 @@ its generator, so it replays bit for bit whatever it is batched with).
 
 from __future__ import annotations
 
-from dataclasses import dataclass, replace
+from dataclasses import dataclass
 
 import numpy as np
 from numpy.typing import NDArray
@@ -17,17 +17,26 @@ from numpy.typing import NDArray
 from uav_coop_env._env_kernels import observations, step_events
 from uav_coop_env.disturbances import DisturbanceConfig, DisturbanceModel, GustConfig
 from uav_coop_env.env_config import EnvConfig
-from uav_coop_env.guidance import l1_overload
-from uav_coop_env.metrics import Trajectory, episode_metrics
+from uav_coop_env.guidance import FollowerGains, l1_overload, vector_field_overload
+from uav_coop_env.metrics import (
+    SUCCESS_HEADING_DEG,
+    SUCCESS_SPREAD_S,
+    Trajectory,
+    episode_metrics,
+)
 from uav_coop_env.observation import ObservationLayout
-from uav_coop_env.planning import CooperativePlan, plan_cooperative
+from uav_coop_env.plan_pool import PlanPool, draw_scenario, plan_for
+from uav_coop_env.planning import CooperativePlan
 from uav_coop_env.plants import CommandLimits, Disturbance, make_plant
 from uav_coop_env.plants.base import substeps
 from uav_coop_env.plants.point_mass import PointMassConfig
 from uav_coop_env.plants.six_dof import SixDofConfig
-from uav_coop_env.reference_table import ReferenceTable
+from uav_coop_env.reference_table import Projection, ReferenceTable
 from uav_coop_env.rewards import reward_terms
-from uav_coop_env.scenarios import Scenario, paper_scenario, random_scenario
+from uav_coop_env.scenarios import Scenario
+
+#: The residual mode's nominal follower: the scripted baselines' gains (``FollowerGains``).
+NOMINAL_FOLLOWER = FollowerGains()
 
 
 @dataclass
@@ -46,15 +55,24 @@ class StepResult:
 class CoopCore:
     """B episodes of the cooperative arrival task.
 
+    Episodes keep their own clocks, so any subset can be restarted (``reset_episodes``)
+    while the others fly on: the VecEnv face restarts each team as soon as it ends.
+
     Args:
         config: the environment configuration.
         batch: number of episodes B stepped together.
+        record: keep the full trajectory of every episode (``trajectory``, ``metrics``);
+            off for training, where ``online_metrics`` gives the metrics that need no record.
+        pool: draw each episode's geometry from this ``PlanPool`` instead of planning it.
     """
 
-    def __init__(self, config: EnvConfig, batch: int = 1) -> None:
+    def __init__(self, config: EnvConfig, batch: int = 1, record: bool = True,
+                 pool: PlanPool | None = None) -> None:
         self.config = config
         self.batch = batch
         self.n = config.n_uavs
+        self.record = record
+        self.pool = pool
         limits = CommandLimits(max_overload=1.0, nominal_speed_mps=100.0)  # Table 2
         plant_cfg = (SixDofConfig(limits=limits) if config.plant == "six_dof"
                      else PointMassConfig(limits=limits))
@@ -66,70 +84,127 @@ class CoopCore:
         self._obs_size = self.layout.size
         self.max_cycles = config.max_cycles
         self.plans: list[CooperativePlan] = []
+        self._stochastic_wind = config.turbulence != "none" or config.gust_rate_per_min > 0
 
     # ----- reset ---------------------------------------------------------------------------
-    def _scenario(self, rng: np.random.Generator) -> Scenario:
+    def _new_episode(self, rng: np.random.Generator
+                     ) -> tuple[Scenario, CooperativePlan, int, DisturbanceModel]:
+        """Scenario, plan, pool row (-1: none) and disturbance model of a new episode."""
         c = self.config
-        if isinstance(c.scenario, Scenario):
-            return c.scenario
-        if c.scenario == "paper":
-            return paper_scenario()
-        return random_scenario(self.n, rng, c.wind_max_mps,
-                               bearing_range_deg=c.random_bearing_range_deg)
+        scenario_rng, disturbance_rng = rng.spawn(2)
+        if self.pool is None:
+            scenario = draw_scenario(c, scenario_rng)
+            plan, row = plan_for(c, scenario), -1
+        else:
+            row, scenario, plan = self.pool.draw(scenario_rng)
+        model = DisturbanceModel(
+            DisturbanceConfig(wind_speed_mps=scenario.wind_speed_mps,
+                              wind_direction_deg=scenario.wind_direction_deg,
+                              overload_bias_range=c.bias_range, turbulence=c.turbulence,
+                              turbulence_altitude_m=1000.0,
+                              gusts=GustConfig(rate_per_min=c.gust_rate_per_min)),
+            1, self.n, disturbance_rng, dt=c.dt)
+        return scenario, plan, row, model
 
     def reset(self, rngs: list[np.random.Generator]) -> NDArray[np.float32]:
         """Start B new episodes, one generator each; returns ``(B, N, obs)``."""
         if len(rngs) != self.batch:
             raise ValueError(f"need {self.batch} generators, got {len(rngs)}")
-        c = self.config
-        self.scenarios, self.plans, self._disturbances = [], [], []
-        for rng in rngs:
-            scenario_rng, disturbance_rng = rng.spawn(2)
-            scenario = self._scenario(scenario_rng)
-            planner = c.planner if scenario.terminal_radius_m is None else replace(
-                c.planner, terminal_radius_m=scenario.terminal_radius_m)
-            self.scenarios.append(scenario)
-            self.plans.append(plan_cooperative(scenario.starts, scenario.target, planner))
-            self._disturbances.append(DisturbanceModel(
-                DisturbanceConfig(wind_speed_mps=scenario.wind_speed_mps,
-                                  wind_direction_deg=scenario.wind_direction_deg,
-                                  overload_bias_range=c.bias_range, turbulence=c.turbulence,
-                                  turbulence_altitude_m=1000.0,
-                                  gusts=GustConfig(rate_per_min=c.gust_rate_per_min)),
-                1, self.n, disturbance_rng, dt=c.dt))
-        self._stochastic_wind = c.turbulence != "none" or c.gust_rate_per_min > 0
-        self.table = ReferenceTable([list(p.reference_paths) for p in self.plans])
-        starts = np.stack([s.starts for s in self.scenarios])
-        self.targets = np.array([s.target for s in self.scenarios], dtype=float)  # (B, 2)
-        self.slots = np.array([[u.slot for u in p.uavs] for p in self.plans])  # (B, N, 3)
-        self.planned_arrival_s = np.array([p.arrival_time_s for p in self.plans])
-        self.bias = np.concatenate([d.overload_bias for d in self._disturbances])  # (B, N)
-        self.state = self.plant.initial_state(starts)
+        episodes = [self._new_episode(rng) for rng in rngs]
+        self.scenarios = [e[0] for e in episodes]
+        self.plans = [e[1] for e in episodes]
+        self._disturbances = [e[3] for e in episodes]
+        if self.pool is None:
+            self.table = ReferenceTable([list(p.reference_paths) for p in self.plans])
+        else:
+            self.table = self.pool.table_view()
+            self.table.select(np.array([e[2] for e in episodes]))
         b, n = self.batch, self.n
-        self.time_s = 0.0
-        self.steps = 0
+        self.targets = np.empty((b, 2))
+        self.slots = np.empty((b, n, 3))
+        self.planned_arrival_s = np.empty(b)
+        self.bias = np.empty((b, n))
+        self.state = self.plant.initial_state(np.stack([s.starts for s in self.scenarios]))
+        self.time_s = np.zeros(b)
+        self.steps = np.zeros(b, dtype=np.int64)
         self.active = np.ones((b, n), dtype=bool)
         self.arrival_time = np.full((b, n), np.nan)
         self.arrival_pose = np.full((b, n, 3), np.nan)
         self.collided = np.zeros((b, n), dtype=bool)
+        self.miss_counted = np.zeros((b, n), dtype=bool)
+        self._last_nominal = np.full((b, n), np.nan)
         self.last_action = np.zeros((b, n, 2))
         self.last_command = np.zeros((b, n, 2))
-        self.last_command[..., 1] = self.limits.nominal_speed_mps
-        self._next_disturbance(new_episode=True)
-        self.pos = self.plant.positions(self.state).copy()
-        self.ground_velocity = self._air_velocity() + self._disturbance.wind_mps[..., :2]
-        self.proj = self.table.project(self.pos, np.zeros((b, n)))
+        self.max_overload_change = np.zeros(b)
+        self.min_separation = np.full(b, np.inf)
+        self._disturbance = Disturbance(np.zeros((b, n, 3)), np.zeros((b, n, 3)), np.zeros((b, n)))
+        self.pos = np.zeros((b, n, 2))
+        self.ground_velocity = np.zeros((b, n, 2))
+        self.proj = Projection(np.zeros((b, n)), np.zeros((b, n)), np.zeros((b, n)))
         self._collisions: list[list[tuple[float, int, int, float]]] = [[] for _ in range(b)]
+        self._install(np.arange(b))
         self._record = {"time": [0.0], "pos": [self.pos.copy()],
                         "psi": [self.plant.headings(self.state).copy()],
                         "speed": [self.plant.airspeeds(self.state).copy()],
                         "cmd": [], "active": []}
         return self.observations()
 
-    def _next_disturbance(self, new_episode: bool = False) -> None:
-        """The disturbance of the coming step; a constant wind and bias are built once per
+    def reset_episodes(self, episodes: NDArray[np.intp], rngs: list[np.random.Generator]) -> None:
+        """Restart episodes ``episodes`` (indices into B), one generator each; the others are
+        untouched. Needs ``record=False`` (a record is one block of lock-step episodes)."""
+        if self.record:
+            raise RuntimeError("reset_episodes needs a core built with record=False")
+        episodes = np.asarray(episodes, dtype=np.intp)
+        if len(rngs) != len(episodes):
+            raise ValueError(f"need {len(episodes)} generators, got {len(rngs)}")
+        rows = self.table.rows.copy()
+        for e, rng in zip(episodes.tolist(), rngs, strict=True):
+            scenario, plan, row, model = self._new_episode(rng)
+            self.scenarios[e], self.plans[e], self._disturbances[e] = scenario, plan, model
+            if self.pool is None:
+                self.table.set_row(e, list(plan.reference_paths))
+            else:
+                rows[e] = row
+            self._collisions[e] = []
+        if self.pool is not None:
+            self.table.select(rows)
+        self.state[episodes] = self.plant.initial_state(
+            np.stack([self.scenarios[e].starts for e in episodes.tolist()]))
+        self._install(episodes)
+
+    def _install(self, idx: NDArray[np.intp]) -> None:
+        """Write the per-episode arrays of freshly drawn episodes ``idx`` (state excluded)."""
+        for e in idx.tolist():
+            self.targets[e] = self.scenarios[e].target
+            self.slots[e] = [u.slot for u in self.plans[e].uavs]
+            self.planned_arrival_s[e] = self.plans[e].arrival_time_s
+            part = self._disturbances[e].step()  # the first step's disturbance
+            self._disturbance.wind_mps[e] = part.wind_mps[0]
+            self._disturbance.wind_rate_mps2[e] = part.wind_rate_mps2[0]
+            self._disturbance.overload_bias[e] = part.overload_bias[0]
+            self.bias[e] = self._disturbances[e].overload_bias[0]
+        self.time_s[idx] = 0.0
+        self.steps[idx] = 0
+        self.active[idx] = True
+        self.arrival_time[idx] = np.nan
+        self.arrival_pose[idx] = np.nan
+        self.collided[idx] = False
+        self.miss_counted[idx] = False
+        self._last_nominal[idx] = np.nan
+        self.last_action[idx] = 0.0
+        self.last_command[idx] = (0.0, self.limits.nominal_speed_mps)
+        self.max_overload_change[idx] = 0.0
+        self.min_separation[idx] = np.inf
+        self.pos[idx] = self.plant.positions(self.state[idx])
+        self.ground_velocity[idx] = (self._air_velocity()[idx]
+                                     + self._disturbance.wind_mps[idx, :, :2])
+        p = self.table.project(self.pos[idx], np.zeros((len(idx), self.n)), self.table.rows[idx])
+        self.proj.s[idx], self.proj.cross[idx], self.proj.psi[idx] = p.s, p.cross, p.psi
+
+    def _next_disturbance(self) -> None:
+        """The disturbance of the coming step; a constant wind and bias are set once per
         episode (the per-episode loop only runs every step for turbulence and gusts)."""
-        if self._stochastic_wind or new_episode:
+        if self._stochastic_wind:
             parts = [m.step() for m in self._disturbances]
             self._disturbance = Disturbance(
                 np.concatenate([p.wind_mps for p in parts]),
@@ -142,10 +217,23 @@ class CoopCore:
 
     # ----- commands ------------------------------------------------------------------------
     def nominal_command(self) -> NDArray[np.float64]:
-        """``(B, N, 2)`` reference-path follower command: L1 guidance at V0."""
+        """``(B, N, 2)`` reference-path follower command at V0 (``config.residual_nominal``):
+        the rate-limited vector-field follower, or L1 guidance. Call once per step (the
+        vector field's rate limit remembers the last nominal)."""
         cmd = np.empty((self.batch, self.n, 2))
-        cmd[..., 0] = l1_overload(self.table, self.proj, self.pos, self.ground_velocity,
-                                  self.limits.max_overload)
+        n_max = self.limits.max_overload
+        if self.config.residual_nominal == "l1":
+            cmd[..., 0] = l1_overload(self.table, self.proj, self.pos, self.ground_velocity,
+                                      n_max)
+        else:
+            n = vector_field_overload(self.table, self.proj, self.plant.airspeeds(self.state),
+                                      self.ground_velocity, self.plant.headings(self.state),
+                                      n_max, NOMINAL_FOLLOWER)
+            last = self._last_nominal
+            step = NOMINAL_FOLLOWER.max_overload_change
+            n = np.where(np.isnan(last), n, last + np.clip(n - last, -step, step))
+            self._last_nominal = n
+            cmd[..., 0] = n
         cmd[..., 1] = self.limits.nominal_speed_mps
         return cmd
 
@@ -174,8 +262,9 @@ class CoopCore:
         flying = self.active.copy()
         cmd = np.where(flying[..., None], cmd, self.last_command)
         overload_change = np.where(flying, np.abs(cmd[..., 0] - self.last_command[..., 0]), 0.0)
-        if self.steps == 0:
-            overload_change[:] = 0.0  # the first command has no predecessor (metrics.py)
+        # The first command has no predecessor (metrics.py).
+        overload_change[self.steps == 0] = 0.0
+        psi0 = self.plant.headings(self.state).copy()
         new_state = self.plant.step_trusted(self.state, cmd, self._disturbance, self._n_sub)
         self.state = np.where(flying[..., None], new_state, self.state)
         pos0, pos1 = self.pos, self.plant.positions(self.state)
@@ -194,20 +283,20 @@ class CoopCore:
             arrived &= ~collided | (tau < crash_tau)  # whichever happened first
             collided &= ~arrived
             for eb, i, j in np.argwhere(np.triu(crash_pair)):
-                self._collisions[eb].append((t0 + float(tau_pair[eb, i, j]) * dt, int(i),
+                self._collisions[eb].append((t0[eb] + float(tau_pair[eb, i, j]) * dt, int(i),
                                              int(j), float(d_pair[eb, i, j])))
-        psi0, psi1 = self._record["psi"][-1], self.plant.headings(self.state)
+        psi1 = self.plant.headings(self.state)
         if arrived.any():
             at = pos0 + tau[..., None] * (pos1 - pos0)
             heading = psi0 + tau * (psi1 - psi0)
             pose = np.concatenate([at, heading[..., None]], axis=-1)
-            self.arrival_time = np.where(arrived, t0 + tau * dt, self.arrival_time)
+            self.arrival_time = np.where(arrived, t0[:, None] + tau * dt, self.arrival_time)
             self.arrival_pose = np.where(arrived[..., None], pose, self.arrival_pose)
         self.collided |= collided
         self.time_s = t0 + dt
         self.steps += 1
         done_now = arrived | collided
-        truncated = flying & ~done_now & (self.steps >= self.max_cycles)
+        truncated = flying & ~done_now & (self.steps >= self.max_cycles)[:, None]
 
         # Geometry for observations and rewards.
         self.ground_velocity = np.where(flying[..., None], (pos1 - pos0) / dt,
@@ -215,6 +304,11 @@ class CoopCore:
         self.pos = pos1.copy()
         s_prev = self.proj.s
         self.proj = self.table.project(self.pos, s_prev)
+        # A miss is penalised once: on first passing the path's end without arriving (its
+        # slot is behind it) or at truncation, whichever comes first.
+        past_end = flying & ~arrived & (self.proj.s > self.table.lengths + c.capture_radius_m)
+        missed = (past_end | truncated) & ~self.miss_counted
+        self.miss_counted |= missed
         self.last_action = np.where(flying[..., None], actions, self.last_action)
         self.last_command = cmd
         self.active = flying & ~done_now & ~truncated
@@ -223,22 +317,30 @@ class CoopCore:
         heading_err = (self._terminal_heading_error_deg() if arrived.any()
                        else np.zeros((self.batch, self.n)))
         nearest = d_pair.min(axis=2)
+        self.min_separation = np.minimum(self.min_separation, nearest.min(axis=1))
+        self.max_overload_change = np.maximum(self.max_overload_change,
+                                              overload_change.max(axis=1))
         terms = reward_terms(
-            c.reward_weights, progress_m=np.where(flying, self.proj.s - s_prev, 0.0),
-            nominal_step_m=self.limits.nominal_speed_mps * dt,
+            # Progress counts up to the path's end only: flying past the slot earns nothing
+            # (else missing the slot and flying on along the extension would pay).
+            c.reward_weights, progress_m=np.where(
+                flying, np.minimum(self.proj.s, self.table.lengths)
+                - np.minimum(s_prev, self.table.lengths), 0.0),
+            flown_m=np.linalg.norm(pos1 - pos0, axis=-1),
             cross_track_m=np.where(flying, self.proj.cross, 0.0),
             timing_s=np.where(flying, eta - team[:, None], 0.0),
             overload_change=overload_change, nearest_m=nearest, safety_m=c.safety_distance_m,
             arrived=arrived, arrival_offset_s=self.arrival_time - team[:, None],
-            heading_error_deg=heading_err, collided=collided, missed=truncated)
+            heading_error_deg=heading_err, collided=collided, missed=missed)
         rewards = np.sum(list(terms.values()), axis=0)
 
-        self._record["time"].append(self.time_s)
-        self._record["pos"].append(self.pos.copy())
-        self._record["psi"].append(psi1.copy())
-        self._record["speed"].append(self.plant.airspeeds(self.state).copy())
-        self._record["cmd"].append(cmd.copy())
-        self._record["active"].append(flying)
+        if self.record:
+            self._record["time"].append(float(self.time_s[0]))
+            self._record["pos"].append(self.pos.copy())
+            self._record["psi"].append(psi1.copy())
+            self._record["speed"].append(self.plant.airspeeds(self.state).copy())
+            self._record["cmd"].append(cmd.copy())
+            self._record["active"].append(flying)
         self._next_disturbance()
         # Observations take the team mean over agents still flying (or arrived); it equals the
         # step's unless someone left by collision or truncation.
@@ -250,7 +352,7 @@ class CoopCore:
     def expected_arrival(self) -> NDArray[np.float64]:
         """``(B, N)`` arrival time: actual where arrived, else now + distance to go / airspeed."""
         to_go = np.maximum(self.table.lengths - self.proj.s, 0.0)
-        eta = self.time_s + to_go / self.plant.airspeeds(self.state)
+        eta = self.time_s[:, None] + to_go / self.plant.airspeeds(self.state)
         return np.where(np.isfinite(self.arrival_time), self.arrival_time, eta)
 
     @staticmethod
@@ -273,20 +375,39 @@ class CoopCore:
         if eta is None or team is None:
             eta = self.expected_arrival()
             team = self._team_mean(eta, self.active | np.isfinite(self.arrival_time))
-        out = np.empty((self.batch, self.n, self._obs_size), dtype=np.float32)
+        return self._observe(slice(None), eta, team)
+
+    def observations_of(self, episodes: NDArray[np.intp]) -> NDArray[np.float32]:
+        """``(len(episodes), N, obs)`` observations of some episodes only (after a partial
+        reset: the cost scales with the episodes asked for)."""
+        idx = np.asarray(episodes, dtype=np.intp)
+        to_go = np.maximum(self.table.lengths[idx] - self.proj.s[idx], 0.0)
+        eta = self.time_s[idx, None] + to_go / self.plant.airspeeds(self.state[idx])
+        eta = np.where(np.isfinite(self.arrival_time[idx]), self.arrival_time[idx], eta)
+        team = self._team_mean(eta, self.active[idx] | np.isfinite(self.arrival_time[idx]))
+        return self._observe(idx, eta, team)
+
+    def _observe(self, sel: slice | NDArray[np.intp], eta: NDArray[np.float64],
+                 team: NDArray[np.float64]) -> NDArray[np.float32]:
+        def c(a: NDArray) -> NDArray:
+            return np.ascontiguousarray(a[sel])
+
+        out = np.empty((eta.shape[0], self.n, self._obs_size), dtype=np.float32)
         low, high = self._obs_bounds
         observations(out, low, high, self.limits.nominal_speed_mps,
-                     np.ascontiguousarray(self.plant.headings(self.state)),
-                     np.ascontiguousarray(self.plant.airspeeds(self.state)),
-                     self.proj.s, self.proj.cross, self.proj.psi, self.table.lengths,
-                     self.slots, self.pos, self.ground_velocity, eta, team, self.last_action,
-                     min(self.steps / self.max_cycles, 1.0), self.active,
+                     c(self.plant.headings(self.state)), c(self.plant.airspeeds(self.state)),
+                     c(self.proj.s), c(self.proj.cross), c(self.proj.psi),
+                     c(self.table.lengths), c(self.slots), c(self.pos), c(self.ground_velocity),
+                     eta, team, c(self.last_action),
+                     c(np.minimum(self.steps / self.max_cycles, 1.0)), c(self.active),
                      self.layout.n_neighbors)
         return out
 
     # ----- records -------------------------------------------------------------------------
     def trajectory(self, b: int = 0) -> Trajectory:
-        """The recorded trajectory of episode ``b`` so far."""
+        """The recorded trajectory of episode ``b`` so far (needs ``record=True``)."""
+        if not self.record:
+            raise RuntimeError("trajectory needs a core built with record=True")
         r = self._record
         t = len(r["cmd"])
         cmd = np.array(r["cmd"])[:, b] if t else np.zeros((0, self.n, 2))
@@ -302,3 +423,25 @@ class CoopCore:
     def metrics(self, b: int = 0) -> dict[str, float]:
         """Episode metrics of episode ``b`` (DESIGN.md)."""
         return episode_metrics(self.trajectory(b), self.config.collision_distance_m)
+
+    def online_metrics(self, b: int) -> dict[str, float]:
+        """The metrics of episode ``b`` that need no recorded trajectory (same definitions
+        as ``metrics.episode_metrics``; path length and terminal miss distance need the
+        record and are left out). Valid once the episode has ended."""
+        t = self.arrival_time[b]
+        arrived = np.isfinite(t)
+        spread = float(np.ptp(t[arrived])) if arrived.any() else float("nan")
+        errors = self._terminal_heading_error_deg()[b][arrived]
+        heading = float(errors.max()) if errors.size else float("nan")
+        separation = float(self.min_separation[b])
+        all_arrived = bool(arrived.all())
+        no_collision = not self._collisions[b] and separation >= self.config.collision_distance_m
+        return {
+            "arrival_time_spread_s": spread,
+            "max_terminal_heading_error_deg": heading,
+            "max_command_overload_change": float(self.max_overload_change[b]),
+            "min_separation_m": separation,
+            "all_arrived": all_arrived,
+            "success": bool(all_arrived and no_collision and spread < SUCCESS_SPREAD_S
+                            and heading < SUCCESS_HEADING_DEG),
+        }

@@ -15,6 +15,7 @@ from uav_coop_env.scenarios import Scenario
 
 PLANT_NAMES = ("six_dof", "point_mass")
 ACTION_MODES = ("absolute", "residual")
+RESIDUAL_NOMINALS = ("vector_field", "l1")
 RENDER_MODES = ("human", "rgb_array")
 TURBULENCE = ("none", "light", "moderate", "severe")
 
@@ -29,12 +30,13 @@ class RewardWeights:
     """Weights of the per-step and terminal reward terms (see ``rewards.py`` for the formula).
 
     Shaping defaults are ours (the paper trains nothing); they make one step of on-path
-    flight at V0 worth about +1 and a late arrival, a heading error or a jerk cost about as
+    flight worth about +1 and a late arrival, a heading error or a jerk cost about as
     much as the task's tolerances (5 s, 5 deg) suggest.
     """
 
     progress: float = 1.0
-    """Per step: along-path progress / (V0 dt)."""
+    """Per step: along-path progress per metre flown, in [-1, 1] (1: exactly along the
+    path; not a reward for speed)."""
     cross_track: float = 0.2
     """Per step: -|cross-track error| / 1 km."""
     timing: float = 0.2
@@ -44,15 +46,16 @@ class RewardWeights:
     separation: float = 1.0
     """Per step: -(intrusion into the 500 m safety distance) / 500 m, nearest teammate."""
     arrival_spread: float = 5.0
-    """At arrival: -|own arrival time - team mean expected arrival| / 5 s."""
+    """At arrival: -min(|own arrival time - team mean expected arrival| / 5 s, 2)."""
     heading_error: float = 5.0
-    """At arrival: -terminal heading error / 5 deg."""
+    """At arrival: -min(terminal heading error / 5 deg, 2)."""
     arrival_bonus: float = 10.0
     """At arrival: +this."""
     collision: float = 50.0
     """At a collision (< 50 m): -this, to both agents."""
     miss: float = 20.0
-    """At truncation without arrival: -this."""
+    """Once per UAV that misses: when it first gets more than the capture radius past its
+    path's end without arriving, or at truncation (``rewards.py``)."""
 
     def __post_init__(self) -> None:
         for f in dataclasses.fields(self):
@@ -85,6 +88,11 @@ class EnvConfig:
     action_mode: str = "absolute"
     """"absolute": the action is the command; "residual": it is added to the reference-path
     follower's nominal command."""
+    residual_nominal: str = "vector_field"
+    """Residual mode's nominal follower: "vector_field" (the scripted baselines' rate-limited
+    follower with its terminal heading phase, ``guidance.py``; the zero action then flies
+    like ``DubinsPolicy``) or "l1" (L1 guidance, L1 = 500 m: cuts arcs, ~5 deg heading
+    error at the slot)."""
     capture_radius_m: float = 100.0
     """Arrival: first closest approach within this distance of the terminal slot."""
     collision_distance_m: float = 50.0
@@ -135,6 +143,9 @@ class EnvConfig:
         if self.action_mode not in ACTION_MODES:
             raise ValueError(f"action_mode must be one of {ACTION_MODES}; "
                              f"got {self.action_mode!r}")
+        if self.residual_nominal not in RESIDUAL_NOMINALS:
+            raise ValueError(f"residual_nominal must be one of {RESIDUAL_NOMINALS}; "
+                             f"got {self.residual_nominal!r}")
         _in_range("capture_radius_m", self.capture_radius_m, 1.0, 5000.0)
         _in_range("collision_distance_m", self.collision_distance_m, 0.0, 1000.0)
         _in_range("safety_distance_m", self.safety_distance_m, self.collision_distance_m, 1e4)

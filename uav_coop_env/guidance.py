@@ -1,13 +1,28 @@
-"""Reference-path following: the nominal command of ``action_mode="residual"``.
+"""Reference-path following laws, batched over ``(B, N)``: the nominal command of
+``action_mode="residual"`` and the followers of the scripted baselines.
 
-The L1 guidance law (Park, Deyst & How, 2004; the family of the paper's Ref. [23] path
-followers): aim at the point L1 metres further along the path and command the lateral
+``vector_field_overload`` (the default nominal) is the vector-field law of Nelson, Barber,
+McLain & Beard (IEEE T-RO 2007; the family of the paper's Ref. [23]) on the ground course chi:
+
+    chi_d    = psi_path - chi_inf * (2 / pi) * atan(e / e_scale)     desired course
+    dchi/dt  = V_g * kappa_path + k_chi * wrap(chi_d - chi)          curvature feed-forward
+    n_z      = V * dchi/dt / g                                       (clipped to n_max)
+
+with e the signed cross-track error (positive left of the path) and kappa_path the
+reference curvature (previewed, see ``FollowerGains``). Acting on the ground course makes it
+hold the path in wind; the last stretch steers the air heading instead (the mission asks for
+the heading). Callers limit its rate (``rate_limit``).
+
+``l1_overload``: the L1 guidance law (Park, Deyst & How, 2004; the family of the paper's
+Ref. [23] path followers): aim at the point L1 metres further along the path and command the lateral
 acceleration ``a = 2 V_g^2 sin(eta) / L1``, where eta is the angle from the ground track to
 the aim point. It follows arcs and lines, and because it acts on the ground track it holds the
 path in wind. Pure numpy over ``(B, N)`` arrays.
 """
 
 from __future__ import annotations
+
+from dataclasses import dataclass
 
 import numpy as np
 from numpy.typing import NDArray
@@ -39,3 +54,70 @@ def l1_overload(table: ReferenceTable, proj: Projection, pos: NDArray[np.float64
     # Beyond 90 deg off the aim point the law would ease off; turn as hard as allowed instead.
     n = np.where(np.abs(eta) > np.pi / 2, np.sign(eta) * max_overload, n)
     return np.clip(n, -max_overload, max_overload)
+
+
+@dataclass(frozen=True)
+class FollowerGains:
+    """Vector-field path follower (values ours; the paper gives none for its Dubins run)."""
+
+    course_gain_per_s: float = 0.8
+    """k_chi: course error decays at 0.8 /s, well inside the ~4 rad/s bank loop."""
+    approach_angle_deg: float = 60.0
+    """chi_inf: course offset far from the path (Nelson et al.: < 90 deg for convergence)."""
+    cross_track_scale_m: float = 250.0
+    """e_scale: at 250 m off the path the commanded offset is half of chi_inf."""
+    max_overload_change: float = 0.25
+    """Largest command change per decision step: the smoothness the paper asks of commands
+    (Table 3: Dubins 0.28, Dubins-CPSO 0.4)."""
+    curvature_preview_s: float = 2.0
+    """The curvature feed-forward is the path's mean curvature over +-1 s of flight around
+    the UAV, so the rate-limited ramp is centred on each arc/line joint."""
+    terminal_distance_m: float = 1500.0
+    """In the last 1.5 km the follower compares the *air heading* (not the ground course) with
+    the path tangent: the mission asks for the heading at the centre, and in a crosswind the
+    course and the heading differ by the crab angle (3.3 deg at 5.7 m/s)."""
+    terminal_cross_track_scale_m: float = 2000.0
+    """e_scale in that final stretch: a gentle pull back to the path, so that the crosswind
+    drift (< 90 m over 15 s at 5.7 m/s) is traded against heading error, not removed."""
+
+
+def _wrap(angle: NDArray[np.float64]) -> NDArray[np.float64]:
+    return np.mod(angle + np.pi, 2 * np.pi) - np.pi
+
+
+def vector_field_overload(table: ReferenceTable, proj: Projection,
+                          airspeed: NDArray[np.float64], ground_velocity: NDArray[np.float64],
+                          heading: NDArray[np.float64], max_overload: float,
+                          gains: FollowerGains) -> NDArray[np.float64]:
+    """Overload command ``(B, N)`` of the vector-field follower, before rate limiting.
+
+    Args:
+        table, proj: reference paths and where each UAV is on them.
+        airspeed: ``(B, N)`` m/s. ground_velocity: ``(B, N, 2)`` m/s.
+        heading: ``(B, N)`` air-relative heading psi, rad.
+        max_overload: |n_z| limit.
+        gains: the law's constants.
+    """
+    chi = np.arctan2(ground_velocity[..., 1], ground_velocity[..., 0])
+    speed_g = np.hypot(ground_velocity[..., 0], ground_velocity[..., 1])
+    half = 0.5 * gains.curvature_preview_s * speed_g
+    kappa = np.mean([table.curvature(proj.s + o * half)
+                     for o in np.linspace(-1.0, 1.0, 9)], axis=0)
+    # Near the slot, steer the air heading (not the ground course) along the path tangent,
+    # with a softer cross-track pull: the tangent ends on the slot heading, so the heading
+    # at arrival points at the centre whatever the crosswind; the drift it costs is small.
+    near = table.lengths - proj.s < gains.terminal_distance_m
+    scale = np.where(near, gains.terminal_cross_track_scale_m, gains.cross_track_scale_m)
+    chi_d = proj.psi - np.deg2rad(gains.approach_angle_deg) * (2 / np.pi) * np.arctan(
+        proj.cross / scale)
+    steered = np.where(near, heading, chi)
+    chi_rate = speed_g * kappa + gains.course_gain_per_s * _wrap(chi_d - steered)
+    return np.clip(airspeed * chi_rate / GRAVITY_MPS2, -max_overload, max_overload)
+
+
+def rate_limit(command: NDArray[np.float64], last: NDArray[np.float64] | None,
+               max_change: float) -> NDArray[np.float64]:
+    """``command`` moved at most ``max_change`` from ``last`` (unchanged when last is None)."""
+    if last is None:
+        return command
+    return last + np.clip(command - last, -max_change, max_change)

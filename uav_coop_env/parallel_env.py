@@ -6,8 +6,9 @@ the target, each to arrive at the same time heading at the centre (Liu, Fan & Ha
 **Action** (per agent, ``Box(-1, 1, (2,), float32)``), mode ``action_mode``:
 - ``"absolute"``: overload command ``a0 * n_max`` (n_max = 1, Table 2) and speed command
   ``V0 (1 + 0.2 a1)``, i.e. a1 maps linearly onto [0.8, 1.2] V0 (an absolute speed, not a rate).
-- ``"residual"``: the action is added to the reference-path follower's nominal command
-  (L1 guidance at V0, ``guidance.py``): ``n = n_nom + a0 n_max``, ``V = V0 + 0.2 V0 a1``, so the
+- ``"residual"``: the action is added to the reference-path follower's nominal command at
+  V0 (``residual_nominal``: the vector-field follower of the scripted baselines by default,
+  or L1 guidance; ``guidance.py``): ``n = n_nom + a0 n_max``, ``V = V0 + 0.2 V0 a1``, so the
   zero action flies the static plan.
 Actions outside [-1, 1] are clipped, commands then clipped to the limits; NaN/inf or a wrong
 shape raise ValueError naming the agent. An action for an agent that has already left is
@@ -111,7 +112,7 @@ class raw_env(ParallelEnv):  # noqa: N801 (PettingZoo naming convention)
     @property
     def time_s(self) -> float:
         """Simulated time since reset, s."""
-        return float(self.core.time_s)
+        return float(self.core.time_s[0])
 
     def agent_index(self, agent: str) -> int:
         """Index of ``agent`` in ``possible_agents`` (and in the arrays below)."""

@@ -36,8 +36,12 @@ class Projection:
 class ReferenceTable:
     """Sampled reference paths of B episodes x N UAVs.
 
+    The table stores P rows of paths (``(P, N, K)`` samples) and serves B episodes through
+    ``rows`` ``(B,)``: episode b reads stored row ``rows[b]``. By default P = B and
+    ``rows = arange(B)``; a plan pool shares P rows among many episodes (``select``).
+
     Args:
-        paths: ``B`` sequences of ``N`` ``ReferencePath``.
+        paths: ``P`` sequences of ``N`` ``ReferencePath``.
         ds: sample spacing, m.
         extension_m: how far past the longest path the grid runs (straight extension).
     """
@@ -45,19 +49,51 @@ class ReferenceTable:
     def __init__(self, paths: list[list[ReferencePath]], ds: float = 5.0,
                  extension_m: float = 3000.0) -> None:
         self.ds = float(ds)
-        self.lengths = np.array([[p.length for p in row] for row in paths])  # (B, N)
-        k = int(np.ceil((self.lengths.max() + extension_m) / ds)) + 1
-        grid = ds * np.arange(k)
-        b, n = self.lengths.shape
-        self.x = np.empty((b, n, k))
-        self.z = np.empty((b, n, k))
-        self.psi = np.empty((b, n, k))
-        self.kappa = np.empty((b, n, k))
-        for i, row in enumerate(paths):
-            for j, path in enumerate(row):  # reset only: once per path
-                self.x[i, j], self.z[i, j], self.psi[i, j], self.kappa[i, j] = path.sample(grid)
+        self.extension_m = float(extension_m)
+        self._paths = [list(row) for row in paths]
+        self._all_lengths = np.array([[p.length for p in row] for row in paths])  # (P, N)
+        self._allocate(self._samples_for(self._all_lengths.max()))
+        for i in range(len(self._paths)):
+            self._sample_row(i)
         self._window = int(np.ceil((_BACK_M + _AHEAD_M) / ds))
         self._back = int(np.ceil(_BACK_M / ds))
+        self.select(np.arange(len(self._paths)))
+
+    def _samples_for(self, length_m: float) -> int:
+        return int(np.ceil((length_m + self.extension_m) / self.ds)) + 1
+
+    def _allocate(self, k: int) -> None:
+        p, n = self._all_lengths.shape
+        self.x, self.z, self.psi, self.kappa = (np.empty((p, n, k)) for _ in range(4))
+
+    def _sample_row(self, i: int) -> None:
+        grid = self.ds * np.arange(self.n_samples)
+        for j, path in enumerate(self._paths[i]):  # reset only: once per path
+            self.x[i, j], self.z[i, j], self.psi[i, j], self.kappa[i, j] = path.sample(grid)
+
+    def select(self, rows: NDArray[np.intp]) -> None:
+        """Make the table's B episodes rows ``rows`` (B,) of the stored paths: a pool of P
+        sampled plans serves any number of episodes without copying samples."""
+        rows = np.ascontiguousarray(rows, dtype=np.intp)
+        if rows.ndim != 1 or (rows.size and not 0 <= rows.min() <= rows.max() < len(self._paths)):
+            raise ValueError(f"rows must be a 1-D array of indices in [0, {len(self._paths)}); "
+                             f"got {rows}")
+        self.rows = rows
+        self.lengths = self._all_lengths[rows]  # (B, N)
+
+    def set_row(self, i: int, paths: list[ReferencePath]) -> None:
+        """Replace stored row ``i`` with new paths (one episode's reset); the grid grows
+        (every row re-sampled) when a path is longer than it covers."""
+        self._paths[i] = list(paths)
+        self._all_lengths[i] = [p.length for p in paths]
+        k = self._samples_for(self._all_lengths[i].max())
+        if k > self.n_samples:
+            self._allocate(k)
+            for row in range(len(self._paths)):
+                self._sample_row(row)
+        else:
+            self._sample_row(i)
+        self.lengths = self._all_lengths[self.rows]
 
     @property
     def n_samples(self) -> int:
@@ -67,26 +103,34 @@ class ReferenceTable:
         """Signed curvature (1/m) at arc lengths ``s`` (B, N): that of the sample at or
         before s (curvature is piecewise constant along a Dubins path)."""
         j = np.clip((s / self.ds).astype(np.intp), 0, self.n_samples - 1)
-        return np.take_along_axis(self.kappa, j[..., None], axis=2)[..., 0]
+        return self.kappa[self._take(s) + (j,)]
+
+    def _take(self, s: NDArray[np.float64]) -> tuple[NDArray[np.intp], NDArray[np.intp]]:
+        return self.rows[:, None], np.arange(s.shape[1])[None, :]
 
     def point(self, s: NDArray[np.float64]) -> tuple[NDArray[np.float64], ...]:
         """Position and tangent heading at arc lengths ``s`` (B, N), linearly interpolated."""
         f = np.clip(s / self.ds, 0.0, self.n_samples - 1.000001)
         j = f.astype(np.intp)
         w = f - j
-        take = (np.arange(s.shape[0])[:, None], np.arange(s.shape[1])[None, :])
+        take = self._take(s)
         out = []
         for table in (self.x, self.z, self.psi):
             lo, hi = table[take + (j,)], table[take + (j + 1,)]
             out.append(lo + w * (hi - lo))
         return tuple(out)
 
-    def project(self, pos: NDArray[np.float64], s_prev: NDArray[np.float64]) -> Projection:
+    def project(self, pos: NDArray[np.float64], s_prev: NDArray[np.float64],
+                rows: NDArray[np.intp] | None = None) -> Projection:
         """Project ``(B, N, 2)`` positions onto the paths near ``s_prev`` (B, N): the nearest
-        sample in the window, then the foot point on the segment beside it that holds it."""
+        sample in the window, then the foot point on the segment beside it that holds it.
+        ``rows`` (default: the selected ones) says which stored row each episode reads, so a
+        subset of episodes can be projected alone."""
         from uav_coop_env._env_kernels import project
 
         out = [np.empty(s_prev.shape) for _ in range(3)]
-        project(self.x, self.z, self.psi, self.ds, np.ascontiguousarray(pos, dtype=np.float64),
+        rows = self.rows if rows is None else np.ascontiguousarray(rows, dtype=np.intp)
+        project(self.x, self.z, self.psi, rows, self.ds,
+                np.ascontiguousarray(pos, dtype=np.float64),
                 np.ascontiguousarray(s_prev, dtype=np.float64), self._back, self._window, *out)
         return Projection(s=out[0], cross=out[1], psi=out[2])

@@ -73,7 +73,7 @@ class Renderer:
         ax.annotate("", xy=(ox + 0.06 * span * np.cos(w), oz + 0.06 * span * np.sin(w)),
                     xytext=(ox, oz), arrowprops={"arrowstyle": "->", "lw": 1.5})
         ax.text(ox, oz - 0.05 * np.ptp(lim_z), f"wind {scen.wind_speed_mps:.1f} m/s", fontsize=8)
-        ax.set_title(f"uav_coop_v0  t = {core.time_s:6.1f} s  "
+        ax.set_title(f"uav_coop_v0  t = {core.time_s[0]:6.1f} s  "
                      f"(planned arrival {core.planned_arrival_s[0]:.0f} s)", fontsize=10)
         ax.set_aspect("equal", adjustable="datalim")
         ax.set_xlabel("x (km)")

@@ -2,14 +2,27 @@
 
 Per agent and step, with w the weights:
 
-    r = w_progress   * ds / (V0 dt)                          along-path progress
+    r = w_progress   * clip(ds / |dp|, -1, 1)                 path efficiency: along-path
+                                                              progress (up to the path's
+                                                              end) per metre flown
       - w_cross      * |cross-track| / 1000 m
       - w_timing     * |ETA - team mean ETA| / 10 s
       - w_smooth     * |n_cmd(k) - n_cmd(k-1)|                command smoothness (Table 3)
       - w_separation * max(0, 1 - d_nearest / d_safety)       intrusion into 500 m (Table 2)
     at arrival:
-      + w_bonus - w_spread * |t_arrival - T_team| / 5 s - w_heading * heading error / 5 deg
-    at a collision: - w_collision;   at truncation without arrival: - w_miss
+      + w_bonus - w_spread * min(|t_arrival - T_team| / 5 s, 2)
+                - w_heading * min(heading error / 5 deg, 2)
+    at a collision: - w_collision
+    at a miss: - w_miss, once: when the UAV first gets more than the capture radius past the
+      end of its path without having arrived, or at truncation if that never happened
+
+The arrival penalties saturate at twice the mission tolerances so that with the default
+weights the worst arrival (10 - 10 - 10 = -10) still beats a miss (-20): uncapped, a late or
+crooked arrival cost more than flying past the slot, and a learner found that out.
+
+Progress is per metre flown, not per step: a reward per step of progress paid for speed
+itself (a discounted learner then flew at 1.2 V0 whatever the timing said). Speed is the
+timing term's business alone.
 
 T_team is the team's mean expected arrival (arrival times of those who arrived, ETAs of the
 others). Each term is returned separately so ``infos[agent]["reward_terms"]`` shows them.
@@ -26,21 +39,22 @@ TERMS = ("progress", "cross_track", "timing", "smoothness", "separation", "arriv
          "arrival_spread", "heading_error", "collision", "miss")
 
 
-def reward_terms(w: RewardWeights, *, progress_m, nominal_step_m, cross_track_m, timing_s,
+def reward_terms(w: RewardWeights, *, progress_m, flown_m, cross_track_m, timing_s,
                  overload_change, nearest_m, safety_m, arrived, arrival_offset_s,
                  heading_error_deg, collided, missed) -> dict[str, NDArray[np.float64]]:
     """Every term, each ``(B, N)`` (zero where it does not apply)."""
     zero = np.zeros_like(progress_m)
     return {
-        "progress": w.progress * progress_m / nominal_step_m,
+        "progress": w.progress * np.clip(progress_m / np.maximum(flown_m, 1e-6), -1.0, 1.0),
         "cross_track": -w.cross_track * np.abs(cross_track_m) / 1000.0,
         "timing": -w.timing * np.abs(timing_s) / 10.0,
         "smoothness": -w.smoothness * np.abs(overload_change),
         "separation": -w.separation * np.clip(1.0 - nearest_m / safety_m, 0.0, 1.0),
         "arrival": np.where(arrived, w.arrival_bonus, zero),
-        "arrival_spread": np.where(arrived, -w.arrival_spread * np.abs(arrival_offset_s) / 5.0,
-                                   zero),
-        "heading_error": np.where(arrived, -w.heading_error * heading_error_deg / 5.0, zero),
+        "arrival_spread": np.where(
+            arrived, -w.arrival_spread * np.minimum(np.abs(arrival_offset_s) / 5.0, 2.0), zero),
+        "heading_error": np.where(
+            arrived, -w.heading_error * np.minimum(heading_error_deg / 5.0, 2.0), zero),
         "collision": np.where(collided, -w.collision, zero),
         "miss": np.where(missed, -w.miss, zero),
     }

@@ -1,0 +1,76 @@
+"""Learned comparators: a trained SB3 policy (``uav-coop train``) acting for the whole team.
+
+One parameter-shared network acts for every agent: each step the live agents' observations
+are stacked and passed through it in one batch (deterministic actions). The policy flies the
+``action_mode`` it was trained in (read from ``model.json`` beside the ``.zip``); the harness
+builds the environment accordingly (``action_mode`` attribute).
+
+Shipped models live in ``training/models/`` (``ppo.zip``, ``sac.zip``); ``ppo`` / ``sac`` in
+``uav-coop evaluate --policies`` load them, ``ppo:path/to/model.zip`` loads another.
+"""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+#: Folder of the shipped models.
+MODELS_DIR = Path(__file__).resolve().parent.parent / "training" / "models"
+ALGOS = ("ppo", "sac")
+
+
+def resolve_model(spec: str) -> tuple[str, Path]:
+    """``"ppo"`` / ``"sac"`` (shipped) or ``"ppo:path.zip"`` -> (algo, model path)."""
+    algo, _, path = spec.partition(":")
+    if algo not in ALGOS:
+        raise ValueError(f"learned policy must be 'ppo', 'sac', 'ppo:PATH' or 'sac:PATH'; "
+                         f"got {spec!r}")
+    model = Path(path) if path else MODELS_DIR / f"{algo}.zip"
+    if model.suffix != ".zip":
+        model = model.with_suffix(".zip")
+    if not model.exists():
+        raise ValueError(f"no model file {model} for policy {spec!r}")
+    return algo, model
+
+
+class LearnedPolicy:
+    """A trained SB3 model as a ``Policy`` (``baselines.policy``).
+
+    Args:
+        spec: ``"ppo"``, ``"sac"`` or ``"ALGO:path/to/model.zip"``.
+    """
+
+    def __init__(self, spec: str = "ppo") -> None:
+        self.algo, self.path = resolve_model(spec)
+        self.name = spec
+        meta_path = self.path.with_suffix(".json")
+        self.metadata: dict[str, Any] = (json.loads(meta_path.read_text())
+                                         if meta_path.exists() else {})
+        self.action_mode = self.metadata.get("config", {}).get("action_mode", "absolute")
+        self._model = None
+
+    def _load(self) -> Any:
+        if self._model is None:
+            import torch
+            from stable_baselines3 import PPO, SAC
+
+            torch.set_num_threads(1)  # one decision is tiny; workers run in parallel
+            cls = {"ppo": PPO, "sac": SAC}[self.algo]
+            self._model = cls.load(self.path, device="cpu")
+        return self._model
+
+    def reset(self, env: Any, seed: int | None = None) -> None:
+        mode = env.unwrapped.config.action_mode
+        if mode != self.action_mode:
+            raise ValueError(f"{self.name} was trained with action_mode={self.action_mode!r}; "
+                             f"the env has {mode!r}")
+        self._load()
+
+    def act(self, observations: dict[str, np.ndarray], env: Any) -> dict[str, np.ndarray]:
+        agents = [a for a in env.agents]
+        batch = np.stack([observations[a] for a in agents])
+        actions, _ = self._load().predict(batch, deterministic=True)
+        return {a: np.asarray(actions[k], dtype=np.float32) for k, a in enumerate(agents)}

@@ -1,0 +1,143 @@
+"""``TrainConfig``: everything one ``uav-coop train`` run depends on, one docstring per field.
+
+Defaults are the shipped comparators' settings. The run's config is written to
+``out/config.json`` and checked on resume (a resumed run must be the same experiment).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from dataclasses import dataclass
+from typing import Any
+
+from uav_coop_env.env_config import ACTION_MODES, PLANT_NAMES
+
+ALGOS = ("ppo", "sac")
+
+
+@dataclass(frozen=True)
+class TrainConfig:
+    """One training run of a parameter-shared policy on ``CoopVecEnv``."""
+
+    algo: str = "ppo"
+    """"ppo" or "sac" (stable-baselines3)."""
+    plant: str = "point_mass"
+    """Training plant; evaluation also flies the 6-DOF plant (sim-to-sim transfer)."""
+    scenario: str = "random"
+    """"random" (Sec. 4.1 Monte Carlo geometry) or "paper"."""
+    action_mode: str = "residual"
+    """"residual" (the action corrects the L1 path follower) or "absolute"."""
+    timesteps: int = 2_000_000
+    """Agent-steps of experience (SB3 timesteps: one per sub-env per step)."""
+    n_envs: int = 16
+    """Teams B stepped together; the VecEnv has B * N sub-envs (one per agent)."""
+    seed: int = 0
+    """Seeds SB3 (torch, action noise), the VecEnv's team streams and the plan pool."""
+    out: str = "runs/ppo"
+    """Run folder: config, checkpoints, TensorBoard logs, evaluation CSV, curves, model."""
+    plan_pool: int = 512
+    """Pre-planned training geometries (0: plan every episode; slower, exact)."""
+    eval_freq: int = 100_000
+    """Timesteps between evaluations on held-out seeds (0: only at the end)."""
+    eval_episodes: int = 20
+    """Episodes per evaluation, each plant."""
+    eval_seed: int = 1_000_000
+    """First held-out seed: evaluation episodes use fresh plans from seeds eval_seed + k
+    (the pool is drawn from its own stream, so these geometries are never trained on)."""
+    eval_plants: tuple[str, ...] = ("point_mass", "six_dof")
+    """Plants each evaluation flies."""
+    checkpoint_freq: int = 200_000
+    """Timesteps between checkpoints (resume point)."""
+    learning_rate: float = 3e-4
+    """Adam step size (both algorithms)."""
+    gamma: float = 0.99
+    """Discount per 0.5 s step (horizon ~100 steps = 50 s)."""
+    net_arch: tuple[int, ...] = (64, 64)
+    """Hidden layers of the actor and of the critic (separate networks)."""
+    log_std_init: float = -1.6
+    """Initial log std of the Gaussian policy (exp(-1.6) = 0.2: an overload noise of 0.2 g
+    and a speed noise of 4 m/s, gentle enough to still pass through the 100 m capture)."""
+    n_steps: int = 256
+    """PPO: steps per sub-env per rollout (rollout = n_steps * B * N timesteps)."""
+    batch_size: int = 2048
+    """Minibatch size (PPO) / sampled batch (SAC)."""
+    n_epochs: int = 5
+    """PPO: passes over each rollout."""
+    gae_lambda: float = 0.95
+    """PPO: GAE lambda."""
+    clip_range: float = 0.2
+    """PPO: clipping of the probability ratio."""
+    ent_coef: float = 0.0
+    """PPO: entropy bonus."""
+    buffer_size: int = 300_000
+    """SAC: replay buffer transitions."""
+    learning_starts: int = 10_000
+    """SAC: random-action timesteps before learning."""
+    gradient_steps: int = 4
+    """SAC: gradient steps per VecEnv step (each step adds B * N transitions)."""
+    tau: float = 0.005
+    """SAC: target network soft update."""
+    torch_threads: int = 1
+    """torch intra-op threads (1 leaves the other core to a second run)."""
+
+    def __post_init__(self) -> None:
+        def check_int(name: str, low: int, high: int) -> None:
+            value = getattr(self, name)
+            if not isinstance(value, int) or isinstance(value, bool) or not low <= value <= high:
+                raise ValueError(f"{name} must be an int in [{low}, {high}]; got {value!r}")
+
+        if self.algo not in ALGOS:
+            raise ValueError(f"algo must be one of {ALGOS}; got {self.algo!r}")
+        if self.plant not in PLANT_NAMES:
+            raise ValueError(f"plant must be one of {PLANT_NAMES}; got {self.plant!r}")
+        for plant in self.eval_plants:
+            if plant not in PLANT_NAMES:
+                raise ValueError(f"eval_plants entries must be in {PLANT_NAMES}; got {plant!r}")
+        if self.scenario not in ("random", "paper"):
+            raise ValueError(f"scenario must be 'random' or 'paper'; got {self.scenario!r}")
+        if self.action_mode not in ACTION_MODES:
+            raise ValueError(f"action_mode must be one of {ACTION_MODES}; "
+                             f"got {self.action_mode!r}")
+        check_int("timesteps", 1, 10**10)
+        check_int("n_envs", 1, 100_000)
+        check_int("seed", 0, 2**31 - 1)
+        check_int("plan_pool", 0, 100_000)
+        check_int("eval_freq", 0, 10**10)
+        check_int("eval_episodes", 0, 10_000)
+        check_int("eval_seed", 0, 2**31 - 1)
+        check_int("checkpoint_freq", 1, 10**10)
+        check_int("n_steps", 2, 100_000)
+        check_int("batch_size", 2, 10**7)
+        check_int("n_epochs", 1, 1000)
+        check_int("buffer_size", 1, 10**8)
+        check_int("learning_starts", 0, 10**9)
+        check_int("gradient_steps", 1, 1000)
+        check_int("torch_threads", 1, 256)
+        for name, low, high in (("learning_rate", 1e-7, 1.0), ("gamma", 0.0, 1.0),
+                                ("gae_lambda", 0.0, 1.0), ("clip_range", 0.01, 1.0),
+                                ("ent_coef", 0.0, 1.0), ("tau", 1e-5, 1.0),
+                                ("log_std_init", -10.0, 2.0)):
+            if not low <= getattr(self, name) <= high:
+                raise ValueError(f"{name} must be in [{low}, {high}]; got {getattr(self, name)}")
+        if not self.net_arch or any(not isinstance(w, int) or w < 1 for w in self.net_arch):
+            raise ValueError(f"net_arch must be positive ints; got {self.net_arch}")
+
+    def to_dict(self) -> dict[str, Any]:
+        return dataclasses.asdict(self)
+
+    @classmethod
+    def from_dict(cls, data: dict[str, Any]) -> TrainConfig:
+        known = {f.name for f in dataclasses.fields(cls)}
+        unknown = sorted(set(data) - known)
+        if unknown:
+            raise ValueError(f"unknown TrainConfig field(s) {unknown}; allowed: {sorted(known)}")
+        data = dict(data)
+        for name in ("eval_plants", "net_arch"):
+            if name in data:
+                data[name] = tuple(data[name])
+        return cls(**data)
+
+    def env_kwargs(self, plant: str | None = None) -> dict[str, Any]:
+        """``EnvConfig`` keywords of the training (or an evaluation) environment."""
+        return {"scenario": self.scenario, "plant": plant or self.plant,
+                "action_mode": self.action_mode}

@@ -1,0 +1,96 @@
+"""A pool of pre-planned episode geometries, so fast vectorised training does not plan at reset.
+
+Planning one random scenario (``plan_cooperative``) costs ~7 ms. A VecEnv of 1,024 teams whose
+episodes last ~500 steps resets about two teams per step, which would cost more than the
+whole step. The pool plans P geometries (starts, target, plan) once; each new episode draws
+one of them and draws its own wind (speed uniform in [0, ``wind_max_mps``], direction
+uniform) and its own actuator bias, so episodes still differ in every disturbance. Wind does
+not enter the plan (the plan is geometric: paper Sec. 3.1), so a pooled episode is exactly an
+episode of that geometry under that wind.
+
+The pooled reference paths are sampled once into one ``ReferenceTable`` of P rows, which
+every core using the pool reads through its own row selection (no copies).
+"""
+
+from __future__ import annotations
+
+import copy
+from dataclasses import dataclass, replace
+
+import numpy as np
+from tqdm.auto import tqdm
+
+from uav_coop_env.env_config import EnvConfig
+from uav_coop_env.planning import CooperativePlan, plan_cooperative
+from uav_coop_env.reference_table import ReferenceTable
+from uav_coop_env.scenarios import Scenario, paper_scenario, random_scenario
+
+
+def draw_scenario(config: EnvConfig, rng: np.random.Generator) -> Scenario:
+    """The scenario of a new episode under ``config`` (random, paper or fixed)."""
+    if isinstance(config.scenario, Scenario):
+        return config.scenario
+    if config.scenario == "paper":
+        return paper_scenario()
+    return random_scenario(config.n_uavs, rng, config.wind_max_mps,
+                           bearing_range_deg=config.random_bearing_range_deg)
+
+
+def plan_for(config: EnvConfig, scenario: Scenario) -> CooperativePlan:
+    """The static cooperative plan of ``scenario`` with ``config``'s planner."""
+    planner = config.planner if scenario.terminal_radius_m is None else replace(
+        config.planner, terminal_radius_m=scenario.terminal_radius_m)
+    return plan_cooperative(scenario.starts, scenario.target, planner)
+
+
+@dataclass
+class PlanPool:
+    """P planned geometries (build with ``PlanPool.build``).
+
+    Attributes:
+        config: the environment configuration the geometries were drawn under.
+        scenarios: P scenarios (their wind is redrawn per episode for random scenarios).
+        plans: P cooperative plans.
+        table: their reference paths, one stored row each.
+    """
+
+    config: EnvConfig
+    scenarios: list[Scenario]
+    plans: list[CooperativePlan]
+    table: ReferenceTable
+
+    @classmethod
+    def build(cls, config: EnvConfig, size: int, rng: np.random.Generator,
+              progress: bool = False) -> PlanPool:
+        """Plan ``size`` geometries drawn with ``rng`` (~7 ms each for N = 4)."""
+        if not isinstance(size, int | np.integer) or isinstance(size, bool) or size < 1:
+            raise ValueError(f"plan pool size must be an int >= 1; got {size!r}")
+        if not isinstance(rng, np.random.Generator):
+            raise TypeError(f"rng must be a numpy.random.Generator; got {type(rng).__name__}")
+        if config.scenario != "random":
+            size = 1  # a fixed scenario has one geometry
+        scenarios, plans = [], []
+        for _ in tqdm(range(int(size)), desc="planning pool", disable=not progress, leave=False):
+            scenario = draw_scenario(config, rng)
+            scenarios.append(scenario)
+            plans.append(plan_for(config, scenario))
+        table = ReferenceTable([list(p.reference_paths) for p in plans])
+        return cls(config, scenarios, plans, table)
+
+    @property
+    def size(self) -> int:
+        return len(self.plans)
+
+    def table_view(self) -> ReferenceTable:
+        """A table object of its own (own row selection) over the pool's shared samples."""
+        return copy.copy(self.table)
+
+    def draw(self, rng: np.random.Generator) -> tuple[int, Scenario, CooperativePlan]:
+        """A geometry for a new episode: (pool row, scenario with fresh wind, plan)."""
+        row = int(rng.integers(self.size))
+        scenario = self.scenarios[row]
+        if self.config.scenario == "random":
+            scenario = replace(scenario,
+                               wind_speed_mps=float(rng.uniform(0.0, self.config.wind_max_mps)),
+                               wind_direction_deg=float(rng.uniform(0.0, 360.0)))
+        return row, scenario, self.plans[row]

@@ -1,0 +1,209 @@
+"""``CoopVecEnv``: B teams x N agents as one Stable-Baselines3 ``VecEnv`` of B*N sub-envs.
+
+Parameter sharing: every agent of every team is one sub-env (index ``b * N + i`` is agent
+``uav_i`` of team b), and one policy acts for all of them. A step is one call into the
+batched core (``CoopCore``): no Python loop over agents or teams, no subprocesses.
+
+**Agents that end before their team** (arrival, collision): the step where an agent ends is
+a true terminal transition for it (``done``; ``infos[k]["terminal_observation"]`` is its
+final observation; at the time limit also ``"TimeLimit.truncated"`` so SB3 bootstraps).
+SB3 must keep stepping every sub-env, so until the whole team has ended that sub-env
+returns *padding* steps: observation all zeros (never a real observation: its heading
+features are sin = cos = 0), reward 0, ``done=True`` and ``infos[k]["padding"] = True``.
+Each padding step is a one-step episode of reward 0 that bootstraps from nothing, so it
+never enters the return or value target of a real transition; a learner that wants to drop
+them (a custom buffer) finds them flagged. ``padding_fraction`` says how much of the
+experience they were. Actions given for a padding step are ignored.
+
+**Team auto-reset**: when every agent of team b has ended, all its sub-envs return the first
+observation of the team's next episode (SB3's convention), the infos of that step carry
+``"team_metrics"`` (``CoopCore.online_metrics``: arrival spread, heading error, max overload
+change, min separation, success) and agent 0's info ``"is_success"``.
+
+**Seeding**: ``seed(s)`` (or ``seed=`` at construction) makes team b's episodes those of
+``uav_coop_v0`` reset with ``seed=s + b`` and then without a seed (the VecEnv/ParallelEnv
+equivalence test holds this). ``plan_pool > 0`` draws each episode's geometry from a pool
+of that many pre-planned ones (``plan_pool.py``): needed for speed at large B (planning costs
+~7 ms an episode), but it breaks the one-to-one match with the ParallelEnv.
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Sequence
+from typing import Any
+
+import numpy as np
+from gymnasium import spaces
+
+try:
+    from stable_baselines3.common.vec_env.base_vec_env import VecEnv
+except ImportError as err:  # pragma: no cover - exercised only without the extra
+    raise ImportError("uav_coop_env.vector needs stable-baselines3: "
+                      "pip install 'uav_coop_env[train]'") from err
+
+from uav_coop_env.core import CoopCore
+from uav_coop_env.env_config import EnvConfig
+from uav_coop_env.parallel_env import check_seed
+from uav_coop_env.plan_pool import PlanPool
+
+
+class CoopVecEnv(VecEnv):
+    """B teams of ``uav_coop_v0`` as ``B * N`` parameter-shared SB3 sub-envs.
+
+    Args:
+        n_teams: B, teams (episodes) stepped together; ``num_envs = B * N``.
+        seed: base seed (team b uses ``seed + b``); None draws fresh entropy.
+        plan_pool: 0 plans every episode (exact ParallelEnv semantics); P > 0 draws the
+            geometry from P pre-planned ones (fast resets), or pass a ``PlanPool``.
+        **env_kwargs: any ``EnvConfig`` field (as for ``uav_coop_v0.parallel_env``).
+    """
+
+    def __init__(self, n_teams: int = 1, seed: int | None = None,
+                 plan_pool: int | PlanPool = 0, **env_kwargs: Any) -> None:
+        if not isinstance(n_teams, int | np.integer) or isinstance(n_teams, bool) \
+                or not 1 <= n_teams <= 1_000_000:
+            raise ValueError(f"n_teams must be an int in [1, 1000000]; got {n_teams!r}")
+        self.config = EnvConfig.from_kwargs(**env_kwargs)
+        if self.config.render_mode is not None:
+            raise ValueError("CoopVecEnv does not render; use uav_coop_v0 for render_mode")
+        seed = check_seed(seed)
+        if isinstance(plan_pool, PlanPool):
+            pool = plan_pool
+        elif isinstance(plan_pool, int | np.integer) and not isinstance(plan_pool, bool) \
+                and plan_pool >= 0:
+            pool = (PlanPool.build(self.config, int(plan_pool),
+                                   np.random.default_rng([seed if seed is not None else 0,
+                                                          0x9001]),
+                                   progress=plan_pool >= 256) if plan_pool else None)
+        else:
+            raise ValueError(f"plan_pool must be an int >= 0 or a PlanPool; got {plan_pool!r}")
+        self.n_teams, self.n_agents = int(n_teams), self.config.n_uavs
+        self.core = CoopCore(self.config, batch=self.n_teams, record=False, pool=pool)
+        low, high = self.core.layout.bounds()
+        super().__init__(self.n_teams * self.n_agents, spaces.Box(low, high, dtype=np.float32),
+                         spaces.Box(-1.0, 1.0, (2,), np.float32))
+        self.render_mode = None
+        self.possible_agents = [f"uav_{i}" for i in range(self.n_agents)]
+        self._base_seed = seed
+        self._team_rngs: list[np.random.Generator] = []
+        self._actions: np.ndarray | None = None
+        self._started = time.perf_counter()
+        self._steps_total = 0
+        self._steps_padding = 0
+
+    # ----- seeding and reset ------------------------------------------------------------------
+    def seed(self, seed: int | None = None) -> Sequence[int | None]:
+        """Seed the next ``reset()``: team b gets ``seed + b`` (one entry per sub-env)."""
+        self._base_seed = check_seed(seed)
+        if self._base_seed is None:
+            return [None] * self.num_envs
+        return [self._base_seed + k // self.n_agents for k in range(self.num_envs)]
+
+    def reset(self) -> np.ndarray:
+        """Start every team afresh; returns ``(B * N, obs)`` float32."""
+        if self._base_seed is None:
+            entropy = np.random.SeedSequence().entropy
+            self._team_rngs = [np.random.default_rng([entropy, b]) for b in range(self.n_teams)]
+        else:
+            self._team_rngs = [np.random.default_rng(self._base_seed + b)
+                               for b in range(self.n_teams)]
+            self._base_seed = None  # later resets continue the streams (as env.reset() does)
+        # Episode k of a team uses its k-th spawned generator, like uav_coop_v0's reset().
+        obs = self.core.reset([rng.spawn(1)[0] for rng in self._team_rngs])
+        self._returns = np.zeros((self.n_teams, self.n_agents))
+        self._lengths = np.zeros((self.n_teams, self.n_agents), dtype=np.int64)
+        self.reset_infos = [{} for _ in range(self.num_envs)]
+        return obs.reshape(self.num_envs, -1)
+
+    # ----- stepping ---------------------------------------------------------------------------
+    def step_async(self, actions: np.ndarray) -> None:
+        a = np.asarray(actions, dtype=np.float64)
+        if a.shape != (self.num_envs, 2):
+            raise ValueError(f"actions must have shape ({self.num_envs}, 2); got {a.shape}")
+        bad = ~np.isfinite(a).all(axis=1)
+        if bad.any():
+            k = int(np.flatnonzero(bad)[0])
+            raise ValueError(f"action of sub-env {k} (team {k // self.n_agents}, "
+                             f"{self.possible_agents[k % self.n_agents]}) must be finite; "
+                             f"got {a[k].tolist()}")
+        self._actions = a
+
+    def step_wait(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, list[dict[str, Any]]]:
+        if self._actions is None:
+            raise RuntimeError("call step_async (or step) before step_wait")
+        core, n = self.core, self.n_agents
+        flying = core.active.copy()
+        res = core.step(self._actions.reshape(self.n_teams, n, 2))
+        self._actions = None
+        rewards = np.where(flying, res.rewards, 0.0)
+        ended = res.terminated | res.truncated
+        dones = ended | ~flying
+        obs = res.observations
+        out = np.where(core.active[..., None], obs, 0.0).astype(np.float32)
+        self._returns += rewards
+        self._lengths += flying
+        self._steps_total += self.num_envs
+        self._steps_padding += int((~flying).sum())
+
+        infos: list[dict[str, Any]] = [{} for _ in range(self.num_envs)]
+        zeros = np.zeros(obs.shape[2], dtype=np.float32)
+        elapsed = round(time.perf_counter() - self._started, 6)
+        for b, i in zip(*np.nonzero(dones), strict=True):
+            info = infos[b * n + i]
+            if flying[b, i]:
+                info["terminal_observation"] = obs[b, i].copy()
+                if res.truncated[b, i]:
+                    info["TimeLimit.truncated"] = True
+                info["episode"] = {"r": float(self._returns[b, i]),
+                                   "l": int(self._lengths[b, i]), "t": elapsed}
+            else:
+                info["terminal_observation"] = zeros
+                info["padding"] = True
+        team_done = np.flatnonzero(~core.active.any(axis=1))
+        if team_done.size:
+            for b in team_done.tolist():
+                metrics = core.online_metrics(b)
+                for i in range(n):
+                    infos[b * n + i]["team_metrics"] = metrics
+                infos[b * n]["is_success"] = metrics["success"]
+            core.reset_episodes(team_done, [self._team_rngs[b].spawn(1)[0]
+                                            for b in team_done.tolist()])
+            out[team_done] = core.observations_of(team_done)
+            self._returns[team_done] = 0.0
+            self._lengths[team_done] = 0
+        return (out.reshape(self.num_envs, -1), rewards.reshape(-1).astype(np.float32),
+                dones.reshape(-1), infos)
+
+    @property
+    def padding_fraction(self) -> float:
+        """Share of all sub-env steps so far that were padding (agent already ended)."""
+        return self._steps_padding / max(self._steps_total, 1)
+
+    # ----- the rest of the VecEnv interface -----------------------------------------------------
+    def close(self) -> None:
+        pass
+
+    def get_images(self) -> Sequence[np.ndarray | None]:
+        return [None] * self.num_envs
+
+    def _indices(self, indices: Any) -> list[int]:
+        return list(self._get_indices(indices))
+
+    def get_attr(self, attr_name: str, indices: Any = None) -> list[Any]:
+        """The attribute, shared by every sub-env (they are one batched environment)."""
+        value = getattr(self.config, attr_name) if hasattr(self.config, attr_name) \
+            else getattr(self, attr_name)
+        return [value for _ in self._indices(indices)]
+
+    def set_attr(self, attr_name: str, value: Any, indices: Any = None) -> None:
+        raise AttributeError(f"CoopVecEnv sub-envs share one configuration; cannot set "
+                             f"{attr_name!r} per sub-env (build a new CoopVecEnv)")
+
+    def env_method(self, method_name: str, *method_args: Any, indices: Any = None,
+                   **method_kwargs: Any) -> list[Any]:
+        raise AttributeError(f"CoopVecEnv has no per-sub-env methods ({method_name!r}); its "
+                             f"sub-envs are agents of one batched environment")
+
+    def env_is_wrapped(self, wrapper_class: type, indices: Any = None) -> list[bool]:
+        return [False for _ in self._indices(indices)]
