@@ -201,3 +201,71 @@ def test_rgb_array_frame_and_idempotent_close():
     env.close()
     env.close()
     assert uav_coop_v0.parallel_env(**FAST).render() is None  # no render_mode: nothing
+
+
+# ----- reward design (what a learner could exploit) ---------------------------------------------
+def test_residual_zero_action_flies_exactly_like_dubins_policy():
+    """The residual nominal is the baselines' follower at V0: zero residual = DubinsPolicy."""
+    from baselines.guidance import DubinsPolicy
+
+    tracks = []
+    for mode in ("residual", "absolute"):
+        env = uav_coop_v0.parallel_env(scenario="random", action_mode=mode, **FAST)
+        obs, _ = env.reset(seed=4)
+        policy = DubinsPolicy()
+        policy.reset(env, 4)
+        for _ in range(300):
+            obs, *_ = env.step(_zero(env) if mode == "residual" else policy.act(obs, env))
+        tracks.append(env.unwrapped.trajectory.positions_m)
+    # Absolute actions are float32, so the two differ by rounding only.
+    np.testing.assert_allclose(tracks[0], tracks[1], atol=0.05)
+
+
+def test_progress_pays_per_metre_flown_not_for_speed():
+    rewards = {}
+    for speed_action in (-1.0, 1.0):  # 0.8 V0 and 1.2 V0 along the plan
+        env = uav_coop_v0.parallel_env(action_mode="residual", **FAST)
+        env.reset(seed=0)
+        for _ in range(40):
+            _, rew, _, _, infos = env.step({a: np.array([0.0, speed_action], np.float32)
+                                            for a in env.agents})
+        rewards[speed_action] = infos["uav_0"]["reward_terms"]["progress"]
+    assert rewards[-1.0] == pytest.approx(1.0, abs=0.02)
+    assert rewards[1.0] == pytest.approx(1.0, abs=0.02)
+
+
+def test_flying_past_the_slot_costs_the_miss_penalty_once():
+    """A UAV that overshoots its slot is charged at once (not 10 minutes later at truncation,
+    where discounting would hide it), and only once."""
+    env = uav_coop_v0.parallel_env(action_mode="residual", capture_radius_m=1.0, max_cycles=600,
+                                   **FAST)
+    env.reset(seed=0)
+    lengths = env.unwrapped.reference_table.lengths[0]
+    charged, passed_at = [], None
+    while env.agents:
+        _, _, _, _, infos = env.step(_zero(env))
+        s = env.unwrapped.path_progress.s
+        if "uav_0" in infos:
+            charged.append(infos["uav_0"]["reward_terms"]["miss"])
+            if passed_at is None and s[0] > lengths[0] + 1.0:
+                passed_at = len(charged) - 1
+    weight = env.unwrapped.config.reward_weights.miss
+    assert passed_at is not None and charged[passed_at] == -weight
+    assert charged.count(-weight) == 1  # not again at truncation
+
+
+def test_worst_arrival_still_beats_a_miss():
+    from uav_coop_env.env_config import RewardWeights
+    from uav_coop_env.rewards import reward_terms
+
+    one = np.ones((1, 1))
+    kw = {"progress_m": 0 * one, "flown_m": one, "cross_track_m": 0 * one, "timing_s": 0 * one,
+          "overload_change": 0 * one, "nearest_m": 1e4 * one, "safety_m": 500.0,
+          "collided": one < 0}
+    w = RewardWeights()
+    worst = reward_terms(w, arrived=one > 0, arrival_offset_s=1e3 * one,
+                         heading_error_deg=180 * one, missed=one < 0, **kw)
+    miss = reward_terms(w, arrived=one < 0, arrival_offset_s=0 * one,
+                        heading_error_deg=0 * one, missed=one > 0, **kw)
+    assert sum(v.item() for v in worst.values()) == pytest.approx(-10.0)
+    assert sum(v.item() for v in miss.values()) == pytest.approx(-20.0)

@@ -78,7 +78,7 @@ def observations(out, low, high, v0, psi, v, s, cross, path_psi, lengths, slots,
             o[3] = cross[b, i] / 1000.0
             o[4] = s[b, i] / lengths[b, i]
             o[5] = (lengths[b, i] - s[b, i]) / 10000.0
-            o[6] = (eta[b, i] - team[b]) / 60.0
+            o[6] = (eta[b, i] - team[b]) / 10.0
             o[7], o[8] = math.sin(bearing), math.cos(bearing)
             o[9] = math.sqrt(bx * bx + bz * bz) / 10000.0
             o[10], o[11] = math.sin(slot_err), math.cos(slot_err)

@@ -349,11 +349,18 @@ class CoopCore:
         return StepResult(obs, rewards, terms, done_now, truncated, arrived, collided)
 
     # ----- derived quantities ----------------------------------------------------------------
-    def expected_arrival(self) -> NDArray[np.float64]:
-        """``(B, N)`` arrival time: actual where arrived, else now + distance to go / airspeed."""
-        to_go = np.maximum(self.table.lengths - self.proj.s, 0.0)
-        eta = self.time_s[:, None] + to_go / self.plant.airspeeds(self.state)
-        return np.where(np.isfinite(self.arrival_time), self.arrival_time, eta)
+    def expected_arrival(self, episodes: NDArray[np.intp] | slice = slice(None)
+                         ) -> NDArray[np.float64]:
+        """``(B, N)`` arrival time (of ``episodes`` only, if given): actual where arrived,
+        else now + distance to go / ground speed. Ground speed, not airspeed: along the path
+        a headwind or tailwind is what makes arrival times drift apart, so the timing
+        feature and reward must see it."""
+        sel = episodes
+        to_go = np.maximum(self.table.lengths[sel] - self.proj.s[sel], 0.0)
+        ground_speed = np.maximum(np.linalg.norm(self.ground_velocity[sel], axis=-1), 1.0)
+        eta = self.time_s[sel, None] + to_go / ground_speed
+        arrival = self.arrival_time[sel]
+        return np.where(np.isfinite(arrival), arrival, eta)
 
     @staticmethod
     def _team_mean(eta: NDArray[np.float64], known: NDArray[np.bool_]) -> NDArray[np.float64]:
@@ -381,9 +388,7 @@ class CoopCore:
         """``(len(episodes), N, obs)`` observations of some episodes only (after a partial
         reset: the cost scales with the episodes asked for)."""
         idx = np.asarray(episodes, dtype=np.intp)
-        to_go = np.maximum(self.table.lengths[idx] - self.proj.s[idx], 0.0)
-        eta = self.time_s[idx, None] + to_go / self.plant.airspeeds(self.state[idx])
-        eta = np.where(np.isfinite(self.arrival_time[idx]), self.arrival_time[idx], eta)
+        eta = self.expected_arrival(idx)
         team = self._team_mean(eta, self.active[idx] | np.isfinite(self.arrival_time[idx]))
         return self._observe(idx, eta, team)
 

@@ -39,8 +39,8 @@ class RewardWeights:
     path; not a reward for speed)."""
     cross_track: float = 0.2
     """Per step: -|cross-track error| / 1 km."""
-    timing: float = 0.2
-    """Per step: -|own ETA - team mean ETA| / 10 s."""
+    timing: float = 0.5
+    """Per step: -min(|own ETA - team mean ETA| / 10 s, 3) (ETA from ground speed)."""
     smoothness: float = 0.5
     """Per step: -|n_z command change| (the paper's command smoothness, Table 3)."""
     separation: float = 1.0

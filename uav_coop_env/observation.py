@@ -13,7 +13,7 @@ Features (frames: "own" means rotated into the agent's heading, x forward, y to 
 | cross_track | 1 | signed cross-track error / 1 km (+ left of path) | [-10, 10] |
 | progress | 1 | along-track position / path length | [0, 2] |
 | distance_to_go | 1 | (path length - along-track) / 10 km | [-1, 5] |
-| timing | 1 | (own ETA - team mean ETA) / 60 s | [-10, 10] |
+| timing | 1 | (own ETA - team mean ETA) / 10 s | [-10, 10] |
 | slot_bearing | 2 | sin, cos of (bearing to slot - psi) | [-1, 1] |
 | slot_range | 1 | distance to slot / 10 km | [0, 10] |
 | slot_heading_error | 2 | sin, cos of (slot heading - psi) | [-1, 1] |
@@ -23,7 +23,8 @@ Features (frames: "own" means rotated into the agent's heading, x forward, y to 
 | neighbour_k_vel | 2 | own-frame relative ground velocity / 100 m/s | [-5, 5] |
 | neighbour_k_present | 1 | 1 if that teammate exists and flies | [0, 1] |
 
-ETA = now + distance to go / airspeed; the team mean covers flying agents' ETAs and the
+ETA = now + distance to go / ground speed (so a head- or tailwind shows); the timing scale
+resolves the mission's 5 s tolerance (0.5) and saturates at 100 s. The team mean covers flying agents' ETAs and the
 arrival times of those already arrived. The values are computed by
 ``_env_kernels.observations``.
 """

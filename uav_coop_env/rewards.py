@@ -6,7 +6,7 @@ Per agent and step, with w the weights:
                                                               progress (up to the path's
                                                               end) per metre flown
       - w_cross      * |cross-track| / 1000 m
-      - w_timing     * |ETA - team mean ETA| / 10 s
+      - w_timing     * min(|ETA - team mean ETA| / 10 s, 3)       ETA from ground speed
       - w_smooth     * |n_cmd(k) - n_cmd(k-1)|                command smoothness (Table 3)
       - w_separation * max(0, 1 - d_nearest / d_safety)       intrusion into 500 m (Table 2)
     at arrival:
@@ -47,7 +47,7 @@ def reward_terms(w: RewardWeights, *, progress_m, flown_m, cross_track_m, timing
     return {
         "progress": w.progress * np.clip(progress_m / np.maximum(flown_m, 1e-6), -1.0, 1.0),
         "cross_track": -w.cross_track * np.abs(cross_track_m) / 1000.0,
-        "timing": -w.timing * np.abs(timing_s) / 10.0,
+        "timing": -w.timing * np.minimum(np.abs(timing_s) / 10.0, 3.0),
         "smoothness": -w.smoothness * np.abs(overload_change),
         "separation": -w.separation * np.clip(1.0 - nearest_m / safety_m, 0.0, 1.0),
         "arrival": np.where(arrived, w.arrival_bonus, zero),
