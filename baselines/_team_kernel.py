@@ -33,12 +33,14 @@ def _rotate(c, s, d):
 @njit(cache=True)
 def team_cost(x, mode, pose, speed, wind, dt, horizon, v_min, v_max, n_max, target, tangent,
               heading_weight, flying, feedforward, safety, collision, separation_weight, t_end,
-              slots, terminal):
+              slots, centre, terminal):
     """``(P,)`` cost of particles ``x`` ``(P, 2N)`` = (overloads, speed rates); each predicted
     step's overload (decision + feed-forward) is limited to ``n_max`` as the plant does.
     Dubins-CPSO UAVs flagged ``terminal`` are scored as the mission scores them: the closest
     predicted approach to their slot (``slots`` (N, 3)) plus ``heading_weight`` times the
-    heading error at that moment, instead of the distance to the waypoint."""
+    heading error at that moment, measured (as the metric does) against the bearing from that
+    predicted point to the ring centre ``centre`` (2,), instead of the distance to the
+    waypoint."""
     n_p, d = x.shape
     n_uav = d // 2
     out = np.empty(n_p)
@@ -47,6 +49,7 @@ def team_cost(x, mode, pose, speed, wind, dt, horizon, v_min, v_max, n_max, targ
     psi_end = np.empty(n_uav)
     slot_dist = np.empty(n_uav)
     slot_psi = np.empty(n_uav)
+    slot_bearing = np.empty(n_uav)
     n_fly = 0
     for i in range(n_uav):
         n_fly += flying[i]
@@ -68,6 +71,7 @@ def team_cost(x, mode, pose, speed, wind, dt, horizon, v_min, v_max, n_max, targ
                 d2 = (px - slots[i, 0]) ** 2 + (pz - slots[i, 1]) ** 2
                 if d2 < best2:
                     best2, slot_psi[i] = d2, psi
+                    slot_bearing[i] = math.atan2(centre[1] - pz, centre[0] - px)
             v_end[i], psi_end[i] = v, psi
             slot_dist[i] = math.sqrt(best2)
         cost = 0.0
@@ -80,7 +84,8 @@ def team_cost(x, mode, pose, speed, wind, dt, horizon, v_min, v_max, n_max, targ
                 if flying[i]:
                     if terminal[i]:
                         miss = slot_dist[i]
-                        err = (slot_psi[i] - slots[i, 2] + math.pi) % (2 * math.pi) - math.pi
+                        err = ((slot_psi[i] - slot_bearing[i] + math.pi) % (2 * math.pi)
+                               - math.pi)
                     else:
                         miss = math.hypot(pos[horizon - 1, i, 0] - target[i, 0],
                                           pos[horizon - 1, i, 1] - target[i, 1])
@@ -118,19 +123,20 @@ def team_cost(x, mode, pose, speed, wind, dt, horizon, v_min, v_max, n_max, targ
 @njit(cache=True)
 def optimise_team(gen, low, high, particles, generations, params, seeds, mode, pose, speed,
                   wind, dt, horizon, v_min, v_max, n_max, target, tangent, heading_weight, flying,
-                  feedforward, safety, collision, separation_weight, t_end, slots, terminal):
+                  feedforward, safety, collision, separation_weight, t_end, slots, centre,
+                  terminal):
     """``swarm.optimise`` with ``team_cost`` as the fitness, compiled end to end."""
     x, v, chaos = initial(gen, low, high, particles, seeds)
     pbest = x.copy()
     pbest_cost = team_cost(x, mode, pose, speed, wind, dt, horizon, v_min, v_max, n_max, target,
                            tangent, heading_weight, flying, feedforward, safety, collision,
-                           separation_weight, t_end, slots, terminal)
+                           separation_weight, t_end, slots, centre, terminal)
     g = np.argmin(pbest_cost)
     for k in range(generations):
         xi = params[5] * (1.0 - k / generations)
         x = move(gen, x, v, chaos, pbest, pbest[g].copy(), low, high, params, xi)
         cost = team_cost(x, mode, pose, speed, wind, dt, horizon, v_min, v_max, n_max, target,
                          tangent, heading_weight, flying, feedforward, safety, collision,
-                         separation_weight, t_end, slots, terminal)
+                         separation_weight, t_end, slots, centre, terminal)
         g = keep_best(x, cost, pbest, pbest_cost)
     return pbest[g].copy(), pbest_cost[g]

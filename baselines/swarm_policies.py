@@ -83,11 +83,13 @@ class SwarmPlannerConfig:
     condition), instead of on the waypoint. Beyond the horizon's reach (~500 m; 1.5 km tried)
     the closest approach degenerates to the horizon's end and arrivals fail (0-1/12)."""
     terminal_heading_weight_m_per_rad: float = 3000.0
-    """Cost of that terminal heading error, metres of slot miss per radian (ours). It trades
-    the crab angle a crosswind needs against the slot miss: 3.3 deg at 5.7 m/s would cost
-    170 m. On the 50 random 6-DOF trials (seed 0) heading < 1.5 deg went from 0/50 (no
-    terminal cost) and 9/50 (weight 300) to 34/50 (3000); heavier weights saturate (12 point
-    mass trials: median 1.31 deg at 3000, 1.40 at 30000)."""
+    """Cost of that terminal heading error, metres of slot miss per radian (ours). The error
+    is the metric's: heading against the bearing from the predicted closest-approach point to
+    the centre (not against the slot's heading: 60 m beside the slot those differ by 1.7 deg).
+    On the 50 random 6-DOF trials (seed 0) heading < 1.5 deg: 0/50 without terminal cost,
+    9/50 at weight 300, 34/50 at 3000 against the slot heading, 47/50 at 3000 against the
+    bearing. The three left are saturated: their last 8 s are flown at |n| = 1 (a 1 km final
+    arc needs n = 1.02 at V0); 8000 changes nothing there."""
     curvature_feedforward: bool = False
     """Dubins-CPSO, experimental (ours, off): predict with the reference path's own turn
     (n = V V0 kappa / g along the predicted progress) plus the particle's overload as an
@@ -160,7 +162,8 @@ class _SwarmPolicy:
             env.airspeeds, env.wind_estimate, env.unwrapped.config.dt, h, v_min, v_max,
             env.limits.max_overload, np.ascontiguousarray(target), tangent, heading_weight,
             flying, ff, cfg.safety_distance_m, cfg.collision_distance_m, cfg.separation_weight,
-            t_end, np.array([u.slot for u in env.plan.uavs]), terminal)
+            t_end, np.array([u.slot for u in env.plan.uavs]),
+            np.asarray(env.scenario.target, dtype=float), terminal)
         command = best.copy()
         if offset is not None:
             command[:n_uav] += offset

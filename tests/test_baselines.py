@@ -143,7 +143,7 @@ def test_swarm_planners_respect_limits_and_replay(name):
 
 
 def _numpy_team_cost(x, mode, pose, speed, wind, dt, h, v_min, v_max, n_max, target, tangent,
-                     hw, flying, ff, safety, collision, sep_w, t_end, slots, terminal):
+                     hw, flying, ff, safety, collision, sep_w, t_end, slots, centre, terminal):
     """Plain numpy oracle of ``_team_kernel.team_cost`` (same model, written independently)."""
     n = pose.shape[0]
     turn_cmd, rate = x[:, :n], x[:, n:]
@@ -168,7 +168,9 @@ def _numpy_team_cost(x, mode, pose, speed, wind, dt, h, v_min, v_max, n_max, tar
         to_slot = np.linalg.norm(path - slots[:, :2], axis=-1)  # (H, P, N)
         k = np.argmin(to_slot, axis=0)
         at = np.take_along_axis(headings, k[None], 0)[0]
-        slot_err = np.mod(at - slots[:, 2] + np.pi, 2 * np.pi) - np.pi
+        where = np.take_along_axis(path, k[None, ..., None], 0)[0]  # (P, N, 2)
+        bearing = np.arctan2(centre[1] - where[..., 1], centre[0] - where[..., 0])
+        slot_err = np.mod(at - bearing + np.pi, 2 * np.pi) - np.pi
         miss = np.where(terminal, to_slot.min(axis=0), miss)
         err = np.where(terminal, slot_err, err)
         mean_v = v[:, f].mean(axis=1, keepdims=True)
@@ -196,7 +198,7 @@ def test_compiled_team_cost_matches_numpy(mode):
             rng.uniform(-1000, 1000, (n, 2)), rng.uniform(-3, 3, n), rng.uniform(0, 300, n),
             np.array([True, True, False, True]), rng.uniform(-0.3, 0.3, (h, n)), 500.0, 50.0,
             200.0, 12.0, np.column_stack([rng.uniform(-600, 600, (n, 2)), rng.uniform(-3, 3, n)]),
-            np.array([True, False, True, False]))
+            np.array([150.0, -90.0]), np.array([True, False, True, False]))
     np.testing.assert_allclose(team_cost(x, mode, *args), _numpy_team_cost(x, mode, *args),
                                rtol=1e-9, atol=1e-6)
 
