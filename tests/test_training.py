@@ -36,6 +36,10 @@ def test_ppo_smoke_run_writes_a_loadable_model_and_seeds_reproduce(tmp_path, cap
     info = json.loads((runs[0] / "model.json").read_text())
     assert info["num_timesteps"] == 4096 and info["config"]["action_mode"] == "residual"
     assert set(info["final_eval"]) == {"point_mass", "six_dof"}
+    # The shipped model is the best evaluated checkpoint (here the only evaluation: the end).
+    best = json.loads((runs[0] / "best.json").read_text())
+    assert info["model_timesteps"] == best["timesteps"] == 4096
+    assert info["final_eval"]["point_mass"]["success_rate"] == best["summary"]["success_rate"]
     assert (runs[0] / "learning_curve.png").stat().st_size > 0
     assert list((runs[0] / "logs" / "from_0").glob("events.out.tfevents.*"))
     # Same seed, same first-update losses; another seed differs.

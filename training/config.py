@@ -39,7 +39,7 @@ class TrainConfig:
     """Pre-planned training geometries (0: plan every episode; slower, exact)."""
     eval_freq: int = 100_000
     """Timesteps between evaluations on held-out seeds (0: only at the end)."""
-    eval_episodes: int = 20
+    eval_episodes: int = 40
     """Episodes per evaluation, each plant."""
     eval_seed: int = 1_000_000
     """First held-out seed: evaluation episodes use fresh plans from seeds eval_seed + k
@@ -49,7 +49,16 @@ class TrainConfig:
     checkpoint_freq: int = 200_000
     """Timesteps between checkpoints (resume point)."""
     learning_rate: float = 3e-4
-    """Adam step size (both algorithms)."""
+    """Adam step size (both algorithms), at the start of training."""
+    lr_schedule: str = "linear"
+    """"linear": decays to 0 at ``timesteps`` (PPO's late-training drift, seen here as a
+    success rate that peaked at 6 M steps and fell after, settles); "constant"."""
+    select_best: bool = True
+    """Ship the checkpoint with the best held-out evaluation on ``select_plant`` (success
+    rate, then lower median spread) instead of the last one (``model.json`` says which)."""
+    select_plant: str = "point_mass"
+    """Plant whose evaluation picks the best checkpoint: the training plant, so that the
+    6-DOF figures stay a transfer test."""
     gamma: float = 0.99
     """Discount per 0.5 s step (horizon ~100 steps = 50 s)."""
     net_arch: tuple[int, ...] = (64, 64)
@@ -86,6 +95,12 @@ class TrainConfig:
             if not isinstance(value, int) or isinstance(value, bool) or not low <= value <= high:
                 raise ValueError(f"{name} must be an int in [{low}, {high}]; got {value!r}")
 
+        if self.lr_schedule not in ("linear", "constant"):
+            raise ValueError(f"lr_schedule must be 'linear' or 'constant'; "
+                             f"got {self.lr_schedule!r}")
+        if self.select_plant not in self.eval_plants:
+            raise ValueError(f"select_plant must be one of eval_plants {self.eval_plants}; "
+                             f"got {self.select_plant!r}")
         if self.algo not in ALGOS:
             raise ValueError(f"algo must be one of {ALGOS}; got {self.algo!r}")
         if self.plant not in PLANT_NAMES:

@@ -9,8 +9,11 @@ Run folder ``out/``:
   rewritten atomically; ``learning_curve.png`` drawn from it;
 - ``checkpoint.zip`` (+ ``replay_buffer.pkl`` for SAC) and ``checkpoint.json``: the resume
   point, written atomically every ``checkpoint_freq`` timesteps;
-- ``model.zip`` + ``model.json`` (config, final evaluation, wall time): the trained policy,
-  loadable by ``baselines.learned.LearnedPolicy``.
+- ``best_model.zip`` + ``best.json``: the checkpoint with the best held-out evaluation so far
+  (``select_plant``: success rate, then median spread);
+- ``model.zip`` + ``model.json`` (config, the shipped checkpoint's timesteps and evaluation,
+  wall time): the trained policy (the best checkpoint when ``select_best``), loadable by
+  ``baselines.learned.LearnedPolicy``.
 
 A resumed run continues from the checkpoint's weights, optimiser state and timestep count
 with new episode streams (seeded from the seed and the timestep reached), so it is a faithful
@@ -42,13 +45,22 @@ def _algo_class(algo: str) -> Any:
     return {"ppo": PPO, "sac": SAC}[algo]
 
 
+def learning_rate(config: TrainConfig) -> Any:
+    """The Adam step size: a constant or SB3's schedule of the remaining progress (1 -> 0)."""
+    if config.lr_schedule == "constant":
+        return config.learning_rate
+    start = config.learning_rate
+    return lambda remaining: start * remaining
+
+
 def make_model(config: TrainConfig, env: Any) -> Any:
     """A fresh SB3 model for ``config`` on ``env`` (CPU)."""
     arch = list(config.net_arch)
+    lr = learning_rate(config)
     if config.algo == "ppo":
         from stable_baselines3 import PPO
 
-        return PPO("MlpPolicy", env, learning_rate=config.learning_rate, n_steps=config.n_steps,
+        return PPO("MlpPolicy", env, learning_rate=lr, n_steps=config.n_steps,
                    batch_size=config.batch_size, n_epochs=config.n_epochs, gamma=config.gamma,
                    gae_lambda=config.gae_lambda, clip_range=config.clip_range,
                    ent_coef=config.ent_coef, seed=config.seed, device="cpu",
@@ -56,7 +68,7 @@ def make_model(config: TrainConfig, env: Any) -> Any:
                                   "log_std_init": config.log_std_init})
     from stable_baselines3 import SAC
 
-    return SAC("MlpPolicy", env, learning_rate=config.learning_rate,
+    return SAC("MlpPolicy", env, learning_rate=lr,
                buffer_size=config.buffer_size, batch_size=config.batch_size,
                learning_starts=config.learning_starts, gamma=config.gamma, tau=config.tau,
                train_freq=1, gradient_steps=config.gradient_steps, seed=config.seed,
@@ -167,9 +179,21 @@ def run_evaluation(model: Any, config: TrainConfig, out: Path, rows: list[dict[s
                     "plant": plant, **summary})
     rows.extend(new)
     _write_eval_csv(out / "eval.csv", rows)
+    chosen = next(r for r in new if r["plant"] == config.select_plant)
+    best_path = out / "best.json"
+    best = json.loads(best_path.read_text()) if best_path.exists() else None
+    if best is None or _score(chosen) > _score(best["summary"]):
+        _save_model_atomic(model, out / "best_model.zip")
+        atomic_write_text(best_path, json.dumps({"timesteps": int(model.num_timesteps),
+                                                 "summary": chosen}, indent=2) + "\n")
     plot_learning_curve(rows, out / "learning_curve.png",
                         f"{config.algo.upper()} on {config.plant}, seed {config.seed}")
     return new
+
+
+def _score(summary: dict[str, Any]) -> tuple[float, float]:
+    """Checkpoint ranking: success rate, then lower median arrival spread."""
+    return (float(summary["success_rate"]), -float(summary["spread_median_s"]))
 
 
 def save_checkpoint(model: Any, config: TrainConfig, out: Path) -> None:
@@ -232,11 +256,19 @@ def train(config: TrainConfig, progress: bool = True) -> dict[str, Any]:
     if not eval_rows or eval_rows[-1]["timesteps"] != model.num_timesteps:
         if config.eval_episodes:
             run_evaluation(model, config, out, eval_rows, started)
-    _save_model_atomic(model, out / "model.zip")
     save_checkpoint(model, config, out)
+    shipped = model.num_timesteps
+    if config.select_best and (out / "best_model.zip").exists():
+        shipped = json.loads((out / "best.json").read_text())["timesteps"]
+        tmp = out / ".model.tmp.zip"
+        tmp.write_bytes((out / "best_model.zip").read_bytes())
+        os.replace(tmp, out / "model.zip")
+    else:
+        _save_model_atomic(model, out / "model.zip")
     final = {r["plant"]: {k: r[k] for k in SUMMARY_KEYS}
-             for r in eval_rows if r["timesteps"] == model.num_timesteps}
+             for r in eval_rows if r["timesteps"] == shipped}
     info = {"config": config.to_dict(), "num_timesteps": int(model.num_timesteps),
+            "model_timesteps": int(shipped),
             "train_wall_s_this_run": wall,
             "timesteps_per_s_this_run": (max(remaining, 0) / wall) if wall > 0 else None,
             "padding_fraction": env.padding_fraction, "final_eval": final,

@@ -41,8 +41,9 @@ class RewardWeights:
     """Per step: -|cross-track error| / 1 km."""
     timing: float = 0.5
     """Per step: -min(|own ETA - team mean ETA| / 10 s, 3) (ETA from ground speed)."""
-    smoothness: float = 0.5
-    """Per step: -|n_z command change| (the paper's command smoothness, Table 3)."""
+    smoothness: float = 1.0
+    """Per step: -|n_z command change| (the paper's command smoothness, Table 3). At 0.5 a
+    PPO policy's largest step change crept past the 0.5 the mission allows."""
     separation: float = 1.0
     """Per step: -(intrusion into the 500 m safety distance) / 500 m, nearest teammate."""
     arrival_spread: float = 5.0
