@@ -71,6 +71,13 @@ def test_training_resumes_from_its_checkpoint(tmp_path):
         main(["train", "--algo", "ppo", "--seed", "1", "--out", str(run), *SMOKE])
 
 
+def test_absolute_action_mode_trains_too(tmp_path):
+    run = tmp_path / "abs"
+    assert main(["train", "--algo", "ppo", "--action-mode", "absolute", "--out", str(run),
+                 *SMOKE]) == 0
+    assert LearnedPolicy(f"ppo:{run / 'model.zip'}").action_mode == "absolute"
+
+
 def test_sac_smoke_run(tmp_path):
     run = tmp_path / "s"
     assert main(["train", "--algo", "sac", "--out", str(run), "--timesteps", "1200",

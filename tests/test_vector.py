@@ -153,3 +153,27 @@ def test_bad_actions_and_arguments_raise_clear_errors():
         CoopVecEnv(n_teams=1, plan_pool=-1)
     with pytest.raises(ValueError, match="unknown keyword"):
         CoopVecEnv(n_teams=1, wind=3)
+
+
+def test_same_seed_same_experience_across_processes():
+    """PITFALLS: draws that depend on set/dict order differ across processes while passing
+    in-process tests; two interpreters with different hash seeds must agree bit for bit."""
+    import os
+    import subprocess
+    import sys
+
+    script = (
+        "import hashlib, numpy as np\n"
+        "from uav_coop_env.vector import CoopVecEnv\n"
+        "v = CoopVecEnv(n_teams=2, seed=9, plan_pool=3, scenario='random', plant='point_mass',"
+        " max_cycles=30)\n"
+        "h = hashlib.sha256(v.reset().tobytes())\n"
+        "rng = np.random.default_rng(1)\n"
+        "for _ in range(70):\n"
+        "    o, r, d, _ = v.step(rng.uniform(-1, 1, (8, 2)).astype(np.float32))\n"
+        "    h.update(o.tobytes()); h.update(r.tobytes())\n"
+        "print(h.hexdigest())\n")
+    digests = {subprocess.run([sys.executable, "-c", script], capture_output=True, text=True,
+                              check=True, env={**os.environ, "PYTHONHASHSEED": seed}
+                              ).stdout.strip() for seed in ("1", "2")}
+    assert len(digests) == 1 and len(next(iter(digests))) == 64

@@ -24,8 +24,8 @@ Features (frames: "own" means rotated into the agent's heading, x forward, y to 
 | neighbour_k_present | 1 | 1 if that teammate exists and flies | [0, 1] |
 
 ETA = now + distance to go / ground speed (so a head- or tailwind shows); the timing scale
-resolves the mission's 5 s tolerance (0.5) and saturates at 100 s. The team mean covers flying agents' ETAs and the
-arrival times of those already arrived. The values are computed by
+resolves the mission's 5 s tolerance (0.5) and saturates at 100 s. The team mean covers
+flying agents' ETAs and the arrival times of those already arrived. The values are computed by
 ``_env_kernels.observations``.
 """
 
