@@ -29,14 +29,15 @@ def _in_range(name: str, value: float, low: float, high: float) -> None:
 class RewardWeights:
     """Weights of the per-step and terminal reward terms (see ``rewards.py`` for the formula).
 
-    Shaping defaults are ours (the paper trains nothing); they make one step of on-path
-    flight worth about +1 and a late arrival, a heading error or a jerk cost about as
-    much as the task's tolerances (5 s, 5 deg) suggest.
+    Shaping defaults are ours (the paper trains nothing): the arrival bonus is what an
+    episode is for, and the penalties for a late arrival, a heading error or a jerk cost
+    about as much as the task's tolerances (5 s, 5 deg) suggest. Even the worst arrival
+    (50 - 10 - 10) beats a miss (-20) and a collision (-50).
     """
 
-    progress: float = 1.0
-    """Per step: along-path progress per metre flown, in [-1, 1] (1: exactly along the
-    path; not a reward for speed)."""
+    progress: float = 0.1
+    """Per step: along-path progress / (V0 dt), up to the path's end (a fixed total per
+    path; see ``rewards.py`` for why it is small)."""
     cross_track: float = 0.2
     """Per step: -|cross-track error| / 1 km."""
     timing: float = 0.5
@@ -50,7 +51,7 @@ class RewardWeights:
     """At arrival: -min(|own arrival time - team mean expected arrival| / 5 s, 2)."""
     heading_error: float = 5.0
     """At arrival: -min(terminal heading error / 5 deg, 2)."""
-    arrival_bonus: float = 10.0
+    arrival_bonus: float = 50.0
     """At arrival: +this."""
     collision: float = 50.0
     """At a collision (< 50 m): -this, to both agents."""

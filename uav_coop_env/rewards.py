@@ -2,9 +2,8 @@
 
 Per agent and step, with w the weights:
 
-    r = w_progress   * clip(ds / |dp|, -1, 1)                 path efficiency: along-path
-                                                              progress (up to the path's
-                                                              end) per metre flown
+    r = w_progress   * ds / (V0 dt)                          along-path progress, up to
+                                                              the path's end
       - w_cross      * |cross-track| / 1000 m
       - w_timing     * min(|ETA - team mean ETA| / 10 s, 3)       ETA from ground speed
       - w_smooth     * |n_cmd(k) - n_cmd(k-1)|                command smoothness (Table 3)
@@ -17,12 +16,15 @@ Per agent and step, with w the weights:
       end of its path without having arrived, or at truncation if that never happened
 
 The arrival penalties saturate at twice the mission tolerances so that with the default
-weights the worst arrival (10 - 10 - 10 = -10) still beats a miss (-20): uncapped, a late or
+weights the worst arrival (50 - 10 - 10 = +30) still beats a miss (-20): uncapped, a late or
 crooked arrival cost more than flying past the slot, and a learner found that out.
 
-Progress is per metre flown, not per step: a reward per step of progress paid for speed
-itself (a discounted learner then flew at 1.2 V0 whatever the timing said). Speed is the
-timing term's business alone.
+The progress term sums to w_progress L / (V0 dt) over a path of length L whatever the speed
+or the time taken, and its weight is small. Both alternatives were exploited by PPO here:
+at weight 1 a discounted learner earned it sooner by flying at 1.2 V0 whatever the timing
+said, and progress per metre flown (a reward for every step of flight) taught it that
+arriving ends the income: it learned to avoid its slot. The other per-step terms are
+penalties, and the arrival bonus is what an episode is for.
 
 T_team is the team's mean expected arrival (arrival times of those who arrived, ETAs of the
 others). Each term is returned separately so ``infos[agent]["reward_terms"]`` shows them.
@@ -39,13 +41,13 @@ TERMS = ("progress", "cross_track", "timing", "smoothness", "separation", "arriv
          "arrival_spread", "heading_error", "collision", "miss")
 
 
-def reward_terms(w: RewardWeights, *, progress_m, flown_m, cross_track_m, timing_s,
+def reward_terms(w: RewardWeights, *, progress_m, nominal_step_m, cross_track_m, timing_s,
                  overload_change, nearest_m, safety_m, arrived, arrival_offset_s,
                  heading_error_deg, collided, missed) -> dict[str, NDArray[np.float64]]:
     """Every term, each ``(B, N)`` (zero where it does not apply)."""
     zero = np.zeros_like(progress_m)
     return {
-        "progress": w.progress * np.clip(progress_m / np.maximum(flown_m, 1e-6), -1.0, 1.0),
+        "progress": w.progress * progress_m / nominal_step_m,
         "cross_track": -w.cross_track * np.abs(cross_track_m) / 1000.0,
         "timing": -w.timing * np.minimum(np.abs(timing_s) / 10.0, 3.0),
         "smoothness": -w.smoothness * np.abs(overload_change),
