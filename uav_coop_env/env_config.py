@@ -35,9 +35,9 @@ class RewardWeights:
     (50 - 10 - 10) beats a miss (-20) and a collision (-50).
     """
 
-    progress: float = 0.1
+    progress: float = 1.0
     """Per step: along-path progress / (V0 dt), up to the path's end (a fixed total per
-    path; see ``rewards.py`` for why it is small)."""
+    path, about +1 a step on the path at V0; ``rewards.py``)."""
     cross_track: float = 0.2
     """Per step: -|cross-track error| / 1 km."""
     timing: float = 0.5

@@ -20,11 +20,11 @@ weights the worst arrival (50 - 10 - 10 = +30) still beats a miss (-20): uncappe
 crooked arrival cost more than flying past the slot, and a learner found that out.
 
 The progress term sums to w_progress L / (V0 dt) over a path of length L whatever the speed
-or the time taken, and its weight is small. Both alternatives were exploited by PPO here:
-at weight 1 a discounted learner earned it sooner by flying at 1.2 V0 whatever the timing
-said, and progress per metre flown (a reward for every step of flight) taught it that
-arriving ends the income: it learned to avoid its slot. The other per-step terms are
-penalties, and the arrival bonus is what an episode is for.
+or the time taken, so it pays neither for lingering nor (beyond discounting) for hurrying;
+about +1 a step keeps a step of good flight worth more than its penalties. Each alternative
+tried here was exploited by PPO: progress per metre flown (income for every step of flight)
+taught it that arriving ends the income, so it avoided its slot; at weight 0.1 the per-step
+penalties outweighed it, so it shortened the episode by flying at 1.2 V0 and missed arcs.
 
 T_team is the team's mean expected arrival (arrival times of those who arrived, ETAs of the
 others). Each term is returned separately so ``infos[agent]["reward_terms"]`` shows them.
