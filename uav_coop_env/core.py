@@ -326,7 +326,7 @@ class CoopCore:
             c.reward_weights, progress_m=np.where(
                 flying, np.minimum(self.proj.s, self.table.lengths)
                 - np.minimum(s_prev, self.table.lengths), 0.0),
-            nominal_step_m=self.limits.nominal_speed_mps * dt,
+            flown_m=np.linalg.norm(pos1 - pos0, axis=-1),
             cross_track_m=np.where(flying, self.proj.cross, 0.0),
             timing_s=np.where(flying, eta - team[:, None], 0.0),
             overload_change=overload_change, nearest_m=nearest, safety_m=c.safety_distance_m,

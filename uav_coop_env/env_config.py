@@ -32,12 +32,12 @@ class RewardWeights:
     Shaping defaults are ours (the paper trains nothing): the arrival bonus is what an
     episode is for, and the penalties for a late arrival, a heading error or a jerk cost
     about as much as the task's tolerances (5 s, 5 deg) suggest. Even the worst arrival
-    (50 - 10 - 10) beats a miss (-20) and a collision (-50).
+    (150 - 10 - 10) beats a miss (-20) and a collision (-50).
     """
 
     progress: float = 1.0
-    """Per step: along-path progress / (V0 dt), up to the path's end (a fixed total per
-    path, about +1 a step on the path at V0; ``rewards.py``)."""
+    """Per step: along-path progress per metre flown, in [-1, 1], up to the path's end
+    (about +1 a step on the path, at any speed; ``rewards.py``)."""
     cross_track: float = 0.2
     """Per step: -|cross-track error| / 1 km."""
     timing: float = 0.5
@@ -51,8 +51,9 @@ class RewardWeights:
     """At arrival: -min(|own arrival time - team mean expected arrival| / 5 s, 2)."""
     heading_error: float = 5.0
     """At arrival: -min(terminal heading error / 5 deg, 2)."""
-    arrival_bonus: float = 50.0
-    """At arrival: +this."""
+    arrival_bonus: float = 150.0
+    """At arrival: +this. Must exceed progress / (1 - gamma) of the learner (100 at
+    gamma = 0.99), or lingering before the slot pays more than arriving (``rewards.py``)."""
     collision: float = 50.0
     """At a collision (< 50 m): -this, to both agents."""
     miss: float = 20.0

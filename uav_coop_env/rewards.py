@@ -2,8 +2,8 @@
 
 Per agent and step, with w the weights:
 
-    r = w_progress   * ds / (V0 dt)                          along-path progress, up to
-                                                              the path's end
+    r = w_progress   * clip(ds / |dp|, -1, 1)                 along-path progress per metre
+                                                              flown, up to the path's end
       - w_cross      * |cross-track| / 1000 m
       - w_timing     * min(|ETA - team mean ETA| / 10 s, 3)       ETA from ground speed
       - w_smooth     * |n_cmd(k) - n_cmd(k-1)|                command smoothness (Table 3)
@@ -16,15 +16,18 @@ Per agent and step, with w the weights:
       end of its path without having arrived, or at truncation if that never happened
 
 The arrival penalties saturate at twice the mission tolerances so that with the default
-weights the worst arrival (50 - 10 - 10 = +30) still beats a miss (-20): uncapped, a late or
+weights the worst arrival (150 - 10 - 10 = +130) still beats a miss (-20): uncapped, a late or
 crooked arrival cost more than flying past the slot, and a learner found that out.
 
-The progress term sums to w_progress L / (V0 dt) over a path of length L whatever the speed
-or the time taken, so it pays neither for lingering nor (beyond discounting) for hurrying;
-about +1 a step keeps a step of good flight worth more than its penalties. Each alternative
-tried here was exploited by PPO: progress per metre flown (income for every step of flight)
-taught it that arriving ends the income, so it avoided its slot; at weight 0.1 the per-step
-penalties outweighed it, so it shortened the episode by flying at 1.2 V0 and missed arcs.
+Why these shapes (each alternative was exploited by PPO here):
+- Progress per metre flown pays the same rate at any speed, so it gives no reason to hurry.
+  Progress per step (ds / (V0 dt)) front-loads a fixed total, and a discounted learner flew
+  the whole team at 1.2 V0 (no timing penalty when all hurry) and missed the final arcs,
+  which need n > 1 at that speed; at a small weight, the per-step penalties made it hurry
+  to end the episode sooner.
+- A step of flight earns about +1, so lingering earns too: the arrival bonus must exceed
+  what lingering can, w_progress / (1 - gamma) (100 at gamma = 0.99), or the learner avoids
+  its slot (it did, with a bonus of 10). The default 150 covers gamma <= 0.993.
 
 T_team is the team's mean expected arrival (arrival times of those who arrived, ETAs of the
 others). Each term is returned separately so ``infos[agent]["reward_terms"]`` shows them.
@@ -41,13 +44,13 @@ TERMS = ("progress", "cross_track", "timing", "smoothness", "separation", "arriv
          "arrival_spread", "heading_error", "collision", "miss")
 
 
-def reward_terms(w: RewardWeights, *, progress_m, nominal_step_m, cross_track_m, timing_s,
+def reward_terms(w: RewardWeights, *, progress_m, flown_m, cross_track_m, timing_s,
                  overload_change, nearest_m, safety_m, arrived, arrival_offset_s,
                  heading_error_deg, collided, missed) -> dict[str, NDArray[np.float64]]:
     """Every term, each ``(B, N)`` (zero where it does not apply)."""
     zero = np.zeros_like(progress_m)
     return {
-        "progress": w.progress * progress_m / nominal_step_m,
+        "progress": w.progress * np.clip(progress_m / np.maximum(flown_m, 1e-6), -1.0, 1.0),
         "cross_track": -w.cross_track * np.abs(cross_track_m) / 1000.0,
         "timing": -w.timing * np.minimum(np.abs(timing_s) / 10.0, 3.0),
         "smoothness": -w.smoothness * np.abs(overload_change),
