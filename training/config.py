@@ -7,7 +7,7 @@ Defaults are the shipped comparators' settings. The run's config is written to
 from __future__ import annotations
 
 import dataclasses
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Any
 
 from uav_coop_env.env_config import ACTION_MODES, PLANT_NAMES
@@ -26,7 +26,9 @@ class TrainConfig:
     scenario: str = "random"
     """"random" (Sec. 4.1 Monte Carlo geometry) or "paper"."""
     action_mode: str = "residual"
-    """"residual" (the action corrects the L1 path follower) or "absolute"."""
+    """"residual" (the action corrects the reference path follower) or "absolute"."""
+    env: dict[str, Any] = field(default_factory=dict)
+    """Further ``EnvConfig`` keywords for training and evaluation (e.g. reward_weights)."""
     timesteps: int = 2_000_000
     """Agent-steps of experience (SB3 timesteps: one per sub-env per step)."""
     n_envs: int = 16
@@ -134,6 +136,14 @@ class TrainConfig:
                                 ("log_std_init", -10.0, 2.0)):
             if not low <= getattr(self, name) <= high:
                 raise ValueError(f"{name} must be in [{low}, {high}]; got {getattr(self, name)}")
+        if not isinstance(self.env, dict):
+            raise ValueError(f"env must be a dict of EnvConfig keywords; got {self.env!r}")
+        from uav_coop_env.env_config import EnvConfig
+
+        try:
+            EnvConfig.from_kwargs(**self.env_kwargs())
+        except (TypeError, ValueError) as exc:
+            raise ValueError(f"env: {exc}") from exc
         if not self.net_arch or any(not isinstance(w, int) or w < 1 for w in self.net_arch):
             raise ValueError(f"net_arch must be positive ints; got {self.net_arch}")
 
@@ -154,5 +164,5 @@ class TrainConfig:
 
     def env_kwargs(self, plant: str | None = None) -> dict[str, Any]:
         """``EnvConfig`` keywords of the training (or an evaluation) environment."""
-        return {"scenario": self.scenario, "plant": plant or self.plant,
+        return {**self.env, "scenario": self.scenario, "plant": plant or self.plant,
                 "action_mode": self.action_mode}
