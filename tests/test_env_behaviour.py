@@ -222,46 +222,18 @@ def test_residual_zero_action_flies_exactly_like_dubins_policy():
     np.testing.assert_allclose(tracks[0], tracks[1], atol=0.05)
 
 
-def test_progress_reward_totals_the_same_whatever_the_speed():
-    """Progress sums to w L / (V0 dt) over the path, slow or fast: it pays neither for speed
-    nor for time spent (both were exploited by a learner, see ``rewards.py``)."""
-    totals = {}
+def test_progress_pays_per_metre_flown_not_for_speed():
+    rewards = {}
     for speed_action in (-1.0, 1.0):  # 0.8 V0 and 1.2 V0 along the plan
-        env = uav_coop_v0.parallel_env(action_mode="residual", max_cycles=1200, **FAST)
+        env = uav_coop_v0.parallel_env(action_mode="residual", **FAST)
         env.reset(seed=0)
-        total = 0.0
-        while "uav_0" in env.agents:
-            _, _, _, _, infos = env.step({a: np.array([0.0, speed_action], np.float32)
-                                          for a in env.agents})
-            total += infos["uav_0"]["reward_terms"]["progress"]
-        totals[speed_action] = total
-    env = env.unwrapped
-    expected = (env.config.reward_weights.progress * env.reference_table.lengths[0, 0]
-                / (env.limits.nominal_speed_mps * env.config.dt))
-    assert totals[-1.0] == pytest.approx(expected, rel=0.01)
-    assert totals[1.0] == pytest.approx(expected, rel=0.01)
-
-
-def test_timing_shaping_sums_to_the_change_of_the_gap():
-    """Potential-based: the timing terms of an episode add up to -w (g(end) - g(start)),
-    g = min(|ETA - team ETA| / 10 s, 3), however long the episode and whatever happened."""
-    env = uav_coop_v0.parallel_env(scenario="random", action_mode="residual", **FAST)
-    obs, _ = env.reset(seed=3)
-    layout = env.unwrapped.observation_layout
-    start = obs["uav_1"][layout.slice("timing")][0] * 10.0  # the feature is gap / 10 s
-    rng = np.random.default_rng(0)
-    total, last = 0.0, None
-    for _ in range(200):
-        obs, _, _, _, infos = env.step({a: rng.uniform(-0.3, 0.3, 2).astype(np.float32)
-                                        for a in env.agents})
-        total += infos["uav_1"]["reward_terms"]["timing"]
-        last = obs["uav_1"][layout.slice("timing")][0] * 10.0
-    w = env.unwrapped.config.reward_weights.timing
-
-    def g(gap: float) -> float:
-        return min(abs(gap) / 10.0, 3.0)
-
-    assert total == pytest.approx(-w * (g(last) - g(start)), abs=1e-4)
+        for _ in range(40):
+            _, rew, _, _, infos = env.step({a: np.array([0.0, speed_action], np.float32)
+                                            for a in env.agents})
+        rewards[speed_action] = infos["uav_0"]["reward_terms"]["progress"]
+    weight = env.unwrapped.config.reward_weights.progress
+    assert rewards[-1.0] == pytest.approx(weight, abs=0.02)
+    assert rewards[1.0] == pytest.approx(weight, abs=0.02)
 
 
 def test_flying_past_the_slot_costs_the_miss_penalty_once():
@@ -289,8 +261,7 @@ def test_worst_arrival_still_beats_a_miss():
     from uav_coop_env.rewards import reward_terms
 
     one = np.ones((1, 1))
-    kw = {"progress_m": 0 * one, "nominal_step_m": 50.0, "timing_prev_s": 0 * one,
-          "cross_track_m": 0 * one,
+    kw = {"progress_m": 0 * one, "flown_m": one, "cross_track_m": 0 * one,
           "timing_s": 0 * one,
           "overload_change": 0 * one, "nearest_m": 1e4 * one, "safety_m": 500.0,
           "collided": one < 0}
@@ -299,5 +270,5 @@ def test_worst_arrival_still_beats_a_miss():
                          heading_error_deg=180 * one, missed=one < 0, **kw)
     miss = reward_terms(w, arrived=one < 0, arrival_offset_s=0 * one,
                         heading_error_deg=0 * one, missed=one > 0, **kw)
-    assert sum(v.item() for v in worst.values()) == pytest.approx(10.0)
+    assert sum(v.item() for v in worst.values()) == pytest.approx(-10.0)
     assert sum(v.item() for v in miss.values()) == pytest.approx(-20.0)

@@ -133,7 +133,6 @@ class CoopCore:
         self.collided = np.zeros((b, n), dtype=bool)
         self.miss_counted = np.zeros((b, n), dtype=bool)
         self._last_nominal = np.full((b, n), np.nan)
-        self._timing_prev = np.zeros((b, n))  # last step's ETA - team mean (timing shaping)
         self.last_action = np.zeros((b, n, 2))
         self.last_command = np.zeros((b, n, 2))
         self.max_overload_change = np.zeros(b)
@@ -201,8 +200,6 @@ class CoopCore:
                                      + self._disturbance.wind_mps[idx, :, :2])
         p = self.table.project(self.pos[idx], np.zeros((len(idx), self.n)), self.table.rows[idx])
         self.proj.s[idx], self.proj.cross[idx], self.proj.psi[idx] = p.s, p.cross, p.psi
-        eta = self.expected_arrival(idx)
-        self._timing_prev[idx] = eta - self._team_mean(eta, self.active[idx])[:, None]
 
     def _next_disturbance(self) -> None:
         """The disturbance of the coming step; a constant wind and bias are set once per
@@ -317,7 +314,6 @@ class CoopCore:
         self.active = flying & ~done_now & ~truncated
         eta = self.expected_arrival()
         team = self._team_mean(eta, flying | np.isfinite(self.arrival_time))
-        timing_prev, self._timing_prev = self._timing_prev, eta - team[:, None]
         heading_err = (self._terminal_heading_error_deg() if arrived.any()
                        else np.zeros((self.batch, self.n)))
         nearest = d_pair.min(axis=2)
@@ -330,10 +326,9 @@ class CoopCore:
             c.reward_weights, progress_m=np.where(
                 flying, np.minimum(self.proj.s, self.table.lengths)
                 - np.minimum(s_prev, self.table.lengths), 0.0),
-            nominal_step_m=self.limits.nominal_speed_mps * dt,
+            flown_m=np.linalg.norm(pos1 - pos0, axis=-1),
             cross_track_m=np.where(flying, self.proj.cross, 0.0),
             timing_s=np.where(flying, eta - team[:, None], 0.0),
-            timing_prev_s=np.where(flying, timing_prev, 0.0),
             overload_change=overload_change, nearest_m=nearest, safety_m=c.safety_distance_m,
             arrived=arrived, arrival_offset_s=self.arrival_time - team[:, None],
             heading_error_deg=heading_err, collided=collided, missed=missed)

@@ -32,32 +32,29 @@ class RewardWeights:
     Shaping defaults are ours (the paper trains nothing): the arrival bonus is what an
     episode is for, and the penalties for a late arrival, a heading error or a jerk cost
     about as much as the task's tolerances (5 s, 5 deg) suggest. Even the worst arrival
-    (30 - 10 - 10) beats a miss (-20) and a collision (-50).
+    (10 - 10 - 10) beats a miss (-20) and a collision (-50).
     """
 
-    progress: float = 0.1
-    """Per step: along-path progress / (V0 dt), up to the path's end (a fixed total per path,
-    small; ``rewards.py``)."""
+    progress: float = 1.0
+    """Per step: along-path progress per metre flown, in [-1, 1], up to the path's end
+    (about +1 a step on the path, at any speed; ``rewards.py``)."""
     cross_track: float = 0.2
     """Per step: -|cross-track error| / 1 km."""
-    timing: float = 2.0
-    """Per step: -(change of min(|own ETA - team mean ETA| / 10 s, 3)) (potential-based; ETA
-    from ground speed)."""
-    smoothness: float = 2.0
-    """Per step: -max(0, |n_z command change| - smoothness_free) (the paper's command
-    smoothness, Table 3)."""
-    smoothness_free: float = 0.25
-    """Command change per step that costs nothing: the reference follower's own rate limit.
-    Penalising every change (weight 1, no allowance) made a residual learner fight the
-    nominal's ramps onto the final arc and miss its slot."""
+    timing: float = 0.5
+    """Per step: -min(|own ETA - team mean ETA| / 10 s, 3) (ETA from ground speed)."""
+    smoothness: float = 0.5
+    """Per step: -|n_z command change| (the paper's command smoothness, Table 3). At 1.0 a
+    residual learner fought the nominal follower's ramps onto the final arcs and missed."""
     separation: float = 1.0
     """Per step: -(intrusion into the 500 m safety distance) / 500 m, nearest teammate."""
     arrival_spread: float = 5.0
     """At arrival: -min(|own arrival time - team mean expected arrival| / 5 s, 2)."""
     heading_error: float = 5.0
     """At arrival: -min(terminal heading error / 5 deg, 2)."""
-    arrival_bonus: float = 30.0
-    """At arrival: +this."""
+    arrival_bonus: float = 10.0
+    """At arrival: +this. Below progress / (1 - gamma) (100 at gamma = 0.99) lingering can
+    pay more than arriving, and a long run drifts that way (``rewards.py``); larger values
+    (30, 150) made PPO learn slower and worse here."""
     collision: float = 50.0
     """At a collision (< 50 m): -this, to both agents."""
     miss: float = 20.0

@@ -2,12 +2,11 @@
 
 Per agent and step, with w the weights:
 
-    r = w_progress   * ds / (V0 dt)                          along-path progress, up to
-                                                              the path's end
+    r = w_progress   * clip(ds / |dp|, -1, 1)                 along-path progress per metre
+                                                              flown, up to the path's end
       - w_cross      * |cross-track| / 1000 m
-      - w_timing     * (g(now) - g(last step)),  g = min(|ETA - team mean ETA| / 10 s, 3)
-                                                              (ETA from ground speed)
-      - w_smooth     * max(0, |n_cmd(k) - n_cmd(k-1)| - free)   command smoothness (Table 3)
+      - w_timing     * min(|ETA - team mean ETA| / 10 s, 3)       ETA from ground speed
+      - w_smooth     * |n_cmd(k) - n_cmd(k-1)|                command smoothness (Table 3)
       - w_separation * max(0, 1 - d_nearest / d_safety)       intrusion into 500 m (Table 2)
     at arrival:
       + w_bonus - w_spread * min(|t_arrival - T_team| / 5 s, 2)
@@ -17,20 +16,19 @@ Per agent and step, with w the weights:
       end of its path without having arrived, or at truncation if that never happened
 
 The arrival penalties saturate at twice the mission tolerances so that with the default
-weights the worst arrival (30 - 10 - 10 = +10) still beats a miss (-20): uncapped, a late or
+weights the worst arrival (10 - 10 - 10 = -10) still beats a miss (-20): uncapped, a late or
 crooked arrival cost more than flying past the slot, and a learner found that out.
 
-Why these shapes: each alternative we tried was exploited by PPO (residual mode).
-- A per-step income teaches a learner that arriving ends it. With progress paid per metre
-  flown (about +1 a step at any speed), it lingered and then avoided its slot.
-- Per-step penalties it cannot avoid teach it to end the episode sooner. A per-step timing
-  penalty on |ETA - team ETA| (ETA noise alone costs 45-90 an episode) made the whole team
-  fly at 1.2 V0 and miss the final arcs, which need n > 1 at that speed.
-So the progress term is small and sums to w_progress L / (V0 dt) over the path at any speed,
-and the timing term is potential-based (Ng, Harada & Russell 1999): it pays for reducing the
-timing gap and charges for widening it, and sums to the gap's change over the episode, so
-it shapes without rewarding a short or a long episode. The arrival bonus and the terminal
-penalties carry the mission.
+Why these shapes: the alternatives we tried were exploited by PPO (residual mode).
+- Progress paid per step of progress (ds / (V0 dt)) front-loads a fixed total: a discounted
+  learner flew the whole team at 1.2 V0 (no timing penalty when all hurry) and missed the
+  final arcs, which need n > 1 at that speed. Per metre flown it pays the same rate at any
+  speed, so there is no reason to hurry.
+- But a step of flight then earns about +1, and lingering before the slot earns too. With
+  the default bonus (10, below w_progress / (1 - gamma) = 100 at gamma = 0.99) long PPO runs
+  drift toward avoiding the slot after several million steps; larger bonuses (30, 150) and
+  potential-based alternatives learned slower or not at all here. ``uav-coop train`` ships
+  the best held-out checkpoint for that reason.
 
 T_team is the team's mean expected arrival (arrival times of those who arrived, ETAs of the
 others). Each term is returned separately so ``infos[agent]["reward_terms"]`` shows them.
@@ -47,19 +45,16 @@ TERMS = ("progress", "cross_track", "timing", "smoothness", "separation", "arriv
          "arrival_spread", "heading_error", "collision", "miss")
 
 
-def reward_terms(w: RewardWeights, *, progress_m, nominal_step_m, cross_track_m, timing_s,
-                 timing_prev_s,
+def reward_terms(w: RewardWeights, *, progress_m, flown_m, cross_track_m, timing_s,
                  overload_change, nearest_m, safety_m, arrived, arrival_offset_s,
                  heading_error_deg, collided, missed) -> dict[str, NDArray[np.float64]]:
     """Every term, each ``(B, N)`` (zero where it does not apply)."""
     zero = np.zeros_like(progress_m)
     return {
-        "progress": w.progress * progress_m / nominal_step_m,
+        "progress": w.progress * np.clip(progress_m / np.maximum(flown_m, 1e-6), -1.0, 1.0),
         "cross_track": -w.cross_track * np.abs(cross_track_m) / 1000.0,
-        "timing": -w.timing * (np.minimum(np.abs(timing_s) / 10.0, 3.0)
-                               - np.minimum(np.abs(timing_prev_s) / 10.0, 3.0)),
-        "smoothness": -w.smoothness * np.maximum(np.abs(overload_change) - w.smoothness_free,
-                                                 0.0),
+        "timing": -w.timing * np.minimum(np.abs(timing_s) / 10.0, 3.0),
+        "smoothness": -w.smoothness * np.abs(overload_change),
         "separation": -w.separation * np.clip(1.0 - nearest_m / safety_m, 0.0, 1.0),
         "arrival": np.where(arrived, w.arrival_bonus, zero),
         "arrival_spread": np.where(
