@@ -90,7 +90,7 @@ def run_episode(policy_name: str, scenario: str, plant: str, seed: int) -> tuple
 
     policy = make_policy(policy_name)
     env = uav_coop_v0.parallel_env(scenario=scenario, plant=plant,
-                                   action_mode=getattr(policy, "action_mode", "absolute"))
+                                   **getattr(policy, "env_kwargs", {"action_mode": "absolute"}))
     obs, _ = env.reset(seed=seed)
     policy.reset(env, seed)
     compute, steps = 0.0, 0

@@ -49,7 +49,11 @@ class LearnedPolicy:
         meta_path = self.path.with_suffix(".json")
         self.metadata: dict[str, Any] = (json.loads(meta_path.read_text())
                                          if meta_path.exists() else {})
-        self.action_mode = self.metadata.get("config", {}).get("action_mode", "absolute")
+        config = self.metadata.get("config", {})
+        self.action_mode = config.get("action_mode", "absolute")
+        #: The env keywords the policy was trained with (its action mapping must match).
+        self.env_kwargs = {**{k: v for k, v in config.get("env", {}).items()
+                              if k != "reward_weights"}, "action_mode": self.action_mode}
         self._model = None
 
     def _load(self) -> Any:
@@ -63,10 +67,13 @@ class LearnedPolicy:
         return self._model
 
     def reset(self, env: Any, seed: int | None = None) -> None:
-        mode = env.unwrapped.config.action_mode
-        if mode != self.action_mode:
-            raise ValueError(f"{self.name} was trained with action_mode={self.action_mode!r}; "
-                             f"the env has {mode!r}")
+        config = env.unwrapped.config
+        for key, want in self.env_kwargs.items():
+            have = getattr(config, key)
+            if (tuple(have) if isinstance(have, list | tuple) else have) != (
+                    tuple(want) if isinstance(want, list | tuple) else want):
+                raise ValueError(f"{self.name} was trained with {key}={want!r}; the env has "
+                                 f"{have!r} (build it with policy.env_kwargs)")
         self._load()
 
     def act(self, observations: dict[str, np.ndarray], env: Any) -> dict[str, np.ndarray]:

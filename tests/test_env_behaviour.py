@@ -272,3 +272,16 @@ def test_worst_arrival_still_beats_a_miss():
                         heading_error_deg=0 * one, missed=one > 0, **kw)
     assert sum(v.item() for v in worst.values()) == pytest.approx(-10.0)
     assert sum(v.item() for v in miss.values()) == pytest.approx(-20.0)
+
+
+def test_residual_scale_sets_the_authority_of_the_residual():
+    env = uav_coop_v0.parallel_env(action_mode="residual", residual_scale=(0.2, 0.5), **FAST)
+    env.reset(seed=0)
+    core = env.unwrapped.core
+    nominal = core.nominal_command()
+    core._last_nominal[:] = np.nan  # nominal_command remembers its last output
+    cmd = core.commands_from_actions(np.full((1, 4, 2), 0.5))
+    np.testing.assert_allclose(cmd[..., 0], np.clip(nominal[..., 0] + 0.5 * 0.2, -1, 1))
+    np.testing.assert_allclose(cmd[..., 1], 100.0 + 0.5 * 0.5 * 20.0)
+    with pytest.raises(ValueError, match="residual_scale"):
+        uav_coop_v0.parallel_env(residual_scale=(0.0, 1.0))

@@ -247,8 +247,9 @@ class CoopCore:
             cmd[..., 1] = v0 + actions[..., 1] * (v_max - v0)  # [-1, 1] -> [0.8, 1.2] V0
         else:
             nominal = self.nominal_command()
-            cmd[..., 0] = nominal[..., 0] + actions[..., 0] * n_max
-            cmd[..., 1] = nominal[..., 1] + actions[..., 1] * (v_max - v0)
+            scale_n, scale_v = self.config.residual_scale
+            cmd[..., 0] = nominal[..., 0] + actions[..., 0] * (scale_n * n_max)
+            cmd[..., 1] = nominal[..., 1] + actions[..., 1] * (scale_v * (v_max - v0))
         cmd[..., 0] = np.clip(cmd[..., 0], -n_max, n_max)
         cmd[..., 1] = np.clip(cmd[..., 1], v_min, v_max)
         return cmd

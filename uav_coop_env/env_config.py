@@ -92,6 +92,10 @@ class EnvConfig:
     action_mode: str = "absolute"
     """"absolute": the action is the command; "residual": it is added to the reference-path
     follower's nominal command."""
+    residual_scale: tuple[float, float] = (1.0, 1.0)
+    """Residual mode's authority: the action (a0, a1) adds a0 * s0 * n_max to the nominal
+    overload and a1 * s1 * 0.2 V0 to V0. A small s0 (e.g. 0.2) keeps a learner's steering
+    corrections, and its exploration noise, from pushing UAVs off the plan."""
     residual_nominal: str = "vector_field"
     """Residual mode's nominal follower: "vector_field" (the scripted baselines' rate-limited
     follower with its terminal heading phase, ``guidance.py``; the zero action then flies
@@ -147,6 +151,11 @@ class EnvConfig:
         if self.action_mode not in ACTION_MODES:
             raise ValueError(f"action_mode must be one of {ACTION_MODES}; "
                              f"got {self.action_mode!r}")
+        if (not isinstance(self.residual_scale, tuple | list) or len(self.residual_scale) != 2
+                or not all(0.0 < float(v) <= 1.0 for v in self.residual_scale)):
+            raise ValueError(f"residual_scale must be two numbers in (0, 1]; "
+                             f"got {self.residual_scale!r}")
+        object.__setattr__(self, "residual_scale", tuple(float(v) for v in self.residual_scale))
         if self.residual_nominal not in RESIDUAL_NOMINALS:
             raise ValueError(f"residual_nominal must be one of {RESIDUAL_NOMINALS}; "
                              f"got {self.residual_nominal!r}")

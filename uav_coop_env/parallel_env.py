@@ -8,8 +8,8 @@ the target, each to arrive at the same time heading at the centre (Liu, Fan & Ha
   ``V0 (1 + 0.2 a1)``, i.e. a1 maps linearly onto [0.8, 1.2] V0 (an absolute speed, not a rate).
 - ``"residual"``: the action is added to the reference-path follower's nominal command at
   V0 (``residual_nominal``: the vector-field follower of the scripted baselines by default,
-  or L1 guidance; ``guidance.py``): ``n = n_nom + a0 n_max``, ``V = V0 + 0.2 V0 a1``, so the
-  zero action flies the static plan.
+  or L1 guidance; ``guidance.py``): ``n = n_nom + s0 a0 n_max``, ``V = V0 + 0.2 s1 V0 a1``
+  with ``(s0, s1) = residual_scale`` (default 1, 1), so the zero action flies the plan.
 Actions outside [-1, 1] are clipped, commands then clipped to the limits; NaN/inf or a wrong
 shape raise ValueError naming the agent. An action for an agent that has already left is
 ignored; a missing action for a live agent, or an unknown agent name, raises ValueError.
