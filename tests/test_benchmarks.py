@@ -22,6 +22,12 @@ def test_bench_planners_runs():
     assert "dubins-cpso" in _run("bench_planners.py")
 
 
+def test_bench_vecenv_runs():
+    pytest.importorskip("stable_baselines3")
+    out = _run("bench_vecenv.py")
+    assert "CoopVecEnv" in out and "timesteps/s" in out
+
+
 def test_bench_dubins_runs():
     assert "plan_cooperative" in _run("bench_dubins.py")
 
