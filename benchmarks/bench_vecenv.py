@@ -21,6 +21,8 @@ import warnings
 import numpy as np
 
 from uav_coop_env import uav_coop_v0
+from uav_coop_env.env_config import EnvConfig
+from uav_coop_env.plan_pool import PlanPool
 from uav_coop_env.vector import CoopVecEnv
 
 KWARGS = {"scenario": "random", "plant": "point_mass"}
@@ -86,8 +88,9 @@ def main() -> None:
     print("agents | CoopVecEnv | SuperSuit concat | ParallelEnv loop | vs SuperSuit")
     for agents in sizes:
         teams = agents // 4
-        vec = rate_vec(CoopVecEnv(n_teams=teams, seed=0, plan_pool=min(256, 4 * teams),
-                                  **KWARGS), seconds)
+        pool = PlanPool.build(EnvConfig.from_kwargs(**KWARGS), min(256, 4 * teams),
+                              np.random.default_rng(0))
+        vec = rate_vec(CoopVecEnv(n_teams=teams, seed=0, plan_pool=pool, **KWARGS), seconds)
         ss = float("nan")
         if make_supersuit_vec_env is not None:
             with warnings.catch_warnings():
@@ -95,7 +98,7 @@ def main() -> None:
                 ss = rate_vec(make_supersuit_vec_env(teams, **KWARGS), seconds)
         loop = rate_parallel_loop(teams, seconds)
         print(f"{agents:6d} | {vec:12,.0f} /s | {ss:12,.0f} /s | {loop:12,.0f} /s | "
-              f"{vec / ss:6.1f}x")
+              f"{vec / ss:6.1f}x", flush=True)
     if agents >= 4096:
         print(f"target >= 1,000,000 agent-steps/s at 4096: {vec / 1e6:.2f}x")
     tps = ppo_throughput(16_384 if args.quick else 163_840)
