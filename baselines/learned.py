@@ -58,8 +58,13 @@ class LearnedPolicy:
 
     def _load(self) -> Any:
         if self._model is None:
-            import torch
-            from stable_baselines3 import PPO, SAC
+            try:
+                import torch
+                from stable_baselines3 import PPO, SAC
+            except ImportError as exc:
+                raise ImportError(f"learned policy {self.name!r} needs the train extra: "
+                                  f"pip install torch==2.13.0 && pip install -e '.[train]'"
+                                  ) from exc
 
             torch.set_num_threads(1)  # one decision is tiny; workers run in parallel
             cls = {"ppo": PPO, "sac": SAC}[self.algo]

@@ -172,6 +172,12 @@ def _run_evaluate(args: argparse.Namespace) -> int:
 
 
 def _run_train(args: argparse.Namespace, argv: Sequence[str] | None) -> int:
+    try:
+        import stable_baselines3  # noqa: F401
+        import torch  # noqa: F401
+    except ImportError as exc:
+        raise SystemExit(f"uav-coop train needs the train extra ({exc.name} is missing): "
+                         f"pip install torch==2.13.0 && pip install -e '.[train]'") from exc
     from training.train import train
 
     given = set(argv if argv is not None else sys.argv[1:])
