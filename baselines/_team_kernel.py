@@ -59,6 +59,7 @@ def team_cost(x, mode, pose, speed, wind, dt, horizon, v_min, v_max, n_max, targ
             c, s = math.cos(psi), math.sin(psi)
             v, px, pz = speed[i], pose[i, 0], pose[i, 1]
             best2 = math.inf
+            slot_x, slot_z = px, pz
             for k in range(horizon):
                 n_k = min(n_max, max(-n_max, x[p, i] + feedforward[k, i]))
                 turn = dt * G * n_k / v
@@ -71,9 +72,11 @@ def team_cost(x, mode, pose, speed, wind, dt, horizon, v_min, v_max, n_max, targ
                 d2 = (px - slots[i, 0]) ** 2 + (pz - slots[i, 1]) ** 2
                 if d2 < best2:
                     best2, slot_psi[i] = d2, psi
-                    slot_bearing[i] = math.atan2(centre[1] - pz, centre[0] - px)
+                    slot_x, slot_z = px, pz
             v_end[i], psi_end[i] = v, psi
             slot_dist[i] = math.sqrt(best2)
+            if terminal[i]:  # one atan2 per UAV, at its predicted closest approach
+                slot_bearing[i] = math.atan2(centre[1] - slot_z, centre[0] - slot_x)
         cost = 0.0
         if mode == CPSO:
             mean_v = 0.0

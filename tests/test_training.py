@@ -12,7 +12,7 @@ import pytest
 
 pytest.importorskip("stable_baselines3")
 
-from baselines.learned import LearnedPolicy  # noqa: E402
+from baselines.learned import MODELS_DIR, LearnedPolicy  # noqa: E402
 from training.config import TrainConfig  # noqa: E402
 from uav_coop_env import uav_coop_v0  # noqa: E402
 from uav_coop_env.cli import main  # noqa: E402
@@ -118,3 +118,21 @@ def test_supersuit_route_trains_with_sb3():
     model = PPO("MlpPolicy", vec, n_steps=32, batch_size=64, seed=1, device="cpu")
     model.learn(512)  # across several black-death episode ends
     assert model.num_timesteps >= 512
+
+
+@pytest.mark.parametrize("algo", ["ppo", "sac"])
+def test_shipped_models_load_and_fly_the_paper_scenario(algo):
+    """The committed models load, act inside the action space and bring the team home."""
+    assert (MODELS_DIR / f"{algo}.zip").exists() and (MODELS_DIR / f"{algo}.json").exists()
+    policy = LearnedPolicy(algo)
+    assert policy.env_kwargs["action_mode"] == "residual"
+    env = uav_coop_v0.parallel_env(scenario="paper", plant="point_mass", **policy.env_kwargs)
+    obs, _ = env.reset(seed=0)
+    policy.reset(env, 0)
+    while env.agents:
+        actions = policy.act(obs, env)
+        assert set(actions) == set(env.agents)
+        assert all(np.isfinite(a).all() and np.all(np.abs(a) <= 1) for a in actions.values())
+        obs, *_ = env.step(actions)
+    metrics = env.unwrapped.episode_metrics
+    assert metrics["all_arrived"] and metrics["arrival_time_spread_s"] < 5.0
