@@ -1,5 +1,8 @@
-"""Training and loading of learned comparators (stable-baselines3).
+"""Training of learned comparators (stable-baselines3) on ``uav_coop_env.vector.CoopVecEnv``.
 
-Empty for now: the VecEnv face, ``uav-coop train`` and the shipped models arrive with the
-learned-comparators issue.
+- ``config.TrainConfig``: one training run (no RL import; the CLI reads its defaults).
+- ``train.train``: ``uav-coop train`` (PPO / SAC, held-out evaluation, checkpoints, resume).
+- ``evaluation.evaluate_policy_batched``: one batched episode per held-out seed.
+- ``supersuit_route.make_supersuit_vec_env``: the SuperSuit path to SB3, for comparison.
+- ``models/``: the shipped PPO and SAC policies (``baselines.learned.LearnedPolicy``).
 """
