@@ -10,6 +10,7 @@ import dataclasses
 from dataclasses import dataclass, field
 from typing import Any
 
+from uav_coop_env.config_fields import reject_unknown
 from uav_coop_env.env_config import ACTION_MODES, PLANT_NAMES
 
 ALGOS = ("ppo", "sac")
@@ -152,10 +153,7 @@ class TrainConfig:
 
     @classmethod
     def from_dict(cls, data: dict[str, Any]) -> TrainConfig:
-        known = {f.name for f in dataclasses.fields(cls)}
-        unknown = sorted(set(data) - known)
-        if unknown:
-            raise ValueError(f"unknown TrainConfig field(s) {unknown}; allowed: {sorted(known)}")
+        reject_unknown(cls, data, "TrainConfig field")
         data = dict(data)
         for name in ("eval_plants", "net_arch"):
             if name in data:

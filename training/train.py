@@ -34,7 +34,7 @@ import numpy as np
 
 from training.config import TrainConfig
 from training.evaluation import SUMMARY_KEYS, evaluate_policy_batched
-from uav_coop_env.atomic_io import atomic_write_text
+from uav_coop_env.atomic_io import atomic_write, atomic_write_text
 
 EVAL_COLUMNS = ("timesteps", "wall_s", "plant") + SUMMARY_KEYS
 
@@ -77,9 +77,7 @@ def make_model(config: TrainConfig, env: Any) -> Any:
 
 
 def _save_model_atomic(model: Any, path: Path) -> None:
-    tmp = path.with_name(f".{path.stem}.tmp.zip")
-    model.save(tmp)
-    os.replace(tmp, path)
+    atomic_write(path, model.save)  # SB3 saves into an open binary file as well
 
 
 def _write_eval_csv(path: Path, rows: list[dict[str, Any]]) -> None:
@@ -124,46 +122,44 @@ def plot_learning_curve(rows: list[dict[str, Any]], path: str | os.PathLike,
     save_figure(fig, path)
 
 
-class _Callbacks:
-    """Progress bar, periodic held-out evaluation and checkpoints (one SB3 callback)."""
+def _make_callback(config: TrainConfig, out: Path, eval_rows: list[dict[str, Any]],
+                   started: float, progress: bool) -> Any:
+    """One SB3 callback: progress bar, periodic held-out evaluation and checkpoints (SB3 is
+    imported here, so this module imports without it)."""
+    from stable_baselines3.common.callbacks import BaseCallback
+    from tqdm.auto import tqdm
 
-    @staticmethod
-    def build(config: TrainConfig, out: Path, eval_rows: list[dict[str, Any]],
-              started: float, progress: bool) -> Any:
-        from stable_baselines3.common.callbacks import BaseCallback
-        from tqdm.auto import tqdm
+    class Callback(BaseCallback):
+        def _on_training_start(self) -> None:
+            self.bar = tqdm(total=config.timesteps, initial=self.model.num_timesteps,
+                            unit="step", unit_scale=True, desc=f"train {config.algo}",
+                            disable=not progress)
+            self.last = self.model.num_timesteps
+            self.next_eval = (self._next(config.eval_freq) if config.eval_freq
+                              else float("inf"))
+            self.next_ckpt = self._next(config.checkpoint_freq)
 
-        class Callback(BaseCallback):
-            def _on_training_start(self) -> None:
-                self.bar = tqdm(total=config.timesteps, initial=self.model.num_timesteps,
-                                unit="step", unit_scale=True, desc=f"train {config.algo}",
-                                disable=not progress)
-                self.last = self.model.num_timesteps
-                self.next_eval = (self._next(config.eval_freq) if config.eval_freq
-                                  else float("inf"))
+        def _next(self, every: int) -> int:
+            return (self.model.num_timesteps // every + 1) * every
+
+        def _on_step(self) -> bool:
+            t = self.model.num_timesteps
+            self.bar.update(t - self.last)
+            self.last = t
+            if t >= self.next_eval:
+                self.next_eval = self._next(config.eval_freq)
+                run_evaluation(self.model, config, out, eval_rows, started)
+                self.model.logger.record("rollout/padding_fraction",
+                                         self.training_env.padding_fraction)
+            if t >= self.next_ckpt:
                 self.next_ckpt = self._next(config.checkpoint_freq)
+                save_checkpoint(self.model, config, out)
+            return True
 
-            def _next(self, every: int) -> int:
-                return (self.model.num_timesteps // every + 1) * every
+        def _on_training_end(self) -> None:
+            self.bar.close()
 
-            def _on_step(self) -> bool:
-                t = self.model.num_timesteps
-                self.bar.update(t - self.last)
-                self.last = t
-                if t >= self.next_eval:
-                    self.next_eval = self._next(config.eval_freq)
-                    run_evaluation(self.model, config, out, eval_rows, started)
-                    self.model.logger.record("rollout/padding_fraction",
-                                             self.training_env.padding_fraction)
-                if t >= self.next_ckpt:
-                    self.next_ckpt = self._next(config.checkpoint_freq)
-                    save_checkpoint(self.model, config, out)
-                return True
-
-            def _on_training_end(self) -> None:
-                self.bar.close()
-
-        return Callback()
+    return Callback()
 
 
 def run_evaluation(model: Any, config: TrainConfig, out: Path, rows: list[dict[str, Any]],
@@ -200,9 +196,7 @@ def save_checkpoint(model: Any, config: TrainConfig, out: Path) -> None:
     """The resume point: weights + optimiser (+ replay buffer for SAC), atomically."""
     _save_model_atomic(model, out / "checkpoint.zip")
     if config.algo == "sac":
-        tmp = out / ".replay_buffer.tmp.pkl"
-        model.save_replay_buffer(tmp)
-        os.replace(tmp, out / "replay_buffer.pkl")
+        atomic_write(out / "replay_buffer.pkl", model.save_replay_buffer)
     atomic_write_text(out / "checkpoint.json",
                       json.dumps({"num_timesteps": int(model.num_timesteps)}) + "\n")
 
@@ -246,7 +240,7 @@ def train(config: TrainConfig, progress: bool = True) -> dict[str, Any]:
     else:
         model = make_model(config, env)
     model.set_logger(configure(str(out / "logs" / f"from_{done}"), ["csv", "tensorboard"]))
-    callback = _Callbacks.build(config, out, eval_rows, started, progress)
+    callback = _make_callback(config, out, eval_rows, started, progress)
     remaining = config.timesteps - model.num_timesteps
     t0 = time.perf_counter()
     if remaining > 0:
@@ -260,9 +254,8 @@ def train(config: TrainConfig, progress: bool = True) -> dict[str, Any]:
     shipped = model.num_timesteps
     if config.select_best and (out / "best_model.zip").exists():
         shipped = json.loads((out / "best.json").read_text())["timesteps"]
-        tmp = out / ".model.tmp.zip"
-        tmp.write_bytes((out / "best_model.zip").read_bytes())
-        os.replace(tmp, out / "model.zip")
+        best = (out / "best_model.zip").read_bytes()
+        atomic_write(out / "model.zip", lambda f: f.write(best))
     else:
         _save_model_atomic(model, out / "model.zip")
     final = {r["plant"]: {k: r[k] for k in SUMMARY_KEYS}

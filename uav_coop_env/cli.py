@@ -54,22 +54,27 @@ def _build_parser() -> argparse.ArgumentParser:
     ev.add_argument("--workers", type=int, default=2)
     ev.add_argument("--out", default="results", help="output folder (resumes if it exists)")
     ev.add_argument("--no-plots", action="store_true")
-    tr = sub.add_parser("train", help="train a parameter-shared PPO / SAC policy")
-    tr.add_argument("--algo", choices=("ppo", "sac"), default="ppo")
-    tr.add_argument("--plant", choices=("six_dof", "point_mass"), default="point_mass")
-    tr.add_argument("--scenario", choices=("random", "paper"), default="random")
-    tr.add_argument("--action-mode", choices=("residual", "absolute"), default="residual")
-    tr.add_argument("--timesteps", type=int, default=TRAIN_DEFAULTS.timesteps,
-                    help="agent-steps of experience")
-    tr.add_argument("--n-envs", type=int, default=TRAIN_DEFAULTS.n_envs,
-                    help="teams B stepped together (B * N sub-envs)")
-    tr.add_argument("--seed", type=int, default=0)
-    tr.add_argument("--out", default=None, help="run folder (default runs/ALGO); resumes")
+    # Options left out stay out of the namespace (SUPPRESS): the JSON config, then the
+    # TrainConfig defaults fill them, and a given flag always wins.
+    tr = sub.add_parser("train", help="train a parameter-shared PPO / SAC policy",
+                        argument_default=argparse.SUPPRESS)
+    d = TRAIN_DEFAULTS
+    tr.add_argument("--algo", choices=("ppo", "sac"), help=f"default {d.algo}")
+    tr.add_argument("--plant", choices=("six_dof", "point_mass"), help=f"default {d.plant}")
+    tr.add_argument("--scenario", choices=("random", "paper"), help=f"default {d.scenario}")
+    tr.add_argument("--action-mode", choices=("residual", "absolute"),
+                    help=f"default {d.action_mode}")
+    tr.add_argument("--timesteps", type=int,
+                    help=f"agent-steps of experience (default {d.timesteps})")
+    tr.add_argument("--n-envs", type=int,
+                    help=f"teams B stepped together, B * N sub-envs (default {d.n_envs})")
+    tr.add_argument("--seed", type=int, help=f"default {d.seed}")
+    tr.add_argument("--out", help="run folder (default runs/ALGO); resumes")
     tr.add_argument("--config", metavar="JSON",
                     help="TrainConfig fields as a JSON file (command-line flags win)")
-    tr.add_argument("--eval-freq", type=int, default=None)
-    tr.add_argument("--eval-episodes", type=int, default=None)
-    tr.add_argument("--plan-pool", type=int, default=None)
+    tr.add_argument("--eval-freq", type=int, help=f"default {d.eval_freq}")
+    tr.add_argument("--eval-episodes", type=int, help=f"default {d.eval_episodes}")
+    tr.add_argument("--plan-pool", type=int, help=f"default {d.plan_pool}")
     return parser
 
 
@@ -171,7 +176,7 @@ def _run_evaluate(args: argparse.Namespace) -> int:
     return 0
 
 
-def _run_train(args: argparse.Namespace, argv: Sequence[str] | None) -> int:
+def _run_train(args: argparse.Namespace) -> int:
     try:
         import stable_baselines3  # noqa: F401
         import torch  # noqa: F401
@@ -180,19 +185,11 @@ def _run_train(args: argparse.Namespace, argv: Sequence[str] | None) -> int:
                          f"pip install torch==2.13.0 && pip install -e '.[train]'") from exc
     from training.train import train
 
-    given = set(argv if argv is not None else sys.argv[1:])
-    fields = json.loads(open(args.config).read()) if args.config else {}
-
-    def flag(name: str) -> bool:
-        return f"--{name.replace('_', '-')}" in given or any(
-            a.startswith(f"--{name.replace('_', '-')}=") for a in given)
-
-    for name in ("algo", "plant", "scenario", "action_mode", "timesteps", "n_envs", "seed",
-                 "eval_freq", "eval_episodes", "plan_pool"):
-        value = getattr(args, name)
-        if value is not None and (flag(name) or name not in fields):
-            fields[name] = value
-    fields["out"] = args.out or fields.get("out") or f"runs/{fields['algo']}"
+    given = vars(args)
+    fields = json.loads(open(given.pop("config")).read()) if "config" in given else {}
+    given.pop("command")
+    fields.update(given)
+    fields.setdefault("out", f"runs/{fields.get('algo', TRAIN_DEFAULTS.algo)}")
     try:
         config = TrainConfig.from_dict(fields)
     except ValueError as exc:
@@ -214,7 +211,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     if args.command == "evaluate":
         return _run_evaluate(args)
     if args.command == "train":
-        return _run_train(args, argv)
+        return _run_train(args)
     raise AssertionError(f"unhandled command {args.command}")  # pragma: no cover
 
 

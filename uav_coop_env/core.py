@@ -17,7 +17,12 @@ from numpy.typing import NDArray
 from uav_coop_env._env_kernels import observations, step_events
 from uav_coop_env.disturbances import DisturbanceConfig, DisturbanceModel, GustConfig
 from uav_coop_env.env_config import EnvConfig
-from uav_coop_env.guidance import FollowerGains, l1_overload, vector_field_overload
+from uav_coop_env.guidance import (
+    FollowerGains,
+    l1_overload,
+    rate_limit,
+    vector_field_overload,
+)
 from uav_coop_env.metrics import (
     SUCCESS_HEADING_DEG,
     SUCCESS_SPREAD_S,
@@ -229,11 +234,9 @@ class CoopCore:
             n = vector_field_overload(self.table, self.proj, self.plant.airspeeds(self.state),
                                       self.ground_velocity, self.plant.headings(self.state),
                                       n_max, NOMINAL_FOLLOWER)
-            last = self._last_nominal
-            step = NOMINAL_FOLLOWER.max_overload_change
-            n = np.where(np.isnan(last), n, last + np.clip(n - last, -step, step))
-            self._last_nominal = n
-            cmd[..., 0] = n
+            self._last_nominal = rate_limit(n, self._last_nominal,
+                                            NOMINAL_FOLLOWER.max_overload_change)
+            cmd[..., 0] = self._last_nominal
         cmd[..., 1] = self.limits.nominal_speed_mps
         return cmd
 
@@ -265,7 +268,7 @@ class CoopCore:
         overload_change = np.where(flying, np.abs(cmd[..., 0] - self.last_command[..., 0]), 0.0)
         # The first command has no predecessor (metrics.py).
         overload_change[self.steps == 0] = 0.0
-        psi0 = self.plant.headings(self.state).copy()
+        psi0 = self.plant.headings(self.state)  # the state array is replaced, not mutated
         new_state = self.plant.step_trusted(self.state, cmd, self._disturbance, self._n_sub)
         self.state = np.where(flying[..., None], new_state, self.state)
         pos0, pos1 = self.pos, self.plant.positions(self.state)

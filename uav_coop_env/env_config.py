@@ -10,6 +10,7 @@ import dataclasses
 from dataclasses import dataclass, field
 from typing import Any
 
+from uav_coop_env.config_fields import reject_unknown
 from uav_coop_env.planning import PlannerConfig
 from uav_coop_env.scenarios import Scenario
 
@@ -174,17 +175,10 @@ class EnvConfig:
     @classmethod
     def from_kwargs(cls, **kwargs: Any) -> EnvConfig:
         """Build from keyword arguments; dicts are accepted for the nested dataclasses."""
-        known = {f.name for f in dataclasses.fields(cls)}
-        unknown = sorted(set(kwargs) - known)
-        if unknown:
-            raise ValueError(f"unknown keyword(s) {unknown}; allowed: {sorted(known)}")
+        reject_unknown(cls, kwargs, "keyword")
         if isinstance(kwargs.get("reward_weights"), dict):
-            rw = kwargs["reward_weights"]
-            allowed = {f.name for f in dataclasses.fields(RewardWeights)}
-            bad = sorted(set(rw) - allowed)
-            if bad:
-                raise ValueError(f"unknown reward weight(s) {bad}; allowed: {sorted(allowed)}")
-            kwargs["reward_weights"] = RewardWeights(**rw)
+            reject_unknown(RewardWeights, kwargs["reward_weights"], "reward weight")
+            kwargs["reward_weights"] = RewardWeights(**kwargs["reward_weights"])
         if isinstance(kwargs.get("planner"), dict):
             kwargs["planner"] = PlannerConfig.from_dict(kwargs["planner"])
         return cls(**kwargs)

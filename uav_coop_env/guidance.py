@@ -117,7 +117,9 @@ def vector_field_overload(table: ReferenceTable, proj: Projection,
 
 def rate_limit(command: NDArray[np.float64], last: NDArray[np.float64] | None,
                max_change: float) -> NDArray[np.float64]:
-    """``command`` moved at most ``max_change`` from ``last`` (unchanged when last is None)."""
+    """``command`` moved at most ``max_change`` from ``last``; unchanged where there is no
+    last command (``last`` None, or NaN entries: an episode's first step)."""
     if last is None:
         return command
-    return last + np.clip(command - last, -max_change, max_change)
+    return np.where(np.isnan(last), command,
+                    last + np.clip(command - last, -max_change, max_change))

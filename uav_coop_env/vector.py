@@ -187,14 +187,11 @@ class CoopVecEnv(VecEnv):
     def get_images(self) -> Sequence[np.ndarray | None]:
         return [None] * self.num_envs
 
-    def _indices(self, indices: Any) -> list[int]:
-        return list(self._get_indices(indices))
-
     def get_attr(self, attr_name: str, indices: Any = None) -> list[Any]:
         """The attribute, shared by every sub-env (they are one batched environment)."""
         value = getattr(self.config, attr_name) if hasattr(self.config, attr_name) \
             else getattr(self, attr_name)
-        return [value for _ in self._indices(indices)]
+        return [value for _ in self._get_indices(indices)]
 
     def set_attr(self, attr_name: str, value: Any, indices: Any = None) -> None:
         raise AttributeError(f"CoopVecEnv sub-envs share one configuration; cannot set "
@@ -206,4 +203,4 @@ class CoopVecEnv(VecEnv):
                              f"sub-envs are agents of one batched environment")
 
     def env_is_wrapped(self, wrapper_class: type, indices: Any = None) -> list[bool]:
-        return [False for _ in self._indices(indices)]
+        return [False for _ in self._get_indices(indices)]

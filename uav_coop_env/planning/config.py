@@ -2,10 +2,10 @@
 
 from __future__ import annotations
 
-import dataclasses
 from dataclasses import dataclass
 from typing import Any
 
+from uav_coop_env.config_fields import reject_unknown
 from uav_coop_env.dubins import WORDS
 
 
@@ -104,8 +104,5 @@ class PlannerConfig:
     @classmethod
     def from_dict(cls, values: dict[str, Any]) -> PlannerConfig:
         """Build from a mapping, rejecting unknown keys (a typo must not fall back silently)."""
-        known = {f.name for f in dataclasses.fields(cls)}
-        unknown = sorted(set(values) - known)
-        if unknown:
-            raise ValueError(f"unknown PlannerConfig field(s) {unknown}; allowed: {sorted(known)}")
+        reject_unknown(cls, values, "PlannerConfig field")
         return cls(**values)
