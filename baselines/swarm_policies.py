@@ -42,6 +42,7 @@ from baselines._team_kernel import CPSO, PSO, optimise_team
 from baselines.policy import actions_from_commands
 from baselines.swarm import SwarmConfig
 from uav_coop_env.atmosphere import GRAVITY_MPS2
+from uav_coop_env.metrics import TRIM_OVERLOAD
 
 #: Speed-loop gain of the plants' autothrottle (1/s): a commanded rate a is obtained by
 #: commanding the airspeed V + a / K_V.
@@ -128,9 +129,12 @@ class _SwarmPolicy:
         a = self.config.max_speed_rate_mps2
         low_n = np.full(n_uav, -lim.max_overload)
         high_n = np.full(n_uav, lim.max_overload)
-        if window is not None and self._last is not None:
-            low_n = np.maximum(low_n, self._last[:n_uav] - window)
-            high_n = np.minimum(high_n, self._last[:n_uav] + window)
+        if window is not None:
+            # From the first step on: the episode starts from the trim command.
+            last = (np.full(n_uav, TRIM_OVERLOAD) if self._last is None
+                    else self._last[:n_uav])
+            low_n = np.maximum(low_n, last - window)
+            high_n = np.minimum(high_n, last + window)
         if offset is not None:  # the decision is an offset on top of a feed-forward
             low_n, high_n = low_n - offset, high_n - offset
         low_a = np.maximum(-a, (v_min - v) / dt)

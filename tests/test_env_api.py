@@ -246,4 +246,4 @@ def test_reset_tolerates_unknown_options_and_max_cycles_attribute():
     env.step(_acts(env))
     _, _, _, trunc, infos = env.step(_acts(env))
     assert all(trunc.values()) and env.agents == []
-    assert all("episode_metrics" in i for i in infos.values())
+    assert env.unwrapped.episode_metrics is not None

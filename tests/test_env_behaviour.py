@@ -105,7 +105,7 @@ def test_residual_zero_action_flies_the_plan_and_arrives():
         assert math.hypot(pose[0] - traj.slots[i, 0], pose[1] - traj.slots[i, 1]) == \
             pytest.approx(dist, abs=1e-6)
     # The final step's infos (the agents still present then) carry the episode metrics.
-    assert infos and all(infos[a]["episode_metrics"] == m for a in infos)
+    assert infos and all(infos[a]["arrived"] for a in infos)
     assert m["mean_path_length_m"] == pytest.approx(env.unwrapped.plan.lengths_m.mean(), rel=0.05)
 
 
@@ -118,7 +118,9 @@ def test_agents_leave_when_they_arrive():
         _, _, term, trunc, infos = env.step(_zero(env))
         for a in before:
             if term[a]:
-                assert a not in env.agents and "arrival_time_s" in infos[a]
+                assert a not in env.agents and infos[a]["arrived"]
+                assert infos[a]["arrival_time_s"] == env.unwrapped.arrival_times[
+                    env.unwrapped.agent_index(a)]
         seen_counts.add(len(env.agents))
     assert len(seen_counts) > 1  # they arrive at different steps, one by one
 
@@ -134,8 +136,8 @@ def test_head_on_collision_terminates_both():
         if any(term.values()):
             break
     assert all(term.values()) and env.agents == []
-    assert all(infos[a].get("collision") for a in infos)
-    assert all(infos[a]["reward_terms"]["collision"] < 0 for a in infos)
+    assert all(infos[a]["collided"] for a in infos)
+    assert all(infos[a]["reward_collision"] < 0 for a in infos)
     m = env.unwrapped.episode_metrics
     assert m["min_separation_m"] < 50.0 and not m["success"]
     (t, i, j, d), = env.unwrapped.trajectory.collisions
@@ -149,8 +151,8 @@ def test_truncation_and_final_infos():
         _, _, term, trunc, infos = env.step(_zero(env))
     assert all(trunc.values()) and not any(term.values())
     for info in infos.values():
-        assert info["reward_terms"]["miss"] < 0
-        assert info["episode_metrics"]["all_arrived"] is False
+        assert info["reward_miss"] < 0 and not info["arrived"]
+    assert env.unwrapped.episode_metrics["all_arrived"] is False
 
 
 def test_reward_is_the_sum_of_its_terms():
@@ -159,7 +161,7 @@ def test_reward_is_the_sum_of_its_terms():
     for _ in range(5):
         _, rew, _, _, infos = env.step(_zero(env))
         for a, r in rew.items():
-            terms = infos[a]["reward_terms"]
+            terms = {t: infos[a][f"reward_{t}"] for t in TERMS}
             assert set(terms) == set(TERMS)
             assert r == pytest.approx(sum(terms.values()))
             weight = env.unwrapped.config.reward_weights.progress
@@ -230,7 +232,7 @@ def test_progress_pays_per_metre_flown_not_for_speed():
         for _ in range(40):
             _, rew, _, _, infos = env.step({a: np.array([0.0, speed_action], np.float32)
                                             for a in env.agents})
-        rewards[speed_action] = infos["uav_0"]["reward_terms"]["progress"]
+        rewards[speed_action] = infos["uav_0"]["reward_progress"]
     weight = env.unwrapped.config.reward_weights.progress
     assert rewards[-1.0] == pytest.approx(weight, abs=0.02)
     assert rewards[1.0] == pytest.approx(weight, abs=0.02)
@@ -248,7 +250,7 @@ def test_flying_past_the_slot_costs_the_miss_penalty_once():
         _, _, _, _, infos = env.step(_zero(env))
         s = env.unwrapped.path_progress.s
         if "uav_0" in infos:
-            charged.append(infos["uav_0"]["reward_terms"]["miss"])
+            charged.append(infos["uav_0"]["reward_miss"])
             if passed_at is None and s[0] > lengths[0] + 1.0:
                 passed_at = len(charged) - 1
     weight = env.unwrapped.config.reward_weights.miss
@@ -279,7 +281,7 @@ def test_residual_scale_sets_the_authority_of_the_residual():
     env.reset(seed=0)
     core = env.unwrapped.core
     nominal = core.nominal_command()
-    core._last_nominal[:] = np.nan  # nominal_command remembers its last output
+    core._last_nominal[:] = 0.0  # it remembers its last output; trim before the first
     cmd = core.commands_from_actions(np.full((1, 4, 2), 0.5))
     np.testing.assert_allclose(cmd[..., 0], np.clip(nominal[..., 0] + 0.5 * 0.2, -1, 1))
     np.testing.assert_allclose(cmd[..., 1], 100.0 + 0.5 * 0.5 * 20.0)

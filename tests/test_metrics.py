@@ -71,7 +71,9 @@ def test_metrics_of_a_known_trajectory():
     expected = max(abs(math.degrees(math.atan2(-300, 480))),
                    abs(math.degrees(math.atan2(300, 240))))
     assert m["max_terminal_heading_error_deg"] == pytest.approx(expected)
-    assert m["max_command_overload_change"] == pytest.approx(0.3)  # 0.2 -> -0.1 and 0.9 -> 0.6
+    # The first command counts against trim (n = 0): UAV 1 opens with 0.9. Later changes:
+    # 0.2 -> -0.1 and 0.9 -> 0.6 (0.3 each).
+    assert m["max_command_overload_change"] == pytest.approx(0.9)
     assert m["min_separation_m"] == pytest.approx(600.0)  # both flying until 5.5 s
     assert m["terminal_miss_distance_m"] == pytest.approx(0.0, abs=1e-9)
     assert m["all_arrived"] and not m["success"]  # heading error ~ 51 deg
@@ -87,7 +89,10 @@ def test_inactive_steps_do_not_count():
     cmd = traj.commands.copy()
     cmd[5, 0, 0] = 9.0  # a jump while inactive is not a command change
     t = Trajectory(**{**traj.__dict__, "active": active, "commands": cmd})
-    assert max_command_overload_change(t) == pytest.approx(0.3)
+    assert max_command_overload_change(t) == pytest.approx(0.9)  # UAV 1's first command
+    flat = Trajectory(**{**t.__dict__, "commands": np.where(np.arange(20)[:, None, None] < 3,
+                                                            0.0, cmd)})
+    assert max_command_overload_change(flat) == pytest.approx(0.6)  # 0 -> 0.6 at step 3
     assert min_separation_m(t) == pytest.approx(600.0)
     # UAV 0's closest approach to its slot while flying (x <= 150 m): 370 m.
     assert terminal_miss_distance_m(t) == pytest.approx(370.0)
@@ -97,7 +102,10 @@ def test_not_all_arrived_and_collision_fail_success():
     traj = _straight_pair()
     late = Trajectory(**{**traj.__dict__, "arrival_time_s": np.array([5.2, np.nan])})
     m = episode_metrics(late)
-    assert m["arrival_time_spread_s"] == 0.0 and not m["all_arrived"] and not m["success"]
+    # With a UAV missing, spread and heading are undefined (not the spread of those who came).
+    assert math.isnan(m["arrival_time_spread_s"]) and math.isnan(
+        m["max_terminal_heading_error_deg"])
+    assert not m["all_arrived"] and not m["success"]
     close = traj.positions_m.copy()
     close[:, 1, 1] = 280.0  # 20 m apart the whole time
     aligned = {**traj.__dict__, "positions_m": close,

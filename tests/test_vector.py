@@ -87,7 +87,7 @@ def test_vecenv_matches_parallel_env_through_auto_reset(mode):
 
 def test_team_metrics_equal_the_parallel_env_episode_metrics():
     kwargs = {"scenario": near_scenario(), "plant": "point_mass", "action_mode": "residual",
-              "max_cycles": 300}
+              "max_cycles": 300, "info_level": "full"}
     seen = 0
     for _vec, (_, _, _, infos), _envs, par in run_both(kwargs, 1, 3, 300, 0.0):
         (_, _, _, _, p_infos), ended, _ = par[0]

@@ -59,8 +59,13 @@ def project(tx_all, tz_all, tpsi_all, rows, ds, pos, s_prev, back, window, out_s
 
 @njit(cache=True)
 def observations(out, low, high, v0, psi, v, s, cross, path_psi, lengths, slots, pos,
-                 ground_vel, eta, team, last_action, time_frac, active, n_neighbors):
-    """Fill ``out`` (B, N, obs) in the order of ``ObservationLayout`` and clip to bounds."""
+                 ground_vel, eta, team, last_action, time_frac, active, n_neighbors,
+                 clipped, first_bad, clip_counts):
+    """Fill ``out`` (B, N, obs) in the order of ``ObservationLayout`` and clip finite values
+    to the bounds. ``clipped`` (B, N) gets how many features of each agent were clipped,
+    ``clip_counts`` (obs,) adds them up per feature, and ``first_bad`` (B, N) gets the index
+    of the first non-finite feature (-1: none). A non-finite value is left as it is, never
+    clipped: ``min(hi, max(lo, nan))`` would turn NaN into the lower bound silently."""
     nb, nn = psi.shape
     taken = np.zeros(nn, dtype=np.bool_)
     dist = np.empty(nn)
@@ -109,8 +114,22 @@ def observations(out, low, high, v0, psi, v, s, cross, path_psi, lengths, slots,
                 else:
                     for q in range(NEIGHBOUR_SIZE):
                         o[base + q] = 0.0
+            n_clipped, bad = 0, -1
             for q in range(o.shape[0]):
-                o[q] = min(high[q], max(low[q], o[q]))
+                x = o[q]
+                if not math.isfinite(x):
+                    if bad < 0:
+                        bad = q
+                elif x < low[q]:
+                    o[q] = low[q]
+                    n_clipped += 1
+                    clip_counts[q] += 1
+                elif x > high[q]:
+                    o[q] = high[q]
+                    n_clipped += 1
+                    clip_counts[q] += 1
+            clipped[b, i] = n_clipped
+            first_bad[b, i] = bad
 
 
 @njit(cache=True, inline="always")

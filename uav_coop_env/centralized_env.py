@@ -4,7 +4,8 @@ Observation: the ParallelEnv's ``state()`` (for each agent an alive flag and its
 observation). Action: ``Box(-1, 1, (2 N,), float32)``, agent i's two action components at
 ``[2i, 2i + 2]``; components of agents that have left are ignored. Reward: the sum of the
 agents' rewards. ``terminated`` when every agent has ended by arrival or collision,
-``truncated`` at the time limit. ``info["episode_metrics"]`` at the end.
+``truncated`` at the time limit. ``info["episode_metrics"]`` at the end (None where a
+metric is undefined: no NaN in infos).
 """
 
 from __future__ import annotations
@@ -15,7 +16,7 @@ import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
 
-from uav_coop_env.parallel_env import raw_env
+from uav_coop_env.parallel_env import finite_or_none, raw_env
 
 
 class UAVCoopCentralEnv(gym.Env):
@@ -52,7 +53,7 @@ class UAVCoopCentralEnv(gym.Env):
         terminated = bool(done and not truncated)
         info: dict[str, Any] = {"agents": infos}
         if self.parallel.episode_metrics is not None:
-            info["episode_metrics"] = dict(self.parallel.episode_metrics)
+            info["episode_metrics"] = finite_or_none(self.parallel.episode_metrics)
         return self.parallel.state(), reward, terminated, truncated, info
 
     def render(self):

@@ -24,10 +24,13 @@ from uav_coop_env.guidance import (
     vector_field_overload,
 )
 from uav_coop_env.metrics import (
-    SUCCESS_HEADING_DEG,
-    SUCCESS_SPREAD_S,
+    TRIM_OVERLOAD,
     Trajectory,
     episode_metrics,
+    heading_errors_of,
+    max_heading_error_of,
+    spread_of,
+    success_of,
 )
 from uav_coop_env.observation import ObservationLayout
 from uav_coop_env.plan_pool import PlanPool, draw_scenario, plan_for
@@ -89,6 +92,11 @@ class CoopCore:
         self._obs_size = self.layout.size
         self.max_cycles = config.max_cycles
         self.plans: list[CooperativePlan] = []
+        #: Per observation component: how often a finite value was clipped to its bound
+        #: since the last ``reset`` (``ObservationLayout.component_names`` names them).
+        self.clip_counts = np.zeros(self._obs_size, dtype=np.int64)
+        #: ``(B, N)`` components clipped in the latest observation of each agent.
+        self.obs_clipped = np.zeros((batch, self.n), dtype=np.int32)
         self._stochastic_wind = config.turbulence != "none" or config.gust_rate_per_min > 0
 
     # ----- reset ---------------------------------------------------------------------------
@@ -137,7 +145,7 @@ class CoopCore:
         self.arrival_pose = np.full((b, n, 3), np.nan)
         self.collided = np.zeros((b, n), dtype=bool)
         self.miss_counted = np.zeros((b, n), dtype=bool)
-        self._last_nominal = np.full((b, n), np.nan)
+        self._last_nominal = np.full((b, n), TRIM_OVERLOAD)
         self.last_action = np.zeros((b, n, 2))
         self.last_command = np.zeros((b, n, 2))
         self.max_overload_change = np.zeros(b)
@@ -147,6 +155,8 @@ class CoopCore:
         self.ground_velocity = np.zeros((b, n, 2))
         self.proj = Projection(np.zeros((b, n)), np.zeros((b, n)), np.zeros((b, n)))
         self._collisions: list[list[tuple[float, int, int, float]]] = [[] for _ in range(b)]
+        self.clip_counts[:] = 0
+        self.obs_clipped[:] = 0
         self._install(np.arange(b))
         self._record = {"time": [0.0], "pos": [self.pos.copy()],
                         "psi": [self.plant.headings(self.state).copy()],
@@ -195,9 +205,11 @@ class CoopCore:
         self.arrival_pose[idx] = np.nan
         self.collided[idx] = False
         self.miss_counted[idx] = False
-        self._last_nominal[idx] = np.nan
+        # Trimmed level flight: the nominal's rate limit and the command-change metric both
+        # start from the trim command (the first command is a change like any other).
+        self._last_nominal[idx] = TRIM_OVERLOAD
         self.last_action[idx] = 0.0
-        self.last_command[idx] = (0.0, self.limits.nominal_speed_mps)
+        self.last_command[idx] = (TRIM_OVERLOAD, self.limits.nominal_speed_mps)
         self.max_overload_change[idx] = 0.0
         self.min_separation[idx] = np.inf
         self.pos[idx] = self.plant.positions(self.state[idx])
@@ -265,12 +277,12 @@ class CoopCore:
         cmd = self.commands_from_actions(actions)
         flying = self.active.copy()
         cmd = np.where(flying[..., None], cmd, self.last_command)
+        # Against the previous command; on the first step that is the trim command (metrics.py).
         overload_change = np.where(flying, np.abs(cmd[..., 0] - self.last_command[..., 0]), 0.0)
-        # The first command has no predecessor (metrics.py).
-        overload_change[self.steps == 0] = 0.0
         psi0 = self.plant.headings(self.state)  # the state array is replaced, not mutated
         new_state = self.plant.step_trusted(self.state, cmd, self._disturbance, self._n_sub)
         self.state = np.where(flying[..., None], new_state, self.state)
+        self._check_state()
         pos0, pos1 = self.pos, self.plant.positions(self.state)
         t0 = self.time_s
 
@@ -318,7 +330,7 @@ class CoopCore:
         self.active = flying & ~done_now & ~truncated
         eta = self.expected_arrival()
         team = self._team_mean(eta, flying | np.isfinite(self.arrival_time))
-        heading_err = (self._terminal_heading_error_deg() if arrived.any()
+        heading_err = (self.terminal_heading_errors_deg() if arrived.any()
                        else np.zeros((self.batch, self.n)))
         nearest = d_pair.min(axis=2)
         self.min_separation = np.minimum(self.min_separation, nearest.min(axis=1))
@@ -373,11 +385,9 @@ class CoopCore:
         total = np.where(known, eta, 0.0).sum(axis=1)
         return np.where(count > 0, total / np.maximum(count, 1), eta.mean(axis=1))
 
-    def _terminal_heading_error_deg(self) -> NDArray[np.float64]:
-        pose = self.arrival_pose
-        bearing = np.arctan2(self.targets[:, None, 1] - pose[..., 1],
-                             self.targets[:, None, 0] - pose[..., 0])
-        return np.degrees(np.abs(np.mod(pose[..., 2] - bearing + np.pi, 2 * np.pi) - np.pi))
+    def terminal_heading_errors_deg(self) -> NDArray[np.float64]:
+        """``(B, N)`` terminal heading errors so far, deg (NaN: not arrived)."""
+        return heading_errors_of(self.arrival_pose, self.targets)
 
     def observations(self, eta: NDArray[np.float64] | None = None,
                      team: NDArray[np.float64] | None = None) -> NDArray[np.float32]:
@@ -401,7 +411,10 @@ class CoopCore:
         def c(a: NDArray) -> NDArray:
             return np.ascontiguousarray(a[sel])
 
-        out = np.empty((eta.shape[0], self.n, self._obs_size), dtype=np.float32)
+        rows = eta.shape[0]
+        out = np.empty((rows, self.n, self._obs_size), dtype=np.float32)
+        clipped = np.zeros((rows, self.n), dtype=np.int32)
+        first_bad = np.full((rows, self.n), -1, dtype=np.int32)
         low, high = self._obs_bounds
         observations(out, low, high, self.limits.nominal_speed_mps,
                      c(self.plant.headings(self.state)), c(self.plant.airspeeds(self.state)),
@@ -409,8 +422,26 @@ class CoopCore:
                      c(self.table.lengths), c(self.slots), c(self.pos), c(self.ground_velocity),
                      eta, team, c(self.last_action),
                      c(np.minimum(self.steps / self.max_cycles, 1.0)), c(self.active),
-                     self.layout.n_neighbors)
+                     self.layout.n_neighbors, clipped, first_bad, self.clip_counts)
+        if (first_bad >= 0).any():
+            b, i = (int(v) for v in np.argwhere(first_bad >= 0)[0])
+            episode = int(np.arange(self.batch)[sel][b])
+            name = self.layout.component_names[int(first_bad[b, i])]
+            raise FloatingPointError(
+                f"observation of uav_{i} (episode {episode}, step {int(self.steps[episode])}): "
+                f"feature {name!r} is {float(out[b, i, first_bad[b, i]])}; the simulation "
+                f"state is no longer finite (observations are never clipped from NaN/inf)")
+        self.obs_clipped[sel] = clipped
         return out
+
+    def _check_state(self) -> None:
+        """Raise, naming the UAV and the state variable, if the plant state is not finite."""
+        bad = ~np.isfinite(self.state)
+        if bad.any():
+            b, i, k = (int(v) for v in np.argwhere(bad)[0])
+            raise FloatingPointError(
+                f"plant state of uav_{i} (episode {b}, step {int(self.steps[b])}): "
+                f"{self.plant.state_names[k]!r} is {float(self.state[b, i, k])}")
 
     # ----- records -------------------------------------------------------------------------
     def trajectory(self, b: int = 0) -> Trajectory:
@@ -434,23 +465,19 @@ class CoopCore:
         return episode_metrics(self.trajectory(b), self.config.collision_distance_m)
 
     def online_metrics(self, b: int) -> dict[str, float]:
-        """The metrics of episode ``b`` that need no recorded trajectory (same definitions
-        as ``metrics.episode_metrics``; path length and terminal miss distance need the
-        record and are left out). Valid once the episode has ended."""
-        t = self.arrival_time[b]
-        arrived = np.isfinite(t)
-        spread = float(np.ptp(t[arrived])) if arrived.any() else float("nan")
-        errors = self._terminal_heading_error_deg()[b][arrived]
-        heading = float(errors.max()) if errors.size else float("nan")
+        """The metrics of episode ``b`` that need no recorded trajectory, by the same rules as
+        ``metrics.episode_metrics`` (path length and terminal miss distance need the record
+        and are left out). Valid once the episode has ended."""
+        spread = float(spread_of(self.arrival_time[b]))
+        heading = float(max_heading_error_of(self.terminal_heading_errors_deg()[b]))
         separation = float(self.min_separation[b])
-        all_arrived = bool(arrived.all())
-        no_collision = not self._collisions[b] and separation >= self.config.collision_distance_m
+        all_arrived = bool(np.isfinite(self.arrival_time[b]).all())
+        collided = bool(self._collisions[b]) or separation < self.config.collision_distance_m
         return {
             "arrival_time_spread_s": spread,
             "max_terminal_heading_error_deg": heading,
             "max_command_overload_change": float(self.max_overload_change[b]),
             "min_separation_m": separation,
             "all_arrived": all_arrived,
-            "success": bool(all_arrived and no_collision and spread < SUCCESS_SPREAD_S
-                            and heading < SUCCESS_HEADING_DEG),
+            "success": success_of(all_arrived, collided, spread, heading),
         }

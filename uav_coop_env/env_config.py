@@ -19,6 +19,7 @@ ACTION_MODES = ("absolute", "residual")
 RESIDUAL_NOMINALS = ("vector_field", "l1")
 RENDER_MODES = ("human", "rgb_array")
 TURBULENCE = ("none", "light", "moderate", "severe")
+INFO_LEVELS = ("flat", "full")
 
 
 def _in_range(name: str, value: float, low: float, high: float) -> None:
@@ -116,6 +117,11 @@ class EnvConfig:
     """Random scenario: sector of start bearings from the target (Fig. 5 / Fig. 9)."""
     render_mode: str | None = None
     """None, "human" or "rgb_array"."""
+    info_level: str = "flat"
+    """"flat" (default): every agent's info has the same keys at reset and at every step, each
+    a finite number (``parallel_env.FLAT_INFO_KEYS``), so infos stack into tensors (TorchRL)
+    and compare with ``==`` (PettingZoo's seed test). "full": nested dicts (reward terms, the
+    episode metrics at the end, arrival pose), with None for undefined values."""
 
     def __post_init__(self) -> None:
         if isinstance(self.scenario, str):
@@ -168,6 +174,8 @@ class EnvConfig:
             raise ValueError("reward_weights must be a RewardWeights (or a dict of its fields)")
         if not isinstance(self.planner, PlannerConfig):
             raise ValueError("planner must be a PlannerConfig (or a dict of its fields)")
+        if self.info_level not in INFO_LEVELS:
+            raise ValueError(f"info_level must be one of {INFO_LEVELS}; got {self.info_level!r}")
         if self.render_mode is not None and self.render_mode not in RENDER_MODES:
             raise ValueError(f"render_mode must be None or one of {RENDER_MODES}; "
                              f"got {self.render_mode!r}")

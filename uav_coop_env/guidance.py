@@ -28,6 +28,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from uav_coop_env.atmosphere import GRAVITY_MPS2
+from uav_coop_env.metrics import TRIM_OVERLOAD
 from uav_coop_env.reference_table import Projection, ReferenceTable
 
 #: L1 distance, m: half the smallest turning radius (1 km) tracks its arcs with a small lag
@@ -117,9 +118,9 @@ def vector_field_overload(table: ReferenceTable, proj: Projection,
 
 def rate_limit(command: NDArray[np.float64], last: NDArray[np.float64] | None,
                max_change: float) -> NDArray[np.float64]:
-    """``command`` moved at most ``max_change`` from ``last``; unchanged where there is no
-    last command (``last`` None, or NaN entries: an episode's first step)."""
-    if last is None:
-        return command
-    return np.where(np.isnan(last), command,
-                    last + np.clip(command - last, -max_change, max_change))
+    """``command`` moved at most ``max_change`` from ``last``. ``last`` None means the
+    episode's first step: the previous command is then the trim command of level flight
+    (``metrics.TRIM_OVERLOAD``), so a controller ramps onto its first arc like onto any
+    other."""
+    previous = np.full_like(command, TRIM_OVERLOAD) if last is None else last
+    return previous + np.clip(command - previous, -max_change, max_change)

@@ -1,9 +1,15 @@
-"""Episode metrics (DESIGN.md "Metrics"), pure functions over a recorded trajectory.
+"""Episode metrics, pure functions: one definition of each, used online by the core and
+offline on a recorded trajectory (definitions in ``docs/design.md``, "Metrics").
 
-Within a decision step positions are interpolated linearly between the recorded states, so
-an arrival's time and pose and the closest approach of two UAVs are found inside the step,
-not rounded to it. ``closest_approach`` is the one place that geometry lives; the
-environment uses it online to detect arrivals, the functions here use it offline.
+- An arrival is the first closest approach within the capture radius; its time and pose are
+  interpolated inside the step (``closest_approach`` is the one place that geometry lives).
+- Arrival spread and terminal heading error are defined only when every UAV arrived (NaN
+  otherwise), and such an episode fails.
+- The largest command change counts the first command against the trim command
+  (``TRIM_OVERLOAD``): the UAVs start in trimmed level flight.
+
+The array-level functions (``spread_of``, ``heading_errors_of``, ``max_heading_error_of``,
+``success_of``, ``overload_changes``) are the rules; the trajectory functions apply them.
 """
 
 from __future__ import annotations
@@ -84,38 +90,118 @@ class Trajectory:
     collisions: tuple[tuple[float, int, int, float], ...] = ()
 
 
-def arrival_time_spread_s(traj: Trajectory) -> float:
-    """Max minus min arrival time over the agents that arrived (NaN if none did)."""
-    t = traj.arrival_time_s[np.isfinite(traj.arrival_time_s)]
-    return float(np.ptp(t)) if t.size else float("nan")
+TRIM_OVERLOAD = 0.0
+"""The overload command of trimmed level flight, n_z,cmd(-1): every episode starts there, so
+the first command's change is counted against it."""
 
 
-def terminal_heading_errors_deg(traj: Trajectory) -> NDArray[np.float64]:
-    """``(N,)`` |heading at arrival - bearing from the arrival point to the centre|, deg."""
-    pose = traj.arrival_pose
-    bearing = np.arctan2(traj.target[1] - pose[:, 1], traj.target[0] - pose[:, 0])
-    err = np.mod(pose[:, 2] - bearing + np.pi, 2 * np.pi) - np.pi
+# ----- array-level definitions: the one place each rule lives (the core uses them online) ---
+def spread_of(arrival_time_s: NDArray[np.float64]) -> NDArray[np.float64]:
+    """Arrival time spread, s: max - min over the N agents, defined only when every agent
+    arrived (NaN otherwise: a team with a UAV missing has no arrival spread).
+
+    Args:
+        arrival_time_s: ``(..., N)`` arrival times (NaN: did not arrive).
+
+    Returns:
+        ``(...)`` spreads.
+    """
+    t = np.asarray(arrival_time_s, dtype=np.float64)
+    with np.errstate(invalid="ignore"):
+        spread = t.max(axis=-1) - t.min(axis=-1)
+    return np.where(np.isfinite(t).all(axis=-1), spread, np.nan)
+
+
+def heading_errors_of(arrival_pose: NDArray[np.float64], target: NDArray[np.float64]
+                      ) -> NDArray[np.float64]:
+    """``(..., N)`` |heading at arrival - bearing from the arrival point to the centre|, deg
+    (NaN where the agent did not arrive).
+
+    Args:
+        arrival_pose: ``(..., N, 3)`` interpolated (x, z, psi) at arrival.
+        target: ``(..., 2)`` ring centre, m.
+    """
+    pose = np.asarray(arrival_pose, dtype=np.float64)
+    centre = np.asarray(target, dtype=np.float64)[..., None, :]
+    bearing = np.arctan2(centre[..., 1] - pose[..., 1], centre[..., 0] - pose[..., 0])
+    err = np.mod(pose[..., 2] - bearing + np.pi, 2 * np.pi) - np.pi
     return np.degrees(np.abs(err))
 
 
+def max_heading_error_of(errors_deg: NDArray[np.float64]) -> NDArray[np.float64]:
+    """``(...)`` max over agents of ``errors_deg`` ``(..., N)``, defined only when every agent
+    arrived (NaN otherwise)."""
+    e = np.asarray(errors_deg, dtype=np.float64)
+    with np.errstate(invalid="ignore"):
+        worst = e.max(axis=-1)
+    return np.where(np.isfinite(e).all(axis=-1), worst, np.nan)
+
+
+def success_of(all_arrived: bool, collided: bool, spread_s: float, heading_deg: float) -> bool:
+    """Sec. 2.1's mission: every UAV arrived, spread < 5 s, heading error < 5 deg, and no
+    collision. Undefined (NaN) spread or heading fails."""
+    return bool(all_arrived and not collided and spread_s < SUCCESS_SPREAD_S
+                and heading_deg < SUCCESS_HEADING_DEG)
+
+
+def overload_changes(commands: NDArray[np.float64], active: NDArray[np.bool_]
+                     ) -> NDArray[np.float64]:
+    """``(T, N)`` |n_z,cmd(k) - n_z,cmd(k-1)| of each flying step (0 where not flying), with
+    n_z,cmd(-1) = ``TRIM_OVERLOAD``: the first command counts against trimmed flight.
+
+    Args:
+        commands: ``(T, N, 2)`` executed (n_z, speed) commands. active: ``(T, N)``.
+    """
+    n = np.asarray(commands, dtype=np.float64)[..., 0]
+    previous = np.concatenate([np.full((1,) + n.shape[1:], TRIM_OVERLOAD), n[:-1]], axis=0)
+    return np.where(active, np.abs(n - previous), 0.0)
+
+
+# ----- metrics of a recorded trajectory --------------------------------------------------------
+def arrival_time_spread_s(traj: Trajectory) -> float:
+    """Max minus min arrival time, s; NaN unless every agent arrived."""
+    return float(spread_of(traj.arrival_time_s))
+
+
+def terminal_heading_errors_deg(traj: Trajectory) -> NDArray[np.float64]:
+    """``(N,)`` |heading at arrival - bearing from the arrival point to the centre|, deg
+    (NaN for an agent that did not arrive)."""
+    errors = heading_errors_of(traj.arrival_pose, traj.target)
+    return np.where(np.isfinite(traj.arrival_time_s), errors, np.nan)
+
+
 def max_terminal_heading_error_deg(traj: Trajectory) -> float:
-    """Max over arrived agents of the terminal heading error, deg (NaN if none arrived)."""
-    err = terminal_heading_errors_deg(traj)
-    err = err[np.isfinite(err)]
-    return float(err.max()) if err.size else float("nan")
+    """Max over agents of the terminal heading error, deg; NaN unless every agent arrived."""
+    return float(max_heading_error_of(terminal_heading_errors_deg(traj)))
 
 
 def max_command_overload_change(traj: Trajectory) -> float:
-    """Max over agents and consecutive steps of |n_z,cmd(k) - n_z,cmd(k-1)| while flying.
+    """Max over agents and flying steps of |n_z,cmd(k) - n_z,cmd(k-1)|, the first step
+    included (against the trim command ``TRIM_OVERLOAD``): a controller that opens with a
+    jump onto an arc shows that jump."""
+    changes = overload_changes(traj.commands, traj.active)
+    return float(changes.max()) if changes.size else 0.0
 
-    The first command has no predecessor and is not counted (as in Table 3, where a Dubins
-    path that starts on a 1 km arc would otherwise show a jump of ~1 from straight flight).
+
+def fraction_of_steps_at(traj: Trajectory, overload_change_limit: float | None = None,
+                         max_overload: float | None = None, tol: float = 1e-6) -> float:
+    """Share of the flying steps (agents x steps) at which a limit was binding: the command
+    change reached ``overload_change_limit`` (a controller's own rate limit), or the command
+    reached ``max_overload`` in magnitude (saturation). Give exactly one of them.
+
+    A metric that equals a controller's limit is that limit, not a result; this says how
+    often the limit decided the command.
     """
-    n = traj.commands[..., 0]
-    both = traj.active[1:] & traj.active[:-1]
-    if not both.any():
+    if (overload_change_limit is None) == (max_overload is None):
+        raise ValueError("give exactly one of overload_change_limit and max_overload")
+    flying = np.asarray(traj.active, dtype=bool)
+    if not flying.any():
         return 0.0
-    return float(np.abs(np.diff(n, axis=0))[both].max())
+    if overload_change_limit is not None:
+        hit = overload_changes(traj.commands, flying) >= overload_change_limit - tol
+    else:
+        hit = np.abs(np.asarray(traj.commands)[..., 0]) >= max_overload - tol
+    return float((hit & flying).sum() / flying.sum())
 
 
 def path_lengths_m(traj: Trajectory) -> NDArray[np.float64]:
@@ -154,12 +240,14 @@ def terminal_miss_distance_m(traj: Trajectory) -> float:
 
 
 def episode_metrics(traj: Trajectory, collision_distance_m: float = 50.0) -> dict[str, float]:
-    """Every metric of DESIGN.md for one episode (Python floats and bools)."""
+    """Every episode metric (``docs/design.md``) for one episode, as Python floats and bools.
+
+    Spread and heading error are NaN unless every UAV arrived; such an episode fails."""
     spread = arrival_time_spread_s(traj)
     heading = max_terminal_heading_error_deg(traj)
     all_arrived = bool(np.isfinite(traj.arrival_time_s).all())
     separation = min_separation_m(traj)
-    no_collision = not traj.collisions and separation >= collision_distance_m
+    collided = bool(traj.collisions) or separation < collision_distance_m
     return {
         "arrival_time_spread_s": spread,
         "max_terminal_heading_error_deg": heading,
@@ -168,6 +256,5 @@ def episode_metrics(traj: Trajectory, collision_distance_m: float = 50.0) -> dic
         "min_separation_m": separation,
         "terminal_miss_distance_m": terminal_miss_distance_m(traj),
         "all_arrived": all_arrived,
-        "success": bool(all_arrived and no_collision and spread < SUCCESS_SPREAD_S
-                        and heading < SUCCESS_HEADING_DEG),
+        "success": success_of(all_arrived, collided, spread, heading),
     }

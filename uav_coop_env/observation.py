@@ -74,6 +74,13 @@ class ObservationLayout:
     def names(self) -> tuple[str, ...]:
         return tuple(f[0] for f in self.fields)
 
+    @property
+    def component_names(self) -> tuple[str, ...]:
+        """One name per vector component: the feature name, with ``[k]`` for features of
+        more than one component (``heading_to_path[0]`` is its sine)."""
+        return tuple(name if size == 1 else f"{name}[{k}]"
+                     for name, size, _, _ in self.fields for k in range(size))
+
     def slice(self, name: str) -> slice:
         """Where feature ``name`` sits in the vector."""
         start = 0

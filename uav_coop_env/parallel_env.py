@@ -18,14 +18,23 @@ ignored; a missing action for a live agent, or an unknown agent name, raises Val
 ``state()`` concatenates, for every possible agent in order, an alive flag and its
 observation (zeros once it has left).
 
-**Reward**: see ``rewards.py``; ``infos[agent]["reward_terms"]`` holds each term.
+**Reward**: see ``rewards.py``; each term is in the infos (``reward_<term>``).
+
+**Infos** (``info_level="flat"``, the default): every agent's info has the keys
+``FLAT_INFO_KEYS`` at reset and at every step, each a finite Python number: ``arrived``,
+``collided`` (this step), ``arrival_time_s`` and ``terminal_heading_error_deg`` (-1 until the
+agent arrived), ``planned_arrival_s``, ``overload_bias``, ``observation_clipped`` (components
+of this observation clipped to their bounds) and one ``reward_<term>`` per reward term (0 at
+reset). Nothing is NaN, so infos compare with ``==`` and stack into tensors.
+``info_level="full"`` adds the nested forms: ``reward_terms``, ``arrival_pose`` and, at the
+last step, ``episode_metrics`` (None where a metric is undefined).
 
 **Episode end**: an agent terminates when it arrives (first closest approach to its slot
 within ``capture_radius_m``, time and pose interpolated inside the step) or collides (< 50 m,
 both agents); all are truncated after ``max_cycles`` steps. Agents that end leave
-``env.agents``. The infos of the agents present at the last step carry ``"episode_metrics"``;
-``env.unwrapped.episode_metrics`` holds them after the end, and ``env.unwrapped.trajectory``
-the recorded trajectory.
+``env.agents``. ``env.unwrapped.episode_metrics`` holds the episode metrics after the end
+(spread and heading NaN unless every UAV arrived), and ``env.unwrapped.trajectory`` the
+recorded trajectory.
 
 **Arguments**: every field of ``EnvConfig`` (unknown keywords raise ValueError).
 """
@@ -41,6 +50,18 @@ from pettingzoo import ParallelEnv
 from uav_coop_env.core import CoopCore
 from uav_coop_env.env_config import EnvConfig
 from uav_coop_env.rewards import TERMS
+
+#: The keys of every agent's info with ``info_level="flat"``, at reset and at every step.
+FLAT_INFO_KEYS = ("arrived", "collided", "arrival_time_s", "terminal_heading_error_deg",
+                  "planned_arrival_s", "overload_bias", "observation_clipped") + tuple(
+                      f"reward_{t}" for t in TERMS)
+#: What a flat info holds for a value that does not exist yet (no NaN in infos).
+NOT_YET = -1.0
+
+
+def finite_or_none(metrics: dict[str, Any]) -> dict[str, Any]:
+    """``metrics`` with NaN (an undefined metric) replaced by None: None == None, NaN != NaN."""
+    return {k: (None if isinstance(v, float) and v != v else v) for k, v in metrics.items()}
 
 
 def check_seed(seed: Any) -> int | None:
@@ -196,10 +217,30 @@ class raw_env(ParallelEnv):  # noqa: N801 (PettingZoo naming convention)
         self.episode_metrics = None
         self._obs = obs
         observations = {a: obs[i] for i, a in enumerate(self.agents)}
-        infos = {a: {"planned_arrival_s": float(self.core.planned_arrival_s[0]),
-                     "overload_bias": float(self.core.bias[0, i])}
-                 for i, a in enumerate(self.agents)}
+        zero_terms = [0.0] * len(TERMS)
+        infos = {a: self._info(i, zero_terms, False, False) for i, a in enumerate(self.agents)}
         return observations, infos
+
+    def _info(self, i: int, term_row: list[float], arrived: bool, collided: bool
+              ) -> dict[str, Any]:
+        """Agent ``i``'s info (``FLAT_INFO_KEYS``; the nested extras with "full")."""
+        core = self.core
+        heading = float(core.terminal_heading_errors_deg()[0, i]) if arrived else NOT_YET
+        info: dict[str, Any] = {
+            "arrived": arrived, "collided": collided,
+            "arrival_time_s": float(core.arrival_time[0, i]) if arrived else NOT_YET,
+            "terminal_heading_error_deg": heading,
+            "planned_arrival_s": float(core.planned_arrival_s[0]),
+            "overload_bias": float(core.bias[0, i]),
+            "observation_clipped": int(core.obs_clipped[0, i]),
+        }
+        for name, value in zip(TERMS, term_row, strict=True):
+            info[f"reward_{name}"] = value
+        if self.config.info_level == "full":
+            info["reward_terms"] = dict(zip(TERMS, term_row, strict=True))
+            if arrived:
+                info["arrival_pose"] = tuple(float(v) for v in core.arrival_pose[0, i])
+        return info
 
     def _action_array(self, actions: dict) -> np.ndarray:
         if not isinstance(actions, dict):
@@ -242,18 +283,14 @@ class raw_env(ParallelEnv):  # noqa: N801 (PettingZoo naming convention)
             rewards[agent] = reward_list[i]
             terms[agent] = term_list[i]
             truncs[agent] = trunc_list[i]
-            info = {"reward_terms": dict(zip(TERMS, term_rows[i], strict=True))}
-            if res.arrived[0, i]:
-                info["arrival_time_s"] = float(self.core.arrival_time[0, i])
-                info["arrival_pose"] = tuple(float(v) for v in self.core.arrival_pose[0, i])
-            if res.collided[0, i]:
-                info["collision"] = True
-            infos[agent] = info
+            infos[agent] = self._info(i, term_rows[i], bool(res.arrived[0, i]),
+                                      bool(res.collided[0, i]))
         self.agents = [a for a in self.agents if not ended[self._index[a]]]
         if not self.agents:
             self.episode_metrics = self.core.metrics(0)
-            for info in infos.values():
-                info["episode_metrics"] = dict(self.episode_metrics)
+            if self.config.info_level == "full":
+                for info in infos.values():
+                    info["episode_metrics"] = finite_or_none(self.episode_metrics)
         if self.render_mode == "human":
             self.render()
         return observations, rewards, terms, truncs, infos

@@ -148,6 +148,11 @@ class BatchedPlant:
     def limits(self) -> CommandLimits:
         return self.config.limits
 
+    @property
+    def state_names(self) -> tuple[str, ...]:
+        """Name of each state column, in order (from ``layout``)."""
+        return tuple(m.name for m in sorted(self.layout, key=int))
+
     def _initial_poses_and_speeds(self, poses: ArrayLike, speed_mps: ArrayLike | None,
                                   ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
         """Validated ``(B, N, 3)`` poses and ``(B, N)`` speeds (default V0) for a new state."""
