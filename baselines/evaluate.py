@@ -31,6 +31,8 @@ import numpy as np
 from baselines.guidance import DubinsPolicy, GuidancePolicy
 from baselines.swarm_policies import DubinsCPSOPolicy, PSOPolicy
 from uav_coop_env.atomic_io import atomic_write_text
+from uav_coop_env.metrics import fraction_of_steps_at
+from uav_coop_env.scenarios import SCENARIO_NAMES
 
 #: Scripted policy name -> constructor. Learned ones are named "ppo", "sac" (the shipped
 #: models in training/models/) or "ppo:PATH" / "sac:PATH" (``baselines.learned``).
@@ -52,8 +54,18 @@ def make_policy(name: str, load: bool = True) -> Any:
 METRICS = ("arrival_time_spread_s", "max_terminal_heading_error_deg",
            "max_command_overload_change", "mean_path_length_m", "min_separation_m",
            "terminal_miss_distance_m", "all_arrived", "success")
+#: How often a limit decided the command (``metrics.fraction_of_steps_at``): the policy's own
+#: rate limit (empty for a policy without one) and the overload limit n_max.
+LIMIT_COLUMNS = ("rate_limit", "rate_limit_binding_fraction", "saturated_fraction")
+#: Table A2's envelope (Appendix C, and the text of Sec. 4.2.2): each test per trial; a
+#: trial in which a UAV never arrived fails every one (its spread and heading are undefined).
+ENVELOPE = (("all arrived", lambda r: r["all_arrived"] > 0),
+            ("spread < 5 s", lambda r: r["arrival_time_spread_s"] < 5.0),
+            ("heading < 1.5°", lambda r: r["max_terminal_heading_error_deg"] < 1.5),
+            ("Δn ≤ 0.5", lambda r: r["max_command_overload_change"] <= 0.5 + 1e-9),
+            ("no collision", lambda r: r["min_separation_m"] >= 50.0))
 COLUMNS = ("policy", "trial", "seed", "scenario", "plant", "wind_speed_mps",
-           "wind_direction_deg", "bias_min", "bias_max") + METRICS + (
+           "wind_direction_deg", "bias_min", "bias_max") + METRICS + LIMIT_COLUMNS + (
            "decision_ms", "steps")
 
 
@@ -74,8 +86,8 @@ class EvalConfig:
             make_policy(name, load=False)  # raises ValueError naming what is available
         if not self.policies:
             raise ValueError("policies must name at least one policy")
-        if self.scenario not in ("paper", "random"):
-            raise ValueError(f"scenario must be 'paper' or 'random'; got {self.scenario!r}")
+        if self.scenario not in SCENARIO_NAMES:
+            raise ValueError(f"scenario must be one of {SCENARIO_NAMES}; got {self.scenario!r}")
         if not 1 <= self.trials <= 100000:
             raise ValueError(f"trials must be in [1, 100000]; got {self.trials}")
         if self.seed < 0:
@@ -84,13 +96,15 @@ class EvalConfig:
             raise ValueError(f"workers must be in [1, 64]; got {self.workers}")
 
 
-def run_episode(policy_name: str, scenario: str, plant: str, seed: int) -> tuple[dict, Any]:
-    """Fly one episode; returns (row without the run fields, the env after the episode)."""
+def run_episode(policy_name: str, scenario: str, plant: str, seed: int,
+                env_kwargs: dict[str, Any] | None = None) -> tuple[dict, Any]:
+    """Fly one episode; returns (row without the run fields, the env after the episode).
+    ``env_kwargs`` (any ``EnvConfig`` field) go to the env beside the policy's own."""
     from uav_coop_env import uav_coop_v0
 
     policy = make_policy(policy_name)
-    env = uav_coop_v0.parallel_env(scenario=scenario, plant=plant,
-                                   **getattr(policy, "env_kwargs", {"action_mode": "absolute"}))
+    kwargs = {**getattr(policy, "env_kwargs", {"action_mode": "absolute"}), **(env_kwargs or {})}
+    env = uav_coop_v0.parallel_env(scenario=scenario, plant=plant, **kwargs)
     obs, _ = env.reset(seed=seed)
     policy.reset(env, seed)
     compute, steps = 0.0, 0
@@ -102,9 +116,16 @@ def run_episode(policy_name: str, scenario: str, plant: str, seed: int) -> tuple
         steps += 1
     metrics = env.unwrapped.episode_metrics
     scen, bias = env.unwrapped.scenario, env.unwrapped.overload_bias
+    traj = env.unwrapped.trajectory
+    limit = getattr(policy, "overload_change_limit", None)
     row = {"wind_speed_mps": scen.wind_speed_mps, "wind_direction_deg": scen.wind_direction_deg,
            "bias_min": float(bias.min()), "bias_max": float(bias.max()),
            **{k: metrics[k] for k in METRICS},
+           "rate_limit": math.nan if limit is None else float(limit),
+           "rate_limit_binding_fraction": (math.nan if limit is None else
+                                           fraction_of_steps_at(traj, overload_change_limit=limit)),
+           "saturated_fraction": fraction_of_steps_at(
+               traj, max_overload=env.unwrapped.limits.max_overload),
            "decision_ms": 1e3 * compute / max(steps, 1), "steps": steps}
     return row, env
 
@@ -145,43 +166,77 @@ def _as_float(value: Any) -> float:
 
 
 def summarise(rows: list[dict], policies: Sequence[str]) -> dict[str, dict]:
-    """Per policy: mean / median / max of each metric, success rate, decision time."""
+    """Per policy: mean / median / max of each metric, counts of all-arrived and successful
+    trials, Table A2's envelope counts, how often limits bound, decision time.
+
+    Spread and heading statistics are over the trials in which every UAV arrived (they are
+    undefined otherwise); ``all_arrived`` says how many of ``trials`` that is. Every envelope
+    count is out of all trials: a trial with a UAV missing fails each test."""
     out = {}
     for name in policies:
-        mine = [r for r in rows if r["policy"] == name]
+        mine = [{k: (_as_float(v) if k in METRICS + LIMIT_COLUMNS + ("decision_ms",) else v)
+                 for k, v in r.items()} for r in rows if r["policy"] == name]
         if not mine:
             continue
         stats: dict[str, Any] = {"trials": len(mine)}
-        for key in METRICS[:6] + ("decision_ms",):
-            v = np.array([_as_float(r[key]) for r in mine])
+        for key in METRICS[:6] + LIMIT_COLUMNS[1:] + ("decision_ms",):
+            v = np.array([r[key] for r in mine])
             v = v[np.isfinite(v)]
             stats[key] = ({"mean": float(v.mean()), "median": float(np.median(v)),
-                           "max": float(v.max())} if v.size else None)
-        stats["all_arrived_rate"] = float(np.mean([_as_float(r["all_arrived"]) for r in mine]))
-        stats["success_rate"] = float(np.mean([_as_float(r["success"]) for r in mine]))
+                           "max": float(v.max()), "n": int(v.size)} if v.size else None)
+        limits = {r["rate_limit"] for r in mine if math.isfinite(r["rate_limit"])}
+        stats["rate_limit"] = limits.pop() if len(limits) == 1 else None
+        stats["all_arrived"] = int(sum(r["all_arrived"] > 0 for r in mine))
+        stats["successes"] = int(sum(r["success"] > 0 for r in mine))
+        stats["all_arrived_rate"] = stats["all_arrived"] / len(mine)
+        stats["success_rate"] = stats["successes"] / len(mine)
+        stats["envelope"] = {label: int(sum(bool(test(r)) for r in mine))
+                             for label, test in ENVELOPE}
+        stats["envelope"]["all five"] = int(sum(all(test(r) for _, test in ENVELOPE)
+                                                for r in mine))
         out[name] = stats
     return out
 
 
 def summary_markdown(summary: dict[str, dict], config: EvalConfig) -> str:
-    """The summary as a Markdown table (mean / median / max)."""
+    """The summary as Markdown: the metrics table (mean / median / max), then Table A2's
+    envelope as counts out of every trial."""
     head = (f"Scenario `{config.scenario}`, plant `{config.plant}`, {config.trials} trial(s), "
             f"seed {config.seed}.\n\n")
     cols = [("arrival_time_spread_s", "arrival spread (s)"),
             ("max_terminal_heading_error_deg", "max heading error (deg)"),
             ("max_command_overload_change", "max Δn"), ("mean_path_length_m", "mean path (m)"),
             ("min_separation_m", "min separation (m)"), ("decision_ms", "ms / decision")]
-    lines = ["| policy | trials | success | " + " | ".join(c[1] for c in cols) + " |",
-             "|---|---|---|" + "---|" * len(cols)]
+    lines = ["| policy | all arrived | success | " + " | ".join(c[1] for c in cols)
+             + " | Δn limit: binding | n_max: binding |",
+             "|---|---|---|" + "---|" * len(cols) + "---|---|"]
     for name, s in summary.items():
         cells = []
         for key, _ in cols:
             st = s[key]
             cells.append("-" if st is None else
                          f"{st['mean']:.3g} / {st['median']:.3g} / {st['max']:.3g}")
-        lines.append(f"| {name} | {s['trials']} | {100 * s['success_rate']:.0f} % | "
-                     + " | ".join(cells) + " |")
-    return head + "\n".join(lines) + "\n\n(cells: mean / median / max over trials)\n"
+        binding = s["rate_limit_binding_fraction"]
+        limit = ("none" if s["rate_limit"] is None or binding is None else
+                 f"{s['rate_limit']:g}: {100 * binding['mean']:.1f} % of steps")
+        saturated = s["saturated_fraction"]
+        sat = "-" if saturated is None else f"{100 * saturated['mean']:.1f} % of steps"
+        lines.append(f"| {name} | {s['all_arrived']}/{s['trials']} | "
+                     f"{s['successes']}/{s['trials']} | " + " | ".join(cells)
+                     + f" | {limit} | {sat} |")
+    env_labels = [label for label, _ in ENVELOPE] + ["all five"]
+    envelope = ["| policy | " + " | ".join(env_labels) + " |",
+                "|---|" + "---|" * len(env_labels)]
+    for name, s in summary.items():
+        envelope.append(f"| {name} | " + " | ".join(f"{s['envelope'][k]}/{s['trials']}"
+                                                   for k in env_labels) + " |")
+    return (head + "\n".join(lines)
+            + "\n\nCells: mean / median / max; spread and heading over the trials in which "
+              "every UAV arrived (undefined otherwise). A max Δn equal to a policy's own "
+              "rate limit is that limit, not a result: the last columns say how often the "
+              "limit decided the command.\n\nTable A2's envelope, trials passing each test "
+              "(a trial with a UAV missing fails every test):\n\n"
+            + "\n".join(envelope) + "\n")
 
 
 def _check_resume(rows: list[dict], config: EvalConfig) -> None:

@@ -28,7 +28,7 @@ class PathFollower:
         self._last: np.ndarray | None = None
 
     def reset(self) -> None:
-        self._last = None
+        self._last = None  # the first command ramps from trim (``rate_limit``)
 
     def overload(self, env: Any) -> np.ndarray:
         """``(N,)`` overload commands (``uav_coop_env.guidance.vector_field_overload``)."""
@@ -51,13 +51,40 @@ class DubinsConfig:
 
 
 class DubinsPolicy:
-    """Fly the static Dubins reference at constant airspeed V0, no timing feedback."""
+    """The paper's pure static method: fly the static Dubins reference at the predefined
+    airspeed V0, with no timing correction of any kind (Table 3's "Dubins").
+
+    Speed: the command is V0 at every step, whatever the wind or the schedule.
+
+    Lateral loop (``uav_coop_env.guidance.vector_field_overload``, then ``rate_limit``), each
+    decision step, from the UAV's projection on its own reference path:
+
+    1. curvature feed-forward: the path's curvature, averaged over +-1 s of flight around the
+       UAV, times the ground speed, gives the course rate the path itself asks for;
+    2. cross-track feedback: a desired course ``chi_d = path tangent - 60 deg (2/pi)
+       atan(e / 250 m)``, e the signed cross-track error, and a course-error gain of 0.8 /s;
+    3. ground-course steering: the error is taken against the *ground course* (the velocity
+       over ground), so the UAV holds the ground path in a crosswind;
+    4. terminal air-heading phase: in the last 1.5 km the error is taken against the *air
+       heading* instead, with a soft cross-track pull (e_scale 2 km), because the mission
+       scores the heading at arrival; the crab angle is traded for a little drift;
+    5. n_z = V dchi/dt / g, clipped to n_max, and moved at most 0.25 per decision step from
+       the previous command (from the trim command on the first step).
+
+    A path follower is needed because the plant is a 6-DOF aircraft in wind: replaying the
+    plan's curvature open loop would drift off it. Nothing in this loop looks at time.
+    """
 
     name = "dubins"
 
     def __init__(self, config: DubinsConfig | None = None) -> None:
         self.config = DubinsConfig() if config is None else config
         self.follower = PathFollower(self.config.follower)
+
+    @property
+    def overload_change_limit(self) -> float:
+        """The follower's own rate limit on the overload command (per decision step)."""
+        return self.config.follower.max_overload_change
 
     def reset(self, env: Any, seed: int | None = None) -> None:
         del env, seed  # the plan comes with the env
@@ -92,6 +119,11 @@ class GuidancePolicy:
     def __init__(self, config: GuidanceConfig | None = None) -> None:
         self.config = GuidanceConfig() if config is None else config
         self.follower = PathFollower(self.config.follower)
+
+    @property
+    def overload_change_limit(self) -> float:
+        """The follower's own rate limit on the overload command (per decision step)."""
+        return self.config.follower.max_overload_change
 
     def reset(self, env: Any, seed: int | None = None) -> None:
         del env, seed

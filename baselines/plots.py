@@ -3,6 +3,8 @@ distributions of arrival spread and heading error over trials (Fig. 10-11)."""
 
 from __future__ import annotations
 
+import math
+
 from collections.abc import Sequence
 from pathlib import Path
 
@@ -51,12 +53,15 @@ def plot_distributions(rows: list[dict], policies: Sequence[str], path: Path) ->
     for ax, key, label, limit in ((axes[0], "arrival_time_spread_s", "arrival spread (s)", 5.0),
                                   (axes[1], "max_terminal_heading_error_deg",
                                    "max terminal heading error (deg)", 5.0)):
-        data = [[float(r[key]) for r in rows if r["policy"] == p and r[key] not in ("", "nan")]
+        # Defined only where every UAV arrived (NaN otherwise): those trials only.
+        data = [[v for r in rows if r["policy"] == p
+                 and math.isfinite(v := float(r[key]) if r[key] != "" else math.nan)]
                 for p in policies]
         ax.boxplot(data, tick_labels=list(policies))
         ax.axhline(limit, color="r", ls="--", lw=0.8, label="mission limit (Sec. 2.1)")
         ax.set_ylabel(label)
         ax.grid(alpha=0.3)
         ax.legend(fontsize=8)
-    fig.suptitle(f"{len({r['trial'] for r in rows})} trials")
+    fig.suptitle(f"{len({r['trial'] for r in rows})} trials (spread and heading: trials in "
+                 f"which every UAV arrived)")
     save_figure(fig, path)

@@ -27,8 +27,18 @@ ground speed of V0 whatever the wind, which (with the equal-length plan) synchro
 arrivals. The search for each UAV's overload is confined to within ``max_overload_change`` of
 its previous command (ours: the paper reports Delta n <= 0.5 without saying how).
 
-**PSO** (pure dynamic planning, no reference): the predicted distance to the terminal point
-plus the spread of predicted arrival times; it knows nothing of the terminal heading.
+**PSO** is the paper's pure dynamic planning with *traditional* PSO (Sec. 3.2.1 introduces
+CPSO as traditional PSO plus a chaotic perturbation). Its fitness is the predicted distance to
+the terminal point plus the spread of predicted arrival times; it has no reference path and
+knows nothing of the terminal heading. Its swarm (``PURE_PSO``) keeps the velocity update
+(inertia, cognitive and social terms) and CPSO's budget (100 particles x 10 generations),
+bounds, constraints, prediction model and horizon, so that the comparison isolates what
+Dubins-CPSO adds. It drops the chaotic perturbation and the crossover and mutation operators:
+those are not part of traditional PSO (Kennedy & Eberhart), and Table 2 gives them as CPSO's
+parameters. It has no overload search window (the window is ours, and part of Dubins-CPSO).
+Its terminal points are the slots of the static plan (ring, rotation and assignment of
+Sec. 3.1.2): the paper gives PSO the same mission, and without them it would not know where
+to go.
 """
 
 from __future__ import annotations
@@ -56,15 +66,21 @@ class SwarmPlannerConfig:
     swarm: SwarmConfig = field(default_factory=SwarmConfig)
     max_speed_rate_mps2: float = 1.5
     """|dV/dt| bound, m/s^2: what the vehicle's thrust margin gives (ours)."""
-    safety_distance_m: float = 500.0
-    """Table 2: safety distance between UAVs; predicted separations below it are penalised."""
+    safety_distance_m: float = 300.0
+    """Predicted separations below this are penalised (ours; Table 2's safety distance is
+    500 m). With the penalty starting at 500 m, two UAVs whose reference paths run side by
+    side 300-500 m apart for a minute pushed each other kilometres off their paths (random
+    trial 1000 of seed 1000, 6-DOF: 5.4 km off, 30 s late, slot missed): 248 of 250 random
+    trials (seeds 0, 1000, 2000, 5000, 7000) inside Table A2's envelope, both failures such
+    stand-offs. From 300 m: 250/250, no pair closer than 83 m. A weaker penalty at 500 m
+    (weight 100 or 50) let pairs collide instead."""
     collision_distance_m: float = 50.0
     """Sec. 3.2.2: predicted separation must exceed 50 m."""
     separation_weight: float = 200.0
-    """Cost of a predicted intrusion into the safety distance: weight * (1 - d / 500 m)^2 per
-    pair (quadratic, ours). A linear penalty pushed UAVs whose paths merge near the ring
+    """Cost of a predicted intrusion into the safety distance d_s: weight * (1 - d / d_s)^2
+    per pair (quadratic, ours). A linear penalty pushed UAVs whose paths merge near the ring
     (300-500 m apart, far from the 50 m collision distance) off their paths: 4/50 random
-    trials missed a slot; quadratic: 1/50, with no pair ever closer than 204 m."""
+    trials missed a slot; quadratic: 1/50 (with d_s = 500 m and the earlier planner)."""
     max_overload_change: float = 0.4
     """Dubins-CPSO: search window half-width around the previous overload command."""
     horizon_steps: int = 10
@@ -79,7 +95,8 @@ class SwarmPlannerConfig:
     0.1 overload offset moves the UAV 12 m in 5 s) and UAVs settle 100-140 m beside the path.
     Both stay off by default (then: 12/12 arrive, terminal heading 5-7 deg)."""
     terminal_heading_distance_m: float = 800.0
-    """Dubins-CPSO (ours): UAVs within this distance of their slot are scored on their
+    """Dubins-CPSO (ours): UAVs within this (straight-line) distance of their slot are scored
+    on their
     predicted closest approach to it and the heading error there (the mission's terminal
     condition), instead of on the waypoint. Beyond the horizon's reach (~500 m; 1.5 km tried)
     the closest approach degenerates to the horizon's end and arrivals fail (0-1/12)."""
@@ -101,8 +118,9 @@ class SwarmPlannerConfig:
     """Which reference waypoint Dubins-CPSO aims at. "position" (the paper): H waypoints past
     the one nearest the UAV; a UAV that falls behind (a headwind it cannot fully cancel while
     the speed-equality term holds it near the team's speed) never catches up: 452 m = 4.5 s of
-    lag on the paper scenario. "time" (ours, default): where the plan's schedule at V0 puts it
-    at t + H dt, so it does."""
+    lag on the paper scenario. "time" (ours, default): where the plan's schedule puts it at
+    t + H dt (its path length L times (t + H dt) / T, T the planned common arrival), so it
+    does."""
 
 
 def _wrap(angle: np.ndarray) -> np.ndarray:
@@ -182,6 +200,11 @@ class DubinsCPSOPolicy(_SwarmPolicy):
     name = "dubins-cpso"
     _mode = CPSO
 
+    @property
+    def overload_change_limit(self) -> float:
+        """Its own limit: the overload search window around the previous command."""
+        return self.config.max_overload_change
+
     def act(self, observations: dict, env: Any) -> dict[str, np.ndarray]:
         cfg = self.config
         dt = env.unwrapped.config.dt
@@ -191,8 +214,11 @@ class DubinsCPSOPolicy(_SwarmPolicy):
         s = env.path_progress.s
         h = cfg.horizon_steps
         if cfg.schedule == "time":
-            # Where the equal-length plan flown at V0 puts the UAV at t + H dt.
-            target_s = np.full(s.shape, v0 * (env.time_s + h * dt))
+            # Where the plan's schedule puts the UAV at t + H dt: every path flown so as to
+            # end at the common planned arrival T (at V0 when the lengths are equal, as the
+            # planner makes them; a path left shorter is flown a little slower).
+            lengths = table.lengths[0]
+            target_s = lengths * (env.time_s + h * dt) / env.plan.arrival_time_s
         else:  # the paper's: H waypoints past the nearest one
             target_s = (np.round(s / spacing) + h) * spacing
         wx, wz, wpsi = table.point(target_s[None])
@@ -202,18 +228,29 @@ class DubinsCPSOPolicy(_SwarmPolicy):
             ahead = s[None, :] + spacing * np.arange(h)[:, None]
             kappa = np.stack([table.curvature(row[None])[0] for row in ahead])
             feedforward = env.airspeeds * v0 * kappa / GRAVITY_MPS2
-        near = table.lengths[0] - s < cfg.terminal_heading_distance_m
+        # The terminal phase starts by the distance to the slot itself, not along the path:
+        # a UAV pushed far off its path (the projection then follows no longer) still gets it.
+        slots = np.array([u.slot[:2] for u in env.plan.uavs])
+        near = np.hypot(*(env.poses[:, :2] - slots).T) < cfg.terminal_heading_distance_m
         weight = np.where(near, cfg.terminal_heading_weight_m_per_rad,
                           cfg.heading_weight_m_per_rad)
         return self._solve(env, np.stack([wx[0], wz[0]], axis=-1), wpsi[0], weight,
                            feedforward, cfg.max_overload_change, 0.0, near)
 
 
+#: Traditional PSO: CPSO's swarm without chaos, crossover or mutation (module docstring).
+PURE_PSO = SwarmConfig(chaos_factor=0.0, crossover_probability=0.0, mutation_probability=0.0)
+
+
 class PSOPolicy(_SwarmPolicy):
-    """Pure dynamic planning: no reference path, no terminal heading (Table 3's "PSO")."""
+    """Pure dynamic planning with traditional PSO: no reference path, no terminal heading,
+    no chaos (Table 3's "PSO")."""
 
     name = "pso"
     _mode = PSO
+
+    def __init__(self, config: SwarmPlannerConfig | None = None) -> None:
+        super().__init__(SwarmPlannerConfig(swarm=PURE_PSO) if config is None else config)
 
     def act(self, observations: dict, env: Any) -> dict[str, np.ndarray]:
         slots = np.array([u.slot[:2] for u in env.plan.uavs])

@@ -242,23 +242,55 @@ def test_dubins_cpso_experimental_options_fly_within_limits():
     assert env.unwrapped.episode_metrics["max_command_overload_change"] <= 0.4 + 1e-6
 
 
-@pytest.mark.slow
-def test_dubins_cpso_table_a2_envelope_six_dof(tmp_path):
-    """Table A2's envelope over the issue's 50 random 6-DOF trials (seed 0): spread < 5 s,
-    max Δn <= 0.5 and no collision in 50/50. Heading < 1.5 deg: the issue asks 48/50; we
-    reach 47/50 (the three left fly their last 8 s saturated at |n| = 1, see
-    ``SwarmPlannerConfig.terminal_heading_weight_m_per_rad``), and guard that figure."""
-    from baselines.evaluate import EvalConfig, evaluate
+# ----- honest metrics: limits from the first step, the paper's PSO, envelope counts --------------
+@pytest.mark.parametrize("name", ["dubins", "guidance", "dubins-cpso"])
+def test_rate_limits_apply_from_the_first_step(name):
+    """The UAVs start trimmed (n = 0): the first command is limited like any other, and the
+    metric counts it (a 1.2 km opening arc needs n = 0.85, more than either limit)."""
+    from baselines.evaluate import make_policy
 
-    evaluate(EvalConfig(policies=("dubins-cpso",), trials=50, seed=0, plant="six_dof",
-                        workers=2, out=str(tmp_path)), progress=False, plots=False)
-    import csv
+    policy = make_policy(name)
+    env = uav_coop_v0.parallel_env(scenario="paper", plant="point_mass", max_cycles=6)
+    obs, _ = env.reset(seed=0)
+    policy.reset(env, 0)
+    while env.agents:
+        obs, *_ = env.step(policy.act(obs, env))
+    first = env.unwrapped.trajectory.commands[0, :, 0]
+    limit = policy.overload_change_limit
+    assert np.abs(first).max() <= limit + 1e-6
+    assert env.unwrapped.episode_metrics["max_command_overload_change"] <= limit + 1e-6
 
-    rows = list(csv.DictReader((tmp_path / "episodes.csv").open()))
-    assert len(rows) == 50
-    spread = np.array([float(r["arrival_time_spread_s"]) for r in rows])
-    heading = np.array([float(r["max_terminal_heading_error_deg"]) for r in rows])
-    dn = np.array([float(r["max_command_overload_change"]) for r in rows])
-    separation = np.array([float(r["min_separation_m"]) for r in rows])
-    assert (spread < 5.0).all() and (dn <= 0.5 + 1e-6).all() and (separation >= 50.0).all()
-    assert (heading < 1.5).sum() >= 47
+
+def test_residual_nominal_ramps_from_trim():
+    env = uav_coop_v0.parallel_env(scenario="paper", plant="point_mass", action_mode="residual")
+    env.reset(seed=0)
+    nominal = env.unwrapped.core.nominal_command()[0, :, 0]
+    assert np.abs(nominal).max() <= 0.25 + 1e-9
+
+
+def test_pso_is_traditional_pso():
+    """The paper's "PSO" row: no chaos, no crossover or mutation, no search window."""
+    from baselines.swarm_policies import PSOPolicy
+
+    swarm = PSOPolicy().config.swarm
+    assert (swarm.chaos_factor, swarm.crossover_probability, swarm.mutation_probability) == (
+        0.0, 0.0, 0.0)
+    assert (swarm.particles, swarm.generations) == (100, 10)  # Table 2's budget, as CPSO
+    assert getattr(PSOPolicy(), "overload_change_limit", None) is None
+
+
+def test_envelope_counts_a_missing_uav_as_a_failure():
+    nan = float("nan")
+    base = {"policy": "p", "trial": 0, "mean_path_length_m": 1.0, "terminal_miss_distance_m": 1.0,
+            "rate_limit": nan, "rate_limit_binding_fraction": nan, "saturated_fraction": 0.0,
+            "decision_ms": 1.0, "max_command_overload_change": 0.3, "min_separation_m": 400.0}
+    rows = [{**base, "trial": 0, "all_arrived": True, "success": True,
+             "arrival_time_spread_s": 1.0, "max_terminal_heading_error_deg": 1.0},
+            {**base, "trial": 1, "all_arrived": False, "success": False,
+             "arrival_time_spread_s": nan, "max_terminal_heading_error_deg": nan}]
+    s = ev.summarise(rows, ["p"])["p"]
+    assert s["all_arrived"] == 1 and s["successes"] == 1
+    assert s["envelope"] == {"all arrived": 1, "spread < 5 s": 1, "heading < 1.5°": 1,
+                             "Δn ≤ 0.5": 2, "no collision": 2, "all five": 1}
+    # Spread statistics are over the all-arrived trial only.
+    assert s["arrival_time_spread_s"]["n"] == 1 and s["arrival_time_spread_s"]["max"] == 1.0

@@ -41,7 +41,12 @@ def test_paper_scenario_is_table_2():
     assert (scen.wind_speed_mps, scen.wind_direction_deg) == (5.7, 7.6)
     cfg = env.config
     assert cfg.dt == 0.5 and cfg.safety_distance_m == 500.0
-    assert (cfg.planner.min_turn_radius_m, cfg.planner.max_turn_radius_m) == (1000.0, 3000.0)
+    # The calibrated planner (docs/paper.md): flyable radii; Table 2's printed 1000-3000 m
+    # are the "paper_table2" scenario's.
+    assert (cfg.planner.min_turn_radius_m, cfg.planner.max_turn_radius_m) == (1200.0, 3200.0)
+    literal = uav_coop_v0.parallel_env(scenario="paper_table2", **FAST).config.planner
+    assert (literal.min_turn_radius_m, literal.max_turn_radius_m) == (1000.0, 3000.0)
+    assert literal.allow_infeasible_turns and not cfg.planner.allow_infeasible_turns
     assert env.core.limits.max_overload == 1.0 and env.core.limits.nominal_speed_mps == 100.0
     # Reset draws only what Table 2 leaves open: the bias.
     bias0 = env.core.bias.copy()
@@ -241,7 +246,7 @@ def test_progress_pays_per_metre_flown_not_for_speed():
 def test_flying_past_the_slot_costs_the_miss_penalty_once():
     """A UAV that overshoots its slot is charged at once (not 10 minutes later at truncation,
     where discounting would hide it), and only once."""
-    env = uav_coop_v0.parallel_env(action_mode="residual", capture_radius_m=1.0, max_cycles=600,
+    env = uav_coop_v0.parallel_env(action_mode="residual", capture_radius_m=1.0, max_cycles=800,
                                    **FAST)
     env.reset(seed=0)
     lengths = env.unwrapped.reference_table.lengths[0]

@@ -136,3 +136,35 @@ def test_compiled_step_events_equal_the_metrics_geometry():
     np.testing.assert_allclose(pdist[both], rd[both], atol=1e-9)
     np.testing.assert_allclose(ptau[both], rt[both], atol=1e-12)
     assert np.isinf(pdist[~both]).all()
+
+
+def test_fraction_of_steps_at_a_limit():
+    from uav_coop_env.metrics import fraction_of_steps_at, overload_changes
+
+    traj = _straight_pair()
+    # UAV 0 flies 11 steps, UAV 1 16: 27 flying agent-steps. Changes of 0.3 or more: UAV 1's
+    # opening 0.9 (from trim) and its 0.9 -> 0.6 at step 3; UAV 0's 0.2 -> -0.1 at step 4.
+    changes = overload_changes(traj.commands, traj.active)
+    assert changes[0].tolist() == pytest.approx([0.0, 0.9])
+    assert fraction_of_steps_at(traj, overload_change_limit=0.3) == pytest.approx(3 / 27)
+    # |n| >= 0.9: UAV 1's first three steps.
+    assert fraction_of_steps_at(traj, max_overload=0.9) == pytest.approx(3 / 27)
+    with pytest.raises(ValueError, match="exactly one"):
+        fraction_of_steps_at(traj)
+
+
+def test_online_metrics_follow_the_same_rules():
+    """The core's online metrics call the same rules: spread and heading undefined (NaN)
+    while a UAV is missing; success then False."""
+    from uav_coop_env import uav_coop_v0
+
+    env = uav_coop_v0.parallel_env(plant="point_mass", max_cycles=3)
+    env.reset(seed=0)
+    while env.agents:
+        env.step({a: np.zeros(2, np.float32) for a in env.agents})
+    online = env.unwrapped.core.online_metrics(0)
+    offline = env.unwrapped.episode_metrics
+    assert math.isnan(online["arrival_time_spread_s"]) and math.isnan(
+        offline["arrival_time_spread_s"])
+    for key in ("max_command_overload_change", "min_separation_m", "all_arrived", "success"):
+        assert online[key] == pytest.approx(offline[key]), key

@@ -232,7 +232,7 @@ def test_plan_is_deterministic_and_ignores_rng():
 # ----- validation ----------------------------------------------------------------------------
 @pytest.mark.parametrize(("field", "value", "match"), [
     ("terminal_radius_m", -1.0, "terminal_radius_m"),
-    ("max_turn_radius_m", 500.0, r"max_turn_radius_m must be in \[1000.0"),
+    ("max_turn_radius_m", 500.0, r"max_turn_radius_m must be in \[1200.0"),
     ("min_turn_radius_m", 0.0, "min_turn_radius_m"),
     ("words", "some", "words"),
     ("intermediate_heading_step_deg", 0.0, "intermediate_heading_step_deg"),
@@ -261,3 +261,58 @@ def test_plan_rejects_bad_inputs():
         plan_cooperative(paper_starts(), config={"words": "all"})
     with pytest.raises(TypeError, match="rng"):
         plan_cooperative(paper_starts(), rng=42)
+
+
+# ----- flyable arcs, separated starts, slot alternatives ------------------------------------------
+def test_flyable_radius_is_the_level_turn_formula():
+    from uav_coop_env.planning.radius import flyable_radius_m
+
+    # n = V^2 / (g R): at 100 m/s and n = 1, R = 10^4 / 9.80665 m.
+    assert flyable_radius_m(100.0, 1.0) == pytest.approx(1e4 / 9.80665, rel=1e-4)
+    assert flyable_radius_m(105.7, 0.5) == pytest.approx(2 * 105.7**2 / 9.80665, rel=1e-4)
+
+
+def test_planner_refuses_arcs_the_vehicle_cannot_fly():
+    starts = paper_starts()
+    literal = PlannerConfig.table2_literal()
+    strict = PlannerConfig(min_turn_radius_m=1000.0, max_turn_radius_m=3000.0,
+                           terminal_radius_m=2000.0)
+    with pytest.raises(ValueError, match=r"needs n = 1\.\d+ > max_overload 1.*min_turn_radius_m"):
+        plan_cooperative(starts, (0, 0), strict, design_wind_mps=5.7)
+    plan = plan_cooperative(starts, (0, 0), literal, design_wind_mps=5.7)  # opted in
+    assert min(u.turn_radius_m for u in plan.uavs) < 1139.0
+    # The default is flyable at V0 plus the paper's wind, and every planned radius with it.
+    default = plan_cooperative(starts, (0, 0), PlannerConfig(), design_wind_mps=5.7)
+    assert min(u.turn_radius_m for u in default.uavs) >= 105.7**2 / 9.80665
+    with pytest.raises(ValueError, match="max_overload"):
+        plan_cooperative(starts, (0, 0), PlannerConfig(), design_wind_mps=30.0)
+
+
+def test_random_starts_keep_the_safety_distance():
+    for seed in range(200):
+        starts = random_starts(8, np.random.default_rng(seed), min_separation_m=500.0)
+        gaps = np.linalg.norm(starts[:, None, :2] - starts[None, :, :2], axis=-1)
+        assert gaps[np.triu_indices(8, 1)].min() >= 500.0
+        radius = np.hypot(starts[:, 0], starts[:, 1])
+        assert ((radius >= 20000.0) & (radius <= 22000.0)).all()
+    with pytest.raises(ValueError, match="could not place UAV"):
+        random_starts(4, np.random.default_rng(0), distance_range_m=(100.0, 101.0),
+                      bearing_range_deg=(0.0, 1.0), min_separation_m=500.0)
+
+
+def test_random_plans_have_equal_lengths():
+    """The slot alternatives close the cases where Eq. (3) and (4) cannot (5 of these 50
+    plans keep metres to kilometres of spread with the paper's single slot choice)."""
+    from uav_coop_env.env_config import EnvConfig
+    from uav_coop_env.plan_pool import draw_scenario, plan_for
+
+    config = EnvConfig(scenario="random")
+    single = EnvConfig(scenario="random", planner=PlannerConfig(slot_alternatives=1))
+    spreads, singles = [], []
+    for seed in range(50):
+        scenario = draw_scenario(config, np.random.default_rng(seed))
+        spreads.append(plan_for(config, scenario).length_spread_m)
+        singles.append(plan_for(single, scenario).length_spread_m)
+    assert max(spreads) <= PlannerConfig().length_tolerance_m
+    assert np.all(np.array(spreads) <= np.array(singles) + 1e-9)
+    assert sum(s > PlannerConfig().length_tolerance_m for s in singles) == 5

@@ -18,8 +18,15 @@ import numpy as np
 from training.config import TrainConfig
 from uav_coop_env import __version__
 from uav_coop_env.atomic_io import atomic_write_text
+from uav_coop_env.env_config import EnvConfig
 from uav_coop_env.planning import CooperativePlan, PlannerConfig, plan_cooperative
-from uav_coop_env.scenarios import PAPER_TARGET_M, paper_starts, random_starts
+from uav_coop_env.scenarios import (
+    PAPER_TARGET_M,
+    PAPER_WIND_SPEED_MPS,
+    SCENARIO_NAMES,
+    paper_starts,
+    random_starts,
+)
 
 #: Defaults shown by ``train --help`` (the config needs no RL library; training does).
 TRAIN_DEFAULTS = TrainConfig()
@@ -46,8 +53,9 @@ def _build_parser() -> argparse.ArgumentParser:
     plan.add_argument("--json", metavar="PATH", help="write the plan as JSON to this file")
     ev = sub.add_parser("evaluate", help="run the policies on the same seeded trials")
     ev.add_argument("--policies", default="dubins,pso,dubins-cpso,guidance",
-                    help="comma-separated, from: dubins, guidance, pso, dubins-cpso")
-    ev.add_argument("--scenario", choices=("paper", "random"), default="random")
+                    help="comma-separated, from: dubins, guidance, pso, dubins-cpso (scripted), "
+                         "ppo, sac (shipped learned models), ppo:PATH, sac:PATH")
+    ev.add_argument("--scenario", choices=SCENARIO_NAMES, default="random")
     ev.add_argument("--trials", type=int, default=50)
     ev.add_argument("--seed", type=int, default=0, help="trial k uses env seed SEED + k")
     ev.add_argument("--plant", choices=("six_dof", "point_mass"), default="six_dof")
@@ -145,7 +153,12 @@ def _run_plan(args: argparse.Namespace) -> int:
                                refine_intermediate_heading=not args.no_refine)
     except ValueError as exc:
         raise SystemExit(f"uav-coop plan: {exc}") from exc
-    plan = plan_cooperative(starts, PAPER_TARGET_M, config)
+    # Arcs must be flyable in the scenario's strongest wind (Table 2's, or the Monte Carlo's).
+    wind = PAPER_WIND_SPEED_MPS if args.scenario == "paper" else EnvConfig.wind_max_mps
+    try:
+        plan = plan_cooperative(starts, PAPER_TARGET_M, config, design_wind_mps=wind)
+    except ValueError as exc:
+        raise SystemExit(f"uav-coop plan: {exc}") from exc
     print(format_plan(plan, f"{heading}, words={args.words}"))
     if args.json:
         atomic_write_text(args.json, json.dumps(plan_to_dict(plan), indent=2) + "\n")

@@ -12,7 +12,7 @@ from typing import Any
 
 from uav_coop_env.config_fields import reject_unknown
 from uav_coop_env.planning import PlannerConfig
-from uav_coop_env.scenarios import Scenario
+from uav_coop_env.scenarios import SCENARIO_NAMES, Scenario
 
 PLANT_NAMES = ("six_dof", "point_mass")
 ACTION_MODES = ("absolute", "residual")
@@ -73,7 +73,8 @@ class EnvConfig:
     """Everything that defines a ``uav_coop_v0`` environment (one field per keyword)."""
 
     scenario: str | Scenario = "paper"
-    """"paper" (Table 2), "random" (Sec. 4.1 Monte Carlo) or a ``Scenario``."""
+    """A name in ``scenarios.SCENARIO_NAMES`` ("paper": Table 2; "paper_table2": Table 2 with
+    its literal turning radii; "random": the Sec. 4.1 Monte Carlo) or a ``Scenario``."""
     plant: str = "six_dof"
     """"six_dof" (paper Eq. (1)/(2)) or "point_mass" (fast)."""
     n_uavs: int = 4
@@ -112,7 +113,9 @@ class EnvConfig:
     n_neighbors: int = 3
     """K nearest teammates in each observation (padded and masked when N - 1 < K)."""
     reward_weights: RewardWeights = field(default_factory=RewardWeights)
-    planner: PlannerConfig = field(default_factory=PlannerConfig)
+    planner: PlannerConfig | None = None
+    """Static planner settings; None: the scenario's (``PlannerConfig()``, or
+    ``PlannerConfig.table2_literal()`` for "paper_table2")."""
     random_bearing_range_deg: tuple[float, float] = (-45.0, 45.0)
     """Random scenario: sector of start bearings from the target (Fig. 5 / Fig. 9)."""
     render_mode: str | None = None
@@ -125,24 +128,24 @@ class EnvConfig:
 
     def __post_init__(self) -> None:
         if isinstance(self.scenario, str):
-            if self.scenario not in ("paper", "random"):
-                raise ValueError(f"scenario must be 'paper', 'random' or a Scenario; "
+            if self.scenario not in SCENARIO_NAMES:
+                raise ValueError(f"scenario must be one of {SCENARIO_NAMES} or a Scenario; "
                                  f"got {self.scenario!r}")
         elif isinstance(self.scenario, Scenario):
             if self.scenario.n_uavs != self.n_uavs:
                 raise ValueError(f"n_uavs must equal the Scenario's {self.scenario.n_uavs} "
                                  f"starts; got {self.n_uavs}")
         else:
-            raise ValueError(f"scenario must be 'paper', 'random' or a Scenario; "
+            raise ValueError(f"scenario must be one of {SCENARIO_NAMES} or a Scenario; "
                              f"got {type(self.scenario).__name__}")
         if self.plant not in PLANT_NAMES:
             raise ValueError(f"plant must be one of {PLANT_NAMES}; got {self.plant!r}")
         if not isinstance(self.n_uavs, int) or isinstance(self.n_uavs, bool):
             raise ValueError(f"n_uavs must be an int in [1, 64]; got {self.n_uavs!r}")
         _in_range("n_uavs", self.n_uavs, 1, 64)
-        if self.scenario == "paper" and self.n_uavs != 4:
-            raise ValueError(f"n_uavs must be 4 for scenario 'paper' (Table 2 has four UAVs); "
-                             f"got {self.n_uavs}")
+        if self.scenario in ("paper", "paper_table2") and self.n_uavs != 4:
+            raise ValueError(f"n_uavs must be 4 for scenario {self.scenario!r} (Table 2 has "
+                             f"four UAVs); got {self.n_uavs}")
         if not isinstance(self.max_cycles, int) or isinstance(self.max_cycles, bool):
             raise ValueError(f"max_cycles must be an int in [1, 100000]; got {self.max_cycles!r}")
         _in_range("max_cycles", self.max_cycles, 1, 100000)
@@ -172,6 +175,9 @@ class EnvConfig:
         _in_range("n_neighbors", self.n_neighbors, 0, 15)
         if not isinstance(self.reward_weights, RewardWeights):
             raise ValueError("reward_weights must be a RewardWeights (or a dict of its fields)")
+        if self.planner is None:
+            object.__setattr__(self, "planner", PlannerConfig.table2_literal()
+                               if self.scenario == "paper_table2" else PlannerConfig())
         if not isinstance(self.planner, PlannerConfig):
             raise ValueError("planner must be a PlannerConfig (or a dict of its fields)")
         if self.info_level not in INFO_LEVELS:

@@ -23,24 +23,34 @@ from tqdm.auto import tqdm
 from uav_coop_env.env_config import EnvConfig
 from uav_coop_env.planning import CooperativePlan, plan_cooperative
 from uav_coop_env.reference_table import ReferenceTable
-from uav_coop_env.scenarios import Scenario, paper_scenario, random_scenario
+from uav_coop_env.scenarios import FIXED_SCENARIOS, Scenario, paper_scenario, random_scenario
 
 
 def draw_scenario(config: EnvConfig, rng: np.random.Generator) -> Scenario:
     """The scenario of a new episode under ``config`` (random, paper or fixed)."""
     if isinstance(config.scenario, Scenario):
         return config.scenario
-    if config.scenario == "paper":
+    if config.scenario in FIXED_SCENARIOS:
         return paper_scenario()
     return random_scenario(config.n_uavs, rng, config.wind_max_mps,
-                           bearing_range_deg=config.random_bearing_range_deg)
+                           bearing_range_deg=config.random_bearing_range_deg,
+                           min_separation_m=config.safety_distance_m)
+
+
+def design_wind_mps(config: EnvConfig, scenario: Scenario) -> float:
+    """The strongest mean wind an episode of ``config`` can have, m/s: the plan's arcs must be
+    flyable in it (a random scenario's wind is redrawn per episode up to ``wind_max_mps``)."""
+    if config.scenario == "random":
+        return max(config.wind_max_mps, scenario.wind_speed_mps)
+    return scenario.wind_speed_mps
 
 
 def plan_for(config: EnvConfig, scenario: Scenario) -> CooperativePlan:
     """The static cooperative plan of ``scenario`` with ``config``'s planner."""
     planner = config.planner if scenario.terminal_radius_m is None else replace(
         config.planner, terminal_radius_m=scenario.terminal_radius_m)
-    return plan_cooperative(scenario.starts, scenario.target, planner)
+    return plan_cooperative(scenario.starts, scenario.target, planner,
+                            design_wind_mps=design_wind_mps(config, scenario))
 
 
 @dataclass

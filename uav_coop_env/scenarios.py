@@ -17,6 +17,14 @@ PAPER_TARGET_M = (0.0, 0.0)
 PAPER_WIND_SPEED_MPS = 5.7
 PAPER_WIND_DIRECTION_DEG = 7.6
 
+#: The named scenarios (``EnvConfig.scenario``): "paper" is Table 2 planned with the
+#: calibrated planner (``PlannerConfig()``, see ``docs/paper.md``), "paper_table2" the same
+#: starts and wind planned with Table 2's literal radii (``PlannerConfig.table2_literal()``),
+#: "random" the Monte Carlo of Sec. 4.1.
+SCENARIO_NAMES = ("paper", "paper_table2", "random")
+#: Named scenarios whose geometry is fixed (only the actuator bias is drawn at reset).
+FIXED_SCENARIOS = ("paper", "paper_table2")
+
 
 def paper_starts() -> NDArray[np.float64]:
     """``(4, 3)`` start poses ``(x_m, z_m, psi_rad)`` of Table 2."""
@@ -24,19 +32,29 @@ def paper_starts() -> NDArray[np.float64]:
     return np.column_stack([pos, np.deg2rad(PAPER_START_HEADINGS_DEG)])
 
 
+#: Draws of one UAV's start before ``random_starts`` gives up on the separation rule.
+_MAX_START_DRAWS = 1000
+
+
 def random_starts(n: int, rng: np.random.Generator,
                   distance_range_m: tuple[float, float] = (20000.0, 22000.0),
                   bearing_range_deg: tuple[float, float] = (-45.0, 45.0),
-                  target: tuple[float, float] = (0.0, 0.0)) -> NDArray[np.float64]:
+                  target: tuple[float, float] = (0.0, 0.0),
+                  min_separation_m: float = 500.0) -> NDArray[np.float64]:
     """Random start poses as in the Monte Carlo of Sec. 4.1.
 
     Positions are uniform in area over the annular sector ``distance_range_m`` x
     ``bearing_range_deg`` (bearing from the target, measured like heading; the paper's Fig. 5
     draws one sector on the +x side, whose exact width it does not state); headings are
-    uniform over 0-360 deg.
+    uniform over 0-360 deg. No two UAVs start closer than ``min_separation_m`` (Table 2's
+    safety distance; the paper's Fig. 9 shows separated starts): each UAV's position is drawn
+    again until it is clear of those placed before it (without the rule, 6 % of 4-UAV sets
+    have a pair inside 500 m, some inside 200 m: a collision the first seconds can hardly
+    avoid).
 
     Args:
         n: number of UAVs. rng: the episode's generator (the only source of randomness).
+        min_separation_m: smallest start distance between two UAVs, m (0: no rule).
 
     Returns:
         ``(n, 3)`` poses ``(x_m, z_m, psi_rad)``.
@@ -48,11 +66,22 @@ def random_starts(n: int, rng: np.random.Generator,
     r0, r1 = distance_range_m
     if not 0 < r0 <= r1:
         raise ValueError(f"distance_range_m must satisfy 0 < low <= high; got {distance_range_m}")
-    radius = np.sqrt(rng.uniform(r0 * r0, r1 * r1, n))
-    bearing = np.deg2rad(rng.uniform(*bearing_range_deg, n))
-    heading = rng.uniform(0.0, 2.0 * np.pi, n)
-    return np.column_stack([target[0] + radius * np.cos(bearing),
-                            target[1] + radius * np.sin(bearing), heading])
+    starts = np.empty((n, 3))
+    for i in range(n):  # one UAV at a time, each redrawn until clear of those placed
+        for _ in range(_MAX_START_DRAWS):
+            radius = np.sqrt(rng.uniform(r0 * r0, r1 * r1))
+            bearing = np.deg2rad(rng.uniform(*bearing_range_deg))
+            starts[i] = (target[0] + radius * np.cos(bearing),
+                         target[1] + radius * np.sin(bearing), rng.uniform(0.0, 2.0 * np.pi))
+            gaps = np.hypot(*(starts[:i, :2] - starts[i, :2]).T)
+            if i == 0 or gaps.min() >= min_separation_m:
+                break
+        else:
+            raise ValueError(f"could not place UAV {i} of {n} at least {min_separation_m:g} m "
+                             f"from the others in the start sector {distance_range_m} m x "
+                             f"{bearing_range_deg} deg in {_MAX_START_DRAWS} draws: widen the "
+                             f"sector or lower the separation")
+    return starts
 
 
 @dataclass(frozen=True)
@@ -105,9 +134,12 @@ def paper_scenario() -> Scenario:
 
 def random_scenario(n: int, rng: np.random.Generator, wind_max_mps: float = 5.0,
                     distance_range_m: tuple[float, float] = (20000.0, 22000.0),
-                    bearing_range_deg: tuple[float, float] = (-45.0, 45.0)) -> Scenario:
-    """The Monte Carlo of Sec. 4.1: starts 20-22 km out in a sector, headings 0-360 deg, wind
-    speed uniform in [0, wind_max_mps] toward a uniform direction."""
-    starts = random_starts(n, rng, distance_range_m, bearing_range_deg)
+                    bearing_range_deg: tuple[float, float] = (-45.0, 45.0),
+                    min_separation_m: float = 500.0) -> Scenario:
+    """The Monte Carlo of Sec. 4.1: starts 20-22 km out in a sector, at least
+    ``min_separation_m`` apart, headings 0-360 deg, wind speed uniform in [0, wind_max_mps]
+    toward a uniform direction."""
+    starts = random_starts(n, rng, distance_range_m, bearing_range_deg,
+                           min_separation_m=min_separation_m)
     return Scenario(starts=starts, wind_speed_mps=float(rng.uniform(0.0, wind_max_mps)),
                     wind_direction_deg=float(rng.uniform(0.0, 360.0)), name="random")

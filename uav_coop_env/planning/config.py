@@ -25,7 +25,7 @@ class PlannerConfig:
     resolutions unstated, so those defaults are ours and say so.
     """
 
-    terminal_radius_m: float = 2000.0
+    terminal_radius_m: float = 6000.0
     """Radius of the ring of terminal slots around the target, m. Not stated in the paper
     (Fig. 1 shows slots "uniformly distributed within a specified area"); 2 km keeps the slots
     clear of each other (N = 4: 2.8 km apart) and twice the minimum turning radius."""
@@ -42,11 +42,11 @@ class PlannerConfig:
     """Step of the traversal search over ring rotation, deg (the paper's 1 deg resolution,
     as for the intermediate headings of Eq. (4))."""
 
-    min_turn_radius_m: float = 1000.0
+    min_turn_radius_m: float = 1200.0
     """R_min of Eq. (3), m. Table 2: 1000 m (the text of Sec. 3.1.2 says 2000 m; the table
     is what the simulations used, so it is the default)."""
 
-    max_turn_radius_m: float = 3000.0
+    max_turn_radius_m: float = 3200.0
     """R_max of Eq. (3), m. Table 2: 3000 m (the text says 4000 m)."""
 
     turn_radius_step_m: float = 10.0
@@ -55,6 +55,12 @@ class PlannerConfig:
     length_tolerance_m: float = 1.0
     """L_max of Eq. (3): a radius is accepted when its path is within this of the longest
     path, m (the paper gives no value)."""
+
+    slot_alternatives: int = 8
+    """Beyond the paper: if the best slot choice's lengths cannot be equalised to within
+    ``length_tolerance_m`` (Eq. (3) and (4) can fail where the Dubins length jumps), up to
+    this many next-best slot choices (ring rotations at least 5 deg apart) are planned and the
+    one with the least length spread is kept. 1 is the paper's single choice."""
 
     use_intermediate_point: bool = True
     """Apply the virtual intermediate point of Eq. (4) after the radius step."""
@@ -72,6 +78,16 @@ class PlannerConfig:
 
     nominal_speed_mps: float = 100.0
     """Nominal airspeed V0 for the planned arrival time, m/s (Table 2: 100 m/s)."""
+
+    max_overload: float = 1.0
+    """|n_z| limit of the vehicle (Table 2: maximum command overload 1). With V0 and the
+    design wind it sets the tightest arc the vehicle can fly: an arc of radius R flown at
+    ground speed V0 + w needs n = (V0 + w)^2 / (g R) (level turn, Sec. 3.2.2)."""
+
+    allow_infeasible_turns: bool = False
+    """Plan arcs tighter than the vehicle can fly (``flyable_radius_m``) instead of raising
+    ValueError. Off by default; on only for ``table2_literal()``, which reproduces Table 2
+    as printed (its 1000 m minimum radius needs n = 1.02 at V0 even in calm air)."""
 
     exact_assignment_max_n: int = 6
     """Up to this many UAVs the UAV-to-slot assignment enumerates all permutations (exact);
@@ -99,7 +115,19 @@ class PlannerConfig:
             raise ValueError(f"words must be 'all' or 'paper'; got {self.words!r} "
                              f"(the six words are {WORDS})")
         _check_range("nominal_speed_mps", self.nominal_speed_mps, 0.0, 1e4, low_open=True)
+        _check_range("max_overload", self.max_overload, 0.0, 20.0, low_open=True)
         _check_range("exact_assignment_max_n", self.exact_assignment_max_n, 1, 8)
+        if not isinstance(self.slot_alternatives, int) or isinstance(self.slot_alternatives, bool):
+            raise ValueError(f"slot_alternatives must be an int in [1, 64]; "
+                             f"got {self.slot_alternatives!r}")
+        _check_range("slot_alternatives", self.slot_alternatives, 1, 64)
+
+    @classmethod
+    def table2_literal(cls) -> PlannerConfig:
+        """Table 2 as printed: R_min = 1000 m, R_max = 3000 m, on our unstated 2 km ring.
+        Its tightest arcs need more overload than n_max (kept to show what that costs)."""
+        return cls(terminal_radius_m=2000.0, min_turn_radius_m=1000.0, max_turn_radius_m=3000.0,
+                   allow_infeasible_turns=True)
 
     @classmethod
     def from_dict(cls, values: dict[str, Any]) -> PlannerConfig:

@@ -2,7 +2,7 @@
 
 ``plan_cooperative`` runs the paper's three steps in order, each in its own module:
 
-1. ``slots.choose_terminal_slots``: ring rotation / radius / assignment (traversal search).
+1. ``slots.slot_candidates``: ring rotation / radius / assignment (traversal search).
 2. ``radius.optimise_turn_radii``: per-UAV turning radius (Eq. (3)).
 3. ``intermediate``: virtual intermediate point and its heading (Eq. (4)), then (beyond the
    paper, on by default) a continuous refinement to one common length.
@@ -23,8 +23,8 @@ from uav_coop_env.planning.intermediate import (
     refine_to_common_length,
     split_lengths,
 )
-from uav_coop_env.planning.radius import optimise_turn_radii
-from uav_coop_env.planning.slots import choose_terminal_slots
+from uav_coop_env.planning.radius import check_flyable, optimise_turn_radii
+from uav_coop_env.planning.slots import SlotChoice, slot_candidates
 from uav_coop_env.reference import ReferencePath
 
 
@@ -126,7 +126,8 @@ def _midpoints(paths) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
 
 def plan_cooperative(starts: ArrayLike, target: ArrayLike = (0.0, 0.0),
                      config: PlannerConfig | None = None,
-                     rng: np.random.Generator | None = None) -> CooperativePlan:
+                     rng: np.random.Generator | None = None,
+                     design_wind_mps: float = 0.0) -> CooperativePlan:
     """Plan equal-length reference paths from ``starts`` to slots around ``target``.
 
     Args:
@@ -135,6 +136,8 @@ def plan_cooperative(starts: ArrayLike, target: ArrayLike = (0.0, 0.0),
         config: planner parameters (defaults: Table 2 and the choices in ``PlannerConfig``).
         rng: accepted so that every planner takes the same arguments; this planner is
             deterministic (exhaustive searches, ties broken by order) and draws nothing.
+        design_wind_mps: the strongest mean wind the plan will be flown in, m/s: every arc
+            must be flyable at V0 plus this (``radius.check_flyable``; ValueError if not).
 
     Returns:
         The ``CooperativePlan``.
@@ -145,12 +148,29 @@ def plan_cooperative(starts: ArrayLike, target: ArrayLike = (0.0, 0.0),
     if rng is not None and not isinstance(rng, np.random.Generator):
         raise TypeError(f"rng must be a numpy.random.Generator or None; got {type(rng).__name__}")
     s, t = _validate_inputs(starts, target)
-    n = s.shape[0]
 
-    choice = choose_terminal_slots(s, t, cfg)
+    # The paper's traversal search picks the slots of least length variance at R_min; when
+    # Eq. (3) and Eq. (4) cannot then equalise the lengths (the Dubins length jumps where the
+    # shortest word switches), the next-best slot choices are tried (beyond the paper).
+    best: CooperativePlan | None = None
+    for choice in slot_candidates(s, t, cfg, cfg.slot_alternatives):
+        plan = _plan_to_slots(s, t, choice, cfg, design_wind_mps)
+        if best is None or plan.length_spread_m < best.length_spread_m:
+            best = plan
+        if best.length_spread_m <= cfg.length_tolerance_m:
+            break
+    assert best is not None
+    return best
+
+
+def _plan_to_slots(s: NDArray[np.float64], t: NDArray[np.float64], choice: SlotChoice,
+                   cfg: PlannerConfig, design_wind_mps: float) -> CooperativePlan:
+    """Eq. (3) and Eq. (4) for one choice of slots."""
+    n = s.shape[0]
     goals = choice.goals
     spreads = {"slots": float(np.ptp(choice.lengths_m))}
     radii, lengths = optimise_turn_radii(s, goals, cfg)
+    check_flyable(radii, cfg, design_wind_mps)
     spreads["radius"] = float(np.ptp(lengths))
 
     direct = [shortest_path(s[i], goals[i], radii[i], cfg.words) for i in range(n)]

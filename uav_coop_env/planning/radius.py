@@ -13,6 +13,7 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import NDArray
 
+from uav_coop_env.atmosphere import GRAVITY_MPS2
 from uav_coop_env.dubins import shortest_length_codes
 from uav_coop_env.planning.config import PlannerConfig
 
@@ -67,3 +68,27 @@ def optimise_turn_radii(starts: NDArray[np.float64], goals: NDArray[np.float64],
         l_hi = _lengths(starts[idx], goals[idx], hi, config.words)
         radii[idx] = np.where(np.abs(l_hi - target) <= np.abs(l_lo - target), hi, lo)
     return radii, _lengths(starts, goals, radii, config.words)
+
+
+def flyable_radius_m(speed_mps: float, max_overload: float) -> float:
+    """Smallest arc radius flyable at ground speed ``speed_mps`` with ``|n_z| <= max_overload``:
+    R = V^2 / (g n_max) (level turn: n = V dpsi/dt / g and dpsi/dt = V / R, Sec. 3.2.2)."""
+    return speed_mps * speed_mps / (GRAVITY_MPS2 * max_overload)
+
+
+def check_flyable(radii_m: NDArray[np.float64], config: PlannerConfig,
+                  design_wind_mps: float) -> None:
+    """Raise ValueError if a planned radius needs more than ``config.max_overload`` at
+    V0 + ``design_wind_mps`` (a tailwind on the arc), unless ``allow_infeasible_turns``."""
+    if config.allow_infeasible_turns:
+        return
+    speed = config.nominal_speed_mps + design_wind_mps
+    need = flyable_radius_m(speed, config.max_overload)
+    tight = float(np.min(radii_m))
+    if tight < need:
+        overload = speed * speed / (GRAVITY_MPS2 * tight)
+        raise ValueError(
+            f"the plan has a {tight:.0f} m arc, which needs n = {overload:.2f} > max_overload "
+            f"{config.max_overload:g} at V0 + wind = {speed:.1f} m/s; the tightest flyable "
+            f"radius is {need:.0f} m: raise PlannerConfig.min_turn_radius_m (now "
+            f"{config.min_turn_radius_m:g} m) or set allow_infeasible_turns=True")

@@ -86,12 +86,21 @@ def candidate_ring_radii(config: PlannerConfig) -> NDArray[np.float64]:
 
 def choose_terminal_slots(starts: NDArray[np.float64], target: NDArray[np.float64],
                           config: PlannerConfig) -> SlotChoice:
+    """The best slot choice of the traversal search (``slot_candidates``' first)."""
+    return slot_candidates(starts, target, config, 1)[0]
+
+
+def slot_candidates(starts: NDArray[np.float64], target: NDArray[np.float64],
+                    config: PlannerConfig, count: int,
+                    min_separation_deg: float = 5.0) -> list[SlotChoice]:
     """Traversal search over ring rotation, ring radius and assignment (Sec. 3.1.2).
 
     Rotations run over ``[0, 2*pi/N)`` only: turning the ring by ``2*pi/N`` gives the same
     slots renumbered, which the assignment search already covers. Lengths use the minimum
     turning radius (the radius step, Eq. (3), comes after). Ties go to the first candidate
-    (smallest rotation, then smallest radius).
+    (smallest rotation, then smallest radius). Returns the ``count`` best choices, best
+    first, whose ring rotations differ pairwise by at least ``min_separation_deg`` (modulo
+    the 2 pi / N symmetry): the alternatives ``plan_cooperative`` falls back on.
 
     Args:
         starts: ``(N, 3)`` start poses. target: ``(2,)`` ring centre, m.
@@ -109,9 +118,16 @@ def choose_terminal_slots(starts: NDArray[np.float64], target: NDArray[np.float6
     lengths, _ = shortest_length_codes(q0, q1, config.min_turn_radius_m, config.words)
     lengths = lengths.reshape(n_cand, n, n)
     perms, variances = min_variance_assignments(lengths, config.exact_assignment_max_n)
-    best = int(np.argmin(variances))
-    return SlotChoice(ring_radius_m=float(rad_grid.ravel()[best]),
-                      rotation_rad=float(rot_grid.ravel()[best]),
-                      slots=slots[best], assignment=perms[best],
-                      lengths_m=lengths[best, np.arange(n), perms[best]],
-                      variance_m2=float(variances[best]))
+    rot_flat, rad_flat = rot_grid.ravel(), rad_grid.ravel()
+    picked: list[int] = []
+    for c in np.argsort(variances, kind="stable").tolist():
+        # Alternatives differ in rotation (a ring turned by 1 deg plans almost the same paths).
+        gap = np.degrees(np.abs(np.angle(np.exp(1j * n * (rot_flat[c] - rot_flat[picked])))))
+        if not picked or (gap / n >= min_separation_deg).all():
+            picked.append(c)
+        if len(picked) == count:
+            break
+    return [SlotChoice(ring_radius_m=float(rad_flat[c]), rotation_rad=float(rot_flat[c]),
+                       slots=slots[c], assignment=perms[c],
+                       lengths_m=lengths[c, np.arange(n), perms[c]],
+                       variance_m2=float(variances[c])) for c in picked]

@@ -1,0 +1,157 @@
+"""Regenerate every results table and figure the README and the docs quote.
+
+Run from the repository root, in an environment with the train extra (the learned
+comparators need stable-baselines3 and torch):
+
+    python docs/make_results.py            # resumes whatever an interrupted run left
+    python docs/make_results.py --clean    # start over (after changing any code)
+
+About 15 minutes on 2 cores. Writes, under ``docs/results/``:
+
+- ``calibration/``: the Table 3 calibration study (``docs/calibrate_paper.py``);
+- ``paper/``, ``paper_table2/``: every policy on the paper scenario (calibrated planner, and
+  Table 2's literal radii), 6-DOF, seed 0: ``episodes.csv``, ``summary.json``/``.md``,
+  ``trajectories_paper.png``;
+- ``random_seed{0,1000,2000}/``: every policy on 50 random 6-DOF trials from each of three
+  seeds (trial k uses seed S + k); ``random_seed0/distributions.png``;
+- ``table3.md``: the paper scenario beside Table 3, with the aims met or not;
+- ``envelope.md``: Table A2's envelope for every policy on the three seeds;
+
+and ``docs/paper_frame.png`` (``docs/make_frame.py``).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import shutil
+import sys
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parent.parent
+sys.path.insert(0, str(ROOT))
+
+from baselines.evaluate import ENVELOPE, EvalConfig, evaluate  # noqa: E402
+from uav_coop_env.atomic_io import atomic_write_text  # noqa: E402
+
+RESULTS = ROOT / "docs" / "results"
+POLICIES = ("dubins", "pso", "dubins-cpso", "guidance", "ppo", "sac")
+RANDOM_SEEDS = (0, 1000, 2000)
+TRIALS = 50
+TABLE3 = {"dubins": (28924.5, 12.0, 1.62, 0.28), "pso": (33217.6, 1.0, 19.0, 1.87),
+          "dubins-cpso": (29066.1, 1.5, 1.90, 0.4)}
+#: The aims on the paper scenario (6-DOF, honest metrics): (label, test on the summary row).
+AIMS = {
+    "dubins": (("mean path within 2 % of Table 3",
+                lambda m: abs(m["mean_path_length_m"] / 28924.5 - 1) <= 0.02),
+               ("spread ≥ 8 s", lambda m: m["arrival_time_spread_s"] >= 8.0),
+               ("heading < 2°", lambda m: m["max_terminal_heading_error_deg"] < 2.0)),
+    "pso": (("heading > 10°", lambda m: m["max_terminal_heading_error_deg"] > 10.0),
+            ("Δn > 1.5", lambda m: m["max_command_overload_change"] > 1.5)),
+    "dubins-cpso": (("mean path within 2 % of Table 3",
+                     lambda m: abs(m["mean_path_length_m"] / 29066.1 - 1) <= 0.02),
+                    ("spread ≤ 1.5 s", lambda m: m["arrival_time_spread_s"] <= 1.5),
+                    ("heading ≤ 1.9°", lambda m: m["max_terminal_heading_error_deg"] <= 1.9),
+                    ("Δn ≤ 0.4", lambda m: m["max_command_overload_change"] <= 0.4 + 1e-9)),
+}
+
+
+def _run(name: str, scenario: str, seed: int, trials: int, plots: bool) -> dict:
+    config = EvalConfig(policies=POLICIES, scenario=scenario, trials=trials, seed=seed,
+                        plant="six_dof", workers=2, out=str(RESULTS / name))
+    print(f"--- {name}: {scenario}, {trials} trial(s) from seed {seed}", flush=True)
+    return evaluate(config, progress=True, plots=plots)
+
+
+def _episode_rows(name: str) -> dict[str, dict]:
+    import csv
+
+    with (RESULTS / name / "episodes.csv").open() as f:
+        return {r["policy"]: r for r in csv.DictReader(f)}
+
+
+def table3_markdown() -> str:
+    """The paper scenario (one episode per policy) beside Table 3, with the aims."""
+    rows = _episode_rows("paper")
+    literal = _episode_rows("paper_table2")
+    keys = ("mean_path_length_m", "arrival_time_spread_s", "max_terminal_heading_error_deg",
+            "max_command_overload_change")
+
+    def fmt(r: dict) -> str:
+        v = [float(r[k]) for k in keys]
+        limit = r.get("rate_limit", "")
+        dn = f"{v[3]:.2f}" + (" (its limit)" if limit not in ("", "nan") and
+                              abs(v[3] - float(limit)) < 1e-6 else "")
+        cells = ["–" if math.isnan(x) else f"{x:,.0f}" if i == 0 else f"{x:.2f}"
+                 for i, x in enumerate(v[:3])]
+        return " | ".join(cells + [dn])
+
+    lines = ["| method | source | mean path (m) | arrival spread (s) | max heading dev. (°) | "
+             "max Δn | aims |", "|---|---|---|---|---|---|---|"]
+    for policy in POLICIES:
+        if policy in TABLE3:
+            p = TABLE3[policy]
+            lines.append(f"| {policy} | Table 3 | {p[0]:,.1f} | {p[1]:g} | {p[2]:g} | {p[3]:g} "
+                         f"| |")
+        r = rows[policy]
+        m = {k: float(r[k]) for k in keys}
+        aims = "; ".join(f"{label} {'✓' if test(m) else '✗'}"
+                         for label, test in AIMS.get(policy, ()))
+        arrived = "" if r["all_arrived"] == "True" else " (not all arrived)"
+        lines.append(f"| {policy} | ours{arrived} | {fmt(r)} | {aims} |")
+        if policy in TABLE3:
+            lines.append(f"| {policy} | ours, Table 2 radii | {fmt(literal[policy])} | |")
+    return ("Paper scenario (Table 2's starts, wind 5.7 m/s toward 7.6°), 6-DOF plant, seed 0 "
+            "(actuator bias drawn from it). \"ours\": the calibrated planner (the `paper` "
+            "scenario); \"Table 2 radii\": `paper_table2` (R 1000–3000 m, arcs tighter than "
+            "the vehicle can fly). Δn counts the first command against trim; \"(its limit)\" "
+            "marks a Δn equal to the policy's own rate limit.\n\n" + "\n".join(lines) + "\n")
+
+
+def envelope_markdown() -> str:
+    """Table A2's envelope, every policy, every seed: trials passing each test."""
+    labels = [label for label, _ in ENVELOPE] + ["all five"]
+    lines = ["| policy | seed | " + " | ".join(labels) + " |", "|---|---|" + "---|" * len(labels)]
+    for policy in POLICIES:
+        for seed in RANDOM_SEEDS:
+            summary = json.loads((RESULTS / f"random_seed{seed}" / "summary.json").read_text())
+            s = summary["policies"][policy]
+            lines.append(f"| {policy} | {seed} | "
+                         + " | ".join(f"{s['envelope'][k]}/{s['trials']}" for k in labels) + " |")
+    return (f"Table A2's envelope on {TRIALS} random 6-DOF trials (wind 0–5 m/s, bias 0–5 %, "
+            f"starts 20–22 km out) from each seed; trial k uses seed S + k. A trial in which a "
+            f"UAV never arrived fails every test. The paper reports all 50 of its trials inside "
+            f"every bound for Dubins-CPSO.\n\n" + "\n".join(lines) + "\n")
+
+
+def main() -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--clean", action="store_true", help="start over (delete docs/results)")
+    parser.add_argument("--skip-calibration", action="store_true",
+                        help="keep docs/results/calibration as it is")
+    args = parser.parse_args()
+    if args.clean:
+        for child in RESULTS.glob("*"):
+            if child.is_dir() and not (args.skip_calibration and child.name == "calibration"):
+                shutil.rmtree(child)
+    if not args.skip_calibration:
+        import calibrate_paper
+
+        calibrate_paper.main()
+    _run("paper", "paper", 0, 1, plots=True)
+    _run("paper_table2", "paper_table2", 0, 1, plots=False)
+    for seed in RANDOM_SEEDS:
+        _run(f"random_seed{seed}", "random", seed, TRIALS, plots=seed == 0)
+    atomic_write_text(RESULTS / "table3.md", table3_markdown())
+    atomic_write_text(RESULTS / "envelope.md", envelope_markdown())
+    import make_frame
+
+    make_frame.main()
+    print((RESULTS / "table3.md").read_text())
+    print((RESULTS / "envelope.md").read_text())
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
