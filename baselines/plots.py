@@ -4,7 +4,6 @@ distributions of arrival spread and heading error over trials (Fig. 10-11)."""
 from __future__ import annotations
 
 import math
-
 from collections.abc import Sequence
 from pathlib import Path
 
