@@ -198,6 +198,11 @@ def summarise(rows: list[dict], policies: Sequence[str]) -> dict[str, dict]:
     return out
 
 
+def _number(value: float) -> str:
+    """3 significant digits, or whole numbers with thousands separators from 1000 up."""
+    return f"{value:,.0f}" if abs(value) >= 1000 else f"{value:.3g}"
+
+
 def summary_markdown(summary: dict[str, dict], config: EvalConfig) -> str:
     """The summary as Markdown: the metrics table (mean / median / max), then Table A2's
     envelope as counts out of every trial."""
@@ -215,7 +220,7 @@ def summary_markdown(summary: dict[str, dict], config: EvalConfig) -> str:
         for key, _ in cols:
             st = s[key]
             cells.append("-" if st is None else
-                         f"{st['mean']:.3g} / {st['median']:.3g} / {st['max']:.3g}")
+                         " / ".join(_number(st[k]) for k in ("mean", "median", "max")))
         binding = s["rate_limit_binding_fraction"]
         limit = ("none" if s["rate_limit"] is None or binding is None else
                  f"{s['rate_limit']:g}: {100 * binding['mean']:.1f} % of steps")

@@ -57,6 +57,7 @@ def plot_distributions(rows: list[dict], policies: Sequence[str], path: Path) ->
                  and math.isfinite(v := float(r[key]) if r[key] != "" else math.nan)]
                 for p in policies]
         ax.boxplot(data, tick_labels=list(policies))
+        ax.tick_params(axis="x", labelrotation=25)
         ax.axhline(limit, color="r", ls="--", lw=0.8, label="mission limit (Sec. 2.1)")
         ax.set_ylabel(label)
         ax.grid(alpha=0.3)

@@ -16,6 +16,7 @@ About 15 minutes on 2 cores. Writes, under ``docs/results/``:
   seeds (trial k uses seed S + k); ``random_seed0/distributions.png``;
 - ``table3.md``: the paper scenario beside Table 3, with the aims met or not;
 - ``envelope.md``: Table A2's envelope for every policy on the three seeds;
+- ``headline.md``: every policy over all 150 random trials (the README's table);
 
 and ``docs/paper_frame.png`` (``docs/make_frame.py``).
 """
@@ -53,7 +54,8 @@ AIMS = {
                      lambda m: abs(m["mean_path_length_m"] / 29066.1 - 1) <= 0.02),
                     ("spread ≤ 1.5 s", lambda m: m["arrival_time_spread_s"] <= 1.5),
                     ("heading ≤ 1.9°", lambda m: m["max_terminal_heading_error_deg"] <= 1.9),
-                    ("Δn ≤ 0.4", lambda m: m["max_command_overload_change"] <= 0.4 + 1e-9)),
+                    # float32 actions carry the command to ~1e-8 of the window
+                    ("Δn ≤ 0.4", lambda m: m["max_command_overload_change"] <= 0.4 + 1e-6)),
 }
 
 
@@ -125,6 +127,43 @@ def envelope_markdown() -> str:
             f"every bound for Dubins-CPSO.\n\n" + "\n".join(lines) + "\n")
 
 
+def headline_markdown() -> str:
+    """One table over all random trials of the three seeds: the README's headline."""
+    import csv
+
+    from baselines.evaluate import summarise
+
+    rows = []
+    for seed in RANDOM_SEEDS:
+        with (RESULTS / f"random_seed{seed}" / "episodes.csv").open() as f:
+            rows += [{**r, "trial": int(r["trial"]) + seed} for r in csv.DictReader(f)]
+    summary = summarise(rows, POLICIES)
+    lines = ["| policy | success | all arrived | spread (s), median / max | heading (°), median "
+             "/ max | max Δn (its own limit: share of steps it bound) | Table A2 envelope |",
+             "|---|---|---|---|---|---|---|"]
+    for policy, s in summary.items():
+        n = s["trials"]
+
+        def stat(key: str, s: dict = s) -> str:
+            st = s[key]
+            return "–" if st is None else f"{st['median']:.2f} / {st['max']:.2f}"
+
+        dn = s["max_command_overload_change"]["max"]
+        limit = s["rate_limit"]
+        binding = s["rate_limit_binding_fraction"]
+        dn_cell = f"{dn:.2f}" + ("" if limit is None else
+                                 f" (limit {limit:g}: {100 * binding['mean']:.1f} %)")
+        lines.append(f"| {policy} | {s['successes']}/{n} | {s['all_arrived']}/{n} | "
+                     f"{stat('arrival_time_spread_s')} | "
+                     f"{stat('max_terminal_heading_error_deg')} | {dn_cell} | "
+                     f"{s['envelope']['all five']}/{n} |")
+    return (f"{len(RANDOM_SEEDS) * TRIALS} random 6-DOF trials ({TRIALS} from each of seeds "
+            f"{', '.join(map(str, RANDOM_SEEDS))}). Success: all arrived, spread < 5 s, heading "
+            f"< 5°, no collision. Spread and heading over the trials in which every UAV "
+            f"arrived. Table A2 envelope: all arrived, spread < 5 s, heading < 1.5°, Δn ≤ 0.5 "
+            f"(first command counted from trim), no collision.\n\n" + "\n".join(lines) + "\n")
+
+
 def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--clean", action="store_true", help="start over (delete docs/results)")
@@ -143,13 +182,19 @@ def main() -> int:
     _run("paper_table2", "paper_table2", 0, 1, plots=False)
     for seed in RANDOM_SEEDS:
         _run(f"random_seed{seed}", "random", seed, TRIALS, plots=seed == 0)
+    # Each figure once: the paper's trajectories, seed 0's distributions.
+    for extra in (RESULTS / "random_seed0" / "trajectories_paper.png",
+                  RESULTS / "paper" / "distributions.png"):
+        extra.unlink(missing_ok=True)
     atomic_write_text(RESULTS / "table3.md", table3_markdown())
     atomic_write_text(RESULTS / "envelope.md", envelope_markdown())
+    atomic_write_text(RESULTS / "headline.md", headline_markdown())
     import make_frame
 
     make_frame.main()
     print((RESULTS / "table3.md").read_text())
     print((RESULTS / "envelope.md").read_text())
+    print((RESULTS / "headline.md").read_text())
     return 0
 
 

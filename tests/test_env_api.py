@@ -1,4 +1,5 @@
-"""API compliance of every face of uav_coop_v0, with the traps of shared/PITFALLS.md in mind."""
+"""API compliance of every face of uav_coop_v0, with the known traps of the API stack in mind
+(docs/design.md)."""
 
 from __future__ import annotations
 

@@ -45,7 +45,8 @@ def evaluate_policy_batched(model: Any, env_kwargs: dict[str, Any], episodes: in
     rows = [metrics[b] for b in range(episodes)]
 
     def col(key: str) -> np.ndarray:
-        return np.array([float(r[key]) for r in rows])
+        # None: undefined (a UAV never arrived), which counts as infinitely bad below.
+        return np.array([np.nan if r[key] is None else float(r[key]) for r in rows])
 
     spread = np.nan_to_num(col("arrival_time_spread_s"), nan=np.inf)
     heading = np.nan_to_num(col("max_terminal_heading_error_deg"), nan=np.inf)

@@ -6,7 +6,7 @@ reward until the team ends: SuperSuit's vec conversion needs a fixed agent set),
 ``pettingzoo_env_to_vec_env_v1`` and ``concat_vec_envs_v1`` (SB3 base class), then a thin
 wrapper that gives the result the ``seed()`` SB3 calls (``PPO(..., seed=N)`` fails without).
 
-Known limits of this route (``../shared/PITFALLS.md``), and why ``CoopVecEnv`` is the
+Known limits of this route (``docs/design.md``, "Known traps"), and why ``CoopVecEnv`` is the
 recommended face: the black-death steps of an agent that has ended are *unflagged*
 non-terminal zero-reward transitions, time-limit truncation does not reach SB3 (no bootstrap at
 the limit), and every env steps in a Python loop (see ``benchmarks/bench_vecenv.py``).

@@ -1,6 +1,6 @@
 """Angle helpers shared by geometry, planning and (later) the plants.
 
-All angles are radians, measured from +x toward +z (DESIGN.md "Conventions").
+All angles are radians, measured from +x toward +z (docs/design.md "Conventions").
 """
 
 from __future__ import annotations

@@ -461,7 +461,7 @@ class CoopCore:
                           collisions=tuple(self._collisions[b]))
 
     def metrics(self, b: int = 0) -> dict[str, float]:
-        """Episode metrics of episode ``b`` (DESIGN.md)."""
+        """Episode metrics of episode ``b`` (docs/design.md)."""
         return episode_metrics(self.trajectory(b), self.config.collision_distance_m)
 
     def online_metrics(self, b: int) -> dict[str, float]:

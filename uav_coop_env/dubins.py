@@ -2,7 +2,7 @@
 
 A Dubins path joins two planar poses ``q = (x, z, psi)`` with at most three pieces, each a
 circular arc of radius ``R`` or a straight line: the six "words" LSL, LSR, RSL, RSR, RLR, LRL.
-Conventions (DESIGN.md): ``psi`` in radians from +x toward +z; "L" turns toward increasing
+Conventions (docs/design.md): ``psi`` in radians from +x toward +z; "L" turns toward increasing
 ``psi``, so the left-turn centre lies at ``psi + pi/2`` (Appendix B: ``X_L = X + R cos(a + pi/2)``).
 
 How the segments are found: every construction works on the four turning circles (left/right

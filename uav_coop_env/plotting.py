@@ -32,7 +32,7 @@ def pyplot():
 
 
 def plot_plan(plan: CooperativePlan, ax: Axes | None = None, title: str | None = None) -> Figure:
-    """Draw a plan in the (x, z) plane: x to the right, z up (DESIGN.md conventions).
+    """Draw a plan in the (x, z) plane: x to the right, z up (docs/design.md conventions).
 
     Args:
         plan: the static plan.

@@ -31,7 +31,7 @@ Why these shapes: the alternatives we tried were exploited by PPO (residual mode
   the best held-out checkpoint for that reason.
 
 T_team is the team's mean expected arrival (arrival times of those who arrived, ETAs of the
-others). Each term is returned separately so ``infos[agent]["reward_terms"]`` shows them.
+others). Each term is returned separately so the infos show them (``reward_<term>``).
 """
 
 from __future__ import annotations

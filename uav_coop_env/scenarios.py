@@ -13,7 +13,7 @@ PAPER_START_POSITIONS_M = ((22348.5, 930.6), (13951.5, -17236.5), (21679.9, -410
                            (20983.9, 9504.7))
 PAPER_START_HEADINGS_DEG = (185.7, 126.8, 136.5, 344.3)
 PAPER_TARGET_M = (0.0, 0.0)
-#: Table 2: wind 5.7 m/s blowing toward 7.6 deg (measured like heading, DESIGN.md).
+#: Table 2: wind 5.7 m/s blowing toward 7.6 deg (measured like heading, docs/design.md).
 PAPER_WIND_SPEED_MPS = 5.7
 PAPER_WIND_DIRECTION_DEG = 7.6
 

@@ -18,7 +18,8 @@ experience they were. Actions given for a padding step are ignored.
 **Team auto-reset**: when every agent of team b has ended, all its sub-envs return the first
 observation of the team's next episode (SB3's convention), the infos of that step carry
 ``"team_metrics"`` (``CoopCore.online_metrics``: arrival spread, heading error, max overload
-change, min separation, success) and agent 0's info ``"is_success"``.
+change, min separation, success; None where undefined: spread and heading unless every UAV
+arrived) and agent 0's info ``"is_success"``.
 
 **Seeding**: ``seed(s)`` (or ``seed=`` at construction) makes team b's episodes those of
 ``uav_coop_v0`` reset with ``seed=s + b`` and then without a seed (the VecEnv/ParallelEnv
@@ -44,7 +45,7 @@ except ImportError as err:  # pragma: no cover - exercised only without the extr
 
 from uav_coop_env.core import CoopCore
 from uav_coop_env.env_config import EnvConfig
-from uav_coop_env.parallel_env import check_seed
+from uav_coop_env.parallel_env import check_seed, finite_or_none
 from uav_coop_env.plan_pool import PlanPool
 
 
@@ -163,7 +164,7 @@ class CoopVecEnv(VecEnv):
         team_done = np.flatnonzero(~core.active.any(axis=1))
         if team_done.size:
             for b in team_done.tolist():
-                metrics = core.online_metrics(b)
+                metrics = finite_or_none(core.online_metrics(b))  # no NaN in infos
                 for i in range(n):
                     infos[b * n + i]["team_metrics"] = metrics
                 infos[b * n]["is_success"] = metrics["success"]

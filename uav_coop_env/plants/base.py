@@ -201,7 +201,7 @@ class BatchedPlant:
                      self._params, n_sub, self.config.internal_dt_s, out)
         return out.reshape(state.shape)
 
-    # Reported quantities, in the plane conventions of DESIGN.md -------------------------
+    # Reported quantities, in the plane conventions of docs/design.md -------------------------
     def positions(self, state: NDArray[np.float64]) -> NDArray[np.float64]:
         """``(B, N, 2)`` plane positions (x, z), m."""
         return state[..., [self.layout.X, self.layout.Z]]

@@ -1,7 +1,7 @@
 """State layouts of the plants, defined once by name (``state[..., SixDof.V]``).
 
 Plant states are float64 arrays shaped ``(B, N, n_columns)``: B episodes x N UAVs. Positions
-are reported in the plane conventions of DESIGN.md: ``X``, ``Z`` in metres with heading from
+are reported in the plane conventions of docs/design.md: ``X``, ``Z`` in metres with heading from
 +x toward +z; ``ALT`` is altitude (up), m.
 """
 

@@ -1,6 +1,6 @@
 """Point-mass (3-DOF) plant: the 6-DOF plant's command interface at a fraction of the cost.
 
-Per UAV (level flight, DESIGN.md conventions; V is airspeed, psi the air-relative heading):
+Per UAV (level flight, docs/design.md conventions; V is airspeed, psi the air-relative heading):
 
     dn/dt   = ((1 + b) clip(n_cmd) - n) / tau_n               first-order overload lag
     dV/dt   = clip(K_V (clip(V_cmd) - V), -a_dec, a_acc) - w'.t  first-order speed response
