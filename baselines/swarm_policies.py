@@ -104,10 +104,11 @@ class SwarmPlannerConfig:
     """Cost of that terminal heading error, metres of slot miss per radian (ours). The error
     is the metric's: heading against the bearing from the predicted closest-approach point to
     the centre (not against the slot's heading: 60 m beside the slot those differ by 1.7 deg).
-    On the 50 random 6-DOF trials (seed 0) heading < 1.5 deg: 0/50 without terminal cost,
-    9/50 at weight 300, 34/50 at 3000 against the slot heading, 47/50 at 3000 against the
-    bearing. The three left are saturated: their last 8 s are flown at |n| = 1 (a 1 km final
-    arc needs n = 1.02 at V0); 8000 changes nothing there."""
+    With Table 2's 1000 m radii on a 2 km ring, on 50 random 6-DOF trials (seed 0), heading
+    < 1.5 deg: 0/50 without terminal cost, 9/50 at weight 300, 34/50 at 3000 against the slot
+    heading, 47/50 at 3000 against the bearing (the three left flew their last 8 s at
+    |n| = 1: a 1 km final arc needs n = 1.02 at V0). With the calibrated, flyable planner and
+    the terminal phase started by straight-line distance: 150/150 on seeds 0, 1000, 2000."""
     curvature_feedforward: bool = False
     """Dubins-CPSO, experimental (ours, off): predict with the reference path's own turn
     (n = V V0 kappa / g along the predicted progress) plus the particle's overload as an

@@ -27,8 +27,10 @@ class PlannerConfig:
 
     terminal_radius_m: float = 6000.0
     """Radius of the ring of terminal slots around the target, m. Not stated in the paper
-    (Fig. 1 shows slots "uniformly distributed within a specified area"); 2 km keeps the slots
-    clear of each other (N = 4: 2.8 km apart) and twice the minimum turning radius."""
+    (Fig. 1 shows slots "uniformly distributed within a specified area"); 6 km is the
+    calibration's (``docs/calibrate_paper.py``, ``docs/paper.md``): with it the flown paths
+    and the Dubins run's wind-driven spread come near Table 3's (28.9 km, 12 s), where 2 km
+    gives 25.0 km and 4.7 s."""
 
     terminal_radius_range_m: tuple[float, float] | None = None
     """Optional annulus ``(r_min, r_max)``, m: the ring radius is then searched over it in
@@ -43,11 +45,14 @@ class PlannerConfig:
     as for the intermediate headings of Eq. (4))."""
 
     min_turn_radius_m: float = 1200.0
-    """R_min of Eq. (3), m. Table 2: 1000 m (the text of Sec. 3.1.2 says 2000 m; the table
-    is what the simulations used, so it is the default)."""
+    """R_min of Eq. (3), m. Table 2 says 1000 m, the text of Sec. 3.1.2 2000 m. 1000 m needs
+    n = V^2 / (g R) = 1.02 > n_max at V0 in calm air, so it cannot be what the paper flew;
+    1200 m (n = 0.95 at V0 + 5.7 m/s of wind) is the calibration's nearest flyable fit to
+    Table 3 (``docs/paper.md``). ``table2_literal()`` keeps the printed value."""
 
     max_turn_radius_m: float = 3200.0
-    """R_max of Eq. (3), m. Table 2: 3000 m (the text says 4000 m)."""
+    """R_max of Eq. (3), m. Table 2: 3000 m, the text 4000 m; 3200 m keeps Table 2's 2 km
+    width above the calibrated R_min."""
 
     turn_radius_step_m: float = 10.0
     """Grid step of the Eq. (3) radius search, m; the crossing is then refined by bisection."""
