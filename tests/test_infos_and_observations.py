@@ -43,8 +43,8 @@ def test_pettingzoo_seed_test_passes_on_the_aec_form():
 
 
 def test_two_rollouts_are_equal_to_the_truncation_step():
-    a, env = _rollout(3, scenario="random", plant="point_mass", max_cycles=150)
-    b, _ = _rollout(3, scenario="random", plant="point_mass", max_cycles=150)
+    a, env = _rollout(3, scenario="random", max_cycles=150)  # the default plant: 6-DOF
+    b, _ = _rollout(3, scenario="random", max_cycles=150)
     assert len(a) == len(b) == 151  # reset + 150 steps: nobody arrives in 75 s
     last_obs, _, _, last_trunc, last_info = a[-1]
     assert all(last_trunc.values())
