@@ -19,8 +19,7 @@ import csv
 import io
 import json
 import math
-import time
-from collections.abc import Callable, Sequence
+from collections.abc import Sequence
 from concurrent.futures import ProcessPoolExecutor, as_completed
 from dataclasses import dataclass
 from pathlib import Path
@@ -28,35 +27,14 @@ from typing import Any
 
 import numpy as np
 
-from baselines.guidance import DubinsPolicy, GuidancePolicy
-from baselines.swarm_policies import DubinsCPSOPolicy, PSOPolicy
+from baselines.episode import LIMIT_COLUMNS, METRICS, run_episode
+from baselines.registry import POLICIES, make_policy
 from uav_coop_env.atomic_io import atomic_write_text
-from uav_coop_env.metrics import fraction_of_steps_at
 from uav_coop_env.scenarios import SCENARIO_NAMES
 
-#: Scripted policy name -> constructor. Learned ones are named "ppo", "sac" (the shipped
-#: models in training/models/) or "ppo:PATH" / "sac:PATH" (``baselines.learned``).
-POLICIES: dict[str, Callable[[], Any]] = {"dubins": DubinsPolicy, "guidance": GuidancePolicy,
-                                          "pso": PSOPolicy, "dubins-cpso": DubinsCPSOPolicy}
+__all__ = ["COLUMNS", "ENVELOPE", "LIMIT_COLUMNS", "METRICS", "POLICIES", "EvalConfig",
+           "evaluate", "make_policy", "run_episode", "summarise", "summary_markdown"]
 
-
-def make_policy(name: str, load: bool = True) -> Any:
-    """The policy called ``name`` (scripted or learned); ``load=False`` only checks it."""
-    if name in POLICIES:
-        return POLICIES[name]() if load else None
-    if name.partition(":")[0] in ("ppo", "sac"):
-        from baselines.learned import LearnedPolicy, resolve_model
-
-        return LearnedPolicy(name) if load else resolve_model(name)
-    raise ValueError(f"unknown policy {name!r}; available: {sorted(POLICIES)} and "
-                     f"ppo, sac, ppo:PATH, sac:PATH (learned)")
-
-METRICS = ("arrival_time_spread_s", "max_terminal_heading_error_deg",
-           "max_command_overload_change", "mean_path_length_m", "min_separation_m",
-           "terminal_miss_distance_m", "all_arrived", "success")
-#: How often a limit decided the command (``metrics.fraction_of_steps_at``): the policy's own
-#: rate limit (empty for a policy without one) and the overload limit n_max.
-LIMIT_COLUMNS = ("rate_limit", "rate_limit_binding_fraction", "saturated_fraction")
 #: Table A2's envelope (Appendix C, and the text of Sec. 4.2.2): each test per trial; a
 #: trial in which a UAV never arrived fails every one (its spread and heading are undefined).
 ENVELOPE = (("all arrived", lambda r: r["all_arrived"] > 0),
@@ -94,40 +72,6 @@ class EvalConfig:
             raise ValueError(f"seed must be >= 0; got {self.seed}")
         if not 1 <= self.workers <= 64:
             raise ValueError(f"workers must be in [1, 64]; got {self.workers}")
-
-
-def run_episode(policy_name: str, scenario: str, plant: str, seed: int,
-                env_kwargs: dict[str, Any] | None = None) -> tuple[dict, Any]:
-    """Fly one episode; returns (row without the run fields, the env after the episode).
-    ``env_kwargs`` (any ``EnvConfig`` field) go to the env beside the policy's own."""
-    from uav_coop_env import uav_coop_v0
-
-    policy = make_policy(policy_name)
-    kwargs = {**getattr(policy, "env_kwargs", {"action_mode": "absolute"}), **(env_kwargs or {})}
-    env = uav_coop_v0.parallel_env(scenario=scenario, plant=plant, **kwargs)
-    obs, _ = env.reset(seed=seed)
-    policy.reset(env, seed)
-    compute, steps = 0.0, 0
-    while env.agents:
-        t0 = time.perf_counter()
-        actions = policy.act(obs, env)
-        compute += time.perf_counter() - t0
-        obs, *_ = env.step(actions)
-        steps += 1
-    metrics = env.unwrapped.episode_metrics
-    scen, bias = env.unwrapped.scenario, env.unwrapped.overload_bias
-    traj = env.unwrapped.trajectory
-    limit = getattr(policy, "overload_change_limit", None)
-    row = {"wind_speed_mps": scen.wind_speed_mps, "wind_direction_deg": scen.wind_direction_deg,
-           "bias_min": float(bias.min()), "bias_max": float(bias.max()),
-           **{k: metrics[k] for k in METRICS},
-           "rate_limit": math.nan if limit is None else float(limit),
-           "rate_limit_binding_fraction": (math.nan if limit is None else
-                                           fraction_of_steps_at(traj, overload_change_limit=limit)),
-           "saturated_fraction": fraction_of_steps_at(
-               traj, max_overload=env.unwrapped.limits.max_overload),
-           "decision_ms": 1e3 * compute / max(steps, 1), "steps": steps}
-    return row, env
 
 
 def _trial(task: tuple[str, int, str, str, int]) -> dict:

@@ -14,7 +14,7 @@ from uav_coop_env.plotting import pyplot, save_figure
 
 def plot_paper_trajectories(policies: Sequence[str], plant: str, path: Path) -> None:
     """Fly every policy once on the paper scenario (seed 0) and draw the ground tracks."""
-    from baselines.evaluate import run_episode
+    from baselines.episode import run_episode
 
     plt = pyplot()
     fig, axes = plt.subplots(1, len(policies), figsize=(5.5 * len(policies), 5.5), squeeze=False)

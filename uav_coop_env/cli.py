@@ -15,7 +15,6 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from training.config import TrainConfig
 from uav_coop_env import __version__
 from uav_coop_env.atomic_io import atomic_write_text
 from uav_coop_env.env_config import EnvConfig
@@ -28,8 +27,13 @@ from uav_coop_env.scenarios import (
     random_starts,
 )
 
-#: Defaults shown by ``train --help`` (the config needs no RL library; training does).
-TRAIN_DEFAULTS = TrainConfig()
+def _train_config():
+    """``training.config.TrainConfig``, imported when a subcommand needs it: the package never
+    imports ``training`` or ``baselines`` at import time (they sit above it; the config
+    itself needs no RL library)."""
+    from training.config import TrainConfig
+
+    return TrainConfig
 
 
 def _build_parser() -> argparse.ArgumentParser:
@@ -66,10 +70,10 @@ def _build_parser() -> argparse.ArgumentParser:
     # TrainConfig defaults fill them, and a given flag always wins.
     tr = sub.add_parser("train", help="train a parameter-shared PPO / SAC policy",
                         argument_default=argparse.SUPPRESS)
-    d = TRAIN_DEFAULTS
+    d = _train_config()()  # the defaults shown by train --help
     tr.add_argument("--algo", choices=("ppo", "sac"), help=f"default {d.algo}")
     tr.add_argument("--plant", choices=("six_dof", "point_mass"), help=f"default {d.plant}")
-    tr.add_argument("--scenario", choices=("random", "paper"), help=f"default {d.scenario}")
+    tr.add_argument("--scenario", choices=SCENARIO_NAMES, help=f"default {d.scenario}")
     tr.add_argument("--action-mode", choices=("residual", "absolute"),
                     help=f"default {d.action_mode}")
     tr.add_argument("--timesteps", type=int,
@@ -202,9 +206,10 @@ def _run_train(args: argparse.Namespace) -> int:
     fields = json.loads(open(given.pop("config")).read()) if "config" in given else {}
     given.pop("command")
     fields.update(given)
-    fields.setdefault("out", f"runs/{fields.get('algo', TRAIN_DEFAULTS.algo)}")
+    train_config = _train_config()
+    fields.setdefault("out", f"runs/{fields.get('algo', train_config().algo)}")
     try:
-        config = TrainConfig.from_dict(fields)
+        config = train_config.from_dict(fields)
     except ValueError as exc:
         raise SystemExit(f"uav-coop train: {exc}") from exc
     try:

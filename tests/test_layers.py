@@ -1,0 +1,54 @@
+"""Layers point one way (docs/design.md, "Architecture"), checked in fresh interpreters:
+
+    physics and geometry  <-  the environment package  <-  baselines  <-  training
+
+The package never imports ``baselines`` or ``training``; importing it loads no torch and no
+stable-baselines3; plants, Dubins geometry, planning and disturbances load no RL library
+beyond gymnasium, which the package's ``__init__`` imports to register "UAVCoop-v0" (moving
+that registration off the package's import path is still to do).
+"""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+
+import pytest
+
+RL = ("pettingzoo", "torch", "stable_baselines3", "supersuit")
+ABOVE = ("baselines", "training")
+
+
+def _loaded_after(statement: str) -> set[str]:
+    """Top-level module names in ``sys.modules`` after running ``statement`` in a fresh
+    interpreter."""
+    code = f"import sys, json\n{statement}\nprint(json.dumps(sorted({{m.split('.')[0] for m in " \
+           f"sys.modules}})))"
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                         check=True)
+    return set(json.loads(out.stdout.strip().splitlines()[-1]))
+
+
+@pytest.mark.parametrize("module", ["uav_coop_env.plants", "uav_coop_env.dubins",
+                                    "uav_coop_env.planning", "uav_coop_env.disturbances",
+                                    "uav_coop_env.metrics"])
+def test_physics_and_geometry_load_no_rl_library(module):
+    loaded = _loaded_after(f"import {module}")
+    assert not loaded & set(RL + ABOVE), loaded & set(RL + ABOVE)
+
+
+@pytest.mark.parametrize("statement", [
+    "import uav_coop_env",
+    "from uav_coop_env import uav_coop_v0; uav_coop_v0.parallel_env(plant='point_mass')",
+    "import uav_coop_env.cli",
+])
+def test_the_package_loads_no_learning_library_and_nothing_above_it(statement):
+    loaded = _loaded_after(statement)
+    assert not loaded & {"torch", "stable_baselines3", *ABOVE}, loaded & {
+        "torch", "stable_baselines3", *ABOVE}
+
+
+def test_baselines_load_no_training():
+    loaded = _loaded_after("import baselines.evaluate, baselines.plots")
+    assert "training" not in loaded and "torch" not in loaded
