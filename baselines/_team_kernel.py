@@ -15,6 +15,7 @@ import numpy as np
 from numba import njit
 
 from baselines.swarm import initial, keep_best, move
+from uav_coop_env.angles import wrap_scalar_to_pi
 from uav_coop_env.atmosphere import GRAVITY_MPS2 as G
 
 CPSO, PSO = 0, 1
@@ -87,12 +88,11 @@ def team_cost(x, mode, pose, speed, wind, dt, horizon, v_min, v_max, n_max, targ
                 if flying[i]:
                     if terminal[i]:
                         miss = slot_dist[i]
-                        err = ((slot_psi[i] - slot_bearing[i] + math.pi) % (2 * math.pi)
-                               - math.pi)
+                        err = wrap_scalar_to_pi(slot_psi[i] - slot_bearing[i])
                     else:
                         miss = math.hypot(pos[horizon - 1, i, 0] - target[i, 0],
                                           pos[horizon - 1, i, 1] - target[i, 1])
-                        err = (psi_end[i] - tangent[i] + math.pi) % (2 * math.pi) - math.pi
+                        err = wrap_scalar_to_pi(psi_end[i] - tangent[i])
                     cost += (miss + heading_weight[i] * abs(err) + abs(v_end[i] - mean_v)) / n_fly
         else:
             lo, hi = math.inf, -math.inf

@@ -124,10 +124,6 @@ class SwarmPlannerConfig:
     does."""
 
 
-def _wrap(angle: np.ndarray) -> np.ndarray:
-    return np.mod(angle + np.pi, 2 * np.pi) - np.pi
-
-
 class _SwarmPolicy:
     name = "swarm"
     _mode = -1

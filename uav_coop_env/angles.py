@@ -5,7 +5,10 @@ All angles are radians, measured from +x toward +z (docs/design.md "Conventions"
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
+from numba import njit
 from numpy.typing import ArrayLike, NDArray
 
 TWO_PI = 2.0 * np.pi
@@ -41,3 +44,10 @@ def wrap_to_pi(angle: ArrayLike) -> NDArray[np.float64]:
         Same shape, float64.
     """
     return np.mod(np.asarray(angle, dtype=np.float64) + np.pi, TWO_PI) - np.pi
+
+
+@njit(cache=True, inline="always")
+def wrap_scalar_to_pi(angle: float) -> float:
+    """``wrap_to_pi`` for one float, for compiled kernels (Python's ``%`` is a floor modulo,
+    as ``np.mod``)."""
+    return (angle + math.pi) % (2.0 * math.pi) - math.pi

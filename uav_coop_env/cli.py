@@ -27,6 +27,7 @@ from uav_coop_env.scenarios import (
     random_starts,
 )
 
+
 def _train_config():
     """``training.config.TrainConfig``, imported when a subcommand needs it: the package never
     imports ``training`` or ``baselines`` at import time (they sit above it; the config

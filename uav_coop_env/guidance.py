@@ -27,6 +27,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
+from uav_coop_env.angles import wrap_to_pi
 from uav_coop_env.atmosphere import GRAVITY_MPS2
 from uav_coop_env.metrics import TRIM_OVERLOAD
 from uav_coop_env.reference_table import Projection, ReferenceTable
@@ -49,7 +50,7 @@ def l1_overload(table: ReferenceTable, proj: Projection, pos: NDArray[np.float64
     aim_x, aim_z, _ = table.point(proj.s + l1_m)
     los = np.arctan2(aim_z - pos[..., 1], aim_x - pos[..., 0])
     track = np.arctan2(ground_velocity[..., 1], ground_velocity[..., 0])
-    eta = np.mod(los - track + np.pi, 2 * np.pi) - np.pi
+    eta = wrap_to_pi(los - track)
     vg2 = np.sum(ground_velocity * ground_velocity, axis=-1)
     n = 2.0 * vg2 * np.sin(eta) / (GRAVITY_MPS2 * l1_m)
     # Beyond 90 deg off the aim point the law would ease off; turn as hard as allowed instead.
@@ -82,10 +83,6 @@ class FollowerGains:
     drift (< 90 m over 15 s at 5.7 m/s) is traded against heading error, not removed."""
 
 
-def _wrap(angle: NDArray[np.float64]) -> NDArray[np.float64]:
-    return np.mod(angle + np.pi, 2 * np.pi) - np.pi
-
-
 def vector_field_overload(table: ReferenceTable, proj: Projection,
                           airspeed: NDArray[np.float64], ground_velocity: NDArray[np.float64],
                           heading: NDArray[np.float64], max_overload: float,
@@ -112,7 +109,7 @@ def vector_field_overload(table: ReferenceTable, proj: Projection,
     chi_d = proj.psi - np.deg2rad(gains.approach_angle_deg) * (2 / np.pi) * np.arctan(
         proj.cross / scale)
     steered = np.where(near, heading, chi)
-    chi_rate = speed_g * kappa + gains.course_gain_per_s * _wrap(chi_d - steered)
+    chi_rate = speed_g * kappa + gains.course_gain_per_s * wrap_to_pi(chi_d - steered)
     return np.clip(airspeed * chi_rate / GRAVITY_MPS2, -max_overload, max_overload)
 
 

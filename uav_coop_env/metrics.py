@@ -19,6 +19,8 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
+from uav_coop_env.angles import wrap_to_pi
+
 SUCCESS_SPREAD_S = 5.0
 """Sec. 2.1: arrival time difference must not exceed 5 s."""
 SUCCESS_HEADING_DEG = 5.0
@@ -124,8 +126,7 @@ def heading_errors_of(arrival_pose: NDArray[np.float64], target: NDArray[np.floa
     pose = np.asarray(arrival_pose, dtype=np.float64)
     centre = np.asarray(target, dtype=np.float64)[..., None, :]
     bearing = np.arctan2(centre[..., 1] - pose[..., 1], centre[..., 0] - pose[..., 0])
-    err = np.mod(pose[..., 2] - bearing + np.pi, 2 * np.pi) - np.pi
-    return np.degrees(np.abs(err))
+    return np.degrees(np.abs(wrap_to_pi(pose[..., 2] - bearing)))
 
 
 def max_heading_error_of(errors_deg: NDArray[np.float64]) -> NDArray[np.float64]:

@@ -13,6 +13,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from uav_coop_env.angles import wrap_to_pi
 from uav_coop_env.dubins import DubinsPath
 
 
@@ -33,7 +34,7 @@ class ReferencePath:
             end = np.array(self.segments[k - 1].end)
             start = np.array(self.segments[k].start)
             gap = float(np.hypot(*(end[:2] - start[:2])))
-            turn = float(abs(np.angle(np.exp(1j * (end[2] - start[2])))))
+            turn = float(abs(wrap_to_pi(end[2] - start[2])))
             if gap > 1e-6 or turn > 1e-9:
                 raise ValueError(f"segment {k} starts {gap:.3g} m / {turn:.3g} rad away from "
                                  f"the end of segment {k - 1}")

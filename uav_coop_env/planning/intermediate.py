@@ -13,6 +13,7 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import NDArray
 
+from uav_coop_env.angles import wrap_to_pi
 from uav_coop_env.dubins import shortest_length_codes
 
 _BISECTION_STEPS = 50
@@ -132,7 +133,7 @@ def refine_to_common_length(starts, midpoints, goals, radii, grid: NDArray[np.fl
     sol_len = split_lengths(starts[uav], midpoints[uav], goals[uav], radii[uav],
                             sol[:, None], words)[:, 0]
     ok = np.abs(sol_len - target) <= REFINE_TOLERANCE_M
-    dist = np.abs(np.angle(np.exp(1j * (sol - picked_headings[uav]))))
+    dist = np.abs(wrap_to_pi(sol - picked_headings[uav]))
     for i in range(n):  # N is small (agents); the work above is batched over all brackets
         mine = np.flatnonzero((uav == i) & ok)
         if mine.size:

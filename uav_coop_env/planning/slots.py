@@ -13,7 +13,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from uav_coop_env.angles import TWO_PI
+from uav_coop_env.angles import TWO_PI, wrap_to_pi
 from uav_coop_env.dubins import shortest_length_codes
 from uav_coop_env.planning.assignment import min_variance_assignments
 from uav_coop_env.planning.config import PlannerConfig
@@ -122,7 +122,7 @@ def slot_candidates(starts: NDArray[np.float64], target: NDArray[np.float64],
     picked: list[int] = []
     for c in np.argsort(variances, kind="stable").tolist():
         # Alternatives differ in rotation (a ring turned by 1 deg plans almost the same paths).
-        gap = np.degrees(np.abs(np.angle(np.exp(1j * n * (rot_flat[c] - rot_flat[picked])))))
+        gap = np.degrees(np.abs(wrap_to_pi(n * (rot_flat[c] - rot_flat[picked]))))
         if not picked or (gap / n >= min_separation_deg).all():
             picked.append(c)
         if len(picked) == count:
