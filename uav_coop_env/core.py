@@ -15,7 +15,12 @@ import numpy as np
 from numpy.typing import NDArray
 
 from uav_coop_env._env_kernels import observations, step_events
-from uav_coop_env.disturbances import DisturbanceConfig, DisturbanceModel, GustConfig
+from uav_coop_env.disturbances import (
+    Disturbance,
+    DisturbanceConfig,
+    DisturbanceModel,
+    GustConfig,
+)
 from uav_coop_env.env_config import EnvConfig
 from uav_coop_env.guidance import (
     FollowerGains,
@@ -35,7 +40,7 @@ from uav_coop_env.metrics import (
 from uav_coop_env.observation import ObservationLayout
 from uav_coop_env.plan_pool import PlanPool, draw_scenario, plan_for
 from uav_coop_env.planning import CooperativePlan
-from uav_coop_env.plants import CommandLimits, Disturbance, make_plant
+from uav_coop_env.plants import CommandLimits, make_plant
 from uav_coop_env.plants.base import substeps
 from uav_coop_env.plants.point_mass import PointMassConfig
 from uav_coop_env.plants.six_dof import SixDofConfig
@@ -459,6 +464,13 @@ class CoopCore:
                           arrival_time_s=self.arrival_time[b].copy(),
                           arrival_pose=self.arrival_pose[b].copy(),
                           collisions=tuple(self._collisions[b]))
+
+    def track(self, b: int = 0) -> NDArray[np.float64]:
+        """``(T + 1, N, 2)`` recorded positions of episode ``b`` so far, m (needs
+        ``record=True``; cheaper than the whole ``trajectory``)."""
+        if not self.record:
+            raise RuntimeError("track needs a core built with record=True")
+        return np.array(self._record["pos"])[:, b]
 
     def metrics(self, b: int = 0) -> dict[str, float]:
         """Episode metrics of episode ``b`` (docs/design.md)."""

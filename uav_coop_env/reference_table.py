@@ -13,6 +13,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
+from uav_coop_env._reference_kernel import project
 from uav_coop_env.reference import ReferencePath
 
 #: Window searched around the last along-track position: this far back and ahead, m.
@@ -126,8 +127,6 @@ class ReferenceTable:
         sample in the window, then the foot point on the segment beside it that holds it.
         ``rows`` (default: the selected ones) says which stored row each episode reads, so a
         subset of episodes can be projected alone."""
-        from uav_coop_env._env_kernels import project
-
         out = [np.empty(s_prev.shape) for _ in range(3)]
         rows = self.rows if rows is None else np.ascontiguousarray(rows, dtype=np.intp)
         project(self.x, self.z, self.psi, rows, self.ds,

@@ -50,7 +50,7 @@ class Renderer:
                 (tz + plan.ring_radius_m * np.sin(ring)) * km, "k--", lw=0.7)
         ax.plot(tx * km, tz * km, "k*", ms=10)
         colors = self._plt.rcParams["axes.prop_cycle"].by_key()["color"]
-        track = np.array(core._record["pos"])[:, 0]  # (T, N, 2)
+        track = core.track(0)  # (T, N, 2)
         psi = core.plant.headings(core.state)[0]
         span = max(np.ptp(track[..., 0]), np.ptp(track[..., 1]), 4 * plan.ring_radius_m) * km
         for i, uav in enumerate(plan.uavs):

@@ -14,7 +14,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from uav_coop_env.disturbances.dryden import SEVERITIES, discretise, dryden_parameters
-from uav_coop_env.plants.base import Disturbance
+from uav_coop_env.disturbances.sample import Disturbance
 
 
 @dataclass(frozen=True)

@@ -9,8 +9,9 @@ from __future__ import annotations
 
 from typing import Any
 
+from uav_coop_env.disturbances.sample import Disturbance  # the plants' input, re-exported
 from uav_coop_env.plants.aero import AeroModel
-from uav_coop_env.plants.base import CommandLimits, Disturbance
+from uav_coop_env.plants.base import CommandLimits
 from uav_coop_env.plants.layout import PointMass, SixDof
 from uav_coop_env.plants.point_mass import PointMassConfig, PointMassPlant
 from uav_coop_env.plants.six_dof import (
