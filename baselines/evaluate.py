@@ -30,7 +30,7 @@ import numpy as np
 from baselines.episode import LIMIT_COLUMNS, METRICS, run_episode
 from baselines.registry import POLICIES, make_policy
 from uav_coop_env.atomic_io import atomic_write_text
-from uav_coop_env.scenarios import SCENARIO_NAMES
+from uav_coop_env.scenarios import SCENARIOS
 
 __all__ = ["COLUMNS", "ENVELOPE", "LIMIT_COLUMNS", "METRICS", "POLICIES", "EvalConfig",
            "evaluate", "make_policy", "run_episode", "summarise", "summary_markdown"]
@@ -64,8 +64,9 @@ class EvalConfig:
             make_policy(name, load=False)  # raises ValueError naming what is available
         if not self.policies:
             raise ValueError("policies must name at least one policy")
-        if self.scenario not in SCENARIO_NAMES:
-            raise ValueError(f"scenario must be one of {SCENARIO_NAMES}; got {self.scenario!r}")
+        if self.scenario not in SCENARIOS:
+            raise ValueError(f"scenario must be one of {tuple(SCENARIOS)}; "
+                             f"got {self.scenario!r}")
         if not 1 <= self.trials <= 100000:
             raise ValueError(f"trials must be in [1, 100000]; got {self.trials}")
         if self.seed < 0:

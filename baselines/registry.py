@@ -8,10 +8,29 @@ from typing import Any
 from baselines.guidance import DubinsPolicy, GuidancePolicy
 from baselines.swarm_policies import DubinsCPSOPolicy, PSOPolicy
 
-#: Scripted policy name -> constructor. Learned ones are named "ppo", "sac" (the shipped
-#: models in training/models/) or "ppo:PATH" / "sac:PATH" (``baselines.learned``).
-POLICIES: dict[str, Callable[[], Any]] = {"dubins": DubinsPolicy, "guidance": GuidancePolicy,
-                                          "pso": PSOPolicy, "dubins-cpso": DubinsCPSOPolicy}
+#: The one list of scripted policies: name -> constructor (no arguments). The harness, the
+#: CLI help and the docs read it. Learned ones are named "ppo", "sac" (the shipped models in
+#: training/models/) or "ppo:PATH" / "sac:PATH" (``baselines.learned``). A new scripted
+#: policy is its own module plus one ``register_policy`` line (``CONTRIBUTING.md``).
+POLICIES: dict[str, Callable[[], Any]] = {}
+#: How learned policies are named (resolved by ``baselines.learned``).
+LEARNED_NAMES = ("ppo", "sac", "ppo:PATH", "sac:PATH")
+
+
+def register_policy(name: str, factory: Callable[[], Any]) -> None:
+    """Add a scripted policy: ``factory()`` returns an object with ``name``, ``reset(env,
+    seed)`` and ``act(observations, env)`` (``baselines.policy.Policy``)."""
+    if not isinstance(name, str) or not name or ":" in name:
+        raise ValueError(f"policy name must be a non-empty string without ':'; got {name!r}")
+    if name in POLICIES or name in ("ppo", "sac"):
+        raise ValueError(f"policy {name!r} is already registered")
+    POLICIES[name] = factory
+
+
+register_policy("dubins", DubinsPolicy)
+register_policy("guidance", GuidancePolicy)
+register_policy("pso", PSOPolicy)
+register_policy("dubins-cpso", DubinsCPSOPolicy)
 
 
 def make_policy(name: str, load: bool = True) -> Any:
@@ -23,4 +42,4 @@ def make_policy(name: str, load: bool = True) -> Any:
 
         return LearnedPolicy(name) if load else resolve_model(name)
     raise ValueError(f"unknown policy {name!r}; available: {sorted(POLICIES)} and "
-                     f"ppo, sac, ppo:PATH, sac:PATH (learned)")
+                     f"{', '.join(LEARNED_NAMES)} (learned)")

@@ -11,7 +11,8 @@ from dataclasses import dataclass, field
 from typing import Any
 
 from uav_coop_env.config_fields import reject_unknown
-from uav_coop_env.env_config import ACTION_MODES, PLANT_NAMES
+from uav_coop_env.env_config import ACTION_MODES
+from uav_coop_env.plants import PLANTS
 
 ALGOS = ("ppo", "sac")
 
@@ -106,11 +107,12 @@ class TrainConfig:
                              f"got {self.select_plant!r}")
         if self.algo not in ALGOS:
             raise ValueError(f"algo must be one of {ALGOS}; got {self.algo!r}")
-        if self.plant not in PLANT_NAMES:
-            raise ValueError(f"plant must be one of {PLANT_NAMES}; got {self.plant!r}")
+        if self.plant not in PLANTS:
+            raise ValueError(f"plant must be one of {tuple(PLANTS)}; got {self.plant!r}")
         for plant in self.eval_plants:
-            if plant not in PLANT_NAMES:
-                raise ValueError(f"eval_plants entries must be in {PLANT_NAMES}; got {plant!r}")
+            if plant not in PLANTS:
+                raise ValueError(f"eval_plants entries must be in {tuple(PLANTS)}; "
+                                 f"got {plant!r}")
         if self.scenario not in ("random", "paper"):
             raise ValueError(f"scenario must be 'random' or 'paper'; got {self.scenario!r}")
         if self.action_mode not in ACTION_MODES:

@@ -18,13 +18,10 @@ import numpy as np
 from uav_coop_env import __version__
 from uav_coop_env.atomic_io import atomic_write_text
 from uav_coop_env.env_config import EnvConfig
-from uav_coop_env.planning import CooperativePlan, PlannerConfig, plan_cooperative
+from uav_coop_env.planning import CooperativePlan
+from uav_coop_env.plants import PLANTS
 from uav_coop_env.scenarios import (
-    PAPER_TARGET_M,
-    PAPER_WIND_SPEED_MPS,
-    SCENARIO_NAMES,
-    paper_starts,
-    random_starts,
+    SCENARIOS,
 )
 
 
@@ -42,14 +39,15 @@ def _build_parser() -> argparse.ArgumentParser:
     parser.add_argument("--version", action="version", version=f"uav-coop {__version__}")
     sub = parser.add_subparsers(dest="command", required=True)
     plan = sub.add_parser("plan", help="run the static cooperative planner (Sec. 3.1.2)")
-    plan.add_argument("--scenario", choices=("paper", "random"), default="paper",
-                      help="paper: Table 2's four UAVs; random: Sec. 4.1 starts 20-22 km out")
-    plan.add_argument("--n-uavs", type=int, default=4, help="UAVs in the random scenario")
-    plan.add_argument("--seed", type=int, default=0, help="seed of the random scenario")
+    plan.add_argument("--scenario", choices=tuple(SCENARIOS), default="paper",
+                      help="; ".join(f"{k}: {v.description}" for k, v in SCENARIOS.items()))
+    plan.add_argument("--n-uavs", type=int, default=4,
+                      help="UAVs, where the scenario does not fix them")
+    plan.add_argument("--seed", type=int, default=0, help="seed of a drawn scenario")
     plan.add_argument("--words", choices=("all", "paper"), default="all",
                       help="Dubins words: shortest of six, or the paper's Table 1 rule")
-    plan.add_argument("--terminal-radius-m", type=float, default=PlannerConfig.terminal_radius_m,
-                      help="terminal ring radius, m (not stated in the paper)")
+    plan.add_argument("--terminal-radius-m", type=float, default=None,
+                      help="terminal ring radius, m (default: the scenario planner's)")
     plan.add_argument("--no-intermediate", action="store_true",
                       help="skip the intermediate point of Eq. (4)")
     plan.add_argument("--no-refine", action="store_true",
@@ -57,13 +55,15 @@ def _build_parser() -> argparse.ArgumentParser:
     plan.add_argument("--plot", metavar="PNG", help="draw the plan to this image file")
     plan.add_argument("--json", metavar="PATH", help="write the plan as JSON to this file")
     ev = sub.add_parser("evaluate", help="run the policies on the same seeded trials")
+    from baselines.registry import LEARNED_NAMES, POLICIES  # the policies' layer, for help
+
     ev.add_argument("--policies", default="dubins,pso,dubins-cpso,guidance",
-                    help="comma-separated, from: dubins, guidance, pso, dubins-cpso (scripted), "
-                         "ppo, sac (shipped learned models), ppo:PATH, sac:PATH")
-    ev.add_argument("--scenario", choices=SCENARIO_NAMES, default="random")
+                    help=f"comma-separated, from: {', '.join(POLICIES)} (scripted), "
+                         f"{', '.join(LEARNED_NAMES)} (learned)")
+    ev.add_argument("--scenario", choices=tuple(SCENARIOS), default="random")
     ev.add_argument("--trials", type=int, default=50)
     ev.add_argument("--seed", type=int, default=0, help="trial k uses env seed SEED + k")
-    ev.add_argument("--plant", choices=("six_dof", "point_mass"), default="six_dof")
+    ev.add_argument("--plant", choices=tuple(PLANTS), default="six_dof")
     ev.add_argument("--workers", type=int, default=2)
     ev.add_argument("--out", default="results", help="output folder (resumes if it exists)")
     ev.add_argument("--no-plots", action="store_true")
@@ -73,8 +73,8 @@ def _build_parser() -> argparse.ArgumentParser:
                         argument_default=argparse.SUPPRESS)
     d = _train_config()()  # the defaults shown by train --help
     tr.add_argument("--algo", choices=("ppo", "sac"), help=f"default {d.algo}")
-    tr.add_argument("--plant", choices=("six_dof", "point_mass"), help=f"default {d.plant}")
-    tr.add_argument("--scenario", choices=SCENARIO_NAMES, help=f"default {d.scenario}")
+    tr.add_argument("--plant", choices=tuple(PLANTS), help=f"default {d.plant}")
+    tr.add_argument("--scenario", choices=tuple(SCENARIOS), help=f"default {d.scenario}")
     tr.add_argument("--action-mode", choices=("residual", "absolute"),
                     help=f"default {d.action_mode}")
     tr.add_argument("--timesteps", type=int,
@@ -144,26 +144,25 @@ def format_plan(plan: CooperativePlan, heading: str) -> str:
 
 
 def _run_plan(args: argparse.Namespace) -> int:
-    if args.scenario == "paper":
-        starts, heading = paper_starts(), "Static cooperative plan: scenario 'paper' (Table 2)"
-    else:
-        if not 1 <= args.n_uavs <= 64:
-            raise SystemExit(f"--n-uavs must be in [1, 64]; got {args.n_uavs}")
-        starts = random_starts(args.n_uavs, np.random.default_rng(args.seed))
-        heading = (f"Static cooperative plan: scenario 'random', seed {args.seed}, "
-                   f"{args.n_uavs} UAVs")
+    from dataclasses import replace
+
+    from uav_coop_env.plan_pool import draw_scenario, plan_for
+
+    spec = SCENARIOS[args.scenario]
+    n_uavs = spec.n_uavs if spec.n_uavs is not None else args.n_uavs
     try:
-        config = PlannerConfig(words=args.words, terminal_radius_m=args.terminal_radius_m,
-                               use_intermediate_point=not args.no_intermediate,
-                               refine_intermediate_heading=not args.no_refine)
+        planner = replace(spec.planner(), words=args.words,
+                          use_intermediate_point=not args.no_intermediate,
+                          refine_intermediate_heading=not args.no_refine)
+        if args.terminal_radius_m is not None:
+            planner = replace(planner, terminal_radius_m=args.terminal_radius_m)
+        config = EnvConfig(scenario=args.scenario, n_uavs=n_uavs, planner=planner)
+        # Arcs must be flyable in the scenario's strongest wind (plan_pool.design_wind_mps).
+        plan = plan_for(config, draw_scenario(config, np.random.default_rng(args.seed)))
     except ValueError as exc:
         raise SystemExit(f"uav-coop plan: {exc}") from exc
-    # Arcs must be flyable in the scenario's strongest wind (Table 2's, or the Monte Carlo's).
-    wind = PAPER_WIND_SPEED_MPS if args.scenario == "paper" else EnvConfig.wind_max_mps
-    try:
-        plan = plan_cooperative(starts, PAPER_TARGET_M, config, design_wind_mps=wind)
-    except ValueError as exc:
-        raise SystemExit(f"uav-coop plan: {exc}") from exc
+    heading = f"Static cooperative plan: scenario {args.scenario!r}"
+    heading += " (Table 2)" if spec.fixed else f", seed {args.seed}, {n_uavs} UAVs"
     print(format_plan(plan, f"{heading}, words={args.words}"))
     if args.json:
         atomic_write_text(args.json, json.dumps(plan_to_dict(plan), indent=2) + "\n")

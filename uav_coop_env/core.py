@@ -42,8 +42,6 @@ from uav_coop_env.plan_pool import PlanPool, draw_scenario, plan_for
 from uav_coop_env.planning import CooperativePlan
 from uav_coop_env.plants import CommandLimits, make_plant
 from uav_coop_env.plants.base import substeps
-from uav_coop_env.plants.point_mass import PointMassConfig
-from uav_coop_env.plants.six_dof import SixDofConfig
 from uav_coop_env.reference_table import Projection, ReferenceTable
 from uav_coop_env.rewards import reward_terms
 from uav_coop_env.scenarios import Scenario
@@ -87,9 +85,7 @@ class CoopCore:
         self.record = record
         self.pool = pool
         limits = CommandLimits(max_overload=1.0, nominal_speed_mps=100.0)  # Table 2
-        plant_cfg = (SixDofConfig(limits=limits) if config.plant == "six_dof"
-                     else PointMassConfig(limits=limits))
-        self.plant = make_plant(config.plant, plant_cfg)
+        self.plant = make_plant(config.plant, limits=limits)
         self.limits = limits
         self.layout = ObservationLayout(config.n_neighbors)
         self._n_sub = substeps(config.dt, self.plant.config.internal_dt_s)

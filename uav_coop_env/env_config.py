@@ -12,9 +12,9 @@ from typing import Any
 
 from uav_coop_env.config_fields import reject_unknown
 from uav_coop_env.planning import PlannerConfig
-from uav_coop_env.scenarios import SCENARIO_NAMES, Scenario
+from uav_coop_env.plants import PLANTS
+from uav_coop_env.scenarios import SCENARIOS, Scenario, ScenarioSpec
 
-PLANT_NAMES = ("six_dof", "point_mass")
 ACTION_MODES = ("absolute", "residual")
 RESIDUAL_NOMINALS = ("vector_field", "l1")
 RENDER_MODES = ("human", "rgb_array")
@@ -73,10 +73,10 @@ class EnvConfig:
     """Everything that defines a ``uav_coop_v0`` environment (one field per keyword)."""
 
     scenario: str | Scenario = "paper"
-    """A name in ``scenarios.SCENARIO_NAMES`` ("paper": Table 2; "paper_table2": Table 2 with
-    its literal turning radii; "random": the Sec. 4.1 Monte Carlo) or a ``Scenario``."""
+    """A name in ``scenarios.SCENARIOS`` ("paper": Table 2; "paper_table2": Table 2 with its
+    literal turning radii; "random": the Sec. 4.1 Monte Carlo) or a ``Scenario``."""
     plant: str = "six_dof"
-    """"six_dof" (paper Eq. (1)/(2)) or "point_mass" (fast)."""
+    """A name in ``plants.PLANTS``: "six_dof" (paper Eq. (1)/(2)) or "point_mass" (fast)."""
     n_uavs: int = 4
     """Team size N (the paper scenario has exactly 4)."""
     max_cycles: int = 1200
@@ -114,8 +114,8 @@ class EnvConfig:
     """K nearest teammates in each observation (padded and masked when N - 1 < K)."""
     reward_weights: RewardWeights = field(default_factory=RewardWeights)
     planner: PlannerConfig | None = None
-    """Static planner settings; None: the scenario's (``PlannerConfig()``, or
-    ``PlannerConfig.table2_literal()`` for "paper_table2")."""
+    """Static planner settings; None: the scenario's (``ScenarioSpec.planner``:
+    ``PlannerConfig()``, or ``PlannerConfig.table2_literal()`` for "paper_table2")."""
     random_bearing_range_deg: tuple[float, float] = (-45.0, 45.0)
     """Random scenario: sector of start bearings from the target (Fig. 5 / Fig. 9)."""
     render_mode: str | None = None
@@ -128,24 +128,25 @@ class EnvConfig:
 
     def __post_init__(self) -> None:
         if isinstance(self.scenario, str):
-            if self.scenario not in SCENARIO_NAMES:
-                raise ValueError(f"scenario must be one of {SCENARIO_NAMES} or a Scenario; "
+            if self.scenario not in SCENARIOS:
+                raise ValueError(f"scenario must be one of {tuple(SCENARIOS)} or a Scenario; "
                                  f"got {self.scenario!r}")
         elif isinstance(self.scenario, Scenario):
             if self.scenario.n_uavs != self.n_uavs:
                 raise ValueError(f"n_uavs must equal the Scenario's {self.scenario.n_uavs} "
                                  f"starts; got {self.n_uavs}")
         else:
-            raise ValueError(f"scenario must be one of {SCENARIO_NAMES} or a Scenario; "
+            raise ValueError(f"scenario must be one of {tuple(SCENARIOS)} or a Scenario; "
                              f"got {type(self.scenario).__name__}")
-        if self.plant not in PLANT_NAMES:
-            raise ValueError(f"plant must be one of {PLANT_NAMES}; got {self.plant!r}")
+        if self.plant not in PLANTS:
+            raise ValueError(f"plant must be one of {tuple(PLANTS)}; got {self.plant!r}")
         if not isinstance(self.n_uavs, int) or isinstance(self.n_uavs, bool):
             raise ValueError(f"n_uavs must be an int in [1, 64]; got {self.n_uavs!r}")
         _in_range("n_uavs", self.n_uavs, 1, 64)
-        if self.scenario in ("paper", "paper_table2") and self.n_uavs != 4:
-            raise ValueError(f"n_uavs must be 4 for scenario {self.scenario!r} (Table 2 has "
-                             f"four UAVs); got {self.n_uavs}")
+        required = self.scenario_spec.n_uavs if self.scenario_spec else None
+        if required is not None and self.n_uavs != required:
+            raise ValueError(f"n_uavs must be {required} for scenario {self.scenario!r}; "
+                             f"got {self.n_uavs}")
         if not isinstance(self.max_cycles, int) or isinstance(self.max_cycles, bool):
             raise ValueError(f"max_cycles must be an int in [1, 100000]; got {self.max_cycles!r}")
         _in_range("max_cycles", self.max_cycles, 1, 100000)
@@ -176,8 +177,8 @@ class EnvConfig:
         if not isinstance(self.reward_weights, RewardWeights):
             raise ValueError("reward_weights must be a RewardWeights (or a dict of its fields)")
         if self.planner is None:
-            object.__setattr__(self, "planner", PlannerConfig.table2_literal()
-                               if self.scenario == "paper_table2" else PlannerConfig())
+            object.__setattr__(self, "planner", self.scenario_spec.planner()
+                               if self.scenario_spec else PlannerConfig())
         if not isinstance(self.planner, PlannerConfig):
             raise ValueError("planner must be a PlannerConfig (or a dict of its fields)")
         if self.info_level not in INFO_LEVELS:
@@ -186,10 +187,23 @@ class EnvConfig:
             raise ValueError(f"render_mode must be None or one of {RENDER_MODES}; "
                              f"got {self.render_mode!r}")
 
+    @property
+    def scenario_spec(self) -> ScenarioSpec | None:
+        """The registered ``ScenarioSpec`` of a named scenario (None for a ``Scenario``)."""
+        return SCENARIOS[self.scenario] if isinstance(self.scenario, str) else None
+
     @classmethod
     def from_kwargs(cls, **kwargs: Any) -> EnvConfig:
         """Build from keyword arguments; dicts are accepted for the nested dataclasses."""
         reject_unknown(cls, kwargs, "keyword")
+        # A scenario that fixes the team size gives the default n_uavs.
+        name = kwargs.get("scenario", cls.scenario)
+        if "n_uavs" not in kwargs and isinstance(name, str) and name in SCENARIOS:
+            required = SCENARIOS[name].n_uavs
+            if required is not None:
+                kwargs["n_uavs"] = required
+        if "n_uavs" not in kwargs and isinstance(name, Scenario):
+            kwargs["n_uavs"] = name.n_uavs
         if isinstance(kwargs.get("reward_weights"), dict):
             reject_unknown(RewardWeights, kwargs["reward_weights"], "reward weight")
             kwargs["reward_weights"] = RewardWeights(**kwargs["reward_weights"])

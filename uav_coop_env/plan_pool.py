@@ -23,24 +23,30 @@ from tqdm.auto import tqdm
 from uav_coop_env.env_config import EnvConfig
 from uav_coop_env.planning import CooperativePlan, plan_cooperative
 from uav_coop_env.reference_table import ReferenceTable
-from uav_coop_env.scenarios import FIXED_SCENARIOS, Scenario, paper_scenario, random_scenario
+from uav_coop_env.scenarios import Scenario
 
 
 def draw_scenario(config: EnvConfig, rng: np.random.Generator) -> Scenario:
-    """The scenario of a new episode under ``config`` (random, paper or fixed)."""
+    """The scenario of a new episode under ``config`` (a named one, or the fixed one given)."""
     if isinstance(config.scenario, Scenario):
         return config.scenario
-    if config.scenario in FIXED_SCENARIOS:
-        return paper_scenario()
-    return random_scenario(config.n_uavs, rng, config.wind_max_mps,
-                           bearing_range_deg=config.random_bearing_range_deg,
-                           min_separation_m=config.safety_distance_m)
+    return config.scenario_spec.draw(config, rng)
+
+
+def _wind_drawn(config: EnvConfig) -> bool:
+    spec = config.scenario_spec
+    return spec is not None and spec.wind_drawn
+
+
+def _fixed(config: EnvConfig) -> bool:
+    spec = config.scenario_spec
+    return spec is None or spec.fixed
 
 
 def design_wind_mps(config: EnvConfig, scenario: Scenario) -> float:
     """The strongest mean wind an episode of ``config`` can have, m/s: the plan's arcs must be
-    flyable in it (a random scenario's wind is redrawn per episode up to ``wind_max_mps``)."""
-    if config.scenario == "random":
+    flyable in it (where the wind is drawn per episode, up to ``wind_max_mps``)."""
+    if _wind_drawn(config):
         return max(config.wind_max_mps, scenario.wind_speed_mps)
     return scenario.wind_speed_mps
 
@@ -77,7 +83,7 @@ class PlanPool:
             raise ValueError(f"plan pool size must be an int >= 1; got {size!r}")
         if not isinstance(rng, np.random.Generator):
             raise TypeError(f"rng must be a numpy.random.Generator; got {type(rng).__name__}")
-        if config.scenario != "random":
+        if _fixed(config):
             size = 1  # a fixed scenario has one geometry
         scenarios, plans = [], []
         for _ in tqdm(range(int(size)), desc="planning pool", disable=not progress, leave=False):
@@ -99,7 +105,7 @@ class PlanPool:
         """A geometry for a new episode: (pool row, scenario with fresh wind, plan)."""
         row = int(rng.integers(self.size))
         scenario = self.scenarios[row]
-        if self.config.scenario == "random":
+        if _wind_drawn(self.config):
             scenario = replace(scenario,
                                wind_speed_mps=float(rng.uniform(0.0, self.config.wind_max_mps)),
                                wind_direction_deg=float(rng.uniform(0.0, 360.0)))

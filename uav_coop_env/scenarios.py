@@ -1,12 +1,17 @@
-"""Initial conditions: the paper's Table 2 scenario, the Monte Carlo of Sec. 4.1, and a
-``Scenario`` dataclass for anything custom. Everything random takes an explicit Generator."""
+"""Initial conditions: the paper's Table 2 scenario, the Monte Carlo of Sec. 4.1, a
+``Scenario`` dataclass for anything custom, and ``SCENARIOS``, the one list of named
+scenarios. Everything random takes an explicit Generator."""
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
+
+from uav_coop_env.planning.config import PlannerConfig
 
 #: Table 2: start positions (m) and headings (deg) of UAVs 1-4, target at the origin.
 PAPER_START_POSITIONS_M = ((22348.5, 930.6), (13951.5, -17236.5), (21679.9, -4101.7),
@@ -16,15 +21,6 @@ PAPER_TARGET_M = (0.0, 0.0)
 #: Table 2: wind 5.7 m/s blowing toward 7.6 deg (measured like heading, docs/design.md).
 PAPER_WIND_SPEED_MPS = 5.7
 PAPER_WIND_DIRECTION_DEG = 7.6
-
-#: The named scenarios (``EnvConfig.scenario``): "paper" is Table 2 planned with the
-#: calibrated planner (``PlannerConfig()``, see ``docs/paper.md``), "paper_table2" the same
-#: starts and wind planned with Table 2's literal radii (``PlannerConfig.table2_literal()``),
-#: "random" the Monte Carlo of Sec. 4.1.
-SCENARIO_NAMES = ("paper", "paper_table2", "random")
-#: Named scenarios whose geometry is fixed (only the actuator bias is drawn at reset).
-FIXED_SCENARIOS = ("paper", "paper_table2")
-
 
 def paper_starts() -> NDArray[np.float64]:
     """``(4, 3)`` start poses ``(x_m, z_m, psi_rad)`` of Table 2."""
@@ -143,3 +139,61 @@ def random_scenario(n: int, rng: np.random.Generator, wind_max_mps: float = 5.0,
                            min_separation_m=min_separation_m)
     return Scenario(starts=starts, wind_speed_mps=float(rng.uniform(0.0, wind_max_mps)),
                     wind_direction_deg=float(rng.uniform(0.0, 360.0)), name="random")
+
+
+# ----- the named scenarios ----------------------------------------------------------------------
+@dataclass(frozen=True)
+class ScenarioSpec:
+    """What a scenario name means to the environment.
+
+    Attributes:
+        draw: ``draw(config, rng) -> Scenario``: the scenario of a new episode under the
+            ``EnvConfig`` ``config``, drawing only from ``rng``.
+        description: one line for the docs and the CLI.
+        fixed: the geometry is the same every episode (reset draws only the actuator bias),
+            so one plan serves every episode.
+        wind_drawn: each episode's wind is drawn up to ``config.wind_max_mps`` (a plan pool
+            redraws it per episode, and the planner must make arcs flyable in the strongest).
+        n_uavs: the team size the scenario requires (None: any).
+        planner: the planner it is planned with by default (``EnvConfig.planner`` None).
+    """
+
+    draw: Callable[[Any, np.random.Generator], Scenario]
+    description: str
+    fixed: bool = False
+    wind_drawn: bool = False
+    n_uavs: int | None = None
+    planner: Callable[[], PlannerConfig] = PlannerConfig
+
+
+#: The one list of named scenarios (``EnvConfig.scenario``): every choice by name (the env,
+#: the plan pool, the harness, the CLI) reads it. A new scenario is its own module plus one
+#: ``register_scenario`` line (``CONTRIBUTING.md``).
+SCENARIOS: dict[str, ScenarioSpec] = {}
+
+
+def register_scenario(name: str, spec: ScenarioSpec) -> None:
+    """Add a named scenario."""
+    if not isinstance(name, str) or not name:
+        raise ValueError(f"scenario name must be a non-empty string; got {name!r}")
+    if name in SCENARIOS:
+        raise ValueError(f"scenario {name!r} is already registered")
+    if not isinstance(spec, ScenarioSpec):
+        raise TypeError(f"spec must be a ScenarioSpec; got {type(spec).__name__}")
+    SCENARIOS[name] = spec
+
+
+register_scenario("paper", ScenarioSpec(
+    draw=lambda config, rng: paper_scenario(), fixed=True, n_uavs=4,
+    description="Table 2's four UAVs and wind, the calibrated planner (docs/paper.md)"))
+register_scenario("paper_table2", ScenarioSpec(
+    draw=lambda config, rng: paper_scenario(), fixed=True, n_uavs=4,
+    planner=PlannerConfig.table2_literal,
+    description="Table 2 planned with its printed radii (1000-3000 m: arcs needing n > 1)"))
+register_scenario("random", ScenarioSpec(
+    draw=lambda config, rng: random_scenario(
+        config.n_uavs, rng, config.wind_max_mps,
+        bearing_range_deg=config.random_bearing_range_deg,
+        min_separation_m=config.safety_distance_m),
+    wind_drawn=True,
+    description="Sec. 4.1 / Table A2: starts 20-22 km out, any heading, wind 0-wind_max_mps"))

@@ -23,17 +23,37 @@ from uav_coop_env.plants.six_dof import (
     trim_level,
 )
 
-PLANTS = {"six_dof": (SixDofPlant, SixDofConfig), "point_mass": (PointMassPlant, PointMassConfig)}
+#: The one list of plants: name -> (plant class, config class). Every choice of a plant by
+#: name (``EnvConfig.plant``, the CLI, the training config) reads it. A new plant is its own
+#: module plus one ``register_plant`` line (``CONTRIBUTING.md``).
+PLANTS: dict[str, tuple[type, type]] = {}
 
 
-def make_plant(name: str, config: Any = None) -> SixDofPlant | PointMassPlant:
-    """The plant called ``name`` ("six_dof" or "point_mass"), with its config (or default)."""
+def register_plant(name: str, plant_class: type, config_class: type) -> None:
+    """Add a plant: ``plant_class(config)`` must be a ``BatchedPlant`` and ``config_class``
+    take a ``limits=`` keyword (``CommandLimits``)."""
+    if not isinstance(name, str) or not name:
+        raise ValueError(f"plant name must be a non-empty string; got {name!r}")
+    if name in PLANTS:
+        raise ValueError(f"plant {name!r} is already registered")
+    PLANTS[name] = (plant_class, config_class)
+
+
+register_plant("six_dof", SixDofPlant, SixDofConfig)
+register_plant("point_mass", PointMassPlant, PointMassConfig)
+
+
+def make_plant(name: str, config: Any = None, limits: CommandLimits | None = None) -> Any:
+    """The plant called ``name`` with ``config`` (default: its config class's defaults, with
+    ``limits`` if given)."""
     if name not in PLANTS:
-        raise ValueError(f"plant must be one of {sorted(PLANTS)}; got {name!r}")
-    cls, _ = PLANTS[name]
+        raise ValueError(f"plant must be one of {tuple(PLANTS)}; got {name!r}")
+    cls, config_cls = PLANTS[name]
+    if config is None and limits is not None:
+        config = config_cls(limits=limits)
     return cls(config)
 
 
 __all__ = ["AeroModel", "ActuatorConfig", "AutopilotGains", "CommandLimits", "Disturbance",
            "PLANTS", "PointMass", "PointMassConfig", "PointMassPlant", "SixDof", "SixDofConfig",
-           "SixDofPlant", "TrimPoint", "make_plant", "trim_level"]
+           "SixDofPlant", "TrimPoint", "make_plant", "register_plant", "trim_level"]
