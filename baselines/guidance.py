@@ -45,8 +45,9 @@ class PathFollower:
 class DubinsConfig:
     """Pure static planning (Sec. 4.2.1's "Dubins" row of Table 3)."""
 
-    speed_mps: float = 100.0
-    """Commanded airspeed: V0 (Table 2: initial velocity 100 m/s), constant."""
+    speed_mps: float | None = None
+    """Commanded airspeed, constant, m/s; None: the vehicle's V0 (Table 2: initial velocity
+    100 m/s)."""
     follower: FollowerGains = field(default_factory=FollowerGains)
 
 
@@ -92,7 +93,9 @@ class DubinsPolicy:
 
     def act(self, observations: dict, env: Any) -> dict[str, np.ndarray]:
         n = self.follower.overload(env)
-        return actions_from_commands(env, n, np.full(n.shape, self.config.speed_mps))
+        speed = (env.limits.nominal_speed_mps if self.config.speed_mps is None
+                 else self.config.speed_mps)
+        return actions_from_commands(env, n, np.full(n.shape, speed))
 
 
 @dataclass(frozen=True)

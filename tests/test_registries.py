@@ -78,3 +78,34 @@ def test_registering_twice_or_an_unknown_name_is_refused(registered):
         uav_coop_v0.parallel_env(plant="jet")
     with pytest.raises(ValueError, match="scenario must be one of .*two_uavs"):
         uav_coop_v0.parallel_env(scenario="moon")
+
+
+def test_one_vehicle_reaches_plant_planner_actions_and_followers():
+    """The vehicle limits are defined once (EnvConfig.vehicle) and every part reads them."""
+    from uav_coop_env.limits import VehicleLimits
+    from uav_coop_env.planning import PlannerConfig
+
+    vehicle = VehicleLimits(nominal_speed_mps=80.0, max_overload=0.8, altitude_m=2000.0)
+    env = uav_coop_v0.parallel_env(scenario="paper", plant="point_mass", vehicle=vehicle,
+                                   max_cycles=4)
+    env.reset(seed=0)
+    core = env.unwrapped.core
+    assert core.plant.limits == vehicle and env.unwrapped.limits == vehicle
+    assert env.unwrapped.plan.nominal_speed_mps == 80.0
+    assert env.unwrapped.config.planner.max_overload == 0.8
+    assert np.all(core.state[..., core.plant.layout.ALT] == 2000.0)
+    np.testing.assert_allclose(env.unwrapped.airspeeds, 80.0)
+    policy = DubinsPolicy()
+    policy.reset(env, 0)
+    obs = None
+    while env.agents:
+        obs, *_ = env.step(policy.act(obs, env))
+    traj = env.unwrapped.trajectory
+    assert np.all(traj.commands[..., 1] == 80.0)  # the follower flies the vehicle's V0
+    assert np.abs(traj.commands[..., 0]).max() <= 0.8 + 1e-9
+    # A planner built for another vehicle is refused, not silently re-targeted.
+    with pytest.raises(ValueError, match="planner.vehicle"):
+        uav_coop_v0.parallel_env(vehicle=vehicle, planner=PlannerConfig(
+            vehicle=VehicleLimits(nominal_speed_mps=90.0)))
+    with pytest.raises(ValueError, match="unknown vehicle field"):
+        uav_coop_v0.parallel_env(vehicle={"v0": 90.0})

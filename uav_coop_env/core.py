@@ -40,7 +40,7 @@ from uav_coop_env.metrics import (
 from uav_coop_env.observation import ObservationLayout
 from uav_coop_env.plan_pool import PlanPool, draw_scenario, plan_for
 from uav_coop_env.planning import CooperativePlan
-from uav_coop_env.plants import CommandLimits, make_plant
+from uav_coop_env.plants import make_plant
 from uav_coop_env.plants.base import substeps
 from uav_coop_env.reference_table import Projection, ReferenceTable
 from uav_coop_env.rewards import reward_terms
@@ -84,7 +84,7 @@ class CoopCore:
         self.n = config.n_uavs
         self.record = record
         self.pool = pool
-        limits = CommandLimits(max_overload=1.0, nominal_speed_mps=100.0)  # Table 2
+        limits = config.vehicle  # Table 2's n_max and V0 by default
         self.plant = make_plant(config.plant, limits=limits)
         self.limits = limits
         self.layout = ObservationLayout(config.n_neighbors)
@@ -115,7 +115,8 @@ class CoopCore:
             DisturbanceConfig(wind_speed_mps=scenario.wind_speed_mps,
                               wind_direction_deg=scenario.wind_direction_deg,
                               overload_bias_range=c.bias_range, turbulence=c.turbulence,
-                              turbulence_altitude_m=1000.0,
+                              turbulence_altitude_m=self.limits.altitude_m,
+                              turbulence_airspeed_mps=self.limits.nominal_speed_mps,
                               gusts=GustConfig(rate_per_min=c.gust_rate_per_min)),
             1, self.n, disturbance_rng, dt=c.dt)
         return scenario, plan, row, model

@@ -11,6 +11,7 @@ from dataclasses import dataclass, field
 from typing import Any
 
 from uav_coop_env.config_fields import reject_unknown
+from uav_coop_env.limits import VehicleLimits
 from uav_coop_env.planning import PlannerConfig
 from uav_coop_env.plants import PLANTS
 from uav_coop_env.scenarios import SCENARIOS, Scenario, ScenarioSpec
@@ -113,6 +114,9 @@ class EnvConfig:
     n_neighbors: int = 3
     """K nearest teammates in each observation (padded and masked when N - 1 < K)."""
     reward_weights: RewardWeights = field(default_factory=RewardWeights)
+    vehicle: VehicleLimits = field(default_factory=VehicleLimits)
+    """The vehicle's limits: n_max, V0, speed range, altitude (Table 2; ``limits.py``). The
+    plant, the planner, the action mapping and the followers all read these."""
     planner: PlannerConfig | None = None
     """Static planner settings; None: the scenario's (``ScenarioSpec.planner``:
     ``PlannerConfig()``, or ``PlannerConfig.table2_literal()`` for "paper_table2")."""
@@ -181,6 +185,15 @@ class EnvConfig:
                                if self.scenario_spec else PlannerConfig())
         if not isinstance(self.planner, PlannerConfig):
             raise ValueError("planner must be a PlannerConfig (or a dict of its fields)")
+        if not isinstance(self.vehicle, VehicleLimits):
+            raise ValueError("vehicle must be a VehicleLimits (or a dict of its fields)")
+        # One vehicle: the planner plans for the env's (a planner given another is refused).
+        if self.planner.vehicle != self.vehicle:
+            if self.planner.vehicle != VehicleLimits():
+                raise ValueError(f"planner.vehicle {self.planner.vehicle} differs from the "
+                                 f"env's vehicle {self.vehicle}; set vehicle= on the env only")
+            object.__setattr__(self, "planner", dataclasses.replace(self.planner,
+                                                                    vehicle=self.vehicle))
         if self.info_level not in INFO_LEVELS:
             raise ValueError(f"info_level must be one of {INFO_LEVELS}; got {self.info_level!r}")
         if self.render_mode is not None and self.render_mode not in RENDER_MODES:
@@ -207,6 +220,9 @@ class EnvConfig:
         if isinstance(kwargs.get("reward_weights"), dict):
             reject_unknown(RewardWeights, kwargs["reward_weights"], "reward weight")
             kwargs["reward_weights"] = RewardWeights(**kwargs["reward_weights"])
+        if isinstance(kwargs.get("vehicle"), dict):
+            reject_unknown(VehicleLimits, kwargs["vehicle"], "vehicle field")
+            kwargs["vehicle"] = VehicleLimits(**kwargs["vehicle"])
         if isinstance(kwargs.get("planner"), dict):
             kwargs["planner"] = PlannerConfig.from_dict(kwargs["planner"])
         return cls(**kwargs)

@@ -15,6 +15,7 @@ from numpy.typing import NDArray
 
 from uav_coop_env.disturbances.dryden import SEVERITIES, discretise, dryden_parameters
 from uav_coop_env.disturbances.sample import Disturbance
+from uav_coop_env.limits import VehicleLimits
 
 
 @dataclass(frozen=True)
@@ -56,10 +57,12 @@ class DisturbanceConfig:
     """Per-UAV actuator bias b drawn uniformly from this range (Sec. 4.1: 0-5 %)."""
     turbulence: str = "none"
     """Dryden turbulence severity: "none", "light", "moderate" or "severe"."""
-    turbulence_altitude_m: float = 1000.0
-    """Altitude for the MIL-F-8785C intensities and scale lengths, m."""
-    turbulence_airspeed_mps: float = 100.0
-    """Airspeed at which the frozen turbulence field is flown through, m/s (V0)."""
+    turbulence_altitude_m: float = VehicleLimits.altitude_m
+    """Altitude for the MIL-F-8785C intensities and scale lengths, m (the env passes its
+    vehicle's)."""
+    turbulence_airspeed_mps: float = VehicleLimits.nominal_speed_mps
+    """Airspeed at which the frozen turbulence field is flown through, m/s (V0; the env
+    passes its vehicle's)."""
     gusts: GustConfig = field(default_factory=GustConfig)
 
     def __post_init__(self) -> None:

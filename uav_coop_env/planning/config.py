@@ -2,11 +2,12 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Any
 
 from uav_coop_env.config_fields import reject_unknown
 from uav_coop_env.dubins import WORDS
+from uav_coop_env.limits import VehicleLimits
 
 
 def _check_range(name: str, value: float, low: float, high: float,
@@ -81,13 +82,11 @@ class PlannerConfig:
     words: str = "all"
     """Dubins words: "all" (shortest of six) or "paper" (Table 1's CSC quadrant rule)."""
 
-    nominal_speed_mps: float = 100.0
-    """Nominal airspeed V0 for the planned arrival time, m/s (Table 2: 100 m/s)."""
-
-    max_overload: float = 1.0
-    """|n_z| limit of the vehicle (Table 2: maximum command overload 1). With V0 and the
-    design wind it sets the tightest arc the vehicle can fly: an arc of radius R flown at
-    ground speed V0 + w needs n = (V0 + w)^2 / (g R) (level turn, Sec. 3.2.2)."""
+    vehicle: VehicleLimits = field(default_factory=VehicleLimits)
+    """The vehicle's limits (``limits.VehicleLimits``; inside an env, the env's own). V0 sets
+    the planned arrival time; with n_max and the design wind it sets the tightest arc the
+    vehicle can fly: an arc of radius R flown at ground speed V0 + w needs
+    n = (V0 + w)^2 / (g R) (level turn, Sec. 3.2.2)."""
 
     allow_infeasible_turns: bool = False
     """Plan arcs tighter than the vehicle can fly (``flyable_radius_m``) instead of raising
@@ -119,13 +118,23 @@ class PlannerConfig:
         if self.words not in ("all", "paper"):
             raise ValueError(f"words must be 'all' or 'paper'; got {self.words!r} "
                              f"(the six words are {WORDS})")
-        _check_range("nominal_speed_mps", self.nominal_speed_mps, 0.0, 1e4, low_open=True)
-        _check_range("max_overload", self.max_overload, 0.0, 20.0, low_open=True)
+        if not isinstance(self.vehicle, VehicleLimits):
+            raise ValueError(f"vehicle must be a VehicleLimits; got {type(self.vehicle).__name__}")
         _check_range("exact_assignment_max_n", self.exact_assignment_max_n, 1, 8)
         if not isinstance(self.slot_alternatives, int) or isinstance(self.slot_alternatives, bool):
             raise ValueError(f"slot_alternatives must be an int in [1, 64]; "
                              f"got {self.slot_alternatives!r}")
         _check_range("slot_alternatives", self.slot_alternatives, 1, 64)
+
+    @property
+    def nominal_speed_mps(self) -> float:
+        """V0, m/s (from ``vehicle``)."""
+        return self.vehicle.nominal_speed_mps
+
+    @property
+    def max_overload(self) -> float:
+        """n_max (from ``vehicle``)."""
+        return self.vehicle.max_overload
 
     @classmethod
     def table2_literal(cls) -> PlannerConfig:
@@ -138,4 +147,6 @@ class PlannerConfig:
     def from_dict(cls, values: dict[str, Any]) -> PlannerConfig:
         """Build from a mapping, rejecting unknown keys (a typo must not fall back silently)."""
         reject_unknown(cls, values, "PlannerConfig field")
+        if isinstance(values.get("vehicle"), dict):
+            values = {**values, "vehicle": VehicleLimits(**values["vehicle"])}
         return cls(**values)

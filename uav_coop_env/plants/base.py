@@ -8,44 +8,18 @@ overload n_z (positive turns toward increasing psi) and ``command[..., 1]`` the 
 
 from __future__ import annotations
 
-from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from uav_coop_env.disturbances.sample import Disturbance
+from uav_coop_env.limits import VehicleLimits
+
+#: The plants' name for the vehicle limits they apply to commands.
+CommandLimits = VehicleLimits
 
 COMMAND_FIELDS = ("n_z", "speed")
-
-
-@dataclass(frozen=True)
-class CommandLimits:
-    """Limits applied to commands before the plant executes them (Table 2, Sec. 3.2.2)."""
-
-    max_overload: float = 1.0
-    """|n_z| <= n_max (Table 2: maximum command overload 1)."""
-    nominal_speed_mps: float = 100.0
-    """V0, m/s (Table 2: initial velocity 100 m/s)."""
-    speed_ratio_range: tuple[float, float] = (0.8, 1.2)
-    """Speed stays in [0.8, 1.2] V0 (Sec. 3.2.2, velocity adjustment constraint)."""
-
-    def __post_init__(self) -> None:
-        if not 0 < self.max_overload <= 5:
-            raise ValueError(f"max_overload must be in (0, 5]; got {self.max_overload}")
-        if not 1 <= self.nominal_speed_mps <= 1000:
-            raise ValueError(f"nominal_speed_mps must be in [1, 1000] m/s; "
-                             f"got {self.nominal_speed_mps}")
-        low, high = self.speed_ratio_range
-        if not 0 < low <= 1 <= high <= 3:
-            raise ValueError(f"speed_ratio_range must satisfy 0 < low <= 1 <= high <= 3; "
-                             f"got {self.speed_ratio_range}")
-
-    @property
-    def speed_range_mps(self) -> tuple[float, float]:
-        """(V_min, V_max), m/s."""
-        return (self.speed_ratio_range[0] * self.nominal_speed_mps,
-                self.speed_ratio_range[1] * self.nominal_speed_mps)
 
 
 def check_state(state: ArrayLike, n_columns: int, name: str) -> NDArray[np.float64]:

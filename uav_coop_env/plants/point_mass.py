@@ -45,8 +45,6 @@ class PointMassConfig:
     """(P_max - D(V0)) / m of the 6-DOF vehicle: (450 - 180) N / 120 kg."""
     max_deceleration_mps2: float = 1.5
     """D(V0) / m at idle thrust: 180 N / 120 kg."""
-    altitude_m: float = 1000.0
-    """Reported altitude (constant), m."""
     internal_dt_s: float = 0.25
     """RK4 step, s; a decision step must be a whole multiple of it. Over a 120 s sequence of
     turns and speed changes, 0.25 s stays within 6 mm of a 0.01 s reference (0.5 s: 7 cm)."""
@@ -148,5 +146,6 @@ class PointMassPlant(BatchedPlant):
         s[..., PointMass.X], s[..., PointMass.Z] = q[..., 0], q[..., 1]
         s[..., PointMass.PSI_V] = q[..., 2]
         s[..., PointMass.V] = v
-        s[..., PointMass.ALT] = self.config.altitude_m if altitude_m is None else altitude_m
+        s[..., PointMass.ALT] = (self.config.limits.altitude_m if altitude_m is None
+                                 else altitude_m)
         return s

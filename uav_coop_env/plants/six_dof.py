@@ -88,15 +88,10 @@ class SixDofConfig:
     level_flight: bool = True
     """Eq. (2), the paper's simulated mode: theta = 0 and altitude constant. False: the full
     Eq. (1) with altitude held by the autopilot."""
-    altitude_m: float = 1000.0
-    """Default flight altitude, m (not stated in the paper)."""
     internal_dt_s: float = 0.01
     """RK4 step, s; a decision step must be a whole multiple of it."""
 
     def __post_init__(self) -> None:
-        if not 0 <= self.altitude_m <= 11000:
-            raise ValueError(f"altitude_m must be in [0, 11000] m (ISA troposphere); "
-                             f"got {self.altitude_m}")
         if not 1e-4 <= self.internal_dt_s <= 0.05:
             raise ValueError(f"internal_dt_s must be in [1e-4, 0.05] s; got {self.internal_dt_s}")
 
@@ -188,14 +183,14 @@ class SixDofPlant(BatchedPlant):
         Args:
             poses: ``(B, N, 3)`` (or ``(N, 3)``) plane poses ``(x_m, z_m, psi_rad)``.
             speed_mps: airspeed, broadcast to ``(B, N)``; default V0.
-            altitude_m: altitude, broadcast; default ``config.altitude_m``.
+            altitude_m: altitude, broadcast; default ``config.limits.altitude_m``.
 
         Returns:
             ``(B, N, len(SixDof))`` states.
         """
         q, v = self._initial_poses_and_speeds(poses, speed_mps)
         shape = q.shape[:2]
-        h = np.broadcast_to(self.config.altitude_m if altitude_m is None else altitude_m,
+        h = np.broadcast_to(self.config.limits.altitude_m if altitude_m is None else altitude_m,
                             shape).astype(np.float64)
         trim = trim_level(self.config.aero, v, h)
         s = np.zeros(shape + (len(SixDof),))
