@@ -9,7 +9,7 @@ from pathlib import Path
 
 import numpy as np
 
-from uav_coop_env.plotting import pyplot, save_figure
+from uav_coop_env.plotting import draw_reference_path, draw_ring, pyplot, save_figure
 
 
 def plot_paper_trajectories(policies: Sequence[str], plant: str, path: Path) -> None:
@@ -22,13 +22,9 @@ def plot_paper_trajectories(policies: Sequence[str], plant: str, path: Path) -> 
         row, env = run_episode(name, "paper", plant, 0)
         traj = env.unwrapped.trajectory
         plan = env.unwrapped.plan
-        ring = np.linspace(0, 2 * np.pi, 181)
-        ax.plot(plan.ring_radius_m * np.cos(ring) / 1e3, plan.ring_radius_m * np.sin(ring) / 1e3,
-                "k--", lw=0.7)
-        ax.plot(0, 0, "k*", ms=10)
+        draw_ring(ax, plan.target, plan.ring_radius_m)
         for i, uav in enumerate(plan.uavs):
-            x, z, _, _ = uav.path.sample(np.linspace(0, uav.length_m, 400))
-            ax.plot(x / 1e3, z / 1e3, color=f"C{i}", lw=0.8, alpha=0.35)
+            draw_reference_path(ax, uav.path, f"C{i}", alpha=0.35)
             last = int(np.argmax(~traj.active[:, i])) if (~traj.active[:, i]).any() else None
             track = traj.positions_m[: None if last is None else last + 1, i]
             ax.plot(track[:, 0] / 1e3, track[:, 1] / 1e3, color=f"C{i}", lw=1.5,

@@ -2,7 +2,7 @@
 
 Run: python benchmarks/bench_env.py [--quick]
 
-Targets (issue 4): point-mass >= 10,000 env-steps/s, 6-DOF >= 2,500 env-steps/s (N = 4),
+Targets: point-mass >= 10,000 env-steps/s, 6-DOF >= 2,500 env-steps/s (N = 4),
 reset including planning <= 20 ms. PettingZoo's ``performance_benchmark`` runs too, and
 MPE2's ``simple_spread`` (N = 4, continuous) beside it when ``mpe2`` is installed.
 """

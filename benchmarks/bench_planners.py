@@ -2,7 +2,7 @@
 
 Run: python benchmarks/bench_planners.py [--quick]
 
-Target (issue 5): Dubins-CPSO (100 particles x 10 generations, joint over the team) <= 0.2 ms
+Target: Dubins-CPSO (100 particles x 10 generations, joint over the team) <= 0.2 ms
 per decision step, PSO the same budget. ``pyswarms.single.GlobalBestPSO`` on the Dubins-CPSO
 fitness is timed beside them when pyswarms is installed.
 """

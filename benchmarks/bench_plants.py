@@ -2,7 +2,7 @@
 
 Run: python benchmarks/bench_plants.py [--quick]
 
-Targets (issue 3): point-mass >= 5,000,000/s at B*N = 4096; 6-DOF >= 100,000/s at 4096 and
+Targets: point-mass >= 5,000,000/s at B*N = 4096; 6-DOF >= 100,000/s at 4096 and
 >= 10,000/s at 4 (the ParallelEnv case). Random commands within the limits, calm air; the
 figures include the Python-side validation of every call.
 """

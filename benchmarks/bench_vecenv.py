@@ -9,7 +9,7 @@ Compares, at B*N = 4, 256 and 4096 agents (N = 4):
 - a plain loop over B ParallelEnvs (dict actions), the baseline every user can write.
 Then SB3 PPO's end-to-end training throughput (timesteps per second) on ``CoopVecEnv``.
 
-Targets (issue 6): >= 1,000,000 agent-steps/s at 4096 agents and >= 20x SuperSuit's.
+Targets: >= 1,000,000 agent-steps/s at 4096 agents and >= 20x SuperSuit's.
 """
 
 from __future__ import annotations

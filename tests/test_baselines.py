@@ -209,7 +209,7 @@ def _cpso_paper_metrics(plant):
 
 
 def _assert_paper_cpso_bounds(row):
-    """Issue 5 / Table 3: Dubins-CPSO on the paper scenario."""
+    """Table 3: Dubins-CPSO on the paper scenario (point-mass plant)."""
     assert row["all_arrived"]
     assert row["arrival_time_spread_s"] <= 2.0
     assert row["max_terminal_heading_error_deg"] <= 2.0

@@ -47,7 +47,7 @@ def test_metadata_and_agents():
     assert env.metadata["render_modes"] == ["human", "rgb_array"]
     assert env.metadata["is_parallelizable"] is True and env.metadata["render_fps"] > 0
     assert env.possible_agents == ["uav_0", "uav_1", "uav_2", "uav_3"]
-    # Spaces are built once: the same object every call (PITFALLS: no lru_cache leaks).
+    # Spaces are built once: the same object every call (a known trap: lru_cache keeps envs alive).
     assert env.observation_space("uav_0") is env.observation_space("uav_0")
     assert env.action_space("uav_1") is env.action_space("uav_1")
     assert uav_coop_v0.raw_env is type(env)
@@ -65,7 +65,7 @@ def test_parallel_api_random_scenario_sizes(n):
 
 
 def test_pettingzoo_aec_api():
-    # Only the AEC test checks observation dtype, bounds and flag types (PITFALLS).
+    # Only the AEC test checks observation dtype, bounds and flag types (a known trap).
     api_test(uav_coop_v0.env(**FAST), num_cycles=200)
 
 

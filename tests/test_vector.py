@@ -156,8 +156,9 @@ def test_bad_actions_and_arguments_raise_clear_errors():
 
 
 def test_same_seed_same_experience_across_processes():
-    """PITFALLS: draws that depend on set/dict order differ across processes while passing
-    in-process tests; two interpreters with different hash seeds must agree bit for bit."""
+    """A known trap (docs/design.md): draws that depend on set/dict order differ across
+    processes while passing in-process tests; two interpreters with different hash seeds must
+    agree bit for bit."""
     import os
     import subprocess
     import sys

@@ -16,8 +16,10 @@ from numba import njit
 
 from uav_coop_env.angles import ARC_SNAP_RAD, TWO_PI
 
-_COINCIDENT = 1e-10
-_TANGENCY_TOL = 1e-12
+# The tolerances are the numpy reference's (one definition; dubins.py imports this module
+# only when a kernel is first called).
+from uav_coop_env.dubins import COINCIDENT_CENTRES, TANGENCY_TOL
+
 _HALF_PI = 0.5 * math.pi
 _INV_TWO_PI = 1.0 / TWO_PI
 
@@ -37,13 +39,13 @@ def _pair(ax, az, bx, bz, fallback):
     dx = bx - ax
     dz = bz - az
     d = math.sqrt(dx * dx + dz * dz)
-    return d, (math.atan2(dz, dx) if d > _COINCIDENT else fallback)
+    return d, (math.atan2(dz, dx) if d > COINCIDENT_CENTRES else fallback)
 
 
 @njit(cache=True)
 def _ccc(dist, phi, psi0, psi1, sense):
     """Unit length of the shorter CCC solution; sense +1 for LRL, -1 for RLR (inf if none)."""
-    if dist > 4.0 + _TANGENCY_TOL:
+    if dist > 4.0 + TANGENCY_TOL:
         return math.inf
     half_apex = math.acos(min(1.0, dist * 0.25))
     best = math.inf
@@ -65,7 +67,7 @@ def _inner(dx, dz, psi0, psi1, sense):
     is taken as one atan2 of the centre vector multiplied by ``p + 2i*sense`` (saves a call).
     """
     d2 = dx * dx + dz * dz
-    if d2 < 4.0 - _TANGENCY_TOL:
+    if d2 < 4.0 - TANGENCY_TOL:
         return math.inf
     straight = math.sqrt(max(d2 - 4.0, 0.0))
     theta = math.atan2(2.0 * sense * dx + straight * dz, straight * dx - 2.0 * sense * dz)

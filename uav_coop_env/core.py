@@ -1,6 +1,6 @@
 """The batched simulation core behind every face of ``uav_coop_v0``.
 
-State is held as arrays ``(B, N, ...)``: B episodes x N UAVs. ``step`` reads as the issue's
+State is held as arrays ``(B, N, ...)``: B episodes x N UAVs. ``step`` reads as the
 orchestration: actions -> commands -> disturbances -> plant -> events (arrival, collision)
 -> projection on the reference paths -> observations, rewards, terminations. Nothing in it
 loops over UAVs; the only loop over episodes draws stochastic disturbances (each episode owns

@@ -43,10 +43,10 @@ _HALF_PI = 0.5 * np.pi
 #: direction is then arbitrary and we pick the start heading, so the path is a single arc.
 #: 1e-10 R (0.3 um at R = 3 km) is far above the round-off of the centres (~1e-14 R at 30 km)
 #: and far below the 1e-6 m to which paths are exact.
-_COINCIDENT_CENTRES = 1e-10
+COINCIDENT_CENTRES = 1e-10
 #: Tolerance (unit radius, squared) on tangency conditions such as ``D^2 >= 4`` so that
 #: touching circles, which are feasible, are not lost to round-off.
-_TANGENCY_TOL = 1e-12
+TANGENCY_TOL = 1e-12
 
 WordSelection = Literal["all", "paper"] | Sequence[str]
 
@@ -117,7 +117,7 @@ def _circle_pair(ax, az, bx, bz, fallback):
     dx = bx - ax
     dz = bz - az
     dist = np.sqrt(dx * dx + dz * dz)
-    direction = np.where(dist > _COINCIDENT_CENTRES, np.arctan2(dz, dx), fallback)
+    direction = np.where(dist > COINCIDENT_CENTRES, np.arctan2(dz, dx), fallback)
     return dist, direction
 
 
@@ -154,7 +154,7 @@ def word_segments(q0: NDArray[np.float64], q1: NDArray[np.float64],
 
     # LSR / RSL: inner tangent, exists when the circles do not overlap (D >= 2).
     for row, dist, phi, sense in ((1, d_lr, phi_lr, 1.0), (2, d_rl, phi_rl, -1.0)):
-        ok = dist * dist >= 4.0 - _TANGENCY_TOL
+        ok = dist * dist >= 4.0 - TANGENCY_TOL
         straight = np.sqrt(np.maximum(dist[ok] ** 2 - 4.0, 0.0))
         theta = phi[ok] + sense * np.arctan2(2.0, straight)
         seg[row, ok, 0] = mod_2pi(sense * (theta - psi0[ok]))
@@ -163,7 +163,7 @@ def word_segments(q0: NDArray[np.float64], q1: NDArray[np.float64],
 
     # RLR / LRL: a middle circle tangent to both, exists when D <= 4; two mirror solutions.
     for row, dist, phi, sense in ((4, d_rr, phi_rr, -1.0), (5, d_ll, phi_ll, 1.0)):
-        ok = dist <= 4.0 + _TANGENCY_TOL
+        ok = dist <= 4.0 + TANGENCY_TOL
         half_apex = np.arccos(np.clip(dist[ok] * 0.25, -1.0, 1.0))
         best = np.full((int(ok.sum()), 3), np.inf)
         for side in (1.0, -1.0):

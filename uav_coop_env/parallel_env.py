@@ -102,7 +102,8 @@ class raw_env(ParallelEnv):  # noqa: N801 (PettingZoo naming convention)
         self.episode_metrics: dict[str, float] | None = None
         self._obs = None
 
-    # PettingZoo asks for these by agent; they are built once (PITFALLS: no lru_cache).
+    # PettingZoo asks for these by agent; they are built once (an lru_cache would keep
+    # every env alive).
     def observation_space(self, agent: str) -> spaces.Box:
         return self.observation_spaces[agent]
 

@@ -18,6 +18,7 @@ if TYPE_CHECKING:  # pragma: no cover
     from matplotlib.figure import Figure
 
     from uav_coop_env.planning import CooperativePlan
+    from uav_coop_env.reference import ReferencePath
 
 
 def pyplot():
@@ -29,6 +30,27 @@ def pyplot():
     import matplotlib.pyplot as plt
 
     return plt
+
+
+KM = 1e-3
+"""Plots draw kilometres."""
+
+
+def draw_ring(ax: Axes, target: tuple[float, float], radius_m: float,
+              label: bool = False) -> None:
+    """The terminal ring (dashed) and the target (star) of a plan, in km."""
+    tx, tz = target
+    bearing = np.linspace(0.0, 2.0 * np.pi, 361)
+    ax.plot((tx + radius_m * np.cos(bearing)) * KM, (tz + radius_m * np.sin(bearing)) * KM,
+            "k--", lw=0.7, label=f"terminal ring ({radius_m:.0f} m)" if label else None)
+    ax.plot(tx * KM, tz * KM, "k*", ms=10, label="target" if label else None)
+
+
+def draw_reference_path(ax: Axes, path: ReferencePath, color: str, lw: float = 0.8,
+                        alpha: float = 0.4, label: str | None = None) -> None:
+    """A reference path sampled along its length, in km."""
+    x, z, _, _ = path.sample(np.linspace(0.0, path.length, 600))
+    ax.plot(x * KM, z * KM, color=color, lw=lw, alpha=alpha, label=label)
 
 
 def plot_plan(plan: CooperativePlan, ax: Axes | None = None, title: str | None = None) -> Figure:
@@ -47,22 +69,18 @@ def plot_plan(plan: CooperativePlan, ax: Axes | None = None, title: str | None =
         fig, ax = plt.subplots(figsize=(8, 8))
     else:
         fig = ax.figure
-    km = 1e-3
+    km = KM
     tx, tz = plan.target
-    bearing = np.linspace(0.0, 2.0 * np.pi, 361)
     ring = plan.ring_radius_m
-    ax.plot((tx + ring * np.cos(bearing)) * km, (tz + ring * np.sin(bearing)) * km, "k--",
-            lw=0.8, label=f"terminal ring ({ring:.0f} m)")
-    ax.plot(tx * km, tz * km, "k*", ms=12, label="target")
+    draw_ring(ax, plan.target, ring, label=True)
     arrow = 0.08 * max(np.ptp([u.start[0] for u in plan.uavs] + [tx]),
                        np.ptp([u.start[1] for u in plan.uavs] + [tz]), 4 * ring) * km
     colors = plt.rcParams["axes.prop_cycle"].by_key()["color"]
     for i, uav in enumerate(plan.uavs):
         c = colors[i % len(colors)]
-        x, z, _, _ = uav.path.sample(np.linspace(0.0, uav.length_m, 600))
-        ax.plot(x * km, z * km, color=c, lw=1.6,
-                label=f"UAV {i + 1}: {'+'.join(uav.path.words)}, R={uav.turn_radius_m:.0f} m, "
-                      f"{uav.length_m:.1f} m")
+        draw_reference_path(ax, uav.path, c, lw=1.6, alpha=1.0,
+                            label=f"UAV {i + 1}: {'+'.join(uav.path.words)}, "
+                                  f"R={uav.turn_radius_m:.0f} m, {uav.length_m:.1f} m")
         for pose, marker in ((uav.start, "o"), (uav.slot, "s")):
             ax.plot(pose[0] * km, pose[1] * km, marker, color=c, ms=6)
             ax.arrow(pose[0] * km, pose[1] * km, arrow * np.cos(pose[2]),

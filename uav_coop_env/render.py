@@ -11,6 +11,8 @@ import os
 import numpy as np
 from numpy.typing import NDArray
 
+from uav_coop_env.plotting import KM, draw_reference_path, draw_ring
+
 
 class Renderer:
     """Draws frames of episode 0 of a ``CoopCore``; ``close()`` is idempotent."""
@@ -42,21 +44,16 @@ class Renderer:
         fig = self._fig
         fig.clf()
         ax = fig.add_axes((0.11, 0.08, 0.86, 0.86))
-        km = 1e-3
+        km = KM
         plan = core.plans[0]
-        tx, tz = core.targets[0]
-        ring = np.linspace(0, 2 * np.pi, 181)
-        ax.plot((tx + plan.ring_radius_m * np.cos(ring)) * km,
-                (tz + plan.ring_radius_m * np.sin(ring)) * km, "k--", lw=0.7)
-        ax.plot(tx * km, tz * km, "k*", ms=10)
+        draw_ring(ax, tuple(core.targets[0]), plan.ring_radius_m)
         colors = self._plt.rcParams["axes.prop_cycle"].by_key()["color"]
         track = core.track(0)  # (T, N, 2)
         psi = core.plant.headings(core.state)[0]
         span = max(np.ptp(track[..., 0]), np.ptp(track[..., 1]), 4 * plan.ring_radius_m) * km
         for i, uav in enumerate(plan.uavs):
             col = colors[i % len(colors)]
-            x, z, _, _ = uav.path.sample(np.linspace(0, uav.length_m, 300))
-            ax.plot(x * km, z * km, color=col, lw=0.8, alpha=0.4)
+            draw_reference_path(ax, uav.path, col)
             ax.plot(track[:, i, 0] * km, track[:, i, 1] * km, color=col, lw=1.6)
             ax.plot(uav.slot[0] * km, uav.slot[1] * km, "s", color=col, ms=5)
             px, pz = core.pos[0, i] * km

@@ -28,6 +28,7 @@ from dataclasses import dataclass
 
 import numpy as np
 from numpy.typing import NDArray
+from scipy.linalg import expm
 
 FT = 0.3048
 KT = 0.514444
@@ -86,22 +87,6 @@ def dryden_parameters(altitude_m: float, severity: str) -> DrydenParameters:
     return DrydenParameters(tuple(float(v) for v in sigma), tuple(float(v) for v in scale))
 
 
-def expm(a: NDArray[np.float64]) -> NDArray[np.float64]:
-    """Matrix exponential by scaling and squaring with a Taylor series (small matrices)."""
-    a = np.asarray(a, dtype=np.float64)
-    norm = np.abs(a).sum(axis=1).max()
-    squarings = max(0, int(np.ceil(np.log2(norm))) + 1) if norm > 0.5 else 0
-    scaled = a / 2.0 ** squarings
-    result = np.eye(a.shape[0])
-    term = np.eye(a.shape[0])
-    for k in range(1, 20):
-        term = term @ scaled / k
-        result = result + term
-    for _ in range(squarings):
-        result = result @ result
-    return result
-
-
 def _shaping_filter(tau: float, lateral: bool):
     """Continuous (A, B, C) of the u filter (first order) or the v/w filter (second order)."""
     if not lateral:
@@ -138,7 +123,7 @@ def discretise(tau: float, lateral: bool, dt: float) -> DiscreteFilter:
     block[:n, :n] = -a
     block[:n, n:] = b @ b.T
     block[n:, n:] = a.T
-    f = expm(block * dt)
+    f = expm(block * dt)  # scipy.linalg.expm (Pade with scaling and squaring)
     ad = f[n:, n:].T
     qd = ad @ f[:n, n:]
     qd = 0.5 * (qd + qd.T)

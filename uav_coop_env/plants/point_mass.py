@@ -28,6 +28,7 @@ from numba import njit
 from numpy.typing import ArrayLike, NDArray
 
 from uav_coop_env.atmosphere import GRAVITY_MPS2 as G
+from uav_coop_env.config_fields import require_positive
 from uav_coop_env.plants.base import BatchedPlant, CommandLimits
 from uav_coop_env.plants.layout import PointMass
 
@@ -50,11 +51,9 @@ class PointMassConfig:
     turns and speed changes, 0.25 s stays within 6 mm of a 0.01 s reference (0.5 s: 7 cm)."""
 
     def __post_init__(self) -> None:
-        for name in ("overload_time_constant_s", "speed_gain_per_s", "max_acceleration_mps2",
-                     "max_deceleration_mps2", "internal_dt_s"):
-            value = getattr(self, name)
-            if not (np.isfinite(value) and value > 0):
-                raise ValueError(f"PointMassConfig.{name} must be finite and > 0; got {value}")
+        require_positive(self, ("overload_time_constant_s", "speed_gain_per_s",
+                                "max_acceleration_mps2", "max_deceleration_mps2",
+                                "internal_dt_s"))
         if self.internal_dt_s > 0.5:
             raise ValueError(f"internal_dt_s must be <= 0.5 s; got {self.internal_dt_s}")
 

@@ -6,13 +6,13 @@ dataclasses (one source for every number), trims the initial state and validates
 
 from __future__ import annotations
 
-import dataclasses
 from dataclasses import dataclass, field
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from uav_coop_env.atmosphere import GRAVITY_MPS2, isa_density
+from uav_coop_env.config_fields import require_positive
 from uav_coop_env.plants import _six_dof_kernel as kernel
 from uav_coop_env.plants.aero import AeroModel
 from uav_coop_env.plants.base import BatchedPlant, CommandLimits
@@ -34,10 +34,7 @@ class ActuatorConfig:
     """Engine spool-up lag of a small turbojet/turbofan."""
 
     def __post_init__(self) -> None:
-        for f in dataclasses.fields(self):
-            if not (np.isfinite(getattr(self, f.name)) and getattr(self, f.name) > 0):
-                raise ValueError(f"ActuatorConfig.{f.name} must be finite and > 0; "
-                                 f"got {getattr(self, f.name)}")
+        require_positive(self)
 
 
 @dataclass(frozen=True)
@@ -48,7 +45,7 @@ class AutopilotGains:
 
     roll_bandwidth_rps: float = 5.0
     """Bank loop natural frequency: 45 deg of bank in ~0.7 s, so an overload step reaches 90 %
-    within ~1 s (Issue target 1.5 s) while staying 5x below the servo bandwidth."""
+    within ~1 s (the aim was 1.5 s) while staying 5x below the servo bandwidth."""
     roll_damping: float = 0.8
     """Near-critical damping: < 2 % overshoot of bank (overload overshoot target 15 %)."""
     pitch_bandwidth_rps: float = 6.0
@@ -71,10 +68,7 @@ class AutopilotGains:
     """Alpha command limit, below the end of the linear lift range (12 deg)."""
 
     def __post_init__(self) -> None:
-        for f in dataclasses.fields(self):
-            if not (np.isfinite(getattr(self, f.name)) and getattr(self, f.name) > 0):
-                raise ValueError(f"AutopilotGains.{f.name} must be finite and > 0; "
-                                 f"got {getattr(self, f.name)}")
+        require_positive(self)
 
 
 @dataclass(frozen=True)
