@@ -63,6 +63,30 @@ class StepResult:
     collided: NDArray[np.bool_]    # collided this step
 
 
+@dataclass
+class _StepWork:
+    """What the stages of one ``CoopCore.step`` hand each other (all ``(B, N)`` unless
+    noted; filled in stage order)."""
+
+    actions: NDArray[np.float64]          # (B, N, 2), clipped to [-1, 1]
+    cmd: NDArray[np.float64]              # (B, N, 2) executed (n_z, speed) commands
+    flying: NDArray[np.bool_]             # flying during this step
+    overload_change: NDArray[np.float64]  # |command change|, 0 where not flying
+    psi0: NDArray[np.float64]             # headings before and after the step
+    psi1: NDArray[np.float64]
+    pos0: NDArray[np.float64]             # (B, N, 2) positions before and after the step
+    pos1: NDArray[np.float64]
+    t0: NDArray[np.float64]               # (B,) time at the start of the step
+    arrived: NDArray[np.bool_] | None = None
+    collided: NDArray[np.bool_] | None = None
+    truncated: NDArray[np.bool_] | None = None
+    nearest: NDArray[np.float64] | None = None   # closest teammate during the step, m
+    s_prev: NDArray[np.float64] | None = None    # along-track position before the step
+    missed: NDArray[np.bool_] | None = None
+    eta: NDArray[np.float64] | None = None       # expected arrival times after the step
+    team: NDArray[np.float64] | None = None      # (B,) their team mean
+
+
 class CoopCore:
     """B episodes of the cooperative arrival task.
 
@@ -273,8 +297,29 @@ class CoopCore:
 
     # ----- step ----------------------------------------------------------------------------
     def step(self, actions: NDArray[np.float64]) -> StepResult:
-        """Advance every episode one decision step; ``actions`` ``(B, N, 2)`` in [-1, 1]."""
-        c, dt = self.config, self.config.dt
+        """Advance every episode one decision step; ``actions`` ``(B, N, 2)`` in [-1, 1].
+
+        The stages, in order: commands and the plant (``_advance``), the events inside the
+        step (``_events``), progress along the paths and who is still flying (``_progress``),
+        the online metrics, the reward terms, the record, the next disturbance, and the
+        observations."""
+        w = self._advance(actions)
+        self._events(w)
+        self._progress(w)
+        self._update_metrics(w)
+        terms = self._reward_terms(w)
+        rewards = np.sum(list(terms.values()), axis=0)
+        self._record_step(w)
+        self._next_disturbance()
+        # Observations take the team mean over agents still flying (or arrived); it equals the
+        # step's unless someone left by collision or truncation.
+        same_team = not (w.collided | w.truncated).any()
+        obs = self.observations(w.eta, w.team) if same_team else self.observations()
+        return StepResult(obs, rewards, terms, w.arrived | w.collided, w.truncated, w.arrived,
+                          w.collided)
+
+    def _advance(self, actions: NDArray[np.float64]) -> _StepWork:
+        """Actions -> commands (held for agents that left) -> the plant, one decision step."""
         actions = np.clip(actions, -1.0, 1.0)
         cmd = self.commands_from_actions(actions)
         flying = self.active.copy()
@@ -285,15 +330,21 @@ class CoopCore:
         new_state = self.plant.step_trusted(self.state, cmd, self._disturbance, self._n_sub)
         self.state = np.where(flying[..., None], new_state, self.state)
         self._check_state()
-        pos0, pos1 = self.pos, self.plant.positions(self.state)
-        t0 = self.time_s
+        return _StepWork(actions=actions, cmd=cmd, flying=flying,
+                         overload_change=overload_change, psi0=psi0,
+                         psi1=self.plant.headings(self.state), pos0=self.pos,
+                         pos1=self.plant.positions(self.state), t0=self.time_s)
 
-        # Events inside the step: arrival = first closest approach within the capture radius.
+    def _events(self, w: _StepWork) -> None:
+        """Events inside the step: arrival = first closest approach within the capture
+        radius, collision = two flying UAVs closer than the collision distance (whichever of
+        the two came first counts); then the clock and the time limit."""
+        c, dt = self.config, self.config.dt
         b, n = self.batch, self.n
         tau, dist = np.empty((b, n)), np.empty((b, n))
         tau_pair, d_pair = np.empty((b, n, n)), np.empty((b, n, n))
-        step_events(pos0, pos1, self.slots, flying, tau, dist, tau_pair, d_pair)
-        arrived = flying & (dist <= c.capture_radius_m) & (tau < 1.0)
+        step_events(w.pos0, w.pos1, self.slots, w.flying, tau, dist, tau_pair, d_pair)
+        arrived = w.flying & (dist <= c.capture_radius_m) & (tau < 1.0)
         crash_pair = d_pair < c.collision_distance_m
         collided = crash_pair.any(axis=2)
         if collided.any():
@@ -301,70 +352,74 @@ class CoopCore:
             arrived &= ~collided | (tau < crash_tau)  # whichever happened first
             collided &= ~arrived
             for eb, i, j in np.argwhere(np.triu(crash_pair)):
-                self._collisions[eb].append((t0[eb] + float(tau_pair[eb, i, j]) * dt, int(i),
+                self._collisions[eb].append((w.t0[eb] + float(tau_pair[eb, i, j]) * dt, int(i),
                                              int(j), float(d_pair[eb, i, j])))
-        psi1 = self.plant.headings(self.state)
         if arrived.any():
-            at = pos0 + tau[..., None] * (pos1 - pos0)
-            heading = psi0 + tau * (psi1 - psi0)
+            at = w.pos0 + tau[..., None] * (w.pos1 - w.pos0)
+            heading = w.psi0 + tau * (w.psi1 - w.psi0)
             pose = np.concatenate([at, heading[..., None]], axis=-1)
-            self.arrival_time = np.where(arrived, t0[:, None] + tau * dt, self.arrival_time)
+            self.arrival_time = np.where(arrived, w.t0[:, None] + tau * dt, self.arrival_time)
             self.arrival_pose = np.where(arrived[..., None], pose, self.arrival_pose)
         self.collided |= collided
-        self.time_s = t0 + dt
+        self.time_s = w.t0 + dt
         self.steps += 1
-        done_now = arrived | collided
-        truncated = flying & ~done_now & (self.steps >= self.max_cycles)[:, None]
+        w.arrived, w.collided, w.nearest = arrived, collided, d_pair.min(axis=2)
+        w.truncated = (w.flying & ~(arrived | collided)
+                       & (self.steps >= self.max_cycles)[:, None])
 
-        # Geometry for observations and rewards.
-        self.ground_velocity = np.where(flying[..., None], (pos1 - pos0) / dt,
+    def _progress(self, w: _StepWork) -> None:
+        """Ground velocity, projection on the paths, misses, who flies on, and the ETAs."""
+        c, dt = self.config, self.config.dt
+        self.ground_velocity = np.where(w.flying[..., None], (w.pos1 - w.pos0) / dt,
                                         self.ground_velocity)
-        self.pos = pos1.copy()
-        s_prev = self.proj.s
-        self.proj = self.table.project(self.pos, s_prev)
+        self.pos = w.pos1.copy()
+        w.s_prev = self.proj.s
+        self.proj = self.table.project(self.pos, w.s_prev)
         # A miss is penalised once: on first passing the path's end without arriving (its
         # slot is behind it) or at truncation, whichever comes first.
-        past_end = flying & ~arrived & (self.proj.s > self.table.lengths + c.capture_radius_m)
-        missed = (past_end | truncated) & ~self.miss_counted
-        self.miss_counted |= missed
-        self.last_action = np.where(flying[..., None], actions, self.last_action)
-        self.last_command = cmd
-        self.active = flying & ~done_now & ~truncated
-        eta = self.expected_arrival()
-        team = self._team_mean(eta, flying | np.isfinite(self.arrival_time))
-        heading_err = (self.terminal_heading_errors_deg() if arrived.any()
-                       else np.zeros((self.batch, self.n)))
-        nearest = d_pair.min(axis=2)
-        self.min_separation = np.minimum(self.min_separation, nearest.min(axis=1))
+        past_end = (w.flying & ~w.arrived
+                    & (self.proj.s > self.table.lengths + c.capture_radius_m))
+        w.missed = (past_end | w.truncated) & ~self.miss_counted
+        self.miss_counted |= w.missed
+        self.last_action = np.where(w.flying[..., None], w.actions, self.last_action)
+        self.last_command = w.cmd
+        self.active = w.flying & ~(w.arrived | w.collided) & ~w.truncated
+        w.eta = self.expected_arrival()
+        w.team = self._team_mean(w.eta, w.flying | np.isfinite(self.arrival_time))
+
+    def _update_metrics(self, w: _StepWork) -> None:
+        """The online metrics that accumulate over the episode (``online_metrics``)."""
+        self.min_separation = np.minimum(self.min_separation, w.nearest.min(axis=1))
         self.max_overload_change = np.maximum(self.max_overload_change,
-                                              overload_change.max(axis=1))
-        terms = reward_terms(
+                                              w.overload_change.max(axis=1))
+
+    def _reward_terms(self, w: _StepWork) -> dict[str, NDArray[np.float64]]:
+        """Every reward term of the step (``rewards.py``)."""
+        c = self.config
+        heading_err = (self.terminal_heading_errors_deg() if w.arrived.any()
+                       else np.zeros((self.batch, self.n)))
+        return reward_terms(
             # Progress counts up to the path's end only: flying past the slot earns nothing
             # (else missing the slot and flying on along the extension would pay).
             c.reward_weights, progress_m=np.where(
-                flying, np.minimum(self.proj.s, self.table.lengths)
-                - np.minimum(s_prev, self.table.lengths), 0.0),
-            flown_m=np.linalg.norm(pos1 - pos0, axis=-1),
-            cross_track_m=np.where(flying, self.proj.cross, 0.0),
-            timing_s=np.where(flying, eta - team[:, None], 0.0),
-            overload_change=overload_change, nearest_m=nearest, safety_m=c.safety_distance_m,
-            arrived=arrived, arrival_offset_s=self.arrival_time - team[:, None],
-            heading_error_deg=heading_err, collided=collided, missed=missed)
-        rewards = np.sum(list(terms.values()), axis=0)
+                w.flying, np.minimum(self.proj.s, self.table.lengths)
+                - np.minimum(w.s_prev, self.table.lengths), 0.0),
+            flown_m=np.linalg.norm(w.pos1 - w.pos0, axis=-1),
+            cross_track_m=np.where(w.flying, self.proj.cross, 0.0),
+            timing_s=np.where(w.flying, w.eta - w.team[:, None], 0.0),
+            overload_change=w.overload_change, nearest_m=w.nearest,
+            safety_m=c.safety_distance_m, arrived=w.arrived,
+            arrival_offset_s=self.arrival_time - w.team[:, None],
+            heading_error_deg=heading_err, collided=w.collided, missed=w.missed)
 
+    def _record_step(self, w: _StepWork) -> None:
         if self.record:
             self._record["time"].append(float(self.time_s[0]))
             self._record["pos"].append(self.pos.copy())
-            self._record["psi"].append(psi1.copy())
+            self._record["psi"].append(w.psi1.copy())
             self._record["speed"].append(self.plant.airspeeds(self.state).copy())
-            self._record["cmd"].append(cmd.copy())
-            self._record["active"].append(flying)
-        self._next_disturbance()
-        # Observations take the team mean over agents still flying (or arrived); it equals the
-        # step's unless someone left by collision or truncation.
-        same_team = not (collided | truncated).any()
-        obs = self.observations(eta, team) if same_team else self.observations()
-        return StepResult(obs, rewards, terms, done_now, truncated, arrived, collided)
+            self._record["cmd"].append(w.cmd.copy())
+            self._record["active"].append(w.flying)
 
     # ----- derived quantities ----------------------------------------------------------------
     def expected_arrival(self, episodes: NDArray[np.intp] | slice = slice(None)
