@@ -1,0 +1,117 @@
+"""Numpy twins of the compiled env kernels: the path projection against a brute-force
+projection onto the exact path, the observation builder against the feature table of
+``observation.py`` written out in numpy."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from uav_coop_env import uav_coop_v0
+from uav_coop_env.planning import plan_cooperative
+from uav_coop_env.reference_table import ReferenceTable
+from uav_coop_env.scenarios import paper_starts
+
+
+def _brute_force(path, point, s_guess, half_window=200.0, step=0.05):
+    """Nearest point of the exact path within +-half_window of s_guess: (s, signed cross)."""
+    s = np.arange(max(0.0, s_guess - half_window), min(path.length, s_guess + half_window), step)
+    x, z, psi, _ = path.sample(s)
+    d2 = (x - point[0]) ** 2 + (z - point[1]) ** 2
+    k = int(np.argmin(d2))
+    rx, rz = point[0] - x[k], point[1] - z[k]
+    return s[k], math.cos(psi[k]) * rz - math.sin(psi[k]) * rx
+
+
+def test_projection_kernel_equals_brute_force_on_the_exact_path():
+    plan = plan_cooperative(paper_starts(), (0.0, 0.0), design_wind_mps=5.7)
+    paths = list(plan.reference_paths)
+    table = ReferenceTable([paths])
+    rng = np.random.default_rng(0)
+    for _ in range(40):
+        s_true = rng.uniform(100.0, [p.length - 100.0 for p in paths])  # (N,)
+        offset = rng.uniform(-300.0, 300.0, len(paths))
+        pos = np.empty((1, len(paths), 2))
+        for i, p in enumerate(paths):
+            x, z, psi, _ = p.sample(np.array([s_true[i]]))
+            pos[0, i] = (x[0] - offset[i] * math.sin(psi[0]), z[0] + offset[i] * math.cos(psi[0]))
+        s_prev = (s_true + rng.uniform(-100.0, 100.0, len(paths)))[None]
+        proj = table.project(pos, s_prev)
+        for i, p in enumerate(paths):
+            s_ref, cross_ref = _brute_force(p, pos[0, i], s_true[i])
+            # The table is a polyline of the path, ds = 5 m apart: its chords sit within
+            # ds^2 / (8 R) of the arcs, and a foot point on a chord maps to arc length within
+            # (ds / 2) |offset| / R (allowed twice that: joints of arcs and lines).
+            radius = plan.uavs[i].turn_radius_m
+            assert proj.s[0, i] == pytest.approx(
+                s_ref, abs=table.ds * abs(offset[i]) / radius + 0.05)
+            assert proj.cross[0, i] == pytest.approx(cross_ref, abs=0.05)
+
+
+def _numpy_observations(core) -> np.ndarray:
+    """``observation.py``'s table, feature by feature, for episode 0."""
+    layout = core.layout
+    low, high = layout.bounds()
+    n, k = core.n, layout.n_neighbors
+    psi = core.plant.headings(core.state)[0]
+    v = core.plant.airspeeds(core.state)[0]
+    v0 = core.limits.nominal_speed_mps
+    eta = core.expected_arrival()[0]
+    known = core.active[0] | np.isfinite(core.arrival_time[0])
+    team = eta[known].mean() if known.any() else eta.mean()
+    out = np.zeros((n, layout.size))
+    for i in range(n):
+        f = {}
+        rel = psi[i] - core.proj.psi[0, i]
+        to_slot = core.slots[0, i, :2] - core.pos[0, i]
+        bearing = math.atan2(to_slot[1], to_slot[0]) - psi[i]
+        slot_err = core.slots[0, i, 2] - psi[i]
+        length = core.table.lengths[0, i]
+        f["speed"] = [v[i] / v0 - 1.0]
+        f["heading_to_path"] = [math.sin(rel), math.cos(rel)]
+        f["cross_track"] = [core.proj.cross[0, i] / 1000.0]
+        f["progress"] = [core.proj.s[0, i] / length]
+        f["distance_to_go"] = [(length - core.proj.s[0, i]) / 10000.0]
+        f["timing"] = [(eta[i] - team) / 10.0]
+        f["slot_bearing"] = [math.sin(bearing), math.cos(bearing)]
+        f["slot_range"] = [np.hypot(*to_slot) / 10000.0]
+        f["slot_heading_error"] = [math.sin(slot_err), math.cos(slot_err)]
+        f["last_action"] = list(core.last_action[0, i])
+        f["time"] = [min(core.steps[0] / core.max_cycles, 1.0)]
+        others = [j for j in range(n) if j != i and core.active[0, j]]
+        others.sort(key=lambda j: (np.hypot(*(core.pos[0, j] - core.pos[0, i])), j))
+        c, s = math.cos(psi[i]), math.sin(psi[i])
+        for slot in range(k):
+            if slot < len(others):
+                j = others[slot]
+                r = core.pos[0, j] - core.pos[0, i]
+                w = core.ground_velocity[0, j] - core.ground_velocity[0, i]
+                f[f"neighbour_{slot}_pos"] = [(r[0] * c + r[1] * s) / 5000.0,
+                                              (-r[0] * s + r[1] * c) / 5000.0]
+                f[f"neighbour_{slot}_vel"] = [(w[0] * c + w[1] * s) / 100.0,
+                                              (-w[0] * s + w[1] * c) / 100.0]
+                f[f"neighbour_{slot}_present"] = [1.0]
+            else:
+                f[f"neighbour_{slot}_pos"] = [0.0, 0.0]
+                f[f"neighbour_{slot}_vel"] = [0.0, 0.0]
+                f[f"neighbour_{slot}_present"] = [0.0]
+        out[i] = np.concatenate([f[name] for name in layout.names])
+    return np.clip(out, low, high).astype(np.float32)
+
+
+@pytest.mark.parametrize("n_neighbors", [1, 3, 5])
+def test_observation_kernel_equals_the_feature_table(n_neighbors):
+    env = uav_coop_v0.parallel_env(scenario="random", plant="point_mass", n_uavs=5,
+                                   n_neighbors=n_neighbors, max_cycles=300)
+    env.reset(seed=2)
+    rng = np.random.default_rng(2)
+    for step in range(120):
+        obs, *_ = env.step({a: rng.uniform(-1, 1, 2).astype(np.float32) for a in env.agents})
+        if step % 20 == 0:
+            core = env.unwrapped.core
+            got = core.observations()[0]
+            np.testing.assert_allclose(got, _numpy_observations(core), atol=2e-6)
+    core.proj.cross[0, 0] = 1e6  # a clipped feature stays at its bound in both
+    np.testing.assert_allclose(core.observations()[0], _numpy_observations(core), atol=2e-6)
