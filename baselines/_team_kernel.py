@@ -32,7 +32,7 @@ def _rotate(c, s, d):
 
 
 @njit(cache=True)
-def team_cost(x, mode, pose, speed, wind, dt, horizon, v_min, v_max, n_max, target, tangent,
+def team_cost(x, mode, pose, speed, wind, dt, horizon, v_min, v_max, n_max, target, tangent,  # noqa: C901 (one compiled pass per particle: splitting it costs calls in the hot loop)
               heading_weight, flying, feedforward, safety, collision, separation_weight, t_end,
               slots, centre, terminal):
     """``(P,)`` cost of particles ``x`` ``(P, 2N)`` = (overloads, speed rates); each predicted

@@ -10,9 +10,10 @@ import dataclasses
 from dataclasses import dataclass, field
 from typing import Any
 
-from uav_coop_env.config_fields import reject_unknown
+from uav_coop_env.config_fields import bounded, check_declared, reject_unknown
 from uav_coop_env.env_config import ACTION_MODES
 from uav_coop_env.plants import PLANTS
+from uav_coop_env.scenarios import SCENARIOS
 
 ALGOS = ("ppo", "sac")
 
@@ -31,26 +32,26 @@ class TrainConfig:
     """"residual" (the action corrects the reference path follower) or "absolute"."""
     env: dict[str, Any] = field(default_factory=dict)
     """Further ``EnvConfig`` keywords for training and evaluation (e.g. reward_weights)."""
-    timesteps: int = 2_000_000
+    timesteps: int = bounded(2_000_000, 1, 10**10, integer=True)
     """Agent-steps of experience (SB3 timesteps: one per sub-env per step)."""
-    n_envs: int = 16
+    n_envs: int = bounded(16, 1, 100_000, integer=True)
     """Teams B stepped together; the VecEnv has B * N sub-envs (one per agent)."""
-    seed: int = 0
+    seed: int = bounded(0, 0, 2**31 - 1, integer=True)
     """Seeds SB3 (torch, action noise), the VecEnv's team streams and the plan pool."""
     out: str = "runs/ppo"
     """Run folder: config, checkpoints, TensorBoard logs, evaluation CSV, curves, model."""
-    plan_pool: int = 512
+    plan_pool: int = bounded(512, 0, 100_000, integer=True)
     """Pre-planned training geometries (0: plan every episode; slower, exact)."""
-    eval_freq: int = 100_000
+    eval_freq: int = bounded(100_000, 0, 10**10, integer=True)
     """Timesteps between evaluations on held-out seeds (0: only at the end)."""
-    eval_episodes: int = 40
+    eval_episodes: int = bounded(40, 0, 10_000, integer=True)
     """Episodes per evaluation, each plant."""
-    eval_seed: int = 1_000_000
+    eval_seed: int = bounded(1_000_000, 0, 2**31 - 1, integer=True)
     """First held-out seed: evaluation episodes use fresh plans from seeds eval_seed + k
     (the pool is drawn from its own stream, so these geometries are never trained on)."""
     eval_plants: tuple[str, ...] = ("point_mass", "six_dof")
     """Plants each evaluation flies."""
-    checkpoint_freq: int = 200_000
+    checkpoint_freq: int = bounded(200_000, 1, 10**10, integer=True)
     """Timesteps between checkpoints (resume point)."""
     learning_rate: float = 3e-4
     """Adam step size (both algorithms), at the start of training."""
@@ -70,11 +71,11 @@ class TrainConfig:
     log_std_init: float = -1.6
     """Initial log std of the Gaussian policy (exp(-1.6) = 0.2: an overload noise of 0.2 g
     and a speed noise of 4 m/s, gentle enough to still pass through the 100 m capture)."""
-    n_steps: int = 256
+    n_steps: int = bounded(256, 2, 100_000, integer=True)
     """PPO: steps per sub-env per rollout (rollout = n_steps * B * N timesteps)."""
-    batch_size: int = 2048
+    batch_size: int = bounded(2048, 2, 10**7, integer=True)
     """Minibatch size (PPO) / sampled batch (SAC)."""
-    n_epochs: int = 5
+    n_epochs: int = bounded(5, 1, 1000, integer=True)
     """PPO: passes over each rollout."""
     gae_lambda: float = 0.95
     """PPO: GAE lambda."""
@@ -82,23 +83,19 @@ class TrainConfig:
     """PPO: clipping of the probability ratio."""
     ent_coef: float = 0.0
     """PPO: entropy bonus."""
-    buffer_size: int = 300_000
+    buffer_size: int = bounded(300_000, 1, 10**8, integer=True)
     """SAC: replay buffer transitions."""
-    learning_starts: int = 10_000
+    learning_starts: int = bounded(10_000, 0, 10**9, integer=True)
     """SAC: random-action timesteps before learning."""
-    gradient_steps: int = 4
+    gradient_steps: int = bounded(4, 1, 1000, integer=True)
     """SAC: gradient steps per VecEnv step (each step adds B * N transitions)."""
     tau: float = 0.005
     """SAC: target network soft update."""
-    torch_threads: int = 1
+    torch_threads: int = bounded(1, 1, 256, integer=True)
     """torch intra-op threads (1 leaves the other core to a second run)."""
 
     def __post_init__(self) -> None:
-        def check_int(name: str, low: int, high: int) -> None:
-            value = getattr(self, name)
-            if not isinstance(value, int) or isinstance(value, bool) or not low <= value <= high:
-                raise ValueError(f"{name} must be an int in [{low}, {high}]; got {value!r}")
-
+        check_declared(self)  # the int fields, each declared with its range
         if self.lr_schedule not in ("linear", "constant"):
             raise ValueError(f"lr_schedule must be 'linear' or 'constant'; "
                              f"got {self.lr_schedule!r}")
@@ -113,26 +110,12 @@ class TrainConfig:
             if plant not in PLANTS:
                 raise ValueError(f"eval_plants entries must be in {tuple(PLANTS)}; "
                                  f"got {plant!r}")
-        if self.scenario not in ("random", "paper"):
-            raise ValueError(f"scenario must be 'random' or 'paper'; got {self.scenario!r}")
+        if self.scenario not in SCENARIOS:
+            raise ValueError(f"scenario must be one of {tuple(SCENARIOS)}; "
+                             f"got {self.scenario!r}")
         if self.action_mode not in ACTION_MODES:
             raise ValueError(f"action_mode must be one of {ACTION_MODES}; "
                              f"got {self.action_mode!r}")
-        check_int("timesteps", 1, 10**10)
-        check_int("n_envs", 1, 100_000)
-        check_int("seed", 0, 2**31 - 1)
-        check_int("plan_pool", 0, 100_000)
-        check_int("eval_freq", 0, 10**10)
-        check_int("eval_episodes", 0, 10_000)
-        check_int("eval_seed", 0, 2**31 - 1)
-        check_int("checkpoint_freq", 1, 10**10)
-        check_int("n_steps", 2, 100_000)
-        check_int("batch_size", 2, 10**7)
-        check_int("n_epochs", 1, 1000)
-        check_int("buffer_size", 1, 10**8)
-        check_int("learning_starts", 0, 10**9)
-        check_int("gradient_steps", 1, 1000)
-        check_int("torch_threads", 1, 256)
         for name, low, high in (("learning_rate", 1e-7, 1.0), ("gamma", 0.0, 1.0),
                                 ("gae_lambda", 0.0, 1.0), ("clip_range", 0.01, 1.0),
                                 ("ent_coef", 0.0, 1.0), ("tau", 1e-5, 1.0),

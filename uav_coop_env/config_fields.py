@@ -32,3 +32,45 @@ def require_positive(config: Any, names: Iterable[str] | None = None) -> None:
         if not (isinstance(value, int | float) and math.isfinite(value) and value > 0):
             raise ValueError(f"{type(config).__name__}.{name} must be finite and > 0; "
                              f"got {value!r}")
+
+
+def bounded(default: Any, low: float, high: float, *, integer: bool = False,
+            low_open: bool = False) -> Any:
+    """A dataclass field whose allowed range is declared with it: ``[low, high]`` (or
+    ``(low, high]``), an int when ``integer``; ``check_declared`` enforces it."""
+    return dataclasses.field(default=default, metadata={"range": (low, high),
+                                                        "integer": integer,
+                                                        "low_open": low_open})
+
+
+def one_of(default: Any, choices: tuple[Any, ...], *, optional: bool = False) -> Any:
+    """A dataclass field whose allowed values are declared with it (None too if
+    ``optional``); ``check_declared`` enforces it."""
+    return dataclasses.field(default=default, metadata={"choices": choices,
+                                                        "optional": optional})
+
+
+def check_declared(config: Any) -> None:
+    """Check every field of dataclass instance ``config`` declared with ``bounded`` or
+    ``one_of``; raise ValueError naming the field and what it allows."""
+    for f in dataclasses.fields(config):
+        value = getattr(config, f.name)
+        if "choices" in f.metadata:
+            choices = f.metadata["choices"]
+            if not (value is None and f.metadata["optional"]) and value not in choices:
+                allowed = f"None or one of {choices}" if f.metadata["optional"] else \
+                    f"one of {choices}"
+                raise ValueError(f"{f.name} must be {allowed}; got {value!r}")
+        elif "range" in f.metadata:
+            low, high = f.metadata["range"]
+            bracket = "(" if f.metadata["low_open"] else "["
+            if f.metadata["integer"]:
+                if not isinstance(value, int) or isinstance(value, bool):
+                    raise ValueError(f"{f.name} must be an int in {bracket}{low}, {high}]; "
+                                     f"got {value!r}")
+            elif isinstance(value, bool) or not isinstance(value, int | float):
+                raise ValueError(f"{f.name} must be a number in {bracket}{low}, {high}]; "
+                                 f"got {value!r}")
+            inside = (low < value if f.metadata["low_open"] else low <= value) and value <= high
+            if not inside:
+                raise ValueError(f"{f.name} must be in {bracket}{low}, {high}]; got {value}")

@@ -10,7 +10,7 @@ import dataclasses
 from dataclasses import dataclass, field
 from typing import Any
 
-from uav_coop_env.config_fields import reject_unknown
+from uav_coop_env.config_fields import bounded, check_declared, one_of, reject_unknown
 from uav_coop_env.limits import VehicleLimits
 from uav_coop_env.planning import PlannerConfig
 from uav_coop_env.plants import PLANTS
@@ -78,40 +78,40 @@ class EnvConfig:
     literal turning radii; "random": the Sec. 4.1 Monte Carlo) or a ``Scenario``."""
     plant: str = "six_dof"
     """A name in ``plants.PLANTS``: "six_dof" (paper Eq. (1)/(2)) or "point_mass" (fast)."""
-    n_uavs: int = 4
+    n_uavs: int = bounded(4, 1, 64, integer=True)
     """Team size N (the paper scenario has exactly 4)."""
-    max_cycles: int = 1200
+    max_cycles: int = bounded(1200, 1, 100000, integer=True)
     """Decision steps before truncation: 600 s at dt = 0.5, enough for the longest random
     plan (~35 km) at 0.8 V0 (440 s) with margin."""
-    dt: float = 0.5
+    dt: float = bounded(0.5, 0.05, 5.0)
     """Decision step, s (Table 2)."""
-    wind_max_mps: float = 5.0
+    wind_max_mps: float = bounded(5.0, 0.0, 30.0)
     """Random scenario: wind speed uniform in [0, this] (Sec. 4.1 / Table A2)."""
     bias_range: tuple[float, float] = (0.0, 0.05)
     """Per-UAV actuator bias b drawn uniformly (Sec. 4.1: 0-5 %), every scenario."""
-    turbulence: str = "none"
+    turbulence: str = one_of("none", TURBULENCE)
     """Dryden turbulence: "none", "light", "moderate", "severe" (beyond the paper)."""
-    gust_rate_per_min: float = 0.0
+    gust_rate_per_min: float = bounded(0.0, 0.0, 60.0)
     """1-cosine gusts per minute per UAV (beyond the paper); 0 = none."""
-    action_mode: str = "absolute"
+    action_mode: str = one_of("absolute", ACTION_MODES)
     """"absolute": the action is the command; "residual": it is added to the reference-path
     follower's nominal command."""
     residual_scale: tuple[float, float] = (1.0, 1.0)
     """Residual mode's authority: the action (a0, a1) adds a0 * s0 * n_max to the nominal
     overload and a1 * s1 * 0.2 V0 to V0. A small s0 (e.g. 0.2) keeps a learner's steering
     corrections, and its exploration noise, from pushing UAVs off the plan."""
-    residual_nominal: str = "vector_field"
+    residual_nominal: str = one_of("vector_field", RESIDUAL_NOMINALS)
     """Residual mode's nominal follower: "vector_field" (the scripted baselines' rate-limited
     follower with its terminal heading phase, ``guidance.py``; the zero action then flies
     like ``DubinsPolicy``) or "l1" (L1 guidance, L1 = 500 m: cuts arcs, ~5 deg heading
     error at the slot)."""
-    capture_radius_m: float = 100.0
+    capture_radius_m: float = bounded(100.0, 1.0, 5000.0)
     """Arrival: first closest approach within this distance of the terminal slot."""
-    collision_distance_m: float = 50.0
+    collision_distance_m: float = bounded(50.0, 0.0, 1000.0)
     """Separation below this is a collision (Sec. 3.2.2)."""
     safety_distance_m: float = 500.0
     """Planners' separation margin (Table 2); the separation reward starts here."""
-    n_neighbors: int = 3
+    n_neighbors: int = bounded(3, 0, 15, integer=True)
     """K nearest teammates in each observation (padded and masked when N - 1 < K)."""
     reward_weights: RewardWeights = field(default_factory=RewardWeights)
     vehicle: VehicleLimits = field(default_factory=VehicleLimits)
@@ -122,9 +122,9 @@ class EnvConfig:
     ``PlannerConfig()``, or ``PlannerConfig.table2_literal()`` for "paper_table2")."""
     random_bearing_range_deg: tuple[float, float] = (-45.0, 45.0)
     """Random scenario: sector of start bearings from the target (Fig. 5 / Fig. 9)."""
-    render_mode: str | None = None
+    render_mode: str | None = one_of(None, RENDER_MODES, optional=True)
     """None, "human" or "rgb_array"."""
-    info_level: str = "flat"
+    info_level: str = one_of("flat", INFO_LEVELS)
     """"flat" (default): every agent's info has the same keys at reset and at every step, each
     a finite number (``parallel_env.FLAT_INFO_KEYS``), so infos stack into tensors (TorchRL)
     and compare with ``==`` (PettingZoo's seed test). "full": nested dicts (reward terms, the
@@ -144,40 +144,22 @@ class EnvConfig:
                              f"got {type(self.scenario).__name__}")
         if self.plant not in PLANTS:
             raise ValueError(f"plant must be one of {tuple(PLANTS)}; got {self.plant!r}")
-        if not isinstance(self.n_uavs, int) or isinstance(self.n_uavs, bool):
-            raise ValueError(f"n_uavs must be an int in [1, 64]; got {self.n_uavs!r}")
-        _in_range("n_uavs", self.n_uavs, 1, 64)
+        check_declared(self)  # every field declared with its range or choices
         required = self.scenario_spec.n_uavs if self.scenario_spec else None
         if required is not None and self.n_uavs != required:
             raise ValueError(f"n_uavs must be {required} for scenario {self.scenario!r}; "
                              f"got {self.n_uavs}")
-        if not isinstance(self.max_cycles, int) or isinstance(self.max_cycles, bool):
-            raise ValueError(f"max_cycles must be an int in [1, 100000]; got {self.max_cycles!r}")
-        _in_range("max_cycles", self.max_cycles, 1, 100000)
-        _in_range("dt", self.dt, 0.05, 5.0)
-        _in_range("wind_max_mps", self.wind_max_mps, 0.0, 30.0)
         low, high = self.bias_range
         if not -0.5 <= low <= high <= 0.5:
             raise ValueError(f"bias_range must satisfy -0.5 <= low <= high <= 0.5; "
                              f"got {self.bias_range}")
-        if self.turbulence not in TURBULENCE:
-            raise ValueError(f"turbulence must be one of {TURBULENCE}; got {self.turbulence!r}")
-        _in_range("gust_rate_per_min", self.gust_rate_per_min, 0.0, 60.0)
-        if self.action_mode not in ACTION_MODES:
-            raise ValueError(f"action_mode must be one of {ACTION_MODES}; "
-                             f"got {self.action_mode!r}")
         if (not isinstance(self.residual_scale, tuple | list) or len(self.residual_scale) != 2
                 or not all(0.0 < float(v) <= 1.0 for v in self.residual_scale)):
             raise ValueError(f"residual_scale must be two numbers in (0, 1]; "
                              f"got {self.residual_scale!r}")
         object.__setattr__(self, "residual_scale", tuple(float(v) for v in self.residual_scale))
-        if self.residual_nominal not in RESIDUAL_NOMINALS:
-            raise ValueError(f"residual_nominal must be one of {RESIDUAL_NOMINALS}; "
-                             f"got {self.residual_nominal!r}")
-        _in_range("capture_radius_m", self.capture_radius_m, 1.0, 5000.0)
-        _in_range("collision_distance_m", self.collision_distance_m, 0.0, 1000.0)
+        # Ranges that depend on another field stay here.
         _in_range("safety_distance_m", self.safety_distance_m, self.collision_distance_m, 1e4)
-        _in_range("n_neighbors", self.n_neighbors, 0, 15)
         if not isinstance(self.reward_weights, RewardWeights):
             raise ValueError("reward_weights must be a RewardWeights (or a dict of its fields)")
         if self.planner is None:
@@ -194,11 +176,6 @@ class EnvConfig:
                                  f"env's vehicle {self.vehicle}; set vehicle= on the env only")
             object.__setattr__(self, "planner", dataclasses.replace(self.planner,
                                                                     vehicle=self.vehicle))
-        if self.info_level not in INFO_LEVELS:
-            raise ValueError(f"info_level must be one of {INFO_LEVELS}; got {self.info_level!r}")
-        if self.render_mode is not None and self.render_mode not in RENDER_MODES:
-            raise ValueError(f"render_mode must be None or one of {RENDER_MODES}; "
-                             f"got {self.render_mode!r}")
 
     @property
     def scenario_spec(self) -> ScenarioSpec | None:

@@ -5,7 +5,7 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 from typing import Any
 
-from uav_coop_env.config_fields import reject_unknown
+from uav_coop_env.config_fields import bounded, check_declared, reject_unknown
 from uav_coop_env.dubins import WORDS
 from uav_coop_env.limits import VehicleLimits
 
@@ -26,7 +26,7 @@ class PlannerConfig:
     resolutions unstated, so those defaults are ours and say so.
     """
 
-    terminal_radius_m: float = 6000.0
+    terminal_radius_m: float = bounded(6000.0, 0.0, 1e6, low_open=True)
     """Radius of the ring of terminal slots around the target, m. Not stated in the paper
     (Fig. 1 shows slots "uniformly distributed within a specified area"); 6 km is the
     calibration's (``docs/calibrate_paper.py``, ``docs/paper.md``): with it the flown paths
@@ -38,14 +38,14 @@ class PlannerConfig:
     steps of ``terminal_radius_step_m`` (Sec. 3.1.2 "target annular region") instead of fixed
     at ``terminal_radius_m``."""
 
-    terminal_radius_step_m: float = 100.0
+    terminal_radius_step_m: float = bounded(100.0, 0.0, 1e6, low_open=True)
     """Step of the ring-radius search inside the annulus, m (ours)."""
 
-    ring_rotation_step_deg: float = 1.0
+    ring_rotation_step_deg: float = bounded(1.0, 0.0, 360.0, low_open=True)
     """Step of the traversal search over ring rotation, deg (the paper's 1 deg resolution,
     as for the intermediate headings of Eq. (4))."""
 
-    min_turn_radius_m: float = 1200.0
+    min_turn_radius_m: float = bounded(1200.0, 0.0, 1e6, low_open=True)
     """R_min of Eq. (3), m. Table 2 says 1000 m, the text of Sec. 3.1.2 2000 m. 1000 m needs
     n = V^2 / (g R) = 1.02 > n_max at V0 in calm air, so it cannot be what the paper flew;
     1200 m (n = 0.95 at V0 + 5.7 m/s of wind) is the calibration's nearest flyable fit to
@@ -55,14 +55,14 @@ class PlannerConfig:
     """R_max of Eq. (3), m. Table 2: 3000 m, the text 4000 m; 3200 m keeps Table 2's 2 km
     width above the calibrated R_min."""
 
-    turn_radius_step_m: float = 10.0
+    turn_radius_step_m: float = bounded(10.0, 0.0, 1e6, low_open=True)
     """Grid step of the Eq. (3) radius search, m; the crossing is then refined by bisection."""
 
-    length_tolerance_m: float = 1.0
+    length_tolerance_m: float = bounded(1.0, 0.0, 1e6, low_open=True)
     """L_max of Eq. (3): a radius is accepted when its path is within this of the longest
     path, m (the paper gives no value)."""
 
-    slot_alternatives: int = 8
+    slot_alternatives: int = bounded(8, 1, 64, integer=True)
     """Beyond the paper: if the best slot choice's lengths cannot be equalised to within
     ``length_tolerance_m`` (Eq. (3) and (4) can fail where the Dubins length jumps), up to
     this many next-best slot choices (ring rotations at least 5 deg apart) are planned and the
@@ -71,7 +71,7 @@ class PlannerConfig:
     use_intermediate_point: bool = True
     """Apply the virtual intermediate point of Eq. (4) after the radius step."""
 
-    intermediate_heading_step_deg: float = 1.0
+    intermediate_heading_step_deg: float = bounded(1.0, 0.0, 180.0, low_open=True)
     """Heading grid at the intermediate point, deg (Eq. (4): 0, 1, ..., 359 deg)."""
 
     refine_intermediate_heading: bool = True
@@ -93,38 +93,25 @@ class PlannerConfig:
     ValueError. Off by default; on only for ``table2_literal()``, which reproduces Table 2
     as printed (its 1000 m minimum radius needs n = 1.02 at V0 even in calm air)."""
 
-    exact_assignment_max_n: int = 6
+    exact_assignment_max_n: int = bounded(6, 1, 8, integer=True)
     """Up to this many UAVs the UAV-to-slot assignment enumerates all permutations (exact);
     beyond it, an iterated Hungarian assignment on squared deviation from the mean length."""
 
     def __post_init__(self) -> None:
-        _check_range("terminal_radius_m", self.terminal_radius_m, 0.0, 1e6, low_open=True)
+        check_declared(self)  # every field declared with its range
         if self.terminal_radius_range_m is not None:
             if len(self.terminal_radius_range_m) != 2:
                 raise ValueError("terminal_radius_range_m must be (r_min, r_max) in metres")
             low, high = self.terminal_radius_range_m
             _check_range("terminal_radius_range_m[0]", low, 0.0, 1e6, low_open=True)
             _check_range("terminal_radius_range_m[1]", high, low, 1e6)
-        _check_range("terminal_radius_step_m", self.terminal_radius_step_m, 0.0, 1e6,
-                     low_open=True)
-        _check_range("ring_rotation_step_deg", self.ring_rotation_step_deg, 0.0, 360.0,
-                     low_open=True)
-        _check_range("min_turn_radius_m", self.min_turn_radius_m, 0.0, 1e6, low_open=True)
+        # Ranges that depend on another field, and the words, stay here.
         _check_range("max_turn_radius_m", self.max_turn_radius_m, self.min_turn_radius_m, 1e6)
-        _check_range("turn_radius_step_m", self.turn_radius_step_m, 0.0, 1e6, low_open=True)
-        _check_range("length_tolerance_m", self.length_tolerance_m, 0.0, 1e6, low_open=True)
-        _check_range("intermediate_heading_step_deg", self.intermediate_heading_step_deg,
-                     0.0, 180.0, low_open=True)
         if self.words not in ("all", "paper"):
             raise ValueError(f"words must be 'all' or 'paper'; got {self.words!r} "
                              f"(the six words are {WORDS})")
         if not isinstance(self.vehicle, VehicleLimits):
             raise ValueError(f"vehicle must be a VehicleLimits; got {type(self.vehicle).__name__}")
-        _check_range("exact_assignment_max_n", self.exact_assignment_max_n, 1, 8)
-        if not isinstance(self.slot_alternatives, int) or isinstance(self.slot_alternatives, bool):
-            raise ValueError(f"slot_alternatives must be an int in [1, 64]; "
-                             f"got {self.slot_alternatives!r}")
-        _check_range("slot_alternatives", self.slot_alternatives, 1, 64)
 
     @property
     def nominal_speed_mps(self) -> float:
