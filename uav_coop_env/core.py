@@ -9,7 +9,8 @@ its generator, so it replays bit for bit whatever it is batched with).
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
@@ -77,14 +78,15 @@ class _StepWork:
     pos0: NDArray[np.float64]             # (B, N, 2) positions before and after the step
     pos1: NDArray[np.float64]
     t0: NDArray[np.float64]               # (B,) time at the start of the step
-    arrived: NDArray[np.bool_] | None = None
-    collided: NDArray[np.bool_] | None = None
-    truncated: NDArray[np.bool_] | None = None
-    nearest: NDArray[np.float64] | None = None   # closest teammate during the step, m
-    s_prev: NDArray[np.float64] | None = None    # along-track position before the step
-    missed: NDArray[np.bool_] | None = None
-    eta: NDArray[np.float64] | None = None       # expected arrival times after the step
-    team: NDArray[np.float64] | None = None      # (B,) their team mean
+    # Set by the later stages (``_events``, then ``_progress``).
+    arrived: NDArray[np.bool_] = field(init=False)
+    collided: NDArray[np.bool_] = field(init=False)
+    truncated: NDArray[np.bool_] = field(init=False)
+    nearest: NDArray[np.float64] = field(init=False)  # closest teammate during the step, m
+    s_prev: NDArray[np.float64] = field(init=False)   # along-track position before the step
+    missed: NDArray[np.bool_] = field(init=False)
+    eta: NDArray[np.float64] = field(init=False)      # expected arrival times after the step
+    team: NDArray[np.float64] = field(init=False)     # (B,) their team mean
 
 
 class CoopCore:
@@ -184,10 +186,10 @@ class CoopCore:
         self.clip_counts[:] = 0
         self.obs_clipped[:] = 0
         self._install(np.arange(b))
-        self._record = {"time": [0.0], "pos": [self.pos.copy()],
-                        "psi": [self.plant.headings(self.state).copy()],
-                        "speed": [self.plant.airspeeds(self.state).copy()],
-                        "cmd": [], "active": []}
+        self._record: dict[str, list[Any]] = {
+            "time": [0.0], "pos": [self.pos.copy()],
+            "psi": [self.plant.headings(self.state).copy()],
+            "speed": [self.plant.airspeeds(self.state).copy()], "cmd": [], "active": []}
         return self.observations()
 
     def reset_episodes(self, episodes: NDArray[np.intp], rngs: list[np.random.Generator]) -> None:
@@ -363,9 +365,10 @@ class CoopCore:
         self.collided |= collided
         self.time_s = w.t0 + dt
         self.steps += 1
-        w.arrived, w.collided, w.nearest = arrived, collided, d_pair.min(axis=2)
-        w.truncated = (w.flying & ~(arrived | collided)
-                       & (self.steps >= self.max_cycles)[:, None])
+        w.arrived, w.collided = np.asarray(arrived), np.asarray(collided)
+        w.nearest = d_pair.min(axis=2)
+        w.truncated = np.asarray(w.flying & ~(arrived | collided)
+                                 & (self.steps >= self.max_cycles)[:, None])
 
     def _progress(self, w: _StepWork) -> None:
         """Ground velocity, projection on the paths, misses, who flies on, and the ETAs."""

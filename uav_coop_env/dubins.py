@@ -277,7 +277,7 @@ def _jit_disabled() -> bool:
     """True when numba's JIT is switched off (``NUMBA_DISABLE_JIT=1``), so loops are slow."""
     from numba import config
 
-    return bool(config.DISABLE_JIT)
+    return bool(getattr(config, "DISABLE_JIT"))  # noqa: B009 (set at run time by numba)
 
 
 # --------------------------------------------------------------------------------------------
@@ -351,7 +351,8 @@ class DubinsPath:
         poses = np.empty((4, 3))
         poses[0] = self.start
         for k, (ell, kappa) in enumerate(zip(self.segment_lengths, self.curvatures, strict=True)):
-            poses[k + 1] = np.array(advance_pose(*poses[k], ell, kappa)).ravel()
+            x, z, psi = poses[k]
+            poses[k + 1] = np.array(advance_pose(x, z, psi, ell, kappa)).ravel()
         return poses
 
     def sample(self, s: ArrayLike) -> tuple[NDArray[np.float64], ...]:
@@ -384,8 +385,10 @@ class DubinsPath:
 
 
 def _path_from(q0, radius: float, word_code: int, seg_row) -> DubinsPath:
-    return DubinsPath(word=WORDS[word_code], segment_lengths=tuple(float(v) for v in seg_row),
-                      radius=float(radius), start=tuple(float(v) for v in q0))
+    a, b, c = (float(v) for v in seg_row)
+    x, z, psi = (float(v) for v in q0)
+    return DubinsPath(word=WORDS[word_code], segment_lengths=(a, b, c), radius=float(radius),
+                      start=(x, z, psi))
 
 
 def shortest_path(q0: ArrayLike, q1: ArrayLike, radius: float,

@@ -200,7 +200,7 @@ def fraction_of_steps_at(traj: Trajectory, overload_change_limit: float | None =
         return 0.0
     if overload_change_limit is not None:
         hit = overload_changes(traj.commands, flying) >= overload_change_limit - tol
-    else:
+    elif max_overload is not None:
         hit = np.abs(np.asarray(traj.commands)[..., 0]) >= max_overload - tol
     return float((hit & flying).sum() / flying.sum())
 

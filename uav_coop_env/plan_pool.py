@@ -28,9 +28,11 @@ from uav_coop_env.scenarios import Scenario
 
 def draw_scenario(config: EnvConfig, rng: np.random.Generator) -> Scenario:
     """The scenario of a new episode under ``config`` (a named one, or the fixed one given)."""
-    if isinstance(config.scenario, Scenario):
+    spec = config.scenario_spec
+    if spec is None:  # a Scenario given as such
+        assert isinstance(config.scenario, Scenario)
         return config.scenario
-    return config.scenario_spec.draw(config, rng)
+    return spec.draw(config, rng)
 
 
 def _wind_drawn(config: EnvConfig) -> bool:
@@ -53,8 +55,10 @@ def design_wind_mps(config: EnvConfig, scenario: Scenario) -> float:
 
 def plan_for(config: EnvConfig, scenario: Scenario) -> CooperativePlan:
     """The static cooperative plan of ``scenario`` with ``config``'s planner."""
-    planner = config.planner if scenario.terminal_radius_m is None else replace(
-        config.planner, terminal_radius_m=scenario.terminal_radius_m)
+    planner = config.planner
+    assert planner is not None  # EnvConfig resolves None to the scenario's planner
+    if scenario.terminal_radius_m is not None:
+        planner = replace(planner, terminal_radius_m=scenario.terminal_radius_m)
     return plan_cooperative(scenario.starts, scenario.target, planner,
                             design_wind_mps=design_wind_mps(config, scenario))
 

@@ -42,6 +42,7 @@ class Renderer:
         if self._fig is None:
             self._setup()
         fig = self._fig
+        assert fig is not None
         fig.clf()
         ax = fig.add_axes((0.11, 0.08, 0.86, 0.86))
         km = KM

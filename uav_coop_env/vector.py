@@ -69,6 +69,7 @@ class CoopVecEnv(VecEnv):
         if self.config.render_mode is not None:
             raise ValueError("CoopVecEnv does not render; use uav_coop_v0 for render_mode")
         seed = check_seed(seed)
+        pool: PlanPool | None
         if isinstance(plan_pool, PlanPool):
             pool = plan_pool
         elif isinstance(plan_pool, int | np.integer) and not isinstance(plan_pool, bool) \
@@ -104,7 +105,7 @@ class CoopVecEnv(VecEnv):
     def reset(self) -> np.ndarray:
         """Start every team afresh; returns ``(B * N, obs)`` float32."""
         if self._base_seed is None:
-            entropy = np.random.SeedSequence().entropy
+            entropy = int(np.random.SeedSequence().entropy)  # type: ignore[arg-type]
             self._team_rngs = [np.random.default_rng([entropy, b]) for b in range(self.n_teams)]
         else:
             self._team_rngs = [np.random.default_rng(self._base_seed + b)

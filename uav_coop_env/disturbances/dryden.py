@@ -84,7 +84,9 @@ def dryden_parameters(altitude_m: float, severity: str) -> DrydenParameters:
         s_lo, l_lo = _low_altitude(1000.0, severity)
         s_hi, l_hi = _high_altitude(2000.0, severity)
         sigma, scale = (1 - w) * s_lo + w * s_hi, (1 - w) * l_lo + w * l_hi
-    return DrydenParameters(tuple(float(v) for v in sigma), tuple(float(v) for v in scale))
+    su, sv, sw = (float(v) for v in sigma)
+    lu, lv, lw = (float(v) for v in scale)
+    return DrydenParameters((su, sv, sw), (lu, lv, lw))
 
 
 def _shaping_filter(tau: float, lateral: bool):
@@ -132,4 +134,5 @@ def discretise(tau: float, lateral: bool, dt: float) -> DiscreteFilter:
     p = 0.5 * (p + p.T)
     scale = 1.0 / np.sqrt(float((c @ p @ c.T)[0, 0]))
     return DiscreteFilter(ad=ad, chol_q=np.linalg.cholesky(qd + 1e-300 * np.eye(n)),
-                          c=(c * scale).ravel(), chol_p=np.linalg.cholesky(p))
+                          c=(c * scale).ravel(),
+                          chol_p=np.asarray(np.linalg.cholesky(p), dtype=np.float64))

@@ -76,10 +76,10 @@ def split_lengths(starts: NDArray[np.float64], midpoints: NDArray[np.float64],
         ``(N, K)`` lengths start -> (midpoint, heading) -> goal, m.
     """
     n, k = headings.shape
-    mid = np.empty((n, k, 3))
-    mid[..., :2] = midpoints[:, None, :]
-    mid[..., 2] = headings
-    mid = mid.reshape(-1, 3)
+    poses = np.empty((n, k, 3))
+    poses[..., :2] = midpoints[:, None, :]
+    poses[..., 2] = headings
+    mid = poses.reshape(-1, 3)
     q0 = np.repeat(starts, k, axis=0)
     q1 = np.repeat(goals, k, axis=0)
     r = np.repeat(radii, k)

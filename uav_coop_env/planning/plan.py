@@ -116,6 +116,11 @@ def _validate_inputs(starts: ArrayLike, target: ArrayLike):
     return s, t
 
 
+def _pose(q: NDArray[np.float64]) -> tuple[float, float, float]:
+    """A pose row as a tuple of floats ``(x_m, z_m, psi_rad)``."""
+    return float(q[0]), float(q[1]), float(q[2])
+
+
 def _midpoints(paths) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
     """``(N, 2)`` midpoint positions (by arc length) and ``(N,)`` tangent headings there."""
     samples = [p.sample(np.array([0.5 * p.length])) for p in paths]
@@ -193,14 +198,14 @@ def _plan_to_slots(s: NDArray[np.float64], t: NDArray[np.float64], choice: SlotC
                                                         cand_len[:, :-1], headings, picked_len,
                                                         cfg.words)
             spreads["intermediate_refined"] = float(np.ptp(refined))
-        intermediates = [(float(midpoints[i, 0]), float(midpoints[i, 1]), float(headings[i]))
-                         for i in range(n)]
-        paths = [ReferencePath((shortest_path(s[i], intermediates[i], radii[i], cfg.words),
-                                shortest_path(intermediates[i], goals[i], radii[i], cfg.words)))
+        points = [(float(midpoints[i, 0]), float(midpoints[i, 1]), float(headings[i]))
+                  for i in range(n)]
+        paths = [ReferencePath((shortest_path(s[i], points[i], radii[i], cfg.words),
+                                shortest_path(points[i], goals[i], radii[i], cfg.words)))
                  for i in range(n)]
+        intermediates = [*points]
 
-    uavs = tuple(UAVPlan(start=tuple(float(v) for v in s[i]),
-                         slot=tuple(float(v) for v in goals[i]),
+    uavs = tuple(UAVPlan(start=_pose(s[i]), slot=_pose(goals[i]),
                          slot_index=int(choice.assignment[i]), turn_radius_m=float(radii[i]),
                          intermediate=intermediates[i], path=paths[i]) for i in range(n))
     return CooperativePlan(uavs=uavs, target=(float(t[0]), float(t[1])),

@@ -81,7 +81,8 @@ def candidate_ring_radii(config: PlannerConfig) -> NDArray[np.float64]:
     low, high = config.terminal_radius_range_m
     n_steps = int(np.floor((high - low) / config.terminal_radius_step_m + 1e-9))
     radii = low + config.terminal_radius_step_m * np.arange(n_steps + 1)
-    return radii if np.isclose(radii[-1], high) else np.append(radii, high)
+    return np.asarray(radii if np.isclose(radii[-1], high) else np.append(radii, high),
+                      dtype=np.float64)
 
 
 def choose_terminal_slots(starts: NDArray[np.float64], target: NDArray[np.float64],

@@ -122,15 +122,16 @@ def pack_parameters(config: SixDofConfig) -> NDArray[np.float64]:
 
 @dataclass(frozen=True)
 class TrimPoint:
-    """Straight and level trim: alpha (rad), thrust (N), fin deflections (rad)."""
+    """Straight and level trim: alpha (rad), thrust (N), fin deflections (rad); each a float or
+    an array (``trim_level`` broadcasts)."""
 
-    speed_mps: float
-    altitude_m: float
-    alpha_rad: float
-    thrust_n: float
-    elevator_rad: float
-    aileron_rad: float = 0.0
-    rudder_rad: float = 0.0
+    speed_mps: float | NDArray[np.float64]
+    altitude_m: float | NDArray[np.float64]
+    alpha_rad: float | NDArray[np.float64]
+    thrust_n: float | NDArray[np.float64]
+    elevator_rad: float | NDArray[np.float64]
+    aileron_rad: float | NDArray[np.float64] = 0.0
+    rudder_rad: float | NDArray[np.float64] = 0.0
 
 
 def trim_level(aero: AeroModel, speed_mps: ArrayLike, altitude_m: ArrayLike) -> TrimPoint:
