@@ -67,7 +67,7 @@ class LearnedPolicy:
                                   ) from exc
 
             torch.set_num_threads(1)  # one decision is tiny; workers run in parallel
-            cls = {"ppo": PPO, "sac": SAC}[self.algo]
+            cls: Any = {"ppo": PPO, "sac": SAC}[self.algo]
             self._model = cls.load(self.path, device="cpu")
         return self._model
 

@@ -36,7 +36,8 @@ def evaluate_policy_batched(model: Any, env_kwargs: dict[str, Any], episodes: in
     returns = np.zeros(episodes)
     while len(metrics) < episodes:
         actions, _ = model.predict(obs, deterministic=True)
-        obs, rewards, _, infos = env.step(np.asarray(actions))
+        step_obs, rewards, _, infos = env.step(np.asarray(actions))
+        obs = np.asarray(step_obs)
         for b in range(episodes):
             if b not in metrics:
                 returns[b] += float(rewards[b * n:(b + 1) * n].sum())

@@ -42,7 +42,8 @@ class SeedableVecEnv(VecEnvWrapper):
             return self.venv.reset()
         # SuperSuit's SB3 wrapper would call the concat env's missing seed(); its concat env
         # itself takes reset(seed=...) (copy k gets seed + k).
-        obs, self.venv.reset_infos = self.venv.venv.reset(seed=self._seed)
+        concat: Any = self.venv.venv  # type: ignore[attr-defined]  # SuperSuit's concat env
+        obs, self.venv.reset_infos = concat.reset(seed=self._seed)
         self._seed = None
         return obs
 

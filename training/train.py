@@ -150,7 +150,7 @@ def _make_callback(config: TrainConfig, out: Path, eval_rows: list[dict[str, Any
                 self.next_eval = self._next(config.eval_freq)
                 run_evaluation(self.model, config, out, eval_rows, started)
                 self.model.logger.record("rollout/padding_fraction",
-                                         self.training_env.padding_fraction)
+                                         self.training_env.padding_fraction)  # type: ignore[attr-defined]
             if t >= self.next_ckpt:
                 self.next_ckpt = self._next(config.checkpoint_freq)
                 save_checkpoint(self.model, config, out)
