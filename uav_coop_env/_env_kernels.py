@@ -14,7 +14,25 @@ import math
 import numpy as np
 from numba import njit
 
-from uav_coop_env.observation import BASE_SIZE, NEIGHBOUR_SIZE
+from uav_coop_env.observation import (
+    BASE_INDEX,
+    BASE_SIZE,
+    CROSS_TRACK_SCALE_M,
+    DISTANCE_SCALE_M,
+    NEIGHBOUR_POSITION_SCALE_M,
+    NEIGHBOUR_SIZE,
+    NEIGHBOUR_VELOCITY_SCALE_MPS,
+    TIMING_SCALE_S,
+)
+
+# Feature positions by name (module-level ints: compile-time constants for numba).
+_SPEED, _HEADING, _CROSS = BASE_INDEX["speed"], BASE_INDEX["heading_to_path"], \
+    BASE_INDEX["cross_track"]
+_PROGRESS, _TO_GO, _TIMING = BASE_INDEX["progress"], BASE_INDEX["distance_to_go"], \
+    BASE_INDEX["timing"]
+_BEARING, _RANGE, _SLOT_ERR = BASE_INDEX["slot_bearing"], BASE_INDEX["slot_range"], \
+    BASE_INDEX["slot_heading_error"]
+_LAST, _TIME = BASE_INDEX["last_action"], BASE_INDEX["time"]
 
 
 @njit(cache=True)
@@ -38,17 +56,17 @@ def observations(out, low, high, v0, psi, v, s, cross, path_psi, lengths, slots,
             bx, bz = slots[b, i, 0] - pos[b, i, 0], slots[b, i, 1] - pos[b, i, 1]
             bearing = math.atan2(bz, bx) - h
             slot_err = slots[b, i, 2] - h
-            o[0] = v[b, i] / v0 - 1.0
-            o[1], o[2] = math.sin(rel), math.cos(rel)
-            o[3] = cross[b, i] / 1000.0
-            o[4] = s[b, i] / lengths[b, i]
-            o[5] = (lengths[b, i] - s[b, i]) / 10000.0
-            o[6] = (eta[b, i] - team[b]) / 10.0
-            o[7], o[8] = math.sin(bearing), math.cos(bearing)
-            o[9] = math.sqrt(bx * bx + bz * bz) / 10000.0
-            o[10], o[11] = math.sin(slot_err), math.cos(slot_err)
-            o[12], o[13] = last_action[b, i, 0], last_action[b, i, 1]
-            o[14] = time_frac[b]
+            o[_SPEED] = v[b, i] / v0 - 1.0
+            o[_HEADING], o[_HEADING + 1] = math.sin(rel), math.cos(rel)
+            o[_CROSS] = cross[b, i] / CROSS_TRACK_SCALE_M
+            o[_PROGRESS] = s[b, i] / lengths[b, i]
+            o[_TO_GO] = (lengths[b, i] - s[b, i]) / DISTANCE_SCALE_M
+            o[_TIMING] = (eta[b, i] - team[b]) / TIMING_SCALE_S
+            o[_BEARING], o[_BEARING + 1] = math.sin(bearing), math.cos(bearing)
+            o[_RANGE] = math.sqrt(bx * bx + bz * bz) / DISTANCE_SCALE_M
+            o[_SLOT_ERR], o[_SLOT_ERR + 1] = math.sin(slot_err), math.cos(slot_err)
+            o[_LAST], o[_LAST + 1] = last_action[b, i, 0], last_action[b, i, 1]
+            o[_TIME] = time_frac[b]
             # K nearest flying teammates, nearest first (stable for ties: lower index first).
             for j in range(nn):
                 dx, dz = pos[b, j, 0] - pos[b, i, 0], pos[b, j, 1] - pos[b, i, 1]
@@ -66,10 +84,10 @@ def observations(out, low, high, v0, psi, v, s, cross, path_psi, lengths, slots,
                     rx, rz = pos[b, j, 0] - pos[b, i, 0], pos[b, j, 1] - pos[b, i, 1]
                     wx = ground_vel[b, j, 0] - ground_vel[b, i, 0]
                     wz = ground_vel[b, j, 1] - ground_vel[b, i, 1]
-                    o[base] = (rx * ch + rz * sh) / 5000.0
-                    o[base + 1] = (-rx * sh + rz * ch) / 5000.0
-                    o[base + 2] = (wx * ch + wz * sh) / 100.0
-                    o[base + 3] = (-wx * sh + wz * ch) / 100.0
+                    o[base] = (rx * ch + rz * sh) / NEIGHBOUR_POSITION_SCALE_M
+                    o[base + 1] = (-rx * sh + rz * ch) / NEIGHBOUR_POSITION_SCALE_M
+                    o[base + 2] = (wx * ch + wz * sh) / NEIGHBOUR_VELOCITY_SCALE_MPS
+                    o[base + 3] = (-wx * sh + wz * ch) / NEIGHBOUR_VELOCITY_SCALE_MPS
                     o[base + 4] = 1.0
                 else:
                     for q in range(NEIGHBOUR_SIZE):

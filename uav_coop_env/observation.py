@@ -47,6 +47,14 @@ _NEIGHBOUR = ((2, -10.0, 10.0), (2, -5.0, 5.0), (1, 0.0, 1.0))
 #: ``_env_kernels.observations`` writes the features in exactly this order).
 BASE_SIZE = sum(f[1] for f in _BASE)
 NEIGHBOUR_SIZE = sum(f[0] for f in _NEIGHBOUR)
+#: Where each fixed feature starts in the vector (the builder binds them by these names).
+BASE_INDEX = {name: sum(f[1] for f in _BASE[:k]) for k, (name, _, _, _) in enumerate(_BASE)}
+#: The scales of the table above, named once (the builder divides by them).
+CROSS_TRACK_SCALE_M = 1000.0
+DISTANCE_SCALE_M = 10000.0
+TIMING_SCALE_S = 10.0
+NEIGHBOUR_POSITION_SCALE_M = 5000.0
+NEIGHBOUR_VELOCITY_SCALE_MPS = 100.0
 
 
 @dataclass(frozen=True)

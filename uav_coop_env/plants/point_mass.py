@@ -81,6 +81,11 @@ def _deriv(v, dpsi, n, c0, s0, n_target, v_target, wr0, wr1, p):
     return dv, dpsi_dt, dn, v * c, v * s
 
 
+# State columns by name (numba reads module-level ints as compile-time constants).
+_X, _ALT, _Z = int(PointMass.X), int(PointMass.ALT), int(PointMass.Z)
+_V, _PSI, _N = int(PointMass.V), int(PointMass.PSI_V), int(PointMass.N_Z)
+
+
 @njit(cache=True, fastmath=True)
 def step_bodies(state, command, wind, wind_rate, bias, p, n_sub, h, out):
     """One decision step for every body (see module doc); layout ``PointMass``.
@@ -90,9 +95,9 @@ def step_bodies(state, command, wind, wind_rate, bias, p, n_sub, h, out):
     for m in range(state.shape[0]):
         n_target = min(p[4], max(-p[4], command[m, 0])) * (1.0 + bias[m])
         v_target = min(p[6], max(p[5], command[m, 1]))
-        psi0 = state[m, 4]
+        psi0 = state[m, _PSI]
         c0, s0 = math.cos(psi0), math.sin(psi0)
-        x, z, v, dpsi, n = state[m, 0], state[m, 2], state[m, 3], 0.0, state[m, 5]
+        x, z, v, dpsi, n = state[m, _X], state[m, _Z], state[m, _V], 0.0, state[m, _N]
         wr0, wr1 = wind_rate[m, 0], wind_rate[m, 1]
         t = 0.0
         for _ in range(n_sub):
@@ -112,12 +117,12 @@ def step_bodies(state, command, wind, wind_rate, bias, p, n_sub, h, out):
             z += k * (z1 + 2.0 * z2 + 2.0 * z3 + z4)
             t += h
         # Wind: w(t) = w0 + w' t over the step.
-        out[m, 0] = x + wind[m, 0] * t + 0.5 * wr0 * t * t
-        out[m, 2] = z + wind[m, 1] * t + 0.5 * wr1 * t * t
-        out[m, 1] = state[m, 1]
-        out[m, 3] = v
-        out[m, 4] = psi0 + dpsi
-        out[m, 5] = n
+        out[m, _X] = x + wind[m, 0] * t + 0.5 * wr0 * t * t
+        out[m, _Z] = z + wind[m, 1] * t + 0.5 * wr1 * t * t
+        out[m, _ALT] = state[m, _ALT]
+        out[m, _V] = v
+        out[m, _PSI] = psi0 + dpsi
+        out[m, _N] = n
 
 
 class PointMassPlant(BatchedPlant):
