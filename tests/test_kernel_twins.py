@@ -115,3 +115,62 @@ def test_observation_kernel_equals_the_feature_table(n_neighbors):
             np.testing.assert_allclose(got, _numpy_observations(core), atol=2e-6)
     core.proj.cross[0, 0] = 1e6  # a clipped feature stays at its bound in both
     np.testing.assert_allclose(core.observations()[0], _numpy_observations(core), atol=2e-6)
+
+
+def _numpy_point_mass_step(state, command, wind, wind_rate, bias, config, dt):
+    """The point-mass module docstring's equations, RK4 in numpy with plain cos/sin."""
+    from uav_coop_env.atmosphere import GRAVITY_MPS2 as g
+    from uav_coop_env.plants.layout import PointMass as L
+
+    lim = config.limits
+    v_min, v_max = lim.speed_range_mps
+    n_cmd = (1.0 + bias) * np.clip(command[..., 0], -lim.max_overload, lim.max_overload)
+    v_cmd = np.clip(command[..., 1], v_min, v_max)
+    wr0, wr1 = wind_rate[..., 0], wind_rate[..., 1]
+
+    def deriv(y):
+        x, z, v, psi, n = y
+        c, s = np.cos(psi), np.sin(psi)
+        dv = np.clip(config.speed_gain_per_s * (v_cmd - v), -config.max_deceleration_mps2,
+                     config.max_acceleration_mps2) - (wr0 * c + wr1 * s)
+        dpsi = (g * n - (-wr0 * s + wr1 * c)) / v
+        dn = (n_cmd - n) / config.overload_time_constant_s
+        return np.stack([v * c, v * s, dv, dpsi, dn])
+
+    y = np.stack([state[..., L.X], state[..., L.Z], state[..., L.V], state[..., L.PSI_V],
+                  state[..., L.N_Z]])
+    h = config.internal_dt_s
+    steps = int(round(dt / h))
+    for _ in range(steps):
+        k1 = deriv(y)
+        k2 = deriv(y + 0.5 * h * k1)
+        k3 = deriv(y + 0.5 * h * k2)
+        k4 = deriv(y + h * k3)
+        y = y + h / 6.0 * (k1 + 2 * k2 + 2 * k3 + k4)
+    t = steps * h
+    out = state.copy()
+    out[..., L.X] = y[0] + wind[..., 0] * t + 0.5 * wr0 * t * t  # the air mass moves too
+    out[..., L.Z] = y[1] + wind[..., 1] * t + 0.5 * wr1 * t * t
+    out[..., L.V], out[..., L.PSI_V], out[..., L.N_Z] = y[2], y[3], y[4]
+    return out
+
+
+def test_point_mass_kernel_equals_its_equations_in_numpy():
+    from uav_coop_env.disturbances import Disturbance
+    from uav_coop_env.plants import make_plant
+
+    plant = make_plant("point_mass")
+    rng = np.random.default_rng(5)
+    b, n = 3, 7
+    poses = np.concatenate([rng.uniform(-1e4, 1e4, (b, n, 2)), rng.uniform(-4, 4, (b, n, 1))],
+                           axis=-1)
+    state = plant.initial_state(poses, speed_mps=rng.uniform(80, 120, (b, n)))
+    for _ in range(20):
+        command = np.stack([rng.uniform(-1.5, 1.5, (b, n)), rng.uniform(70, 130, (b, n))], -1)
+        wind = np.concatenate([rng.uniform(-8, 8, (b, n, 2)), np.zeros((b, n, 1))], -1)
+        rate = np.concatenate([rng.uniform(-1, 1, (b, n, 2)), np.zeros((b, n, 1))], -1)
+        bias = rng.uniform(0, 0.05, (b, n))
+        got = plant.step(state, command, Disturbance(wind, rate, bias), dt=0.5)
+        want = _numpy_point_mass_step(state, command, wind, rate, bias, plant.config, 0.5)
+        np.testing.assert_allclose(got, want, rtol=1e-11, atol=1e-8)
+        state = got
