@@ -10,6 +10,7 @@ error < 1e-10 below 0.1 rad), so the prediction needs no trigonometric call per 
 from __future__ import annotations
 
 import math
+from typing import NamedTuple
 
 import numpy as np
 from numba import njit
@@ -31,17 +32,46 @@ def _rotate(c, s, d):
     return c * cd - s * sd, s * cd + c * sd
 
 
+class TeamProblem(NamedTuple):
+    """One decision's prediction problem for the whole team (N UAVs, horizon H steps).
+
+    Compiled kernels take it as one argument (numba types a named tuple field by field).
+    """
+
+    pose: np.ndarray            #: (N, 3) x, z (m), psi (rad) now
+    speed: np.ndarray           #: (N,) airspeeds, m/s
+    wind: np.ndarray            #: (2,) wind estimate, m/s
+    dt: float                   #: decision step, s
+    horizon: int                #: H, decision steps predicted
+    v_min: float                #: speed range, m/s
+    v_max: float
+    n_max: float                #: |n_z| limit
+    target: np.ndarray          #: (N, 2) Dubins-CPSO waypoint or PSO slot at the horizon, m
+    tangent: np.ndarray         #: (N,) reference tangent at the waypoint, rad
+    heading_weight: np.ndarray  #: (N,) metres of cost per radian of heading error
+    flying: np.ndarray          #: (N,) bool: UAVs still flying
+    feedforward: np.ndarray     #: (H, N) overload added to each decision (curvature)
+    safety: float               #: predicted separations below this are penalised, m
+    collision: float            #: predicted separations below this cost 1e6, m
+    separation_weight: float    #: weight of the quadratic separation penalty
+    t_end: float                #: PSO: time at the end of the horizon, s
+    slots: np.ndarray           #: (N, 3) terminal slot poses
+    centre: np.ndarray          #: (2,) ring centre, m
+    terminal: np.ndarray        #: (N,) bool: UAVs in the terminal phase
+
+
 @njit(cache=True)
-def team_cost(x, mode, pose, speed, wind, dt, horizon, v_min, v_max, n_max, target, tangent,  # noqa: C901 (one compiled pass per particle: splitting it costs calls in the hot loop)
-              heading_weight, flying, feedforward, safety, collision, separation_weight, t_end,
-              slots, centre, terminal):
-    """``(P,)`` cost of particles ``x`` ``(P, 2N)`` = (overloads, speed rates); each predicted
-    step's overload (decision + feed-forward) is limited to ``n_max`` as the plant does.
-    Dubins-CPSO UAVs flagged ``terminal`` are scored as the mission scores them: the closest
-    predicted approach to their slot (``slots`` (N, 3)) plus ``heading_weight`` times the
-    heading error at that moment, measured (as the metric does) against the bearing from that
-    predicted point to the ring centre ``centre`` (2,), instead of the distance to the
-    waypoint."""
+def team_cost(x, mode, q):  # noqa: C901 (one compiled pass per particle: splitting it costs calls in the hot loop)
+    """``(P,)`` cost of particles ``x`` ``(P, 2N)`` = (overloads, speed rates) for the
+    ``TeamProblem`` ``q``; each predicted step's overload (decision + feed-forward) is limited
+    to ``n_max`` as the plant does. Dubins-CPSO UAVs flagged ``terminal`` are scored as the
+    mission scores them: the closest predicted approach to their slot (``slots`` (N, 3))
+    plus ``heading_weight`` times the heading error at that moment, measured (as the metric
+    does) against the bearing from that predicted point to the ring centre ``centre`` (2,),
+    instead of the distance to the waypoint."""
+    (pose, speed, wind, dt, horizon, v_min, v_max, n_max, target, tangent, heading_weight,
+     flying, feedforward, safety, collision, separation_weight, t_end, slots, centre,
+     terminal) = q
     n_p, d = x.shape
     n_uav = d // 2
     out = np.empty(n_p)
@@ -124,22 +154,16 @@ def team_cost(x, mode, pose, speed, wind, dt, horizon, v_min, v_max, n_max, targ
 
 
 @njit(cache=True)
-def optimise_team(gen, low, high, particles, generations, params, seeds, mode, pose, speed,
-                  wind, dt, horizon, v_min, v_max, n_max, target, tangent, heading_weight, flying,
-                  feedforward, safety, collision, separation_weight, t_end, slots, centre,
-                  terminal):
-    """``swarm.optimise`` with ``team_cost`` as the fitness, compiled end to end."""
+def optimise_team(gen, low, high, particles, generations, params, seeds, mode, q):
+    """``swarm.optimise`` with ``team_cost`` (of the ``TeamProblem`` ``q``) as the fitness,
+    compiled end to end."""
     x, v, chaos = initial(gen, low, high, particles, seeds)
     pbest = x.copy()
-    pbest_cost = team_cost(x, mode, pose, speed, wind, dt, horizon, v_min, v_max, n_max, target,
-                           tangent, heading_weight, flying, feedforward, safety, collision,
-                           separation_weight, t_end, slots, centre, terminal)
+    pbest_cost = team_cost(x, mode, q)
     g = np.argmin(pbest_cost)
     for k in range(generations):
         xi = params[5] * (1.0 - k / generations)
         x = move(gen, x, v, chaos, pbest, pbest[g].copy(), low, high, params, xi)
-        cost = team_cost(x, mode, pose, speed, wind, dt, horizon, v_min, v_max, n_max, target,
-                         tangent, heading_weight, flying, feedforward, safety, collision,
-                         separation_weight, t_end, slots, centre, terminal)
+        cost = team_cost(x, mode, q)
         g = keep_best(x, cost, pbest, pbest_cost)
     return pbest[g].copy(), pbest_cost[g]

@@ -48,7 +48,7 @@ from typing import Any
 
 import numpy as np
 
-from baselines._team_kernel import CPSO, PSO, optimise_team
+from baselines._team_kernel import CPSO, PSO, TeamProblem, optimise_team
 from baselines.policy import actions_from_commands
 from baselines.swarm import SwarmConfig
 from uav_coop_env.atmosphere import GRAVITY_MPS2
@@ -175,14 +175,18 @@ class _SwarmPolicy:
         flying = np.array([a in env.agents for a in env.possible_agents])
         v_min, v_max = env.limits.speed_range_mps
         ff = np.zeros((h, n_uav)) if feedforward is None else feedforward
-        best, _ = optimise_team(
-            self.rng, low, high, cfg.swarm.particles, cfg.swarm.generations,
-            cfg.swarm.as_array(), seeds, self._mode, np.ascontiguousarray(env.poses),
-            env.airspeeds, env.wind_estimate, env.unwrapped.config.dt, h, v_min, v_max,
-            env.limits.max_overload, np.ascontiguousarray(target), tangent, heading_weight,
-            flying, ff, cfg.safety_distance_m, cfg.collision_distance_m, cfg.separation_weight,
-            t_end, np.array([u.slot for u in env.plan.uavs]),
-            np.asarray(env.scenario.target, dtype=float), terminal)
+        problem = TeamProblem(
+            pose=np.ascontiguousarray(env.poses), speed=env.airspeeds, wind=env.wind_estimate,
+            dt=float(env.unwrapped.config.dt), horizon=int(h), v_min=float(v_min),
+            v_max=float(v_max), n_max=float(env.limits.max_overload),
+            target=np.ascontiguousarray(target), tangent=tangent, heading_weight=heading_weight,
+            flying=flying, feedforward=ff, safety=float(cfg.safety_distance_m),
+            collision=float(cfg.collision_distance_m),
+            separation_weight=float(cfg.separation_weight), t_end=float(t_end),
+            slots=np.array([u.slot for u in env.plan.uavs]),
+            centre=np.asarray(env.scenario.target, dtype=float), terminal=terminal)
+        best, _ = optimise_team(self.rng, low, high, cfg.swarm.particles, cfg.swarm.generations,
+                                cfg.swarm.as_array(), seeds, self._mode, problem)
         command = best.copy()
         if offset is not None:
             command[:n_uav] += offset

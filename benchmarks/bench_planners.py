@@ -56,7 +56,7 @@ def main() -> None:
 def pyswarms_ms(pyswarms, steps: int) -> float:
     """GlobalBestPSO with the same budget on the Dubins-CPSO team cost of the paper scenario's
     first decision (the cost is compiled; pyswarms' own loop is numpy)."""
-    from baselines._team_kernel import CPSO, team_cost
+    from baselines._team_kernel import CPSO, TeamProblem, team_cost
 
     env = uav_coop_v0.parallel_env(plant="point_mass", action_mode="absolute")
     env.reset(seed=0)
@@ -64,10 +64,11 @@ def pyswarms_ms(pyswarms, steps: int) -> float:
     table, dt = env.reference_table, env.config.dt
     target_s = np.full(n, 100.0 * 10 * dt)
     wx, wz, wpsi = table.point(target_s[None])
-    args = (CPSO, np.ascontiguousarray(env.poses), env.airspeeds, env.wind_estimate, dt, 10,
-            80.0, 120.0, 1.0, np.stack([wx[0], wz[0]], -1), wpsi[0], np.zeros(n), np.ones(n, bool),
-            np.zeros((10, n)), 500.0, 50.0, 200.0, 0.0,
-            np.array([u.slot for u in env.plan.uavs]), np.zeros(2), np.zeros(n, bool))
+    args = (CPSO, TeamProblem(
+        np.ascontiguousarray(env.poses), env.airspeeds, env.wind_estimate, float(dt), 10, 80.0,
+        120.0, 1.0, np.stack([wx[0], wz[0]], -1), wpsi[0], np.zeros(n), np.ones(n, bool),
+        np.zeros((10, n)), 500.0, 50.0, 200.0, 0.0, np.array([u.slot for u in env.plan.uavs]),
+        np.zeros(2), np.zeros(n, bool)))
     bounds = (np.concatenate([np.full(n, -1.0), np.full(n, -1.5)]),
               np.concatenate([np.full(n, 1.0), np.full(n, 1.5)]))
     opt_args = {"c1": 1.5, "c2": 1.5, "w": 0.7}

@@ -187,7 +187,7 @@ def _numpy_team_cost(x, mode, pose, speed, wind, dt, h, v_min, v_max, n_max, tar
 
 @pytest.mark.parametrize("mode", [0, 1])
 def test_compiled_team_cost_matches_numpy(mode):
-    from baselines._team_kernel import team_cost
+    from baselines._team_kernel import TeamProblem, team_cost
 
     rng = np.random.default_rng(mode)
     n, p, h = 4, 64, 10
@@ -199,7 +199,8 @@ def test_compiled_team_cost_matches_numpy(mode):
             np.array([True, True, False, True]), rng.uniform(-0.3, 0.3, (h, n)), 500.0, 50.0,
             200.0, 12.0, np.column_stack([rng.uniform(-600, 600, (n, 2)), rng.uniform(-3, 3, n)]),
             np.array([150.0, -90.0]), np.array([True, False, True, False]))
-    np.testing.assert_allclose(team_cost(x, mode, *args), _numpy_team_cost(x, mode, *args),
+    np.testing.assert_allclose(team_cost(x, mode, TeamProblem(*args)),
+                               _numpy_team_cost(x, mode, *args),
                                rtol=1e-9, atol=1e-6)
 
 
