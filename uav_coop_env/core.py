@@ -9,9 +9,6 @@ its generator, so it replays bit for bit whatever it is batched with).
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
-from typing import Any
-
 import numpy as np
 from numpy.typing import NDArray
 
@@ -23,6 +20,7 @@ from uav_coop_env.disturbances import (
     GustConfig,
 )
 from uav_coop_env.env_config import EnvConfig
+from uav_coop_env.episode_record import EpisodeRecord
 from uav_coop_env.guidance import (
     FollowerGains,
     l1_overload,
@@ -46,47 +44,10 @@ from uav_coop_env.plants.base import substeps
 from uav_coop_env.reference_table import Projection, ReferenceTable
 from uav_coop_env.rewards import reward_terms
 from uav_coop_env.scenarios import Scenario
+from uav_coop_env.step_types import StepResult, StepWork
 
 #: The residual mode's nominal follower: the scripted baselines' gains (``FollowerGains``).
 NOMINAL_FOLLOWER = FollowerGains()
-
-
-@dataclass
-class StepResult:
-    """What one core step produced, all ``(B, N)`` unless noted."""
-
-    observations: NDArray[np.float32]  # (B, N, obs)
-    rewards: NDArray[np.float64]
-    terms: dict[str, NDArray[np.float64]]
-    terminated: NDArray[np.bool_]  # ended this step by arrival or collision
-    truncated: NDArray[np.bool_]   # ended this step by the time limit
-    arrived: NDArray[np.bool_]     # arrived this step
-    collided: NDArray[np.bool_]    # collided this step
-
-
-@dataclass
-class _StepWork:
-    """What the stages of one ``CoopCore.step`` hand each other (all ``(B, N)`` unless
-    noted; filled in stage order)."""
-
-    actions: NDArray[np.float64]          # (B, N, 2), clipped to [-1, 1]
-    cmd: NDArray[np.float64]              # (B, N, 2) executed (n_z, speed) commands
-    flying: NDArray[np.bool_]             # flying during this step
-    overload_change: NDArray[np.float64]  # |command change|, 0 where not flying
-    psi0: NDArray[np.float64]             # headings before and after the step
-    psi1: NDArray[np.float64]
-    pos0: NDArray[np.float64]             # (B, N, 2) positions before and after the step
-    pos1: NDArray[np.float64]
-    t0: NDArray[np.float64]               # (B,) time at the start of the step
-    # Set by the later stages (``_events``, then ``_progress``).
-    arrived: NDArray[np.bool_] = field(init=False)
-    collided: NDArray[np.bool_] = field(init=False)
-    truncated: NDArray[np.bool_] = field(init=False)
-    nearest: NDArray[np.float64] = field(init=False)  # closest teammate during the step, m
-    s_prev: NDArray[np.float64] = field(init=False)   # along-track position before the step
-    missed: NDArray[np.bool_] = field(init=False)
-    eta: NDArray[np.float64] = field(init=False)      # expected arrival times after the step
-    team: NDArray[np.float64] = field(init=False)     # (B,) their team mean
 
 
 class CoopCore:
@@ -186,10 +147,8 @@ class CoopCore:
         self.clip_counts[:] = 0
         self.obs_clipped[:] = 0
         self._install(np.arange(b))
-        self._record: dict[str, list[Any]] = {
-            "time": [0.0], "pos": [self.pos.copy()],
-            "psi": [self.plant.headings(self.state).copy()],
-            "speed": [self.plant.airspeeds(self.state).copy()], "cmd": [], "active": []}
+        self._record = EpisodeRecord(self.pos, self.plant.headings(self.state),
+                                     self.plant.airspeeds(self.state))
         return self.observations()
 
     def reset_episodes(self, episodes: NDArray[np.intp], rngs: list[np.random.Generator]) -> None:
@@ -320,7 +279,7 @@ class CoopCore:
         return StepResult(obs, rewards, terms, w.arrived | w.collided, w.truncated, w.arrived,
                           w.collided)
 
-    def _advance(self, actions: NDArray[np.float64]) -> _StepWork:
+    def _advance(self, actions: NDArray[np.float64]) -> StepWork:
         """Actions -> commands (held for agents that left) -> the plant, one decision step."""
         actions = np.clip(actions, -1.0, 1.0)
         cmd = self.commands_from_actions(actions)
@@ -332,12 +291,12 @@ class CoopCore:
         new_state = self.plant.step_trusted(self.state, cmd, self._disturbance, self._n_sub)
         self.state = np.where(flying[..., None], new_state, self.state)
         self._check_state()
-        return _StepWork(actions=actions, cmd=cmd, flying=flying,
+        return StepWork(actions=actions, cmd=cmd, flying=flying,
                          overload_change=overload_change, psi0=psi0,
                          psi1=self.plant.headings(self.state), pos0=self.pos,
                          pos1=self.plant.positions(self.state), t0=self.time_s)
 
-    def _events(self, w: _StepWork) -> None:
+    def _events(self, w: StepWork) -> None:
         """Events inside the step: arrival = first closest approach within the capture
         radius, collision = two flying UAVs closer than the collision distance (whichever of
         the two came first counts); then the clock and the time limit."""
@@ -370,7 +329,7 @@ class CoopCore:
         w.truncated = np.asarray(w.flying & ~(arrived | collided)
                                  & (self.steps >= self.max_cycles)[:, None])
 
-    def _progress(self, w: _StepWork) -> None:
+    def _progress(self, w: StepWork) -> None:
         """Ground velocity, projection on the paths, misses, who flies on, and the ETAs."""
         c, dt = self.config, self.config.dt
         self.ground_velocity = np.where(w.flying[..., None], (w.pos1 - w.pos0) / dt,
@@ -390,13 +349,13 @@ class CoopCore:
         w.eta = self.expected_arrival()
         w.team = self._team_mean(w.eta, w.flying | np.isfinite(self.arrival_time))
 
-    def _update_metrics(self, w: _StepWork) -> None:
+    def _update_metrics(self, w: StepWork) -> None:
         """The online metrics that accumulate over the episode (``online_metrics``)."""
         self.min_separation = np.minimum(self.min_separation, w.nearest.min(axis=1))
         self.max_overload_change = np.maximum(self.max_overload_change,
                                               w.overload_change.max(axis=1))
 
-    def _reward_terms(self, w: _StepWork) -> dict[str, NDArray[np.float64]]:
+    def _reward_terms(self, w: StepWork) -> dict[str, NDArray[np.float64]]:
         """Every reward term of the step (``rewards.py``)."""
         c = self.config
         heading_err = (self.terminal_heading_errors_deg() if w.arrived.any()
@@ -415,14 +374,10 @@ class CoopCore:
             arrival_offset_s=self.arrival_time - w.team[:, None],
             heading_error_deg=heading_err, collided=w.collided, missed=w.missed)
 
-    def _record_step(self, w: _StepWork) -> None:
+    def _record_step(self, w: StepWork) -> None:
         if self.record:
-            self._record["time"].append(float(self.time_s[0]))
-            self._record["pos"].append(self.pos.copy())
-            self._record["psi"].append(w.psi1.copy())
-            self._record["speed"].append(self.plant.airspeeds(self.state).copy())
-            self._record["cmd"].append(w.cmd.copy())
-            self._record["active"].append(w.flying)
+            self._record.append(float(self.time_s[0]), self.pos, w.psi1,
+                                self.plant.airspeeds(self.state), w.cmd, w.flying)
 
     # ----- derived quantities ----------------------------------------------------------------
     def expected_arrival(self, episodes: NDArray[np.intp] | slice = slice(None)
@@ -508,15 +463,8 @@ class CoopCore:
         """The recorded trajectory of episode ``b`` so far (needs ``record=True``)."""
         if not self.record:
             raise RuntimeError("trajectory needs a core built with record=True")
-        r = self._record
-        t = len(r["cmd"])
-        cmd = np.array(r["cmd"])[:, b] if t else np.zeros((0, self.n, 2))
-        act = np.array(r["active"])[:, b] if t else np.zeros((0, self.n), dtype=bool)
-        return Trajectory(time_s=np.array(r["time"]), positions_m=np.array(r["pos"])[:, b],
-                          headings_rad=np.array(r["psi"])[:, b],
-                          speeds_mps=np.array(r["speed"])[:, b], commands=cmd, active=act,
-                          slots=self.slots[b], target=self.targets[b],
-                          arrival_time_s=self.arrival_time[b].copy(),
+        return Trajectory(**self._record.arrays(b), slots=self.slots[b],
+                          target=self.targets[b], arrival_time_s=self.arrival_time[b].copy(),
                           arrival_pose=self.arrival_pose[b].copy(),
                           collisions=tuple(self._collisions[b]))
 
@@ -525,7 +473,7 @@ class CoopCore:
         ``record=True``; cheaper than the whole ``trajectory``)."""
         if not self.record:
             raise RuntimeError("track needs a core built with record=True")
-        return np.array(self._record["pos"])[:, b]
+        return self._record.track(b)
 
     def metrics(self, b: int = 0) -> dict[str, float]:
         """Episode metrics of episode ``b`` (docs/design.md)."""

@@ -1,0 +1,47 @@
+"""What one ``CoopCore.step`` produces (``StepResult``) and what its stages hand each other
+(``StepWork``)."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+from numpy.typing import NDArray
+
+
+@dataclass
+class StepResult:
+    """What one core step produced, all ``(B, N)`` unless noted."""
+
+    observations: NDArray[np.float32]  # (B, N, obs)
+    rewards: NDArray[np.float64]
+    terms: dict[str, NDArray[np.float64]]
+    terminated: NDArray[np.bool_]  # ended this step by arrival or collision
+    truncated: NDArray[np.bool_]   # ended this step by the time limit
+    arrived: NDArray[np.bool_]     # arrived this step
+    collided: NDArray[np.bool_]    # collided this step
+
+
+@dataclass
+class StepWork:
+    """What the stages of one ``CoopCore.step`` hand each other (all ``(B, N)`` unless
+    noted; filled in stage order)."""
+
+    actions: NDArray[np.float64]          # (B, N, 2), clipped to [-1, 1]
+    cmd: NDArray[np.float64]              # (B, N, 2) executed (n_z, speed) commands
+    flying: NDArray[np.bool_]             # flying during this step
+    overload_change: NDArray[np.float64]  # |command change|, 0 where not flying
+    psi0: NDArray[np.float64]             # headings before and after the step
+    psi1: NDArray[np.float64]
+    pos0: NDArray[np.float64]             # (B, N, 2) positions before and after the step
+    pos1: NDArray[np.float64]
+    t0: NDArray[np.float64]               # (B,) time at the start of the step
+    # Set by the later stages (``_events``, then ``_progress``).
+    arrived: NDArray[np.bool_] = field(init=False)
+    collided: NDArray[np.bool_] = field(init=False)
+    truncated: NDArray[np.bool_] = field(init=False)
+    nearest: NDArray[np.float64] = field(init=False)  # closest teammate during the step, m
+    s_prev: NDArray[np.float64] = field(init=False)   # along-track position before the step
+    missed: NDArray[np.bool_] = field(init=False)
+    eta: NDArray[np.float64] = field(init=False)      # expected arrival times after the step
+    team: NDArray[np.float64] = field(init=False)     # (B,) their team mean
