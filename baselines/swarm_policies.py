@@ -134,6 +134,8 @@ class _SwarmPolicy:
     def reset(self, env: Any, seed: int | None = None) -> None:
         self.rng = np.random.default_rng(seed)
         self._last: np.ndarray | None = None
+        #: ``(N, 3)`` terminal slot poses of the episode's plan (read once, not every step).
+        self._slots = np.array([u.slot for u in env.plan.uavs])
 
     def _bounds(self, env: Any, window: float | None, offset: np.ndarray | None):
         lim = env.limits
@@ -183,7 +185,7 @@ class _SwarmPolicy:
             flying=flying, feedforward=ff, safety=float(cfg.safety_distance_m),
             collision=float(cfg.collision_distance_m),
             separation_weight=float(cfg.separation_weight), t_end=float(t_end),
-            slots=np.array([u.slot for u in env.plan.uavs]),
+            slots=self._slots,
             centre=np.asarray(env.scenario.target, dtype=float), terminal=terminal)
         best, _ = optimise_team(self.rng, low, high, cfg.swarm.particles, cfg.swarm.generations,
                                 cfg.swarm.as_array(), seeds, self._mode, problem)
@@ -231,8 +233,8 @@ class DubinsCPSOPolicy(_SwarmPolicy):
             feedforward = env.airspeeds * v0 * kappa / GRAVITY_MPS2
         # The terminal phase starts by the distance to the slot itself, not along the path:
         # a UAV pushed far off its path (the projection then follows no longer) still gets it.
-        slots = np.array([u.slot[:2] for u in env.plan.uavs])
-        near = np.hypot(*(env.poses[:, :2] - slots).T) < cfg.terminal_heading_distance_m
+        near = (np.hypot(*(env.poses[:, :2] - self._slots[:, :2]).T)
+                < cfg.terminal_heading_distance_m)
         weight = np.where(near, cfg.terminal_heading_weight_m_per_rad,
                           cfg.heading_weight_m_per_rad)
         return self._solve(env, np.stack([wx[0], wz[0]], axis=-1), wpsi[0], weight,
@@ -254,8 +256,7 @@ class PSOPolicy(_SwarmPolicy):
         super().__init__(SwarmPlannerConfig(swarm=PURE_PSO) if config is None else config)
 
     def act(self, observations: dict, env: Any) -> dict[str, np.ndarray]:
-        slots = np.array([u.slot[:2] for u in env.plan.uavs])
         n_uav = len(env.possible_agents)
         t_end = env.time_s + self.config.horizon_steps * env.unwrapped.config.dt
-        return self._solve(env, slots, np.zeros(n_uav), np.zeros(n_uav), None, None, t_end,
-                           np.zeros(n_uav, dtype=bool))
+        return self._solve(env, np.ascontiguousarray(self._slots[:, :2]), np.zeros(n_uav),
+                           np.zeros(n_uav), None, None, t_end, np.zeros(n_uav, dtype=bool))

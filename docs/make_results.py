@@ -33,25 +33,27 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
 
+import calibrate_paper  # noqa: E402  (beside this script: python puts docs/ on the path)
+
 from baselines.evaluate import ENVELOPE, EvalConfig, evaluate  # noqa: E402
 from uav_coop_env.atomic_io import atomic_write_text  # noqa: E402
 
 RESULTS = ROOT / "docs" / "results"
+TABLE3 = calibrate_paper.TABLE3  # Table 3's numbers, written once
 POLICIES = ("dubins", "pso", "dubins-cpso", "guidance", "ppo", "sac")
 RANDOM_SEEDS = (0, 1000, 2000)
 TRIALS = 50
-TABLE3 = {"dubins": (28924.5, 12.0, 1.62, 0.28), "pso": (33217.6, 1.0, 19.0, 1.87),
-          "dubins-cpso": (29066.1, 1.5, 1.90, 0.4)}
 #: The aims on the paper scenario (6-DOF, honest metrics): (label, test on the summary row).
 AIMS = {
     "dubins": (("mean path within 2 % of Table 3",
-                lambda m: abs(m["mean_path_length_m"] / 28924.5 - 1) <= 0.02),
+                lambda m: abs(m["mean_path_length_m"] / TABLE3["dubins"][0] - 1) <= 0.02),
                ("spread ≥ 8 s", lambda m: m["arrival_time_spread_s"] >= 8.0),
                ("heading < 2°", lambda m: m["max_terminal_heading_error_deg"] < 2.0)),
     "pso": (("heading > 10°", lambda m: m["max_terminal_heading_error_deg"] > 10.0),
             ("Δn > 1.5", lambda m: m["max_command_overload_change"] > 1.5)),
     "dubins-cpso": (("mean path within 2 % of Table 3",
-                     lambda m: abs(m["mean_path_length_m"] / 29066.1 - 1) <= 0.02),
+                     lambda m: abs(m["mean_path_length_m"] / TABLE3["dubins-cpso"][0] - 1)
+                     <= 0.02),
                     ("spread ≤ 1.5 s", lambda m: m["arrival_time_spread_s"] <= 1.5),
                     ("heading ≤ 1.9°", lambda m: m["max_terminal_heading_error_deg"] <= 1.9),
                     # float32 actions carry the command to ~1e-8 of the window
@@ -175,8 +177,6 @@ def main() -> int:
             if child.is_dir() and not (args.skip_calibration and child.name == "calibration"):
                 shutil.rmtree(child)
     if not args.skip_calibration:
-        import calibrate_paper
-
         calibrate_paper.main()
     _run("paper", "paper", 0, 1, plots=True)
     _run("paper_table2", "paper_table2", 0, 1, plots=False)

@@ -34,6 +34,16 @@ def require_positive(config: Any, names: Iterable[str] | None = None) -> None:
                              f"got {value!r}")
 
 
+def check_range(name: str, value: float, low: float, high: float,
+                low_open: bool = False) -> None:
+    """Raise ValueError naming ``name`` unless ``value`` is in ``[low, high]`` (or
+    ``(low, high]`` when ``low_open``)."""
+    inside = (low < value if low_open else low <= value) and value <= high
+    if not inside:
+        bracket = "(" if low_open else "["
+        raise ValueError(f"{name} must be in {bracket}{low}, {high}]; got {value}")
+
+
 def bounded(default: Any, low: float, high: float, *, integer: bool = False,
             low_open: bool = False) -> Any:
     """A dataclass field whose allowed range is declared with it: ``[low, high]`` (or
@@ -71,6 +81,4 @@ def check_declared(config: Any) -> None:
             elif isinstance(value, bool) or not isinstance(value, int | float):
                 raise ValueError(f"{f.name} must be a number in {bracket}{low}, {high}]; "
                                  f"got {value!r}")
-            inside = (low < value if f.metadata["low_open"] else low <= value) and value <= high
-            if not inside:
-                raise ValueError(f"{f.name} must be in {bracket}{low}, {high}]; got {value}")
+            check_range(f.name, value, low, high, f.metadata["low_open"])

@@ -10,7 +10,13 @@ import dataclasses
 from dataclasses import dataclass, field
 from typing import Any
 
-from uav_coop_env.config_fields import bounded, check_declared, one_of, reject_unknown
+from uav_coop_env.config_fields import (
+    bounded,
+    check_declared,
+    check_range,
+    one_of,
+    reject_unknown,
+)
 from uav_coop_env.limits import VehicleLimits
 from uav_coop_env.planning import PlannerConfig
 from uav_coop_env.plants import PLANTS
@@ -21,11 +27,6 @@ RESIDUAL_NOMINALS = ("vector_field", "l1")
 RENDER_MODES = ("human", "rgb_array")
 TURBULENCE = ("none", "light", "moderate", "severe")
 INFO_LEVELS = ("flat", "full")
-
-
-def _in_range(name: str, value: float, low: float, high: float) -> None:
-    if not low <= value <= high:
-        raise ValueError(f"{name} must be in [{low}, {high}]; got {value}")
 
 
 @dataclass(frozen=True)
@@ -66,7 +67,7 @@ class RewardWeights:
 
     def __post_init__(self) -> None:
         for f in dataclasses.fields(self):
-            _in_range(f"reward_weights.{f.name}", getattr(self, f.name), 0.0, 1e4)
+            check_range(f"reward_weights.{f.name}", getattr(self, f.name), 0.0, 1e4)
 
 
 @dataclass(frozen=True)
@@ -159,7 +160,7 @@ class EnvConfig:
                              f"got {self.residual_scale!r}")
         object.__setattr__(self, "residual_scale", tuple(float(v) for v in self.residual_scale))
         # Ranges that depend on another field stay here.
-        _in_range("safety_distance_m", self.safety_distance_m, self.collision_distance_m, 1e4)
+        check_range("safety_distance_m", self.safety_distance_m, self.collision_distance_m, 1e4)
         if not isinstance(self.reward_weights, RewardWeights):
             raise ValueError("reward_weights must be a RewardWeights (or a dict of its fields)")
         if self.planner is None:

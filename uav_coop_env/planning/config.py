@@ -5,17 +5,14 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 from typing import Any
 
-from uav_coop_env.config_fields import bounded, check_declared, reject_unknown
+from uav_coop_env.config_fields import (
+    bounded,
+    check_declared,
+    check_range,
+    reject_unknown,
+)
 from uav_coop_env.dubins import WORDS
 from uav_coop_env.limits import VehicleLimits
-
-
-def _check_range(name: str, value: float, low: float, high: float,
-                 low_open: bool = False) -> None:
-    ok = (low < value if low_open else low <= value) and value <= high
-    if not ok:
-        bracket = "(" if low_open else "["
-        raise ValueError(f"{name} must be in {bracket}{low}, {high}]; got {value}")
 
 
 @dataclass(frozen=True)
@@ -103,10 +100,10 @@ class PlannerConfig:
             if len(self.terminal_radius_range_m) != 2:
                 raise ValueError("terminal_radius_range_m must be (r_min, r_max) in metres")
             low, high = self.terminal_radius_range_m
-            _check_range("terminal_radius_range_m[0]", low, 0.0, 1e6, low_open=True)
-            _check_range("terminal_radius_range_m[1]", high, low, 1e6)
+            check_range("terminal_radius_range_m[0]", low, 0.0, 1e6, low_open=True)
+            check_range("terminal_radius_range_m[1]", high, low, 1e6)
         # Ranges that depend on another field, and the words, stay here.
-        _check_range("max_turn_radius_m", self.max_turn_radius_m, self.min_turn_radius_m, 1e6)
+        check_range("max_turn_radius_m", self.max_turn_radius_m, self.min_turn_radius_m, 1e6)
         if self.words not in ("all", "paper"):
             raise ValueError(f"words must be 'all' or 'paper'; got {self.words!r} "
                              f"(the six words are {WORDS})")
