@@ -16,20 +16,10 @@ import numpy as np
 from numba import njit
 
 from baselines.swarm import initial, keep_best, move
-from uav_coop_env.angles import wrap_scalar_to_pi
+from uav_coop_env.angles import rotate_unit, wrap_scalar_to_pi
 from uav_coop_env.atmosphere import GRAVITY_MPS2 as G
 
 CPSO, PSO = 0, 1
-
-
-@njit(cache=True, inline="always")
-def _rotate(c, s, d):
-    if abs(d) > 0.1:
-        return c * math.cos(d) - s * math.sin(d), s * math.cos(d) + c * math.sin(d)
-    d2 = d * d
-    sd = d * (1.0 - d2 / 6.0 * (1.0 - d2 / 20.0 * (1.0 - d2 / 42.0)))
-    cd = 1.0 - d2 / 2.0 * (1.0 - d2 / 12.0 * (1.0 - d2 / 30.0 * (1.0 - d2 / 56.0)))
-    return c * cd - s * sd, s * cd + c * sd
 
 
 class TeamProblem(NamedTuple):
@@ -52,8 +42,10 @@ class TeamProblem(NamedTuple):
     flying: np.ndarray          #: (N,) bool: UAVs still flying
     feedforward: np.ndarray     #: (H, N) overload added to each decision (curvature)
     safety: float               #: predicted separations below this are penalised, m
-    collision: float            #: predicted separations below this cost 1e6, m
+    collision: float            #: predicted separations below this cost ``crash_penalty``, m
     separation_weight: float    #: weight of the quadratic separation penalty
+    spread_weight: float        #: PSO: cost of the predicted arrival spread, m per s
+    crash_penalty: float        #: cost of a predicted collision (dominates every other term)
     t_end: float                #: PSO: time at the end of the horizon, s
     slots: np.ndarray           #: (N, 3) terminal slot poses
     centre: np.ndarray          #: (2,) ring centre, m
@@ -70,8 +62,8 @@ def team_cost(x, mode, q):  # noqa: C901 (one compiled pass per particle: splitt
     does) against the bearing from that predicted point to the ring centre ``centre`` (2,),
     instead of the distance to the waypoint."""
     (pose, speed, wind, dt, horizon, v_min, v_max, n_max, target, tangent, heading_weight,
-     flying, feedforward, safety, collision, separation_weight, t_end, slots, centre,
-     terminal) = q
+     flying, feedforward, safety, collision, separation_weight, spread_weight, crash_penalty,
+     t_end, slots, centre, terminal) = q
     n_p, d = x.shape
     n_uav = d // 2
     out = np.empty(n_p)
@@ -94,7 +86,7 @@ def team_cost(x, mode, q):  # noqa: C901 (one compiled pass per particle: splitt
             for k in range(horizon):
                 n_k = min(n_max, max(-n_max, x[p, i] + feedforward[k, i]))
                 turn = dt * G * n_k / v
-                c, s = _rotate(c, s, turn)
+                c, s = rotate_unit(c, s, turn)
                 psi += turn
                 px += dt * (v * c + wind[0])
                 pz += dt * (v * s + wind[1])
@@ -133,7 +125,7 @@ def team_cost(x, mode, q):  # noqa: C901 (one compiled pass per particle: splitt
                     eta = t_end + dist / v_end[i]
                     lo, hi = min(lo, eta), max(hi, eta)
                     cost += dist / n_fly
-            cost += 100.0 * (hi - lo)
+            cost += spread_weight * (hi - lo)
         crash = False
         for i in range(n_uav):
             for j in range(i + 1, n_uav):
@@ -149,7 +141,7 @@ def team_cost(x, mode, q):  # noqa: C901 (one compiled pass per particle: splitt
                     intrusion = max(0.0, 1.0 - closest / safety)
                     cost += 2.0 * separation_weight * intrusion * intrusion
                     crash |= closest < collision
-        out[p] = cost + (1e6 if crash else 0.0)
+        out[p] = cost + (crash_penalty if crash else 0.0)
     return out
 
 

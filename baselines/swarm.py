@@ -130,8 +130,10 @@ def optimise(fitness: Callable[[NDArray[np.float64]], NDArray[np.float64]],
 
     Args:
         fitness: maps ``(P, D)`` positions to ``(P,)`` costs.
-        low, high: ``(D,)`` bounds.
-        config: swarm parameters. rng: the only source of randomness.
+        low: ``(D,)`` lower bounds.
+        high: ``(D,)`` upper bounds.
+        config: swarm parameters.
+        rng: the only source of randomness.
         seed_positions: ``(S, D)`` positions to include in the first generation (e.g. the
             previous step's answer), clipped to the bounds.
 

@@ -52,6 +52,7 @@ from baselines._team_kernel import CPSO, PSO, TeamProblem, optimise_team
 from baselines.policy import actions_from_commands
 from baselines.swarm import SwarmConfig
 from uav_coop_env.atmosphere import GRAVITY_MPS2
+from uav_coop_env.config_fields import check_range, require_positive
 from uav_coop_env.metrics import TRIM_OVERLOAD
 
 #: Speed-loop gain of the plants' autothrottle (1/s): a commanded rate a is obtained by
@@ -81,6 +82,15 @@ class SwarmPlannerConfig:
     per pair (quadratic, ours). A linear penalty pushed UAVs whose paths merge near the ring
     (300-500 m apart, far from the 50 m collision distance) off their paths: 4/50 random
     trials missed a slot; quadratic: 1/50 (with d_s = 500 m and the earlier planner)."""
+    spread_weight_m_per_s: float = 100.0
+    """Traditional PSO (Sec. 4.2): cost of the predicted arrival-time spread of the team,
+    metres of mean slot distance per second of spread (ours; the paper gives no weight). At
+    100 the spread term dominates the distance term once the UAVs are within a few km, which
+    is why PSO equalises arrival times (0.05 s on the paper scenario) and not headings."""
+    crash_penalty: float = 1e6
+    """Cost of a particle whose predicted paths bring a pair within ``collision_distance_m``:
+    larger than any other term can reach over a horizon (metres-scale), so a colliding
+    decision is never the best while any other exists (Sec. 3.2.2's hard constraint)."""
     max_overload_change: float = 0.4
     """Dubins-CPSO: search window half-width around the previous overload command."""
     horizon_steps: int = 10
@@ -122,6 +132,14 @@ class SwarmPlannerConfig:
     lag on the paper scenario. "time" (ours, default): where the plan's schedule puts it at
     t + H dt (its path length L times (t + H dt) / T, T the planned common arrival), so it
     does."""
+
+    def __post_init__(self) -> None:
+        require_positive(self, ("max_speed_rate_mps2", "safety_distance_m",
+                                "collision_distance_m", "spread_weight_m_per_s", "crash_penalty",
+                                "max_overload_change", "horizon_steps"))
+        check_range("separation_weight", self.separation_weight, 0.0, 1e9)
+        if self.schedule not in ("time", "position"):
+            raise ValueError(f"schedule must be 'time' or 'position'; got {self.schedule!r}")
 
 
 class _SwarmPolicy:
@@ -184,7 +202,9 @@ class _SwarmPolicy:
             target=np.ascontiguousarray(target), tangent=tangent, heading_weight=heading_weight,
             flying=flying, feedforward=ff, safety=float(cfg.safety_distance_m),
             collision=float(cfg.collision_distance_m),
-            separation_weight=float(cfg.separation_weight), t_end=float(t_end),
+            separation_weight=float(cfg.separation_weight),
+            spread_weight=float(cfg.spread_weight_m_per_s),
+            crash_penalty=float(cfg.crash_penalty), t_end=float(t_end),
             slots=self._slots,
             centre=np.asarray(env.scenario.target, dtype=float), terminal=terminal)
         best, _ = optimise_team(self.rng, low, high, cfg.swarm.particles, cfg.swarm.generations,

@@ -18,7 +18,8 @@ import time
 
 import numpy as np
 
-from uav_coop_env.dubins import shortest_lengths, shortest_path
+from uav_coop_env.dubins import shortest_lengths
+from uav_coop_env.dubins_path import shortest_path
 from uav_coop_env.planning import plan_cooperative
 from uav_coop_env.scenarios import paper_starts, random_starts
 

@@ -67,7 +67,8 @@ def pyswarms_ms(pyswarms, steps: int) -> float:
     args = (CPSO, TeamProblem(
         np.ascontiguousarray(env.poses), env.airspeeds, env.wind_estimate, float(dt), 10, 80.0,
         120.0, 1.0, np.stack([wx[0], wz[0]], -1), wpsi[0], np.zeros(n), np.ones(n, bool),
-        np.zeros((10, n)), 500.0, 50.0, 200.0, 0.0, np.array([u.slot for u in env.plan.uavs]),
+        np.zeros((10, n)), 500.0, 50.0, 200.0, 100.0, 1e6, 0.0,
+        np.array([u.slot for u in env.plan.uavs]),
         np.zeros(2), np.zeros(n, bool)))
     bounds = (np.concatenate([np.full(n, -1.0), np.full(n, -1.5)]),
               np.concatenate([np.full(n, 1.0), np.full(n, 1.5)]))

@@ -143,7 +143,8 @@ def test_swarm_planners_respect_limits_and_replay(name):
 
 
 def _numpy_team_cost(x, mode, pose, speed, wind, dt, h, v_min, v_max, n_max, target, tangent,
-                     hw, flying, ff, safety, collision, sep_w, t_end, slots, centre, terminal):
+                     hw, flying, ff, safety, collision, sep_w, spread_w, crash, t_end, slots,
+                     centre, terminal):
     """Plain numpy oracle of ``_team_kernel.team_cost`` (same model, written independently)."""
     n = pose.shape[0]
     turn_cmd, rate = x[:, :n], x[:, n:]
@@ -178,11 +179,11 @@ def _numpy_team_cost(x, mode, pose, speed, wind, dt, h, v_min, v_max, n_max, tar
     else:
         dist = np.linalg.norm(end - target, axis=-1)
         eta = t_end + dist / v
-        cost = dist[:, f].mean(axis=1) + 100.0 * np.ptp(eta[:, f], axis=1)
+        cost = dist[:, f].mean(axis=1) + spread_w * np.ptp(eta[:, f], axis=1)
     d = np.linalg.norm(path[:, :, :, None] - path[:, :, None, :], axis=-1).min(axis=0)
     pair = f[:, None] & f[None, :] & ~np.eye(n, dtype=bool)
     cost = cost + sep_w * (np.clip(1 - d / safety, 0, None) ** 2 * pair).sum(axis=(1, 2))
-    return cost + 1e6 * ((d < collision) & pair).any(axis=(1, 2))
+    return cost + crash * ((d < collision) & pair).any(axis=(1, 2))
 
 
 @pytest.mark.parametrize("mode", [0, 1])
@@ -197,7 +198,8 @@ def test_compiled_team_cost_matches_numpy(mode):
     args = (pose, speed, np.array([3.0, -2.0]), 0.5, h, 80.0, 120.0, 1.0,
             rng.uniform(-1000, 1000, (n, 2)), rng.uniform(-3, 3, n), rng.uniform(0, 300, n),
             np.array([True, True, False, True]), rng.uniform(-0.3, 0.3, (h, n)), 500.0, 50.0,
-            200.0, 12.0, np.column_stack([rng.uniform(-600, 600, (n, 2)), rng.uniform(-3, 3, n)]),
+            200.0, 100.0, 1e6, 12.0,
+            np.column_stack([rng.uniform(-600, 600, (n, 2)), rng.uniform(-3, 3, n)]),
             np.array([150.0, -90.0]), np.array([True, False, True, False]))
     np.testing.assert_allclose(team_cost(x, mode, TeamProblem(*args)),
                                _numpy_team_cost(x, mode, *args),

@@ -11,7 +11,8 @@ from hypothesis import strategies as st
 
 from tests.dubins_oracle import integrate_path, oracle_length
 from uav_coop_env import dubins
-from uav_coop_env.dubins import WORDS, path_of_word, shortest_lengths, shortest_path
+from uav_coop_env.dubins import WORDS, shortest_lengths
+from uav_coop_env.dubins_path import path_of_word, shortest_path
 
 
 def _heading_error(a, b):

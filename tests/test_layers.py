@@ -1,11 +1,11 @@
-"""Layers point one way (docs/design.md, "Architecture"), checked in fresh interpreters:
+"""Layers point one way (docs/design.md, "Architecture"), checked in fresh interpreters.
 
     physics and geometry  <-  the environment package  <-  baselines  <-  training
 
-The package never imports ``baselines`` or ``training``; importing it loads no torch and no
-stable-baselines3; plants, Dubins geometry, planning and disturbances load no RL library
-beyond gymnasium, which the package's ``__init__`` imports to register "UAVCoop-v0" (moving
-that registration off the package's import path is still to do).
+The package never imports ``baselines`` or ``training``; importing it loads no RL library
+at all (the Gymnasium ids are registered by ``uav_coop_env.registration``, which every
+environment face imports); plants, Dubins geometry, planning and disturbances load no
+gymnasium and no pettingzoo.
 """
 
 from __future__ import annotations
@@ -16,7 +16,7 @@ import sys
 
 import pytest
 
-RL = ("pettingzoo", "torch", "stable_baselines3", "supersuit")
+RL = ("gymnasium", "pettingzoo", "torch", "stable_baselines3", "supersuit")
 ABOVE = ("baselines", "training")
 
 
@@ -30,10 +30,11 @@ def _loaded_after(statement: str) -> set[str]:
     return set(json.loads(out.stdout.strip().splitlines()[-1]))
 
 
-@pytest.mark.parametrize("module", ["uav_coop_env.plants", "uav_coop_env.dubins",
+@pytest.mark.parametrize("module", ["uav_coop_env", "uav_coop_env.plants", "uav_coop_env.dubins",
+                                    "uav_coop_env.dubins_path",
                                     "uav_coop_env.planning", "uav_coop_env.disturbances",
                                     "uav_coop_env.metrics"])
-def test_physics_and_geometry_load_no_rl_library(module):
+def test_the_package_and_its_physics_load_no_rl_library(module):
     loaded = _loaded_after(f"import {module}")
     assert not loaded & set(RL + ABOVE), loaded & set(RL + ABOVE)
 
@@ -47,6 +48,22 @@ def test_the_package_loads_no_learning_library_and_nothing_above_it(statement):
     loaded = _loaded_after(statement)
     assert not loaded & {"torch", "stable_baselines3", *ABOVE}, loaded & {
         "torch", "stable_baselines3", *ABOVE}
+
+
+@pytest.mark.parametrize("statement", [
+    "import gymnasium; gymnasium.make('uav_coop_env.registration:UAVCoop-v0')",
+    "import gymnasium; from uav_coop_env import uav_coop_v0; gymnasium.make('UAVCoop-v0')",
+    "import gymnasium; import uav_coop_env.vector; gymnasium.make('UAVCoop-v0')",
+])
+def test_every_face_makes_the_gymnasium_id_available(statement):
+    assert "uav_coop_env" in _loaded_after(statement)
+
+
+def test_the_gymnasium_id_is_not_there_before_any_face_is_imported():
+    out = subprocess.run([sys.executable, "-c", "import gymnasium, uav_coop_env; "
+                          "print('UAVCoop-v0' in gymnasium.registry)"],
+                         capture_output=True, text=True, check=True)
+    assert out.stdout.strip() == "False"
 
 
 def test_baselines_load_no_training():

@@ -8,7 +8,8 @@ import math
 import numpy as np
 import pytest
 
-from uav_coop_env.dubins import CSC_WORDS, shortest_length_codes, shortest_path
+from uav_coop_env.dubins import CSC_WORDS, shortest_length_codes
+from uav_coop_env.dubins_path import shortest_path
 from uav_coop_env.planning import PlannerConfig, plan_cooperative
 from uav_coop_env.planning.assignment import hungarian, min_variance_assignments
 from uav_coop_env.planning.intermediate import min_variance_selection

@@ -2,25 +2,23 @@
 "Dubins-CPSO", Appl. Sci. 2026, 16(4), 1880).
 
 - ``from uav_coop_env import uav_coop_v0``: the PettingZoo environment (parallel and AEC);
-- ``gymnasium.make("UAVCoop-v0")``: the centralized single-agent form (registered here);
+- ``gymnasium.make("UAVCoop-v0")``: the centralized single-agent form, once any environment
+  face or ``uav_coop_env.registration`` is imported (or, in one line,
+  ``gymnasium.make("uav_coop_env.registration:UAVCoop-v0")``);
+- ``uav_coop_env.vector.CoopVecEnv``: many teams batched, as a stable-baselines3 VecEnv;
 - ``dubins``, ``planning``, ``plants``, ``disturbances``, ``metrics``: the building blocks.
 
-Geometry, planning, plants and disturbances import no RL library themselves; the Gymnasium
-registration below is the package's only import of one at import time.
+Importing the package loads no RL library, not even gymnasium: the building blocks are
+usable without one, and the environment modules load on first use.
 """
 
 from importlib import import_module
 from importlib.metadata import PackageNotFoundError, version
 
-from gymnasium.envs.registration import register, registry
-
 try:
     __version__ = version("uav_coop_env")
 except PackageNotFoundError:  # running from a source tree that is not installed
     __version__ = "0.1.0"
-
-if "UAVCoop-v0" not in registry:
-    register(id="UAVCoop-v0", entry_point="uav_coop_env.centralized_env:UAVCoopCentralEnv")
 
 
 def __getattr__(name: str):

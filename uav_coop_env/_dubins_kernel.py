@@ -106,10 +106,13 @@ def shortest_kernel(q0, q1, radius, allowed, paper, lengths, codes):
     """Shortest allowed word per pair (or the Table 1 word when ``paper``).
 
     Args:
-        q0, q1: ``(M, 3)`` float64 poses. radius: ``(M,)`` float64, > 0.
+        q0: ``(M, 3)`` float64 start poses.
+        q1: ``(M, 3)`` float64 goal poses.
+        radius: ``(M,)`` float64 turning radii, > 0.
         allowed: ``(6,)`` bool, words eligible for the minimum (ignored when ``paper``).
         paper: use Table 1, falling back to the shortest CSC word when its word has no path.
-        lengths: ``(M,)`` float64 output, m. codes: ``(M,)`` int64 output word codes.
+        lengths: ``(M,)`` float64 output, m.
+        codes: ``(M,)`` int64 output word codes.
     """
     unit = np.empty(6)
     for m in range(q0.shape[0]):

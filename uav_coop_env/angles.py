@@ -51,3 +51,23 @@ def wrap_scalar_to_pi(angle: float) -> float:
     """``wrap_to_pi`` for one float, for compiled kernels (Python's ``%`` is a floor modulo,
     as ``np.mod``)."""
     return (angle + math.pi) % (2.0 * math.pi) - math.pi
+
+
+@njit(cache=True, inline="always")
+def rotate_unit(c0: float, s0: float, angle: float) -> tuple[float, float]:
+    """``(cos, sin)`` of ``psi0 + angle`` from ``c0 = cos psi0``, ``s0 = sin psi0``.
+
+    For compiled integrators that turn a heading by a small step every sub-step: below
+    0.3 rad the Taylor series of cos and sin (to the 10th and 9th power, error < 1e-12 at
+    0.3 rad, at round-off below 0.1 rad) replaces two transcendental calls; above it the
+    angle addition is done exactly. The result stays on the unit circle to the series' error,
+    so headings do not drift in magnitude over long flights.
+    """
+    if abs(angle) > 0.3:
+        ca, sa = math.cos(angle), math.sin(angle)
+        return c0 * ca - s0 * sa, s0 * ca + c0 * sa
+    a2 = angle * angle
+    sin_a = angle * (1.0 - a2 / 6.0 * (1.0 - a2 / 20.0 * (1.0 - a2 / 42.0 * (1.0 - a2 / 72.0))))
+    cos_a = 1.0 - a2 / 2.0 * (1.0 - a2 / 12.0 * (1.0 - a2 / 30.0 * (1.0 - a2 / 56.0
+                                                                     * (1.0 - a2 / 90.0))))
+    return c0 * cos_a - s0 * sin_a, s0 * cos_a + c0 * sin_a

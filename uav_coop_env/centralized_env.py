@@ -16,6 +16,7 @@ import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
 
+import uav_coop_env.registration  # noqa: F401  (importing any face registers the Gymnasium ids)
 from uav_coop_env.parallel_env import finite_or_none, raw_env
 
 

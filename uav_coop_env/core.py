@@ -12,7 +12,8 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import NDArray
 
-from uav_coop_env._env_kernels import observations, step_events
+from uav_coop_env.action_mapping import commands_from_actions
+from uav_coop_env.core_observations import build_observations, check_finite_state, team_mean
 from uav_coop_env.disturbances import (
     Disturbance,
     DisturbanceConfig,
@@ -21,6 +22,7 @@ from uav_coop_env.disturbances import (
 )
 from uav_coop_env.env_config import EnvConfig
 from uav_coop_env.episode_record import EpisodeRecord
+from uav_coop_env.events import detect_events
 from uav_coop_env.guidance import (
     FollowerGains,
     l1_overload,
@@ -32,9 +34,7 @@ from uav_coop_env.metrics import (
     Trajectory,
     episode_metrics,
     heading_errors_of,
-    max_heading_error_of,
-    spread_of,
-    success_of,
+    online_episode_metrics,
 )
 from uav_coop_env.observation import ObservationLayout
 from uav_coop_env.plan_pool import PlanPool, draw_scenario, plan_for
@@ -139,7 +139,7 @@ class CoopCore:
         self.last_command = np.zeros((b, n, 2))
         self.max_overload_change = np.zeros(b)
         self.min_separation = np.full(b, np.inf)
-        self._disturbance = Disturbance(np.zeros((b, n, 3)), np.zeros((b, n, 3)), np.zeros((b, n)))
+        self._disturbance = Disturbance.calm(b, n)
         self.pos = np.zeros((b, n, 2))
         self.ground_velocity = np.zeros((b, n, 2))
         self.proj = Projection(np.zeros((b, n)), np.zeros((b, n)), np.zeros((b, n)))
@@ -209,11 +209,7 @@ class CoopCore:
         """The disturbance of the coming step; a constant wind and bias are set once per
         episode (the per-episode loop only runs every step for turbulence and gusts)."""
         if self._stochastic_wind:
-            parts = [m.step() for m in self._disturbances]
-            self._disturbance = Disturbance(
-                np.concatenate([p.wind_mps for p in parts]),
-                np.concatenate([p.wind_rate_mps2 for p in parts]),
-                np.concatenate([p.overload_bias for p in parts]))
+            self._disturbance = Disturbance.of_episodes([m.step() for m in self._disturbances])
 
     def _air_velocity(self) -> NDArray[np.float64]:
         psi, v = self.plant.headings(self.state), self.plant.airspeeds(self.state)
@@ -240,21 +236,9 @@ class CoopCore:
         return cmd
 
     def commands_from_actions(self, actions: NDArray[np.float64]) -> NDArray[np.float64]:
-        """Map actions in [-1, 1] to (n_z, speed) commands (see the env docstring)."""
-        n_max, v0 = self.limits.max_overload, self.limits.nominal_speed_mps
-        v_min, v_max = self.limits.speed_range_mps
-        cmd = np.empty_like(actions)
-        if self.config.action_mode == "absolute":
-            cmd[..., 0] = actions[..., 0] * n_max
-            cmd[..., 1] = v0 + actions[..., 1] * (v_max - v0)  # [-1, 1] -> [0.8, 1.2] V0
-        else:
-            nominal = self.nominal_command()
-            scale_n, scale_v = self.config.residual_scale
-            cmd[..., 0] = nominal[..., 0] + actions[..., 0] * (scale_n * n_max)
-            cmd[..., 1] = nominal[..., 1] + actions[..., 1] * (scale_v * (v_max - v0))
-        cmd[..., 0] = np.clip(cmd[..., 0], -n_max, n_max)
-        cmd[..., 1] = np.clip(cmd[..., 1], v_min, v_max)
-        return cmd
+        """``(B, N, 2)`` commands from actions in [-1, 1] (``action_mapping``)."""
+        nominal = self.nominal_command() if self.config.action_mode == "residual" else None
+        return commands_from_actions(actions, self.limits, nominal, self.config.residual_scale)
 
     # ----- step ----------------------------------------------------------------------------
     def step(self, actions: NDArray[np.float64]) -> StepResult:
@@ -281,7 +265,7 @@ class CoopCore:
 
     def _advance(self, actions: NDArray[np.float64]) -> StepWork:
         """Actions -> commands (held for agents that left) -> the plant, one decision step."""
-        actions = np.clip(actions, -1.0, 1.0)
+        actions = np.asarray(actions).clip(-1.0, 1.0)  # the method: half np.clip's overhead
         cmd = self.commands_from_actions(actions)
         flying = self.active.copy()
         cmd = np.where(flying[..., None], cmd, self.last_command)
@@ -290,43 +274,30 @@ class CoopCore:
         psi0 = self.plant.headings(self.state)  # the state array is replaced, not mutated
         new_state = self.plant.step_trusted(self.state, cmd, self._disturbance, self._n_sub)
         self.state = np.where(flying[..., None], new_state, self.state)
-        self._check_state()
+        check_finite_state(self.state, self.plant.state_names, self.steps)
         return StepWork(actions=actions, cmd=cmd, flying=flying,
                          overload_change=overload_change, psi0=psi0,
                          psi1=self.plant.headings(self.state), pos0=self.pos,
                          pos1=self.plant.positions(self.state), t0=self.time_s)
 
     def _events(self, w: StepWork) -> None:
-        """Events inside the step: arrival = first closest approach within the capture
-        radius, collision = two flying UAVs closer than the collision distance (whichever of
-        the two came first counts); then the clock and the time limit."""
+        """Arrivals and collisions inside the step (``events.py``), then the clock and the
+        time limit."""
         c, dt = self.config, self.config.dt
-        b, n = self.batch, self.n
-        tau, dist = np.empty((b, n)), np.empty((b, n))
-        tau_pair, d_pair = np.empty((b, n, n)), np.empty((b, n, n))
-        step_events(w.pos0, w.pos1, self.slots, w.flying, tau, dist, tau_pair, d_pair)
-        arrived = w.flying & (dist <= c.capture_radius_m) & (tau < 1.0)
-        crash_pair = d_pair < c.collision_distance_m
-        collided = crash_pair.any(axis=2)
-        if collided.any():
-            crash_tau = np.where(crash_pair, tau_pair, np.inf).min(axis=2)
-            arrived &= ~collided | (tau < crash_tau)  # whichever happened first
-            collided &= ~arrived
-            for eb, i, j in np.argwhere(np.triu(crash_pair)):
-                self._collisions[eb].append((w.t0[eb] + float(tau_pair[eb, i, j]) * dt, int(i),
-                                             int(j), float(d_pair[eb, i, j])))
-        if arrived.any():
-            at = w.pos0 + tau[..., None] * (w.pos1 - w.pos0)
-            heading = w.psi0 + tau * (w.psi1 - w.psi0)
-            pose = np.concatenate([at, heading[..., None]], axis=-1)
-            self.arrival_time = np.where(arrived, w.t0[:, None] + tau * dt, self.arrival_time)
-            self.arrival_pose = np.where(arrived[..., None], pose, self.arrival_pose)
-        self.collided |= collided
+        e = detect_events(w.pos0, w.pos1, w.psi0, w.psi1, self.slots, w.flying,
+                          c.capture_radius_m, c.collision_distance_m)
+        for episode, tau, i, j, distance in e.collisions:
+            self._collisions[episode].append((w.t0[episode] + tau * dt, i, j, distance))
+        if e.arrival_pose is not None:
+            self.arrival_time = np.where(e.arrived, w.t0[:, None] + e.arrival_tau * dt,
+                                         self.arrival_time)
+            self.arrival_pose = np.where(e.arrived[..., None], e.arrival_pose,
+                                         self.arrival_pose)
+        self.collided |= e.collided
         self.time_s = w.t0 + dt
         self.steps += 1
-        w.arrived, w.collided = np.asarray(arrived), np.asarray(collided)
-        w.nearest = d_pair.min(axis=2)
-        w.truncated = np.asarray(w.flying & ~(arrived | collided)
+        w.arrived, w.collided, w.nearest = e.arrived, e.collided, e.nearest_m
+        w.truncated = np.asarray(w.flying & ~(e.arrived | e.collided)
                                  & (self.steps >= self.max_cycles)[:, None])
 
     def _progress(self, w: StepWork) -> None:
@@ -347,7 +318,7 @@ class CoopCore:
         self.last_command = w.cmd
         self.active = w.flying & ~(w.arrived | w.collided) & ~w.truncated
         w.eta = self.expected_arrival()
-        w.team = self._team_mean(w.eta, w.flying | np.isfinite(self.arrival_time))
+        w.team = team_mean(w.eta, w.flying | np.isfinite(self.arrival_time))
 
     def _update_metrics(self, w: StepWork) -> None:
         """The online metrics that accumulate over the episode (``online_metrics``)."""
@@ -393,13 +364,6 @@ class CoopCore:
         arrival = self.arrival_time[sel]
         return np.where(np.isfinite(arrival), arrival, eta)
 
-    @staticmethod
-    def _team_mean(eta: NDArray[np.float64], known: NDArray[np.bool_]) -> NDArray[np.float64]:
-        """``(B,)`` mean of ``eta`` over ``known`` agents (their own ETA where none is)."""
-        count = known.sum(axis=1)
-        total = np.where(known, eta, 0.0).sum(axis=1)
-        return np.where(count > 0, total / np.maximum(count, 1), eta.mean(axis=1))
-
     def terminal_heading_errors_deg(self) -> NDArray[np.float64]:
         """``(B, N)`` terminal heading errors so far, deg (NaN: not arrived)."""
         return heading_errors_of(self.arrival_pose, self.targets)
@@ -410,53 +374,16 @@ class CoopCore:
         team mean may be passed in when the caller already has them."""
         if eta is None or team is None:
             eta = self.expected_arrival()
-            team = self._team_mean(eta, self.active | np.isfinite(self.arrival_time))
-        return self._observe(slice(None), eta, team)
+            team = team_mean(eta, self.active | np.isfinite(self.arrival_time))
+        return build_observations(self, slice(None), eta, team)
 
     def observations_of(self, episodes: NDArray[np.intp]) -> NDArray[np.float32]:
         """``(len(episodes), N, obs)`` observations of some episodes only (after a partial
         reset: the cost scales with the episodes asked for)."""
         idx = np.asarray(episodes, dtype=np.intp)
         eta = self.expected_arrival(idx)
-        team = self._team_mean(eta, self.active[idx] | np.isfinite(self.arrival_time[idx]))
-        return self._observe(idx, eta, team)
-
-    def _observe(self, sel: slice | NDArray[np.intp], eta: NDArray[np.float64],
-                 team: NDArray[np.float64]) -> NDArray[np.float32]:
-        def c(a: NDArray) -> NDArray:
-            return np.ascontiguousarray(a[sel])
-
-        rows = eta.shape[0]
-        out = np.empty((rows, self.n, self._obs_size), dtype=np.float32)
-        clipped = np.zeros((rows, self.n), dtype=np.int32)
-        first_bad = np.full((rows, self.n), -1, dtype=np.int32)
-        low, high = self._obs_bounds
-        observations(out, low, high, self.limits.nominal_speed_mps,
-                     c(self.plant.headings(self.state)), c(self.plant.airspeeds(self.state)),
-                     c(self.proj.s), c(self.proj.cross), c(self.proj.psi),
-                     c(self.table.lengths), c(self.slots), c(self.pos), c(self.ground_velocity),
-                     eta, team, c(self.last_action),
-                     c(np.minimum(self.steps / self.max_cycles, 1.0)), c(self.active),
-                     self.layout.n_neighbors, clipped, first_bad, self.clip_counts)
-        if (first_bad >= 0).any():
-            b, i = (int(v) for v in np.argwhere(first_bad >= 0)[0])
-            episode = int(np.arange(self.batch)[sel][b])
-            name = self.layout.component_names[int(first_bad[b, i])]
-            raise FloatingPointError(
-                f"observation of uav_{i} (episode {episode}, step {int(self.steps[episode])}): "
-                f"feature {name!r} is {float(out[b, i, first_bad[b, i]])}; the simulation "
-                f"state is no longer finite (observations are never clipped from NaN/inf)")
-        self.obs_clipped[sel] = clipped
-        return out
-
-    def _check_state(self) -> None:
-        """Raise, naming the UAV and the state variable, if the plant state is not finite."""
-        bad = ~np.isfinite(self.state)
-        if bad.any():
-            b, i, k = (int(v) for v in np.argwhere(bad)[0])
-            raise FloatingPointError(
-                f"plant state of uav_{i} (episode {b}, step {int(self.steps[b])}): "
-                f"{self.plant.state_names[k]!r} is {float(self.state[b, i, k])}")
+        team = team_mean(eta, self.active[idx] | np.isfinite(self.arrival_time[idx]))
+        return build_observations(self, idx, eta, team)
 
     # ----- records -------------------------------------------------------------------------
     def trajectory(self, b: int = 0) -> Trajectory:
@@ -483,16 +410,7 @@ class CoopCore:
         """The metrics of episode ``b`` that need no recorded trajectory, by the same rules as
         ``metrics.episode_metrics`` (path length and terminal miss distance need the record
         and are left out). Valid once the episode has ended."""
-        spread = float(spread_of(self.arrival_time[b]))
-        heading = float(max_heading_error_of(self.terminal_heading_errors_deg()[b]))
         separation = float(self.min_separation[b])
-        all_arrived = bool(np.isfinite(self.arrival_time[b]).all())
         collided = bool(self._collisions[b]) or separation < self.config.collision_distance_m
-        return {
-            "arrival_time_spread_s": spread,
-            "max_terminal_heading_error_deg": heading,
-            "max_command_overload_change": float(self.max_overload_change[b]),
-            "min_separation_m": separation,
-            "all_arrived": all_arrived,
-            "success": success_of(all_arrived, collided, spread, heading),
-        }
+        return online_episode_metrics(self.arrival_time[b], self.terminal_heading_errors_deg()[b],
+                                      float(self.max_overload_change[b]), separation, collided)

@@ -43,9 +43,12 @@ def l1_overload(table: ReferenceTable, proj: Projection, pos: NDArray[np.float64
     """Overload command ``(B, N)`` that steers each UAV onto its reference path.
 
     Args:
-        table, proj: reference paths and where each UAV is on them.
-        pos: ``(B, N, 2)`` positions, m. ground_velocity: ``(B, N, 2)``, m/s.
+        table: the reference paths.
+        proj: where each UAV is on them.
+        pos: ``(B, N, 2)`` positions, m.
+        ground_velocity: ``(B, N, 2)``, m/s.
         max_overload: |n_z| limit.
+        l1_m: the L1 look-ahead distance, m.
     """
     aim_x, aim_z, _ = table.point(proj.s + l1_m)
     los = np.arctan2(aim_z - pos[..., 1], aim_x - pos[..., 0])
@@ -90,8 +93,10 @@ def vector_field_overload(table: ReferenceTable, proj: Projection,
     """Overload command ``(B, N)`` of the vector-field follower, before rate limiting.
 
     Args:
-        table, proj: reference paths and where each UAV is on them.
-        airspeed: ``(B, N)`` m/s. ground_velocity: ``(B, N, 2)`` m/s.
+        table: the reference paths.
+        proj: where each UAV is on them.
+        airspeed: ``(B, N)`` m/s.
+        ground_velocity: ``(B, N, 2)`` m/s.
         heading: ``(B, N)`` air-relative heading psi, rad.
         max_overload: |n_z| limit.
         gains: the law's constants.

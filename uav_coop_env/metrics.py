@@ -32,7 +32,9 @@ def closest_approach(p0: NDArray[np.float64], p1: NDArray[np.float64],
     """Closest approach to ``goal`` of points moving linearly from ``p0`` to ``p1``.
 
     Args:
-        p0, p1, goal: ``(..., 2)`` positions, m.
+        p0: ``(..., 2)`` positions at the start of the step, m.
+        p1: ``(..., 2)`` positions at its end, m.
+        goal: ``(..., 2)`` the point approached, m.
 
     Returns:
         ``(tau, distance)``, shaped ``(...)``: the fraction of the step in [0, 1] where the
@@ -52,7 +54,8 @@ def pairwise_closest(p0: NDArray[np.float64], p1: NDArray[np.float64],
     """Closest approach of every pair of UAVs within one step.
 
     Args:
-        p0, p1: ``(..., N, 2)`` positions at the start and end of the step.
+        p0: ``(..., N, 2)`` positions at the start of the step, m.
+        p1: ``(..., N, 2)`` positions at its end, m.
 
     Returns:
         ``(tau, distance)``, each ``(..., N, N)`` (the diagonal is meaningless).
@@ -151,7 +154,8 @@ def overload_changes(commands: NDArray[np.float64], active: NDArray[np.bool_]
     n_z,cmd(-1) = ``TRIM_OVERLOAD``: the first command counts against trimmed flight.
 
     Args:
-        commands: ``(T, N, 2)`` executed (n_z, speed) commands. active: ``(T, N)``.
+        commands: ``(T, N, 2)`` executed (n_z, speed) commands.
+        active: ``(T, N)`` bool, the UAV was flying at that step.
     """
     n = np.asarray(commands, dtype=np.float64)[..., 0]
     previous = np.concatenate([np.full((1,) + n.shape[1:], TRIM_OVERLOAD), n[:-1]], axis=0)
@@ -256,6 +260,31 @@ def episode_metrics(traj: Trajectory, collision_distance_m: float = 50.0) -> dic
         "mean_path_length_m": mean_path_length_m(traj),
         "min_separation_m": separation,
         "terminal_miss_distance_m": terminal_miss_distance_m(traj),
+        "all_arrived": all_arrived,
+        "success": success_of(all_arrived, collided, spread, heading),
+    }
+
+
+def online_episode_metrics(arrival_time_s: NDArray[np.float64],
+                           heading_errors_deg: NDArray[np.float64], max_overload_change: float,
+                           min_separation_m: float, collided: bool) -> dict[str, float]:
+    """The episode metrics that need no recorded trajectory, by the rules above.
+
+    Args:
+        arrival_time_s: ``(N,)`` arrival times (NaN: not arrived), s.
+        heading_errors_deg: ``(N,)`` terminal heading errors (NaN: not arrived), deg.
+        max_overload_change: largest |command change| of the episode (from trim).
+        min_separation_m: smallest distance between two UAVs, m.
+        collided: a pair came within the collision distance.
+    """
+    spread = float(spread_of(arrival_time_s))
+    heading = float(max_heading_error_of(heading_errors_deg))
+    all_arrived = bool(np.isfinite(arrival_time_s).all())
+    return {
+        "arrival_time_spread_s": spread,
+        "max_terminal_heading_error_deg": heading,
+        "max_command_overload_change": float(max_overload_change),
+        "min_separation_m": float(min_separation_m),
         "all_arrived": all_arrived,
         "success": success_of(all_arrived, collided, spread, heading),
     }

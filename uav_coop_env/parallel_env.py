@@ -75,7 +75,7 @@ def check_seed(seed: Any) -> int | None:
     return int(seed)
 
 
-class raw_env(ParallelEnv):  # noqa: N801 (PettingZoo naming convention)
+class raw_env(ParallelEnv):  # noqa: N801, D101 (PettingZoo naming; its __doc__ is the module's)
     __doc__ = __doc__
     metadata = {"name": "uav_coop_v0", "render_modes": ["human", "rgb_array"],
                 "render_fps": 10, "is_parallelizable": True}

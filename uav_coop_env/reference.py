@@ -14,7 +14,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from uav_coop_env.angles import wrap_to_pi
-from uav_coop_env.dubins import DubinsPath
+from uav_coop_env.dubins_path import DubinsPath
 
 
 @dataclass(frozen=True)

@@ -51,11 +51,11 @@ def reward_terms(w: RewardWeights, *, progress_m, flown_m, cross_track_m, timing
     """Every term, each ``(B, N)`` (zero where it does not apply)."""
     zero = np.zeros_like(progress_m)
     return {
-        "progress": w.progress * np.clip(progress_m / np.maximum(flown_m, 1e-6), -1.0, 1.0),
+        "progress": w.progress * (progress_m / np.maximum(flown_m, 1e-6)).clip(-1.0, 1.0),
         "cross_track": -w.cross_track * np.abs(cross_track_m) / 1000.0,
         "timing": -w.timing * np.minimum(np.abs(timing_s) / 10.0, 3.0),
         "smoothness": -w.smoothness * np.abs(overload_change),
-        "separation": -w.separation * np.clip(1.0 - nearest_m / safety_m, 0.0, 1.0),
+        "separation": -w.separation * (1.0 - nearest_m / safety_m).clip(0.0, 1.0),
         "arrival": np.where(arrived, w.arrival_bonus, zero),
         "arrival_spread": np.where(
             arrived, -w.arrival_spread * np.minimum(np.abs(arrival_offset_s) / 5.0, 2.0), zero),

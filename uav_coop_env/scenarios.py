@@ -49,7 +49,11 @@ def random_starts(n: int, rng: np.random.Generator,
     avoid).
 
     Args:
-        n: number of UAVs. rng: the episode's generator (the only source of randomness).
+        n: number of UAVs.
+        rng: the episode's generator (the only source of randomness).
+        distance_range_m: (min, max) start distance from the target, m.
+        bearing_range_deg: (min, max) bearing of the start from the target, deg.
+        target: the target's plane position, m.
         min_separation_m: smallest start distance between two UAVs, m (0: no rule).
 
     Returns:

@@ -11,6 +11,7 @@ from typing import Any
 
 from pettingzoo.utils.conversions import parallel_to_aec
 
+import uav_coop_env.registration  # noqa: F401  (importing any face registers the Gymnasium ids)
 from uav_coop_env.parallel_env import raw_env
 
 

@@ -43,6 +43,7 @@ except ImportError as err:  # pragma: no cover - exercised only without the extr
     raise ImportError("uav_coop_env.vector needs stable-baselines3: "
                       "pip install 'uav_coop_env[train]'") from err
 
+import uav_coop_env.registration  # noqa: F401  (importing any face registers the Gymnasium ids)
 from uav_coop_env.core import CoopCore
 from uav_coop_env.env_config import EnvConfig
 from uav_coop_env.parallel_env import check_seed, finite_or_none

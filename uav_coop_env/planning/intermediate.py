@@ -68,8 +68,11 @@ def split_lengths(starts: NDArray[np.float64], midpoints: NDArray[np.float64],
     """Total length through the intermediate point for each UAV and candidate heading.
 
     Args:
-        starts, goals: ``(N, 3)`` poses. midpoints: ``(N, 2)`` intermediate positions, m.
-        radii: ``(N,)`` turning radii, m. headings: ``(N, K)`` intermediate headings, rad.
+        starts: ``(N, 3)`` start poses.
+        midpoints: ``(N, 2)`` intermediate positions, m.
+        goals: ``(N, 3)`` goal poses.
+        radii: ``(N,)`` turning radii, m.
+        headings: ``(N, K)`` intermediate headings, rad.
         words: Dubins word selection.
 
     Returns:
@@ -102,10 +105,15 @@ def refine_to_common_length(starts, midpoints, goals, radii, grid: NDArray[np.fl
     to its pick. A UAV with no accepted bracket keeps its pick.
 
     Args:
+        starts: ``(N, 3)`` start poses.
+        midpoints: ``(N, 2)`` intermediate positions, m.
+        goals: ``(N, 3)`` goal poses.
+        radii: ``(N,)`` turning radii, m.
         grid: ``(K,)`` headings, rad, evenly spaced over the circle.
         grid_lengths: ``(N, K)`` lengths on the grid, m.
-        picked_headings, picked_lengths: ``(N,)`` the Eq. (4) choice per UAV (rad, m).
-        Others as ``split_lengths``.
+        picked_headings: ``(N,)`` the Eq. (4) heading per UAV, rad.
+        picked_lengths: ``(N,)`` the length at that heading, m.
+        words: Dubins word selection.
 
     Returns:
         ``(headings, lengths)``: ``(N,)`` rad and m.

@@ -16,7 +16,7 @@ from dataclasses import dataclass, field
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from uav_coop_env.dubins import shortest_path
+from uav_coop_env.dubins_path import shortest_path
 from uav_coop_env.planning.config import PlannerConfig
 from uav_coop_env.planning.intermediate import (
     min_variance_selection,

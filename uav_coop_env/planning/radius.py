@@ -29,7 +29,8 @@ def optimise_turn_radii(starts: NDArray[np.float64], goals: NDArray[np.float64],
     """Turning radius of each UAV by Eq. (3).
 
     Args:
-        starts: ``(N, 3)`` start poses. goals: ``(N, 3)`` terminal slot poses.
+        starts: ``(N, 3)`` start poses.
+        goals: ``(N, 3)`` terminal slot poses.
         config: planner configuration (radius bounds, grid step, ``length_tolerance_m``).
 
     Returns:

@@ -104,8 +104,11 @@ def slot_candidates(starts: NDArray[np.float64], target: NDArray[np.float64],
     the 2 pi / N symmetry): the alternatives ``plan_cooperative`` falls back on.
 
     Args:
-        starts: ``(N, 3)`` start poses. target: ``(2,)`` ring centre, m.
+        starts: ``(N, 3)`` start poses.
+        target: ``(2,)`` ring centre, m.
         config: planner configuration.
+        count: how many choices to return at most.
+        min_separation_deg: least ring-rotation difference between two choices, deg.
     """
     n = starts.shape[0]
     step = np.deg2rad(config.ring_rotation_step_deg)

@@ -116,10 +116,13 @@ def rigid_body(y, wind, wind_rate, rho, p, out, flow):
     """Rigid-body part of the derivative (columns X .. OMEGA_Z) into ``out``.
 
     Args:
-        y: state row. wind: (w_x, w_z, w_up) at this instant, m/s (plane axes).
-        wind_rate: its rate, m/s^2. rho: air density, kg/m^3 (the caller evaluates it once
-            per decision step: the altitude changes by metres within one, density by < 0.1 %).
+        y: state row.
+        wind: (w_x, w_z, w_up) at this instant, m/s (plane axes).
+        wind_rate: its rate, m/s^2.
+        rho: air density, kg/m^3 (the caller evaluates it once per decision step: the
+            altitude changes by metres within one, density by < 0.1 %).
         p: parameter vector.
+        out: receives the derivative (columns X .. OMEGA_Z).
         flow: receives what the autopilot needs at ``y`` (see the ``F_*`` indices), so it
             does not evaluate the trigonometry again.
     """
@@ -287,10 +290,15 @@ def step_bodies(state, command, wind, wind_rate, bias, p, n_sub, h, out):
     """Advance every body one decision step of ``n_sub`` RK4 substeps of ``h`` seconds.
 
     Args:
-        state: ``(M, NS)`` states (SixDof layout). command: ``(M, 2)`` (n_z, V) commands,
-            finite. wind, wind_rate: ``(M, 3)`` plane-axis wind at the step start and its
-            (constant) rate over the step. bias: ``(M,)`` actuator overload bias b.
-        p: parameter vector. out: ``(M, NS)`` receives the new states.
+        state: ``(M, NS)`` states (SixDof layout).
+        command: ``(M, 2)`` (n_z, V) commands, finite.
+        wind: ``(M, 3)`` plane-axis wind at the step start, m/s.
+        wind_rate: ``(M, 3)`` its (constant) rate over the step, m/s^2.
+        bias: ``(M,)`` actuator overload bias b.
+        p: parameter vector.
+        n_sub: RK4 substeps per decision step.
+        h: substep, s.
+        out: ``(M, NS)`` receives the new states.
     """
     nx = NX
     y = np.empty(state.shape[1])  # whole row: the autopilot reads ALT_REF too

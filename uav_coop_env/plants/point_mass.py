@@ -27,6 +27,7 @@ import numpy as np
 from numba import njit
 from numpy.typing import ArrayLike, NDArray
 
+from uav_coop_env.angles import rotate_unit
 from uav_coop_env.atmosphere import GRAVITY_MPS2 as G
 from uav_coop_env.config_fields import require_positive
 from uav_coop_env.plants.base import BatchedPlant, CommandLimits
@@ -59,21 +60,9 @@ class PointMassConfig:
 
 
 @njit(cache=True, fastmath=True, inline="always")
-def _rotate(c0, s0, angle):
-    """cos/sin of (psi0 + angle) from c0 = cos psi0, s0 = sin psi0 (series for small angles)."""
-    if abs(angle) > 0.3:
-        return math.cos(math.atan2(s0, c0) + angle), math.sin(math.atan2(s0, c0) + angle)
-    a2 = angle * angle
-    sin_a = angle * (1.0 - a2 / 6.0 * (1.0 - a2 / 20.0 * (1.0 - a2 / 42.0 * (1.0 - a2 / 72.0))))
-    cos_a = 1.0 - a2 / 2.0 * (1.0 - a2 / 12.0 * (1.0 - a2 / 30.0 * (1.0 - a2 / 56.0
-                                                                     * (1.0 - a2 / 90.0))))
-    return c0 * cos_a - s0 * sin_a, s0 * cos_a + c0 * sin_a
-
-
-@njit(cache=True, fastmath=True, inline="always")
 def _deriv(v, dpsi, n, c0, s0, n_target, v_target, wr0, wr1, p):
     """Derivatives of (V, psi offset, n) and the horizontal velocity of the air mass frame."""
-    c, s = _rotate(c0, s0, dpsi)
+    c, s = rotate_unit(c0, s0, dpsi)
     tau_n, k_v, a_acc, a_dec = p[0], p[1], p[2], p[3]
     dv = min(a_acc, max(-a_dec, k_v * (v_target - v))) - (wr0 * c + wr1 * s)
     dpsi_dt = (G * n - (-wr0 * s + wr1 * c)) / v

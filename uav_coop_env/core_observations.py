@@ -1,0 +1,78 @@
+"""What the core hands each agent: observations built by the compiled kernel, with the
+checks that no non-finite value ever reaches a learner as if it were data.
+
+Functions of the core's arrays (``core.CoopCore``); the feature table is ``observation.py``.
+"""
+
+from __future__ import annotations
+
+from typing import TYPE_CHECKING
+
+import numpy as np
+from numpy.typing import NDArray
+
+from uav_coop_env._env_kernels import observations
+
+if TYPE_CHECKING:
+    from uav_coop_env.core import CoopCore
+
+
+def team_mean(eta: NDArray[np.float64], known: NDArray[np.bool_]) -> NDArray[np.float64]:
+    """``(B,)`` mean of ``eta`` ``(B, N)`` over the ``known`` agents (all of them where none
+    is)."""
+    count = known.sum(axis=1)
+    total = np.where(known, eta, 0.0).sum(axis=1)
+    return np.where(count > 0, total / np.maximum(count, 1), eta.mean(axis=1))
+
+
+def build_observations(core: CoopCore, sel: slice | NDArray[np.intp], eta: NDArray[np.float64],
+                       team: NDArray[np.float64]) -> NDArray[np.float32]:
+    """``(rows, N, obs)`` observations of the episodes ``sel`` of ``core``.
+
+    Finite values outside a feature's bound are clipped and counted (``core.clip_counts``,
+    ``core.obs_clipped``); a non-finite one raises ``FloatingPointError`` naming the agent,
+    the episode, the step and the feature.
+
+    Args:
+        core: the simulation core.
+        sel: which episodes (a slice or ``(rows,)`` indices).
+        eta: ``(rows, N)`` expected arrival times of those episodes, s.
+        team: ``(rows,)`` their team mean arrival, s.
+    """
+    def c(a: NDArray) -> NDArray:
+        return np.ascontiguousarray(a[sel])
+
+    rows, n = eta.shape[0], core.n
+    out = np.empty((rows, n, core._obs_size), dtype=np.float32)
+    clipped = np.zeros((rows, n), dtype=np.int32)
+    first_bad = np.full((rows, n), -1, dtype=np.int32)
+    low, high = core._obs_bounds
+    observations(out, low, high, core.limits.nominal_speed_mps,
+                 c(core.plant.headings(core.state)), c(core.plant.airspeeds(core.state)),
+                 c(core.proj.s), c(core.proj.cross), c(core.proj.psi),
+                 c(core.table.lengths), c(core.slots), c(core.pos), c(core.ground_velocity),
+                 eta, team, c(core.last_action),
+                 c(np.minimum(core.steps / core.max_cycles, 1.0)), c(core.active),
+                 core.layout.n_neighbors, clipped, first_bad, core.clip_counts)
+    if (first_bad >= 0).any():
+        b, i = (int(v) for v in np.argwhere(first_bad >= 0)[0])
+        episode = int(np.arange(core.batch)[sel][b])
+        name = core.layout.component_names[int(first_bad[b, i])]
+        raise FloatingPointError(
+            f"observation of uav_{i} (episode {episode}, step {int(core.steps[episode])}): "
+            f"feature {name!r} is {float(out[b, i, first_bad[b, i]])}; the simulation "
+            f"state is no longer finite (observations are never clipped from NaN/inf)")
+    core.obs_clipped[sel] = clipped
+    return out
+
+
+def check_finite_state(state: NDArray[np.float64], state_names: tuple[str, ...],
+                       steps: NDArray[np.int64]) -> None:
+    """Raise ``FloatingPointError``, naming the UAV, the episode and the state variable, if
+    the plant ``state`` ``(B, N, S)`` is not finite (``steps``: ``(B,)`` steps taken)."""
+    bad = ~np.isfinite(state)
+    if bad.any():
+        b, i, k = (int(v) for v in np.argwhere(bad)[0])
+        raise FloatingPointError(
+            f"plant state of uav_{i} (episode {b}, step {int(steps[b])}): "
+            f"{state_names[k]!r} is {float(state[b, i, k])}")

@@ -1,0 +1,171 @@
+"""One Dubins path as an object: its word, segments and radius, and exact sampling along it
+(position, heading and curvature at any arc length). The batched geometry that finds the
+words and lengths is ``dubins.py``.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from uav_coop_env.dubins import (
+    WORDS,
+    WordSelection,
+    as_pose_array,
+    as_radii,
+    choose_words,
+    word_segments,
+)
+
+
+def advance_pose(x, z, psi, length, curvature):
+    """Pose after flying ``length`` metres at constant signed ``curvature`` (1/m).
+
+    Exact for arcs (positive curvature turns toward increasing psi) and lines (curvature 0).
+    All arguments broadcast; returns ``(x, z, psi)`` arrays.
+    """
+    x, z, psi, length, curvature = np.broadcast_arrays(
+        *(np.asarray(v, dtype=np.float64) for v in (x, z, psi, length, curvature)))
+    turn = curvature * length
+    psi_end = psi + turn
+    straight = curvature == 0.0
+    safe_k = np.where(straight, 1.0, curvature)
+    x_arc = x + (np.sin(psi_end) - np.sin(psi)) / safe_k
+    z_arc = z - (np.cos(psi_end) - np.cos(psi)) / safe_k
+    x_new = np.where(straight, x + length * np.cos(psi), x_arc)
+    z_new = np.where(straight, z + length * np.sin(psi), z_arc)
+    return x_new, z_new, psi_end
+
+
+@dataclass(frozen=True)
+class DubinsPath:
+    """One Dubins path.
+
+    Attributes:
+        word: one of ``WORDS``; letter k is segment k's type (L: turn toward increasing psi,
+            R: toward decreasing psi, S: straight).
+        segment_lengths: three non-negative segment lengths, m.
+        radius: turning radius of the arcs, m.
+        start: start pose ``(x_m, z_m, psi_rad)``.
+    """
+
+    word: str
+    segment_lengths: tuple[float, float, float]
+    radius: float
+    start: tuple[float, float, float]
+
+    def __post_init__(self) -> None:
+        if self.word not in WORDS:
+            raise ValueError(f"word must be one of {WORDS}; got {self.word!r}")
+        if not (np.isfinite(self.radius) and self.radius > 0):
+            raise ValueError(f"radius must be finite and > 0 m; got {self.radius}")
+        if len(self.segment_lengths) != 3 or not all(
+                np.isfinite(v) and v >= 0 for v in self.segment_lengths):
+            raise ValueError("segment_lengths must be three finite lengths >= 0 m; got "
+                             f"{self.segment_lengths}")
+
+    @property
+    def length(self) -> float:
+        """Total length, m (the sum of ``segment_lengths``)."""
+        return float(sum(self.segment_lengths))
+
+    @property
+    def curvatures(self) -> tuple[float, float, float]:
+        """Signed curvature of each segment, 1/m (+1/R for L, -1/R for R, 0 for S)."""
+        sign = {"L": 1.0, "R": -1.0, "S": 0.0}
+        return tuple(sign[c] / self.radius for c in self.word)  # type: ignore[return-value]
+
+    @property
+    def end(self) -> tuple[float, float, float]:
+        """Pose at the end of the path, ``(x_m, z_m, psi_rad)``; psi is not wrapped."""
+        x, z, psi, _ = self.sample(np.array([self.length]))
+        return float(x[0]), float(z[0]), float(psi[0])
+
+    def _segment_starts(self) -> NDArray[np.float64]:
+        """``(4, 3)`` poses at the start of each segment and at the end."""
+        poses = np.empty((4, 3))
+        poses[0] = self.start
+        for k, (ell, kappa) in enumerate(zip(self.segment_lengths, self.curvatures, strict=True)):
+            x, z, psi = poses[k]
+            poses[k + 1] = np.array(advance_pose(x, z, psi, ell, kappa)).ravel()
+        return poses
+
+    def sample(self, s: ArrayLike) -> tuple[NDArray[np.float64], ...]:
+        """Pose and curvature at arc lengths ``s``.
+
+        Args:
+            s: arc lengths from the start, m, any shape. Values below 0 or above ``length``
+                extend the path along its start or end tangent (curvature 0 there), which is
+                what a path follower looking ahead past the end needs.
+
+        Returns:
+            ``(x, z, psi, curvature)``, each shaped like ``s``: m, m, rad (continuous, not
+            wrapped: start heading plus the turn flown so far), 1/m (signed).
+        """
+        s = np.asarray(s, dtype=np.float64)
+        if not np.isfinite(s).all():
+            raise ValueError("s must be finite arc lengths in metres")
+        starts = self._segment_starts()
+        bounds = np.cumsum((0.0,) + tuple(self.segment_lengths))
+        seg = np.clip(np.searchsorted(bounds, s, side="right") - 1, 0, 2)
+        kappa = np.asarray(self.curvatures)[seg]
+        local = s - bounds[seg]
+        # Past either end, continue straight along the tangent from the nearest end pose.
+        before, after = s < 0.0, s > bounds[-1]
+        origin = np.where(after[..., None], starts[3], starts[seg])
+        local = np.where(after, s - bounds[-1], local)
+        kappa = np.where(before | after, 0.0, kappa)
+        x, z, psi = advance_pose(origin[..., 0], origin[..., 1], origin[..., 2], local, kappa)
+        return x, z, psi, kappa
+
+
+def _path_from(q0, radius: float, word_code: int, seg_row) -> DubinsPath:
+    a, b, c = (float(v) for v in seg_row)
+    x, z, psi = (float(v) for v in q0)
+    return DubinsPath(word=WORDS[word_code], segment_lengths=(a, b, c), radius=float(radius),
+                      start=(x, z, psi))
+
+
+def shortest_path(q0: ArrayLike, q1: ArrayLike, radius: float,
+                  words: WordSelection = "all") -> DubinsPath:
+    """The shortest Dubins path from pose ``q0`` to pose ``q1``.
+
+    Args:
+        q0: start pose ``(x_m, z_m, psi_rad)``.
+        q1: goal pose.
+        radius: turning radius, m, > 0.
+        words: ``"all"``, ``"paper"`` (Table 1 rule) or a list of allowed word names.
+
+    Returns:
+        The chosen ``DubinsPath``; ``sample`` at its ``length`` reproduces ``q1``.
+    """
+    p0 = as_pose_array(q0, "q0")
+    p1 = as_pose_array(q1, "q1")
+    if p0.shape[0] != 1 or p1.shape[0] != 1:
+        raise ValueError("shortest_path takes one pose pair; use shortest_lengths for many")
+    r = as_radii(radius, 1)
+    seg = word_segments(p0, p1, r)
+    code = int(choose_words(seg, p0, p1, words)[0])
+    return _path_from(p0[0], r[0], code, seg[code, 0])
+
+
+def path_of_word(q0: ArrayLike, q1: ArrayLike, radius: float, word: str) -> DubinsPath:
+    """The Dubins path of one given word (for CCC words, the shorter of the two solutions).
+
+    Raises:
+        ValueError: unknown word, or the word has no path between these poses (LSR/RSL when
+            the turning circles overlap; RLR/LRL when they are more than 4R apart).
+    """
+    if word not in WORDS:
+        raise ValueError(f"word must be one of {WORDS}; got {word!r}")
+    p0 = as_pose_array(q0, "q0")
+    p1 = as_pose_array(q1, "q1")
+    r = as_radii(radius, 1)
+    code = WORDS.index(word)
+    seg = word_segments(p0, p1, r)[code, 0]
+    if not np.isfinite(seg).all():
+        raise ValueError(f"word {word} has no path from {p0[0].tolist()} to {p1[0].tolist()} "
+                         f"with radius {r[0]} m")
+    return _path_from(p0[0], r[0], code, seg)
