@@ -17,15 +17,20 @@ METRICS = ("arrival_time_spread_s", "max_terminal_heading_error_deg",
 LIMIT_COLUMNS = ("rate_limit", "rate_limit_binding_fraction", "saturated_fraction")
 
 
-def run_episode(policy_name: str, scenario: str, plant: str, seed: int,
+def run_episode(policy_name: str, scenario: str | None, plant: str | None, seed: int,
                 env_kwargs: dict[str, Any] | None = None) -> tuple[dict, Any]:
     """Fly one episode; returns (row without the run fields, the env after the episode).
-    ``env_kwargs`` (any ``EnvConfig`` field) go to the env beside the policy's own."""
+
+    ``env_kwargs`` (any ``EnvConfig`` keyword, ``task`` included) go to the env beside the
+    policy's own; ``scenario`` and ``plant`` (None: left to ``env_kwargs`` or the
+    defaults) are two of them."""
     from uav_coop_env import uav_coop_v0
 
     policy = make_policy(policy_name)
-    kwargs = {**getattr(policy, "env_kwargs", {"action_mode": "absolute"}), **(env_kwargs or {})}
-    env = uav_coop_v0.parallel_env(scenario=scenario, plant=plant, **kwargs)
+    given = {k: v for k, v in (("scenario", scenario), ("plant", plant)) if v is not None}
+    kwargs = {**getattr(policy, "env_kwargs", {"action_mode": "absolute"}), **given,
+              **(env_kwargs or {})}
+    env = uav_coop_v0.parallel_env(**kwargs)
     obs, _ = env.reset(seed=seed)
     policy.reset(env, seed)
     compute, steps = 0.0, 0

@@ -1,7 +1,10 @@
 """Monte Carlo evaluation of the comparators on the same seeded trials (Sec. 4, Table A2).
 
 Trial k of a run with seed S resets the environment with seed S + k for every policy, so
-each policy meets the same starts, wind and actuator bias. Results go to ``out/``:
+each policy meets the same starts, wind and actuator bias. A run is either of a named
+scenario or of a task (``uav_coop_env.tasks``: by default its evaluation seeds and trial
+count), with any ``EnvConfig`` keywords as overrides; every row records the task (full,
+versioned name) and the overrides. Results go to ``out/``:
 
 - ``episodes.csv``: one row per trial x policy (every metric, the trial's wind and bias,
   compute time per decision). It is rewritten atomically after every finished trial, and a
@@ -30,9 +33,12 @@ import numpy as np
 from baselines.episode import LIMIT_COLUMNS, METRICS, run_episode
 from baselines.registry import POLICIES, make_policy
 from uav_coop_env.atomic_io import atomic_write_text
+from uav_coop_env.env_config import EnvConfig
 from uav_coop_env.scenarios import SCENARIOS
+from uav_coop_env.tasks import get_task
 
 __all__ = ["COLUMNS", "ENVELOPE", "LIMIT_COLUMNS", "METRICS", "POLICIES", "EvalConfig",
+           "ResumeMismatchError",
            "evaluate", "make_policy", "run_episode", "summarise", "summary_markdown"]
 
 #: Table A2's envelope (Appendix C, and the text of Sec. 4.2.2): each test per trial; a
@@ -42,31 +48,63 @@ ENVELOPE = (("all arrived", lambda r: r["all_arrived"] > 0),
             ("heading < 1.5°", lambda r: r["max_terminal_heading_error_deg"] < 1.5),
             ("Δn ≤ 0.5", lambda r: r["max_command_overload_change"] <= 0.5 + 1e-9),
             ("no collision", lambda r: r["min_separation_m"] >= 50.0))
-COLUMNS = ("policy", "trial", "seed", "scenario", "plant", "wind_speed_mps",
+COLUMNS = ("policy", "trial", "seed", "task", "overrides", "scenario", "plant", "wind_speed_mps",
            "wind_direction_deg", "bias_min", "bias_max") + METRICS + LIMIT_COLUMNS + (
            "decision_ms", "steps")
 
 
 @dataclass(frozen=True)
 class EvalConfig:
-    """One evaluation run."""
+    """One evaluation run.
+
+    Attributes:
+        policies: names from ``baselines.registry`` (scripted) or learned (``ppo``,
+            ``ppo:PATH``, ...).
+        task: a task name (``tasks.TASKS``; bare names mean the newest version), or None.
+        scenario: without a task, the named scenario (default "random"); with one, an
+            override of the task's scenario (None: the task's).
+        env: further ``EnvConfig`` keywords, as (name, value) pairs: overrides of the task's
+            or the defaults' fields.
+        trials: trials (default: the task's ``eval_trials``, else 50).
+        seed: trial k uses env seed ``seed + k`` (default: the task's ``eval_seed``, else 0).
+        plant: the plant (always recorded; the tasks' default is "six_dof").
+        workers: worker processes (1: in this process).
+        out: output folder (a run resumes there).
+    """
 
     policies: tuple[str, ...] = ("dubins", "pso", "dubins-cpso", "guidance")
-    scenario: str = "random"
-    trials: int = 50
-    seed: int = 0
+    scenario: str | None = None
+    trials: int | None = None
+    seed: int | None = None
     plant: str = "six_dof"
     workers: int = 2
     out: str = "results"
+    task: str | None = None
+    env: tuple[tuple[str, Any], ...] = ()
 
     def __post_init__(self) -> None:
         for name in self.policies:
             make_policy(name, load=False)  # raises ValueError naming what is available
         if not self.policies:
             raise ValueError("policies must name at least one policy")
-        if self.scenario not in SCENARIOS:
+        spec = None if self.task is None else get_task(self.task)  # ValueError names them
+        if spec is not None:
+            object.__setattr__(self, "task", spec.full_name)
+        elif self.scenario is None:
+            object.__setattr__(self, "scenario", "random")
+        if self.scenario is not None and self.scenario not in SCENARIOS:
             raise ValueError(f"scenario must be one of {tuple(SCENARIOS)}; "
                              f"got {self.scenario!r}")
+        if self.trials is None:
+            object.__setattr__(self, "trials", 50 if spec is None else spec.eval_trials)
+        if self.seed is None:
+            object.__setattr__(self, "seed", 0 if spec is None else spec.eval_seed)
+        object.__setattr__(self, "env", tuple(sorted((str(k), v) for k, v in self.env)))
+        for key in ("task", "plant", "scenario"):
+            if key in dict(self.env):
+                raise ValueError(f"env may not set {key!r}: use the EvalConfig field")
+        self.env_config()  # unknown or out-of-range keywords fail here, naming the field
+        assert self.trials is not None and self.seed is not None
         if not 1 <= self.trials <= 100000:
             raise ValueError(f"trials must be in [1, 100000]; got {self.trials}")
         if self.seed < 0:
@@ -74,21 +112,48 @@ class EvalConfig:
         if not 1 <= self.workers <= 64:
             raise ValueError(f"workers must be in [1, 64]; got {self.workers}")
 
+    def env_kwargs(self) -> dict[str, Any]:
+        """The keywords every episode's env is built from (before the policy's own)."""
+        kwargs: dict[str, Any] = {"plant": self.plant, **dict(self.env)}
+        if self.task is not None:
+            kwargs["task"] = self.task
+        if self.scenario is not None:
+            kwargs["scenario"] = self.scenario
+        return kwargs
 
-def _trial(task: tuple[str, int, str, str, int]) -> dict:
-    policy, trial, scenario, plant, seed = task
-    row, _ = run_episode(policy, scenario, plant, seed)
-    return {"policy": policy, "trial": trial, "seed": seed, "scenario": scenario,
-            "plant": plant, **row}
+    def env_config(self) -> EnvConfig:
+        """The environment configuration of the run (without the policies' own keywords)."""
+        return EnvConfig.from_kwargs(**self.env_kwargs())
+
+    @property
+    def overrides(self) -> str:
+        """The overrides as recorded in every row: JSON of the keywords given beside the
+        task (or beside the scenario, without one)."""
+        given = dict(self.env)
+        if self.task is not None and self.scenario is not None:
+            given["scenario"] = self.scenario
+        return json.dumps(given, sort_keys=True, default=list)
 
 
-def _read_rows(path: Path) -> list[dict]:
+def _trial(job: tuple[str, int, int, dict[str, Any], str]) -> dict:
+    policy, trial, seed, env_kwargs, overrides = job
+    row, env = run_episode(policy, None, None, seed, env_kwargs)
+    config = env.unwrapped.config
+    return {"policy": policy, "trial": trial, "seed": seed, "task": config.task or "",
+            "overrides": overrides,
+            "scenario": config.scenario if isinstance(config.scenario, str) else "custom",
+            "plant": config.plant, **row}
+
+
+def read_rows(path: Path) -> list[dict]:
     if not path.exists():
         return []
     with path.open(newline="") as f:
         rows = list(csv.DictReader(f))
     for r in rows:
         r["trial"], r["seed"] = int(r["trial"]), int(r["seed"])
+        r.setdefault("task", "")  # files written before tasks existed
+        r.setdefault("overrides", "{}")
     return rows
 
 
@@ -101,7 +166,7 @@ def _write_rows(path: Path, rows: list[dict]) -> None:
     atomic_write_text(path, buf.getvalue())
 
 
-def _as_float(value: Any) -> float:
+def as_float(value: Any) -> float:
     """A CSV cell (or an in-memory value) as a float; booleans as 0/1, empty as NaN."""
     if isinstance(value, str):
         if value in ("True", "False"):
@@ -119,7 +184,7 @@ def summarise(rows: list[dict], policies: Sequence[str]) -> dict[str, dict]:
     count is out of all trials: a trial with a UAV missing fails each test."""
     out = {}
     for name in policies:
-        mine = [{k: (_as_float(v) if k in METRICS + LIMIT_COLUMNS + ("decision_ms",) else v)
+        mine = [{k: (as_float(v) if k in METRICS + LIMIT_COLUMNS + ("decision_ms",) else v)
                  for k, v in r.items()} for r in rows if r["policy"] == name]
         if not mine:
             continue
@@ -151,7 +216,9 @@ def _number(value: float) -> str:
 def summary_markdown(summary: dict[str, dict], config: EvalConfig) -> str:
     """The summary as Markdown: the metrics table (mean / median / max), then Table A2's
     envelope as counts out of every trial."""
-    head = (f"Scenario `{config.scenario}`, plant `{config.plant}`, {config.trials} trial(s), "
+    what = (f"Task `{config.task}`" if config.task else f"Scenario `{config.scenario}`")
+    extra = "" if config.overrides == "{}" else f", overrides {config.overrides}"
+    head = (f"{what}, plant `{config.plant}`{extra}, {config.trials} trial(s), "
             f"seed {config.seed}.\n\n")
     cols = [("arrival_time_spread_s", "arrival spread (s)"),
             ("max_terminal_heading_error_deg", "max heading error (deg)"),
@@ -189,12 +256,19 @@ def summary_markdown(summary: dict[str, dict], config: EvalConfig) -> str:
             + "\n".join(envelope) + "\n")
 
 
+class ResumeMismatchError(ValueError):
+    """The output folder holds the episodes of a different run."""
+
+
 def _check_resume(rows: list[dict], config: EvalConfig) -> None:
+    env = config.env_config()
+    scenario = env.scenario if isinstance(env.scenario, str) else "custom"
+    expected = (("task", config.task or ""), ("overrides", config.overrides),
+                ("scenario", scenario), ("plant", config.plant))
     for r in rows:
-        mismatch = [k for k, v in (("scenario", config.scenario), ("plant", config.plant))
-                    if r[k] != v]
+        mismatch = [k for k, v in expected if r[k] != v]
         if mismatch or r["seed"] != config.seed + r["trial"]:
-            raise ValueError(f"{config.out}/episodes.csv was written by a different run "
+            raise ResumeMismatchError(f"{config.out}/episodes.csv was written by a different run "
                              f"({', '.join(mismatch) or 'seed'} differ); use another --out")
 
 
@@ -205,10 +279,12 @@ def evaluate(config: EvalConfig, progress: bool = True, plots: bool = True) -> d
     out = Path(config.out)
     out.mkdir(parents=True, exist_ok=True)
     csv_path = out / "episodes.csv"
-    rows = _read_rows(csv_path)
+    rows = read_rows(csv_path)
     _check_resume(rows, config)
     done = {(r["policy"], r["trial"]) for r in rows}
-    tasks = [(p, k, config.scenario, config.plant, config.seed + k)
+    assert config.trials is not None and config.seed is not None  # resolved in __post_init__
+    env_kwargs, overrides = config.env_kwargs(), config.overrides
+    tasks = [(p, k, config.seed + k, env_kwargs, overrides)
              for k in range(config.trials) for p in config.policies if (p, k) not in done]
     bar = tqdm(total=len(tasks), desc="episodes", disable=not progress, unit="ep")
     if config.workers == 1:
@@ -225,7 +301,9 @@ def evaluate(config: EvalConfig, progress: bool = True, plots: bool = True) -> d
     bar.close()
     summary = summarise(rows, config.policies)
     atomic_write_text(out / "summary.json", json.dumps(
-        {"config": config.__dict__ | {"policies": list(config.policies)}, "policies": summary},
+        {"config": config.__dict__ | {"policies": list(config.policies),
+                                      "env": dict(config.env)},
+         "policies": summary},
         indent=2, default=float) + "\n")
     atomic_write_text(out / "summary.md", summary_markdown(summary, config))
     if plots:

@@ -26,6 +26,7 @@ from __future__ import annotations
 import argparse
 import json
 import math
+import os
 import shutil
 import sys
 from pathlib import Path
@@ -63,7 +64,8 @@ AIMS = {
 
 def _run(name: str, scenario: str, seed: int, trials: int, plots: bool) -> dict:
     config = EvalConfig(policies=POLICIES, scenario=scenario, trials=trials, seed=seed,
-                        plant="six_dof", workers=2, out=str(RESULTS / name))
+                        plant="six_dof", workers=2,
+                        out=str((RESULTS / name).relative_to(ROOT)))
     print(f"--- {name}: {scenario}, {trials} trial(s) from seed {seed}", flush=True)
     return evaluate(config, progress=True, plots=plots)
 
@@ -167,6 +169,7 @@ def headline_markdown() -> str:
 
 
 def main() -> int:
+    os.chdir(ROOT)  # the runs record their folders relative to the repository
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--clean", action="store_true", help="start over (delete docs/results)")
     parser.add_argument("--skip-calibration", action="store_true",

@@ -27,6 +27,7 @@ class UAVCoopCentralEnv(gym.Env):
 
     def __init__(self, **kwargs: Any) -> None:
         self.parallel = raw_env(**kwargs)
+        self.config = self.parallel.config  # the EnvConfig, as on the other faces
         self.render_mode = self.parallel.render_mode
         self.agents = list(self.parallel.possible_agents)
         self.observation_space = self.parallel.state_space

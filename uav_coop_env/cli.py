@@ -8,10 +8,12 @@ parameter-shared VecEnv, ``training.train``; needs the ``train`` extra).
 from __future__ import annotations
 
 import argparse
+import ast
 import json
 import sys
 import time
 from collections.abc import Sequence
+from typing import Any
 
 import numpy as np
 
@@ -20,9 +22,8 @@ from uav_coop_env.atomic_io import atomic_write_text
 from uav_coop_env.env_config import EnvConfig
 from uav_coop_env.planning import CooperativePlan
 from uav_coop_env.plants import PLANTS
-from uav_coop_env.scenarios import (
-    SCENARIOS,
-)
+from uav_coop_env.scenarios import SCENARIOS
+from uav_coop_env.tasks import task_names
 
 
 def _train_config():
@@ -60,13 +61,38 @@ def _build_parser() -> argparse.ArgumentParser:
     ev.add_argument("--policies", default="dubins,pso,dubins-cpso,guidance",
                     help=f"comma-separated, from: {', '.join(POLICIES)} (scripted), "
                          f"{', '.join(LEARNED_NAMES)} (learned)")
-    ev.add_argument("--scenario", choices=tuple(SCENARIOS), default="random")
-    ev.add_argument("--trials", type=int, default=50)
-    ev.add_argument("--seed", type=int, default=0, help="trial k uses env seed SEED + k")
+    ev.add_argument("--task", metavar="NAME",
+                    help="a task, e.g. windy or windy-v0 (" + ", ".join(task_names())
+                         + "); default: none, the --scenario")
+    ev.add_argument("--scenario", choices=tuple(SCENARIOS), default=None,
+                    help="without --task: the scenario (default random); with it: an "
+                         "override of the task's")
+    ev.add_argument("--env", nargs="+", default=[], metavar="KEY=VALUE",
+                    help="any EnvConfig field, e.g. wind_max_mps=10 turbulence=moderate "
+                         "n_uavs=8 'bias_range=(0, 0.1)' (values as Python literals; bare "
+                         "words are strings)")
+    ev.add_argument("--trials", type=int, default=None,
+                    help="default: the task's evaluation trials, else 50")
+    ev.add_argument("--seed", type=int, default=None,
+                    help="trial k uses env seed SEED + k (default: the task's evaluation "
+                         "seed, else 0)")
     ev.add_argument("--plant", choices=tuple(PLANTS), default="six_dof")
     ev.add_argument("--workers", type=int, default=2)
     ev.add_argument("--out", default="results", help="output folder (resumes if it exists)")
     ev.add_argument("--no-plots", action="store_true")
+    lb = sub.add_parser("leaderboard", help="every policy on every task: docs/leaderboard.md")
+    lb.add_argument("--policies", default="dubins,pso,dubins-cpso,guidance,ppo,sac",
+                    help="comma-separated, as for evaluate")
+    lb.add_argument("--tasks", default="", help="comma-separated task names (default: all: "
+                                                 + ", ".join(task_names()) + ")")
+    lb.add_argument("--plant", choices=tuple(PLANTS), default="six_dof")
+    lb.add_argument("--trials", type=int, default=None,
+                    help="trials per task (default: each task's evaluation trials)")
+    lb.add_argument("--workers", type=int, default=2)
+    lb.add_argument("--runs", default="leaderboard_runs",
+                    help="folder of the per-task runs (the build resumes from it)")
+    lb.add_argument("--out", default="docs/leaderboard",
+                    help="path of the board without suffix: OUT.md and OUT.json")
     # Options left out stay out of the namespace (SUPPRESS): the JSON config, then the
     # TrainConfig defaults fill them, and a given flag always wins.
     tr = sub.add_parser("train", help="train a parameter-shared PPO / SAC policy",
@@ -175,21 +201,64 @@ def _run_plan(args: argparse.Namespace) -> int:
     return 0
 
 
+def parse_env_overrides(items: Sequence[str]) -> tuple[tuple[str, Any], ...]:
+    """``KEY=VALUE`` strings as (key, value) pairs: each value a Python literal (numbers,
+    tuples, None, True), else the string itself. Keys are checked by ``EnvConfig``."""
+    pairs = []
+    for item in items:
+        key, sep, text = item.partition("=")
+        if not sep or not key.strip():
+            raise ValueError(f"--env takes KEY=VALUE; got {item!r}")
+        try:
+            value = ast.literal_eval(text.strip())
+        except (ValueError, SyntaxError):
+            value = text.strip()
+        pairs.append((key.strip(), value))
+    return tuple(pairs)
+
+
 def _run_evaluate(args: argparse.Namespace) -> int:
-    from baselines.evaluate import EvalConfig, evaluate, summary_markdown
+    from baselines.evaluate import EvalConfig, ResumeMismatchError, evaluate, summary_markdown
 
     try:
         config = EvalConfig(policies=tuple(p.strip() for p in args.policies.split(",") if p),
-                            scenario=args.scenario, trials=args.trials, seed=args.seed,
-                            plant=args.plant, workers=args.workers, out=args.out)
-    except ValueError as exc:
+                            task=args.task, scenario=args.scenario,
+                            env=parse_env_overrides(args.env), trials=args.trials,
+                            seed=args.seed, plant=args.plant, workers=args.workers,
+                            out=args.out)
+    except (ValueError, TypeError) as exc:
         raise SystemExit(f"uav-coop evaluate: {exc}") from exc
     start = time.perf_counter()
-    summary = evaluate(config, plots=not args.no_plots)
+    try:
+        summary = evaluate(config, plots=not args.no_plots)
+    except ResumeMismatchError as exc:
+        raise SystemExit(f"uav-coop evaluate: {exc}") from exc
     print(summary_markdown(summary, config))
     print(f"wrote {args.out}/episodes.csv, summary.md, summary.json"
           + ("" if args.no_plots else ", trajectories_paper.png, distributions.png")
           + f" in {time.perf_counter() - start:.1f} s")
+    return 0
+
+
+def _run_leaderboard(args: argparse.Namespace) -> int:
+    from baselines.evaluate import ResumeMismatchError
+    from baselines.leaderboard import LeaderboardConfig, build_leaderboard, headline_markdown
+
+    def names(text: str) -> tuple[str, ...]:
+        return tuple(p.strip() for p in text.split(",") if p.strip())
+
+    start = time.perf_counter()
+    try:
+        config = LeaderboardConfig(policies=names(args.policies), tasks=names(args.tasks),
+                                   plant=args.plant, trials=args.trials,
+                                   workers=args.workers, runs=args.runs, out=args.out)
+        for task in config.tasks:
+            config.eval_config(task)  # every run's options checked before any runs
+        board = build_leaderboard(config)
+    except (ValueError, TypeError, ResumeMismatchError) as exc:
+        raise SystemExit(f"uav-coop leaderboard: {exc}") from exc
+    print(headline_markdown(board))
+    print(f"wrote {args.out}.md and {args.out}.json in {time.perf_counter() - start:.1f} s")
     return 0
 
 
@@ -230,6 +299,8 @@ def main(argv: Sequence[str] | None = None) -> int:
         return _run_evaluate(args)
     if args.command == "train":
         return _run_train(args)
+    if args.command == "leaderboard":
+        return _run_leaderboard(args)
     raise AssertionError(f"unhandled command {args.command}")  # pragma: no cover
 
 

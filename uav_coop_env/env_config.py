@@ -21,6 +21,7 @@ from uav_coop_env.limits import VehicleLimits
 from uav_coop_env.planning import PlannerConfig
 from uav_coop_env.plants import PLANTS
 from uav_coop_env.scenarios import SCENARIOS, Scenario, ScenarioSpec
+from uav_coop_env.tasks import TASKS, task_kwargs
 
 ACTION_MODES = ("absolute", "residual")
 RESIDUAL_NOMINALS = ("vector_field", "l1")
@@ -125,13 +126,19 @@ class EnvConfig:
     """Random scenario: sector of start bearings from the target (Fig. 5 / Fig. 9)."""
     render_mode: str | None = one_of(None, RENDER_MODES, optional=True)
     """None, "human" or "rgb_array"."""
+    task: str | None = None
+    """The full name (``"windy-v0"``) of the task (``tasks.py``) this configuration was built
+    from, or None. ``from_kwargs(task="windy", **overrides)`` fills every field from the
+    task and then the overrides; the fields, not this label, are the configuration
+    (``tasks.overrides_of`` lists where they differ from the task's)."""
     info_level: str = one_of("flat", INFO_LEVELS)
     """"flat" (default): every agent's info has the same keys at reset and at every step, each
     a finite number (``parallel_env.FLAT_INFO_KEYS``), so infos stack into tensors (TorchRL)
     and compare with ``==`` (PettingZoo's seed test). "full": nested dicts (reward terms, the
     episode metrics at the end, arrival pose), with None for undefined values."""
 
-    def __post_init__(self) -> None:
+    def _check_names(self) -> None:
+        """The fields that name a registered thing: scenario, plant, task."""
         if isinstance(self.scenario, str):
             if self.scenario not in SCENARIOS:
                 raise ValueError(f"scenario must be one of {tuple(SCENARIOS)} or a Scenario; "
@@ -145,6 +152,12 @@ class EnvConfig:
                              f"got {type(self.scenario).__name__}")
         if self.plant not in PLANTS:
             raise ValueError(f"plant must be one of {tuple(PLANTS)}; got {self.plant!r}")
+        if self.task is not None and self.task not in TASKS:
+            raise ValueError(f"task must be a full task name, one of {tuple(TASKS)}, or None "
+                             f"(EnvConfig.from_kwargs resolves bare names); got {self.task!r}")
+
+    def __post_init__(self) -> None:
+        self._check_names()
         check_declared(self)  # every field declared with its range or choices
         required = self.scenario_spec.n_uavs if self.scenario_spec else None
         if required is not None and self.n_uavs != required:
@@ -185,8 +198,13 @@ class EnvConfig:
 
     @classmethod
     def from_kwargs(cls, **kwargs: Any) -> EnvConfig:
-        """Build from keyword arguments; dicts are accepted for the nested dataclasses."""
+        """Build from keyword arguments; dicts are accepted for the nested dataclasses.
+
+        ``task="windy"`` (or ``"windy-v0"``) starts from that task's keywords; the other
+        keywords override them."""
         reject_unknown(cls, kwargs, "keyword")
+        if kwargs.get("task") is not None:
+            kwargs = task_kwargs(kwargs.pop("task"), **kwargs)
         # A scenario that fixes the team size gives the default n_uavs.
         name = kwargs.get("scenario", cls.scenario)
         if "n_uavs" not in kwargs and isinstance(name, str) and name in SCENARIOS:

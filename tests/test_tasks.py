@@ -1,0 +1,204 @@
+"""Tasks: frozen and versioned, reachable from every face and the harness; the leaderboard
+(reduced: two trials per task on the point mass) and its Wilson intervals."""
+
+from __future__ import annotations
+
+import json
+import math
+
+import gymnasium
+import numpy as np
+import pytest
+
+from baselines.evaluate import EvalConfig, ResumeMismatchError, evaluate, read_rows
+from baselines.leaderboard import LeaderboardConfig, build_leaderboard, wilson_interval
+from uav_coop_env import uav_coop_v0
+from uav_coop_env.cli import parse_env_overrides
+from uav_coop_env.env_config import EnvConfig
+from uav_coop_env.tasks import (
+    TASKS,
+    TaskSpec,
+    config_digest,
+    get_task,
+    overrides_of,
+    register_task,
+    task_names,
+)
+from uav_coop_env.vector import CoopVecEnv
+
+#: Every task's full configuration, pinned. A change here is a new task version: register
+#: ``name-v(N+1)`` and leave the old one as it is.
+PINNED = {
+    "paper-v0": "0d7edb8856c9",
+    "random-v0": "571f39330dd5",
+    "windy-v0": "ac51b99da829",
+    "crowded-n8-v0": "7e8a289c6f7d",
+    "crowded-n16-v0": "408c6d1e86eb",
+}
+
+
+def test_every_task_is_pinned_to_its_full_configuration():
+    assert set(TASKS) == set(PINNED)
+    for name, spec in TASKS.items():
+        assert config_digest(EnvConfig.from_kwargs(task=name), spec) == PINNED[name], name
+
+
+def test_every_task_has_a_card_with_its_seeds():
+    from pathlib import Path
+
+    cards = (Path(__file__).resolve().parent.parent / "docs" / "tasks.md").read_text()
+    for name, spec in TASKS.items():
+        assert f"`{name}`" in cards, name
+        assert f"{spec.eval_seed:,}" in cards, name
+
+
+def test_the_digest_sees_defaults_and_seeds():
+    spec = get_task("random")
+    base = EnvConfig.from_kwargs(task="random")
+    assert config_digest(base, spec) != config_digest(
+        EnvConfig.from_kwargs(task="random", capture_radius_m=99.0), spec)
+    moved = TaskSpec(**{**spec.__dict__, "env": dict(spec.env), "eval_seed": 2_900_000})
+    assert config_digest(base, spec) != config_digest(base, moved)
+
+
+@pytest.mark.parametrize("name", sorted(PINNED))
+def test_every_face_builds_every_task(name):
+    spec = TASKS[name]
+    parallel = uav_coop_v0.parallel_env(task=spec.name, plant="point_mass")
+    obs, _ = parallel.reset(seed=spec.eval_seed)
+    assert parallel.config.task == name and len(obs) == parallel.config.n_uavs
+    for key, value in spec.env.items():
+        if key != "planner":
+            got = getattr(parallel.config, key)
+            assert got == (tuple(value) if isinstance(value, list) else value), key
+    vec = CoopVecEnv(2, task=name, plant="point_mass")
+    assert vec.num_envs == 2 * parallel.config.n_uavs and vec.reset().shape[0] == vec.num_envs
+    central = gymnasium.make("UAVCoop-v0", task=name, plant="point_mass")
+    central.reset(seed=1)
+    assert central.unwrapped.config.task == name
+
+
+def test_task_names_resolve_to_the_newest_version_and_errors_name_the_choices():
+    assert get_task("windy").full_name == "windy-v0" == get_task("windy-v0").full_name
+    assert task_names() == tuple(PINNED)
+    with pytest.raises(ValueError, match="windy-v0"):
+        get_task("gale")
+    with pytest.raises(ValueError, match="task"):
+        EnvConfig.from_kwargs(task="gale")
+    with pytest.raises(ValueError, match="already registered"):
+        register_task(TASKS["windy-v0"])
+    with pytest.raises(ValueError, match="overlap"):
+        register_task(TaskSpec(name="other", version=0, env={}, description="", tests="",
+                               why_hard="", eval_seed=TASKS["windy-v0"].eval_seed + 5))
+    with pytest.raises(ValueError, match="version suffix"):
+        TaskSpec(name="windy-v1", version=1, env={}, description="", tests="", why_hard="",
+                 eval_seed=2_950_000)
+
+
+def test_keywords_beside_a_task_override_it_and_are_reported():
+    env = uav_coop_v0.parallel_env(task="windy", plant="point_mass", n_uavs=6,
+                                   wind_max_mps=7.0)
+    assert env.config.turbulence == "moderate" and env.config.n_uavs == 6
+    assert overrides_of(env.config) == {"plant": "point_mass", "n_uavs": 6,
+                                        "wind_max_mps": 7.0}
+    assert overrides_of(EnvConfig.from_kwargs(task="windy")) == {}
+    assert overrides_of(EnvConfig()) == {}
+
+
+def test_crowded_starts_come_from_a_narrow_sector():
+    env = uav_coop_v0.parallel_env(task="crowded-n16", plant="point_mass")
+    for seed in range(3):
+        env.reset(seed=seed)
+        starts = env.unwrapped.scenario.starts
+        bearing = np.degrees(np.arctan2(starts[:, 1], starts[:, 0]))
+        assert starts.shape == (16, 3) and np.all(np.abs(bearing) <= 10.0 + 1e-9)
+        gaps = np.linalg.norm(starts[:, None, :2] - starts[None, :, :2], axis=-1)
+        assert gaps[~np.eye(16, dtype=bool)].min() >= 500.0
+
+
+def test_windy_episodes_fly_in_turbulence_and_gusts():
+    env = uav_coop_v0.parallel_env(task="windy", plant="point_mass")
+    env.reset(seed=3)
+    winds = []
+    for _ in range(40):
+        env.step({a: np.zeros(2, np.float32) for a in env.agents})
+        winds.append(env.unwrapped.core._disturbance.wind_mps[0].copy())
+    assert np.std(np.array(winds)[:, :, :2], axis=0).min() > 0.05  # the air mass moves
+
+
+def test_the_harness_records_task_version_and_overrides_and_refuses_other_runs(tmp_path):
+    config = EvalConfig(policies=("dubins",), task="windy", trials=2, plant="point_mass",
+                        env=(("wind_max_mps", 8.0),), workers=1, out=str(tmp_path))
+    assert config.seed == TASKS["windy-v0"].eval_seed
+    evaluate(config, progress=False, plots=False)
+    rows = read_rows(tmp_path / "episodes.csv")
+    assert [r["task"] for r in rows] == ["windy-v0"] * 2
+    assert json.loads(rows[0]["overrides"]) == {"wind_max_mps": 8.0}
+    assert [r["seed"] for r in rows] == [config.seed, config.seed + 1]
+    summary = json.loads((tmp_path / "summary.json").read_text())
+    assert summary["config"]["task"] == "windy-v0"
+    other = EvalConfig(policies=("dubins",), task="windy", trials=2, plant="point_mass",
+                       env=(("wind_max_mps", 9.0),), workers=1, out=str(tmp_path))
+    with pytest.raises(ResumeMismatchError, match="overrides"):
+        evaluate(other, progress=False, plots=False)
+    with pytest.raises(ValueError, match="turbulence"):
+        EvalConfig(task="windy", env=(("turbulence", "extreme"),))
+    with pytest.raises(ValueError, match="unknown keyword"):
+        EvalConfig(task="windy", env=(("wnd", 3),))
+
+
+def test_cli_env_overrides_parse_python_literals():
+    assert parse_env_overrides(["n_uavs=8", "turbulence=moderate", "bias_range=(0, 0.1)",
+                                "render_mode=None"]) == (
+        ("n_uavs", 8), ("turbulence", "moderate"), ("bias_range", (0, 0.1)),
+        ("render_mode", None))
+    with pytest.raises(ValueError, match="KEY=VALUE"):
+        parse_env_overrides(["n_uavs"])
+
+
+def _wilson_by_bisection(k, n, z=1.959963984540054):
+    """The interval's definition solved numerically: the p with |k/n - p| = z sd(p)."""
+    def root(lo, hi, sign):
+        f = lambda p: sign * ((k / n - p) ** 2 - z * z * p * (1 - p) / n)  # noqa: E731
+        for _ in range(200):
+            mid = 0.5 * (lo + hi)
+            lo, hi = (mid, hi) if f(mid) > 0 else (lo, mid)
+        return 0.5 * (lo + hi)
+    p = k / n
+    lower = 0.0 if k == 0 else root(0.0, p, 1.0)
+    upper = 1.0 if k == n else root(p, 1.0, -1.0)
+    return lower, upper
+
+
+@pytest.mark.parametrize("k, n", [(8, 10), (0, 100), (100, 100), (57, 100), (1, 3)])
+def test_wilson_interval_solves_its_definition(k, n):
+    assert wilson_interval(k, n) == pytest.approx(_wilson_by_bisection(k, n), abs=1e-9)
+
+
+def test_wilson_interval_rejects_impossible_counts():
+    with pytest.raises(ValueError):
+        wilson_interval(3, 2)
+    with pytest.raises(ValueError):
+        wilson_interval(0, 0)
+
+
+def test_reduced_leaderboard_covers_every_policy_and_task(tmp_path):
+    config = LeaderboardConfig(policies=("dubins", "guidance"), plant="point_mass", trials=2,
+                               workers=1, runs=str(tmp_path / "runs"),
+                               out=str(tmp_path / "board"))
+    board = build_leaderboard(config, progress=False)
+    assert list(board["tasks"]) == list(task_names())
+    text = (tmp_path / "board.md").read_text()
+    assert json.loads((tmp_path / "board.json").read_text()) == board
+    for task, t in board["tasks"].items():
+        assert f"`{task}`" in text and t["eval_seed"] == TASKS[task].eval_seed
+        for entry in t["policies"].values():
+            n = entry["trials"]
+            assert n == 2 and entry["goal"] <= entry["successes"] <= entry["all_arrived"] <= n
+            lo, hi = entry["success_ci95"]
+            assert lo <= entry["success_rate"] <= hi and entry["collisions"] <= n
+            spread = entry["arrival_time_spread_s"]
+            assert (spread is None) == (entry["all_arrived"] == 0)
+            assert spread is None or math.isfinite(spread["worst"])
+    # Guidance flies the random task's two trials inside the envelope (a floor, not a record).
+    assert board["tasks"]["random-v0"]["policies"]["guidance"]["successes"] == 2

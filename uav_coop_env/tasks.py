@@ -1,0 +1,201 @@
+"""Named, versioned, frozen tasks: the benchmark's difficulty ladder.
+
+A task is a bundle of environment keywords (scenario, team size, disturbances, observation
+limits) under a versioned name such as ``"windy-v0"``, with the seeds it is evaluated on.
+``uav_coop_v0.parallel_env(task="windy")`` (and ``CoopVecEnv``, ``gymnasium.make``) build
+the task's configuration; keywords given beside it override its fields, and the harness
+records them (``overrides_of``). A bare name means the newest version.
+
+Tasks are frozen: ``tests/test_tasks.py`` pins a digest of every task's *full* resolved
+configuration (every ``EnvConfig`` field, defaults included, and the evaluation seeds), so a
+change to a task, or to a default it relies on, fails that test until the task gets a new
+version. ``docs/tasks.md`` has a card for each: what it tests, why it is hard, its seeds.
+
+Evaluation trials: trial k of task T is the episode reset with seed ``T.eval_seed + k``
+(k < ``T.eval_trials``). Train on other seeds: every task's evaluation seeds lie in
+[2,000,000, 3,000,000).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import hashlib
+import json
+import re
+from collections.abc import Mapping
+from dataclasses import dataclass
+from types import MappingProxyType
+from typing import Any
+
+#: A versioned task name: letters, digits, hyphens, then "-v" and the version number.
+_VERSIONED = re.compile(r"^(?P<base>[a-z][a-z0-9-]*?)-v(?P<version>\d+)$")
+#: Fields that change how an environment is watched, not the task.
+_NOT_PART_OF_A_TASK = ("render_mode", "info_level", "task")
+
+
+@dataclass(frozen=True)
+class TaskSpec:
+    """One version of one task.
+
+    Attributes:
+        name: the task's name without version, e.g. ``"windy"``.
+        version: its version; a changed task is a new version, never an edit.
+        env: the ``EnvConfig`` keywords that define it (everything else is the default).
+        description: one line for tables and the CLI.
+        tests: what a policy must be able to do to pass it.
+        why_hard: what makes it harder than the task below it on the ladder.
+        eval_seed: the first evaluation seed.
+        eval_trials: evaluation trials (the leaderboard runs all of them).
+    """
+
+    name: str
+    version: int
+    env: Mapping[str, Any]
+    description: str
+    tests: str
+    why_hard: str
+    eval_seed: int
+    eval_trials: int = 100
+
+    def __post_init__(self) -> None:
+        if not re.fullmatch(r"[a-z][a-z0-9-]*", self.name) or _VERSIONED.match(self.name):
+            raise ValueError(f"task name must be lower-case letters, digits and hyphens, "
+                             f"without a version suffix; got {self.name!r}")
+        if not isinstance(self.version, int) or self.version < 0:
+            raise ValueError(f"task version must be an int >= 0; got {self.version!r}")
+        if "task" in self.env:
+            raise ValueError("a task's env may not name another task")
+        if not 2_000_000 <= self.eval_seed < 3_000_000 - self.eval_trials:
+            raise ValueError(f"eval_seed must leave its trials in [2,000,000, 3,000,000); "
+                             f"got {self.eval_seed}")
+        if not 1 <= self.eval_trials <= 100_000:
+            raise ValueError(f"eval_trials must be in [1, 100000]; got {self.eval_trials}")
+        object.__setattr__(self, "env", MappingProxyType(dict(self.env)))
+
+    @property
+    def full_name(self) -> str:
+        """``name-vN``."""
+        return f"{self.name}-v{self.version}"
+
+    @property
+    def eval_seeds(self) -> range:
+        """The evaluation seeds, trial k first at ``eval_seed + k``."""
+        return range(self.eval_seed, self.eval_seed + self.eval_trials)
+
+
+#: The one list of tasks, by full name (``name-vN``).
+TASKS: dict[str, TaskSpec] = {}
+
+
+def register_task(spec: TaskSpec) -> None:
+    """Add a task version (a full name can be registered once)."""
+    if not isinstance(spec, TaskSpec):
+        raise TypeError(f"spec must be a TaskSpec; got {type(spec).__name__}")
+    if spec.full_name in TASKS:
+        raise ValueError(f"task {spec.full_name!r} is already registered; a changed task "
+                         f"is a new version")
+    seeds = set(spec.eval_seeds)
+    for other in TASKS.values():
+        if seeds & set(other.eval_seeds):
+            raise ValueError(f"task {spec.full_name!r}'s evaluation seeds overlap "
+                             f"{other.full_name!r}'s")
+    TASKS[spec.full_name] = spec
+
+
+def get_task(name: str) -> TaskSpec:
+    """The task of a full name (``"windy-v0"``) or the newest version of a bare one."""
+    if not isinstance(name, str):
+        raise TypeError(f"task must be a task name (str); got {type(name).__name__}")
+    if name in TASKS:
+        return TASKS[name]
+    versions = [t for t in TASKS.values() if t.name == name]
+    if not versions:
+        raise ValueError(f"task must be one of {task_names()} (or a full name such as "
+                         f"'windy-v0'); got {name!r}")
+    return max(versions, key=lambda t: t.version)
+
+
+def task_names() -> tuple[str, ...]:
+    """The newest version of every task, in registration order."""
+    newest: dict[str, TaskSpec] = {}
+    for t in TASKS.values():
+        if t.name not in newest or t.version > newest[t.name].version:
+            newest[t.name] = t
+    return tuple(t.full_name for t in newest.values())
+
+
+def task_kwargs(name: str, **overrides: Any) -> dict[str, Any]:
+    """The ``EnvConfig`` keywords of task ``name`` with ``overrides`` applied, and ``task``
+    set to its full name."""
+    spec = get_task(name)
+    return {**spec.env, **overrides, "task": spec.full_name}
+
+
+def _plain(value: Any) -> Any:
+    """A JSON-able form of a config value (dataclasses as dicts, tuples as lists)."""
+    if dataclasses.is_dataclass(value) and not isinstance(value, type):
+        return {f.name: _plain(getattr(value, f.name)) for f in dataclasses.fields(value)}
+    if isinstance(value, tuple | list):
+        return [_plain(v) for v in value]
+    if isinstance(value, Mapping):
+        return {str(k): _plain(v) for k, v in value.items()}
+    return value
+
+
+def task_fields(config: Any) -> dict[str, Any]:
+    """Every field of an ``EnvConfig`` that defines the task (JSON-able, nested)."""
+    return {f.name: _plain(getattr(config, f.name)) for f in dataclasses.fields(config)
+            if f.name not in _NOT_PART_OF_A_TASK}
+
+
+def config_digest(config: Any, spec: TaskSpec | None = None) -> str:
+    """A digest (12 hex digits) of everything that defines ``config``'s task: its fields and,
+    given ``spec``, the task's evaluation seeds."""
+    fields = task_fields(config)
+    if spec is not None:
+        fields["_eval"] = [spec.eval_seed, spec.eval_trials]
+    text = json.dumps(fields, sort_keys=True, default=repr)
+    return hashlib.sha256(text.encode()).hexdigest()[:12]
+
+
+def overrides_of(config: Any) -> dict[str, Any]:
+    """The fields in which ``config`` differs from its task's configuration (``{}``: none, or
+    a config built without a task)."""
+    if getattr(config, "task", None) is None:
+        return {}
+    reference = type(config).from_kwargs(**task_kwargs(config.task))
+    mine, theirs = task_fields(config), task_fields(reference)
+    return {k: v for k, v in mine.items() if v != theirs[k]}
+
+
+# ----- the ladder -------------------------------------------------------------------------
+_RANDOM = {"scenario": "random", "n_uavs": 4, "wind_max_mps": 5.0, "bias_range": (0.0, 0.05)}
+
+register_task(TaskSpec(
+    name="paper", version=0, env={"scenario": "paper"}, eval_seed=2_000_000,
+    description="Table 2: four UAVs, 5.7 m/s wind, the calibrated plan",
+    tests="the reproduction: the paper's geometry, every trial a new actuator bias (0-5 %)",
+    why_hard="the floor of the ladder: one geometry, a constant wind"))
+register_task(TaskSpec(
+    name="random", version=0, env=_RANDOM, eval_seed=2_100_000,
+    description="Table A2: starts 20-22 km out, wind 0-5 m/s, bias 0-5 %",
+    tests="the Monte Carlo of Sec. 4.1: any start geometry in a 90 deg sector, any heading",
+    why_hard="new geometry every episode; wind from any direction"))
+register_task(TaskSpec(
+    name="windy", version=0, eval_seed=2_200_000,
+    # Arcs flyable at V0 + 10 m/s: R >= (110 m/s)^2 / g = 1234 m at n_max = 1 (the plan is
+    # refused otherwise); 1300 m leaves n = 0.95 of it.
+    env={**_RANDOM, "wind_max_mps": 10.0, "turbulence": "moderate", "gust_rate_per_min": 1.0,
+         "planner": {"min_turn_radius_m": 1300.0}},
+    description="wind 0-10 m/s, moderate Dryden turbulence, 1-cosine gusts 1/min, bias 0-5 %",
+    tests="holding the schedule and the final heading through a stochastic air mass",
+    why_hard="turbulence and gusts move UAVs off their paths and ETAs near the slot, where "
+             "there is the least room to correct; 10 m/s is 10 % of V0"))
+for _n, _seed in ((8, 2_300_000), (16, 2_400_000)):
+    register_task(TaskSpec(
+        name=f"crowded-n{_n}", version=0, eval_seed=_seed,
+        env={**_RANDOM, "n_uavs": _n, "random_bearing_range_deg": (-10.0, 10.0)},
+        description=f"N = {_n} from a 20 deg start sector: planned paths cross",
+        tests="separation: the team fans out from a narrow sector to slots all round the ring",
+        why_hard=f"{_n} UAVs start in a 20 deg sector (500 m apart) and must reach slots "
+                 f"{360 / _n:g} deg apart on the ring, so paths cross on the way in"))
