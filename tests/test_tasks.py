@@ -29,11 +29,14 @@ from uav_coop_env.vector import CoopVecEnv
 #: Every task's full configuration, pinned. A change here is a new task version: register
 #: ``name-v(N+1)`` and leave the old one as it is.
 PINNED = {
-    "paper-v0": "0d7edb8856c9",
-    "random-v0": "571f39330dd5",
-    "windy-v0": "ac51b99da829",
-    "crowded-n8-v0": "7e8a289c6f7d",
-    "crowded-n16-v0": "408c6d1e86eb",
+    "paper-v0": "b959d4514fe1",
+    "random-v0": "fecfcd76afba",
+    "windy-v0": "3ea113e713bf",
+    "crowded-n8-v0": "9dae452bce9e",
+    "crowded-n16-v0": "9b04007216c0",
+    "faults-v0": "b6eac3218127",
+    "faults-lost-v0": "a9e818cc8ce4",
+    "comms-v0": "a8f94b566ac1",
 }
 
 

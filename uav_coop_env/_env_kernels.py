@@ -37,14 +37,19 @@ _LAST, _TIME = BASE_INDEX["last_action"], BASE_INDEX["time"]
 
 @njit(cache=True)
 def observations(out, low, high, v0, psi, v, s, cross, path_psi, lengths, slots, pos,
-                 ground_vel, eta, team, last_action, time_frac, active, n_neighbors,
-                 clipped, first_bad, clip_counts):
+                 ground_vel, eta, team, last_action, time_frac, n_neighbors, nb_pos, nb_vel,
+                 nb_active, nb_link, clipped, first_bad, clip_counts):
     """Fill ``out`` (B, N, obs) in the order of ``ObservationLayout`` and clip finite values
-    to the bounds. ``clipped`` (B, N) gets how many features of each agent were clipped,
-    ``clip_counts`` (obs,) adds them up per feature, and ``first_bad`` (B, N) gets the index
-    of the first non-finite feature (-1: none). A non-finite value is left as it is, never
-    clipped: ``min(hi, max(lo, nan))`` would turn NaN into the lower bound silently."""
+    to the bounds. ``team`` (B, N) is each receiver's team mean ETA; the teammates are
+    seen as ``nb_pos``, ``nb_vel`` (B, N, 2) and ``nb_active`` (B, N) say (their messages,
+    ``comms.py``), and only where ``nb_link[b, i, j]`` (B, N, N) when it is not empty (an
+    empty one: every teammate is seen). ``clipped`` (B, N) gets how many features of each
+    agent were clipped, ``clip_counts`` (obs,) adds them up per feature, and ``first_bad``
+    (B, N) gets the index of the first non-finite feature (-1: none). A non-finite value is
+    left as it is, never clipped: ``min(hi, max(lo, nan))`` would turn NaN into the lower
+    bound silently."""
     nb, nn = psi.shape
+    use_link = nb_link.shape[0] > 0
     taken = np.zeros(nn, dtype=np.bool_)
     dist = np.empty(nn)
     for b in range(nb):
@@ -61,7 +66,7 @@ def observations(out, low, high, v0, psi, v, s, cross, path_psi, lengths, slots,
             o[_CROSS] = cross[b, i] / CROSS_TRACK_SCALE_M
             o[_PROGRESS] = s[b, i] / lengths[b, i]
             o[_TO_GO] = (lengths[b, i] - s[b, i]) / DISTANCE_SCALE_M
-            o[_TIMING] = (eta[b, i] - team[b]) / TIMING_SCALE_S
+            o[_TIMING] = (eta[b, i] - team[b, i]) / TIMING_SCALE_S
             o[_BEARING], o[_BEARING + 1] = math.sin(bearing), math.cos(bearing)
             o[_RANGE] = math.sqrt(bx * bx + bz * bz) / DISTANCE_SCALE_M
             o[_SLOT_ERR], o[_SLOT_ERR + 1] = math.sin(slot_err), math.cos(slot_err)
@@ -69,8 +74,9 @@ def observations(out, low, high, v0, psi, v, s, cross, path_psi, lengths, slots,
             o[_TIME] = time_frac[b]
             # K nearest flying teammates, nearest first (stable for ties: lower index first).
             for j in range(nn):
-                dx, dz = pos[b, j, 0] - pos[b, i, 0], pos[b, j, 1] - pos[b, i, 1]
-                dist[j] = math.sqrt(dx * dx + dz * dz) if (active[b, j] and j != i) else math.inf
+                seen = nb_active[b, j] and j != i and ((not use_link) or nb_link[b, i, j])
+                dx, dz = nb_pos[b, j, 0] - pos[b, i, 0], nb_pos[b, j, 1] - pos[b, i, 1]
+                dist[j] = math.sqrt(dx * dx + dz * dz) if seen else math.inf
             # Selection of the K smallest (K is tiny; a sort per agent would allocate).
             taken[:] = False
             for k in range(n_neighbors):
@@ -81,9 +87,9 @@ def observations(out, low, high, v0, psi, v, s, cross, path_psi, lengths, slots,
                         j, dj = q, dist[q]
                 if j >= 0:
                     taken[j] = True
-                    rx, rz = pos[b, j, 0] - pos[b, i, 0], pos[b, j, 1] - pos[b, i, 1]
-                    wx = ground_vel[b, j, 0] - ground_vel[b, i, 0]
-                    wz = ground_vel[b, j, 1] - ground_vel[b, i, 1]
+                    rx, rz = nb_pos[b, j, 0] - pos[b, i, 0], nb_pos[b, j, 1] - pos[b, i, 1]
+                    wx = nb_vel[b, j, 0] - ground_vel[b, i, 0]
+                    wz = nb_vel[b, j, 1] - ground_vel[b, i, 1]
                     o[base] = (rx * ch + rz * sh) / NEIGHBOUR_POSITION_SCALE_M
                     o[base + 1] = (-rx * sh + rz * ch) / NEIGHBOUR_POSITION_SCALE_M
                     o[base + 2] = (wx * ch + wz * sh) / NEIGHBOUR_VELOCITY_SCALE_MPS

@@ -13,6 +13,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from uav_coop_env.action_mapping import commands_from_actions
+from uav_coop_env.comms import TeamComms
 from uav_coop_env.core_observations import build_observations, check_finite_state, team_mean
 from uav_coop_env.disturbances import (
     Disturbance,
@@ -23,6 +24,7 @@ from uav_coop_env.disturbances import (
 from uav_coop_env.env_config import EnvConfig
 from uav_coop_env.episode_record import EpisodeRecord
 from uav_coop_env.events import detect_events
+from uav_coop_env.faults import EpisodeFaults, draw_fault
 from uav_coop_env.guidance import (
     FollowerGains,
     l1_overload,
@@ -43,8 +45,7 @@ from uav_coop_env.plants import make_plant
 from uav_coop_env.plants.base import substeps
 from uav_coop_env.reference_table import Projection, ReferenceTable
 from uav_coop_env.rewards import reward_terms
-from uav_coop_env.scenarios import Scenario
-from uav_coop_env.step_types import StepResult, StepWork
+from uav_coop_env.step_types import NewEpisode, StepResult, StepWork
 
 #: The residual mode's nominal follower: the scripted baselines' gains (``FollowerGains``).
 NOMINAL_FOLLOWER = FollowerGains()
@@ -86,13 +87,16 @@ class CoopCore:
         #: ``(B, N)`` components clipped in the latest observation of each agent.
         self.obs_clipped = np.zeros((batch, self.n), dtype=np.int32)
         self._stochastic_wind = config.turbulence != "none" or config.gust_rate_per_min > 0
+        self.comms: TeamComms | None = None  # delayed, lossy teammate messages (comms.py)
 
     # ----- reset ---------------------------------------------------------------------------
-    def _new_episode(self, rng: np.random.Generator
-                     ) -> tuple[Scenario, CooperativePlan, int, DisturbanceModel]:
-        """Scenario, plan, pool row (-1: none) and disturbance model of a new episode."""
+    def _new_episode(self, rng: np.random.Generator) -> NewEpisode:
+        """Scenario, plan, pool row (-1: none), disturbance model, fault and event generator
+        of a new episode."""
         c = self.config
-        scenario_rng, disturbance_rng = rng.spawn(2)
+        # Three streams: adding one never shifts another (children 0 and 1 of spawn(3) are
+        # those of spawn(2)), so a seed's scenario and air mass stay what they were.
+        scenario_rng, disturbance_rng, event_rng = rng.spawn(3)
         if self.pool is None:
             scenario = draw_scenario(c, scenario_rng)
             plan, row = plan_for(c, scenario), -1
@@ -106,21 +110,30 @@ class CoopCore:
                               turbulence_airspeed_mps=self.limits.nominal_speed_mps,
                               gusts=GustConfig(rate_per_min=c.gust_rate_per_min)),
             1, self.n, disturbance_rng, dt=c.dt)
-        return scenario, plan, row, model
+        fault = draw_fault(c.fault, c.fault_time_range_s, self.n, event_rng)
+        return NewEpisode(scenario, plan, row, model, fault, event_rng)
 
     def reset(self, rngs: list[np.random.Generator]) -> NDArray[np.float32]:
         """Start B new episodes, one generator each; returns ``(B, N, obs)``."""
         if len(rngs) != self.batch:
             raise ValueError(f"need {self.batch} generators, got {len(rngs)}")
         episodes = [self._new_episode(rng) for rng in rngs]
-        self.scenarios = [e[0] for e in episodes]
-        self.plans = [e[1] for e in episodes]
-        self._disturbances = [e[3] for e in episodes]
+        self.scenarios = [e.scenario for e in episodes]
+        self.plans = [e.plan for e in episodes]
+        self._disturbances = [e.disturbance for e in episodes]
+        self._event_rngs = [e.events for e in episodes]
+        self.faults = EpisodeFaults(self.batch, self.n, self.config.fault_authority,
+                                    self.config.fault_bias)
+        c = self.config
+        self.comms = (TeamComms(self.batch, self.n, c.comms_delay_steps, c.comms_drop_prob)
+                      if c.comms_delay_steps > 0 or c.comms_drop_prob > 0 else None)
+        for k, e in enumerate(episodes):
+            self.faults.install(k, e.fault)
         if self.pool is None:
             self.table = ReferenceTable([list(p.reference_paths) for p in self.plans])
         else:
             self.table = self.pool.table_view()
-            self.table.select(np.array([e[2] for e in episodes]))
+            self.table.select(np.array([e.pool_row for e in episodes]))
         b, n = self.batch, self.n
         self.targets = np.empty((b, 2))
         self.slots = np.empty((b, n, 3))
@@ -161,8 +174,11 @@ class CoopCore:
             raise ValueError(f"need {len(episodes)} generators, got {len(rngs)}")
         rows = self.table.rows.copy()
         for e, rng in zip(episodes.tolist(), rngs, strict=True):
-            scenario, plan, row, model = self._new_episode(rng)
-            self.scenarios[e], self.plans[e], self._disturbances[e] = scenario, plan, model
+            new = self._new_episode(rng)
+            plan, row = new.plan, new.pool_row
+            self.scenarios[e], self.plans[e] = new.scenario, plan
+            self._disturbances[e], self._event_rngs[e] = new.disturbance, new.events
+            self.faults.install(e, new.fault)
             if self.pool is None:
                 self.table.set_row(e, list(plan.reference_paths))
             else:
@@ -204,6 +220,11 @@ class CoopCore:
                                      + self._disturbance.wind_mps[idx, :, :2])
         p = self.table.project(self.pos[idx], np.zeros((len(idx), self.n)), self.table.rows[idx])
         self.proj.s[idx], self.proj.cross[idx], self.proj.psi[idx] = p.s, p.cross, p.psi
+        if self.comms is not None:
+            flying = self.active[idx]
+            self.comms.start(idx, self.pos[idx], self.ground_velocity[idx],
+                             self.expected_arrival(idx), flying, flying,
+                             [self._event_rngs[e] for e in idx.tolist()])
 
     def _next_disturbance(self) -> None:
         """The disturbance of the coming step; a constant wind and bias are set once per
@@ -255,30 +276,38 @@ class CoopCore:
         terms = self._reward_terms(w)
         rewards = np.sum(list(terms.values()), axis=0)
         self._record_step(w)
+        if self.comms is not None:  # this step's messages, read from the next observation on
+            self.comms.broadcast(self.pos, self.ground_velocity, w.eta, self.active,
+                                 self.active | np.isfinite(self.arrival_time), self._event_rngs)
         self._next_disturbance()
         # Observations take the team mean over agents still flying (or arrived); it equals the
         # step's unless someone left by collision or truncation.
         same_team = not (w.collided | w.truncated).any()
         obs = self.observations(w.eta, w.team) if same_team else self.observations()
-        return StepResult(obs, rewards, terms, w.arrived | w.collided, w.truncated, w.arrived,
-                          w.collided)
+        return StepResult(obs, rewards, terms, w.arrived | w.collided | w.lost, w.truncated,
+                          w.arrived, w.collided, w.lost)
 
     def _advance(self, actions: NDArray[np.float64]) -> StepWork:
         """Actions -> commands (held for agents that left) -> the plant, one decision step."""
         actions = np.asarray(actions).clip(-1.0, 1.0)  # the method: half np.clip's overhead
         cmd = self.commands_from_actions(actions)
         flying = self.active.copy()
+        disturbance, lost_now = self._disturbance, np.zeros_like(flying)
+        if self.config.fault != "none":
+            flying, cmd, bias, lost_now = self.faults.apply(
+                self.time_s, flying, cmd, disturbance.overload_bias, self.limits.max_overload)
+            disturbance = Disturbance(disturbance.wind_mps, disturbance.wind_rate_mps2, bias)
         cmd = np.where(flying[..., None], cmd, self.last_command)
         # Against the previous command; on the first step that is the trim command (metrics.py).
         overload_change = np.where(flying, np.abs(cmd[..., 0] - self.last_command[..., 0]), 0.0)
         psi0 = self.plant.headings(self.state)  # the state array is replaced, not mutated
-        new_state = self.plant.step_trusted(self.state, cmd, self._disturbance, self._n_sub)
+        new_state = self.plant.step_trusted(self.state, cmd, disturbance, self._n_sub)
         self.state = np.where(flying[..., None], new_state, self.state)
         check_finite_state(self.state, self.plant.state_names, self.steps)
-        return StepWork(actions=actions, cmd=cmd, flying=flying,
-                         overload_change=overload_change, psi0=psi0,
-                         psi1=self.plant.headings(self.state), pos0=self.pos,
-                         pos1=self.plant.positions(self.state), t0=self.time_s)
+        return StepWork(actions=actions, cmd=cmd, flying=flying, lost=lost_now,
+                        overload_change=overload_change, psi0=psi0,
+                        psi1=self.plant.headings(self.state), pos0=self.pos,
+                        pos1=self.plant.positions(self.state), t0=self.time_s)
 
     def _events(self, w: StepWork) -> None:
         """Arrivals and collisions inside the step (``events.py``), then the clock and the
@@ -393,7 +422,8 @@ class CoopCore:
         return Trajectory(**self._record.arrays(b), slots=self.slots[b],
                           target=self.targets[b], arrival_time_s=self.arrival_time[b].copy(),
                           arrival_pose=self.arrival_pose[b].copy(),
-                          collisions=tuple(self._collisions[b]))
+                          collisions=tuple(self._collisions[b]),
+                          lost=self.faults.lost[b].copy())
 
     def track(self, b: int = 0) -> NDArray[np.float64]:
         """``(T + 1, N, 2)`` recorded positions of episode ``b`` so far, m (needs
@@ -412,5 +442,7 @@ class CoopCore:
         and are left out). Valid once the episode has ended."""
         separation = float(self.min_separation[b])
         collided = bool(self._collisions[b]) or separation < self.config.collision_distance_m
-        return online_episode_metrics(self.arrival_time[b], self.terminal_heading_errors_deg()[b],
+        counted = ~self.faults.lost[b]  # the metrics are over the UAVs not lost (faults.py)
+        return online_episode_metrics(self.arrival_time[b][counted],
+                                      self.terminal_heading_errors_deg()[b][counted],
                                       float(self.max_overload_change[b]), separation, collided)

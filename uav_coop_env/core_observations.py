@@ -12,9 +12,13 @@ import numpy as np
 from numpy.typing import NDArray
 
 from uav_coop_env._env_kernels import observations
+from uav_coop_env.comms import received_team_mean
 
 if TYPE_CHECKING:
     from uav_coop_env.core import CoopCore
+
+#: "No link mask": every teammate is seen (the kernel reads an empty mask so).
+_EVERYONE = np.zeros((0, 0, 0), dtype=bool)
 
 
 def team_mean(eta: NDArray[np.float64], known: NDArray[np.bool_]) -> NDArray[np.float64]:
@@ -37,12 +41,19 @@ def build_observations(core: CoopCore, sel: slice | NDArray[np.intp], eta: NDArr
         core: the simulation core.
         sel: which episodes (a slice or ``(rows,)`` indices).
         eta: ``(rows, N)`` expected arrival times of those episodes, s.
-        team: ``(rows,)`` their team mean arrival, s.
+        team: ``(rows,)`` their team mean arrival, s (used without comms; with them each
+            agent's mean is over the messages it has, ``comms.py``).
     """
     def c(a: NDArray) -> NDArray:
         return np.ascontiguousarray(a[sel])
 
     rows, n = eta.shape[0], core.n
+    if core.comms is None:  # every teammate as it is now
+        nb_pos, nb_vel, nb_active = c(core.pos), c(core.ground_velocity), c(core.active)
+        link, per_agent_team = _EVERYONE, np.broadcast_to(team[:, None], (rows, n))
+    else:
+        nb_pos, nb_vel, msg_eta, nb_active, msg_known, link = core.comms.received(sel)
+        per_agent_team = received_team_mean(eta, msg_eta, msg_known, link)
     out = np.empty((rows, n, core._obs_size), dtype=np.float32)
     clipped = np.zeros((rows, n), dtype=np.int32)
     first_bad = np.full((rows, n), -1, dtype=np.int32)
@@ -51,9 +62,9 @@ def build_observations(core: CoopCore, sel: slice | NDArray[np.intp], eta: NDArr
                  c(core.plant.headings(core.state)), c(core.plant.airspeeds(core.state)),
                  c(core.proj.s), c(core.proj.cross), c(core.proj.psi),
                  c(core.table.lengths), c(core.slots), c(core.pos), c(core.ground_velocity),
-                 eta, team, c(core.last_action),
-                 c(np.minimum(core.steps / core.max_cycles, 1.0)), c(core.active),
-                 core.layout.n_neighbors, clipped, first_bad, core.clip_counts)
+                 eta, per_agent_team, c(core.last_action),
+                 c(np.minimum(core.steps / core.max_cycles, 1.0)), core.layout.n_neighbors,
+                 nb_pos, nb_vel, nb_active, link, clipped, first_bad, core.clip_counts)
     if (first_bad >= 0).any():
         b, i = (int(v) for v in np.argwhere(first_bad >= 0)[0])
         episode = int(np.arange(core.batch)[sel][b])

@@ -17,6 +17,7 @@ from uav_coop_env.config_fields import (
     one_of,
     reject_unknown,
 )
+from uav_coop_env.faults import FAULTS
 from uav_coop_env.limits import VehicleLimits
 from uav_coop_env.planning import PlannerConfig
 from uav_coop_env.plants import PLANTS
@@ -126,6 +127,22 @@ class EnvConfig:
     """Random scenario: sector of start bearings from the target (Fig. 5 / Fig. 9)."""
     render_mode: str | None = one_of(None, RENDER_MODES, optional=True)
     """None, "human" or "rgb_array"."""
+    fault: str = one_of("none", FAULTS)
+    """Mid-flight faults (``faults.py``): "none"; "degraded" (one UAV's overload authority
+    drops to ``fault_authority`` x n_max, or its bias jumps to ``fault_bias``, equal odds);
+    "lost" (one UAV leaves the episode; the metrics are then over the others)."""
+    fault_time_range_s: tuple[float, float] = (60.0, 180.0)
+    """When the fault strikes, uniform in this range, s."""
+    fault_authority: float = bounded(0.6, 0.05, 1.0)
+    """Degraded authority, as a fraction of n_max."""
+    fault_bias: float = bounded(0.15, -0.5, 0.5)
+    """Jumped actuator bias b (executed overload = (1 + b) x command)."""
+    comms_delay_steps: int = bounded(0, 0, 100, integer=True)
+    """Teammates' features in each observation are this many decision steps old
+    (``observation.py``, "Communication"; ``comms.py``)."""
+    comms_drop_prob: float = bounded(0.0, 0.0, 0.99)
+    """Probability that a teammate's message is lost on the way to an agent, per step and
+    link: that teammate is then absent from the observation (masked), never shown stale."""
     task: str | None = None
     """The full name (``"windy-v0"``) of the task (``tasks.py``) this configuration was built
     from, or None. ``from_kwargs(task="windy", **overrides)`` fills every field from the
@@ -172,6 +189,13 @@ class EnvConfig:
             raise ValueError(f"residual_scale must be two numbers in (0, 1]; "
                              f"got {self.residual_scale!r}")
         object.__setattr__(self, "residual_scale", tuple(float(v) for v in self.residual_scale))
+        times = self.fault_time_range_s
+        if (not isinstance(times, tuple | list) or len(times) != 2
+                or not 0.0 <= float(times[0]) <= float(times[1]) <= 1e5):
+            raise ValueError(f"fault_time_range_s must be (low, high) with 0 <= low <= high "
+                             f"<= 1e5 s (a fault after the episode's end never strikes); "
+                             f"got {times!r}")
+        object.__setattr__(self, "fault_time_range_s", (float(times[0]), float(times[1])))
         # Ranges that depend on another field stay here.
         check_range("safety_distance_m", self.safety_distance_m, self.collision_distance_m, 1e4)
         if not isinstance(self.reward_weights, RewardWeights):

@@ -80,6 +80,8 @@ class Trajectory:
         arrival_time_s: ``(N,)`` interpolated arrival times (NaN: did not arrive).
         arrival_pose: ``(N, 3)`` interpolated (x, z, psi) at arrival (NaN if none).
         collisions: ``(time_s, i, j, distance_m)`` for each collision.
+        lost: ``(N,)`` UAVs lost to a fault (``faults.py``); None: none. The metrics are
+            over the UAVs not lost.
     """
 
     time_s: NDArray[np.float64]
@@ -93,6 +95,13 @@ class Trajectory:
     arrival_time_s: NDArray[np.float64]
     arrival_pose: NDArray[np.float64]
     collisions: tuple[tuple[float, int, int, float], ...] = ()
+    lost: NDArray[np.bool_] | None = None
+
+    @property
+    def counted(self) -> NDArray[np.bool_]:
+        """``(N,)`` the UAVs the metrics are over: those not lost."""
+        n = self.arrival_time_s.shape[0]
+        return np.ones(n, dtype=bool) if self.lost is None else ~np.asarray(self.lost, bool)
 
 
 TRIM_OVERLOAD = 0.0
@@ -164,8 +173,8 @@ def overload_changes(commands: NDArray[np.float64], active: NDArray[np.bool_]
 
 # ----- metrics of a recorded trajectory --------------------------------------------------------
 def arrival_time_spread_s(traj: Trajectory) -> float:
-    """Max minus min arrival time, s; NaN unless every agent arrived."""
-    return float(spread_of(traj.arrival_time_s))
+    """Max minus min arrival time, s; NaN unless every agent (not lost) arrived."""
+    return float(spread_of(traj.arrival_time_s[traj.counted]))
 
 
 def terminal_heading_errors_deg(traj: Trajectory) -> NDArray[np.float64]:
@@ -176,8 +185,9 @@ def terminal_heading_errors_deg(traj: Trajectory) -> NDArray[np.float64]:
 
 
 def max_terminal_heading_error_deg(traj: Trajectory) -> float:
-    """Max over agents of the terminal heading error, deg; NaN unless every agent arrived."""
-    return float(max_heading_error_of(terminal_heading_errors_deg(traj)))
+    """Max over agents (not lost) of the terminal heading error, deg; NaN unless every one
+    of them arrived."""
+    return float(max_heading_error_of(terminal_heading_errors_deg(traj)[traj.counted]))
 
 
 def max_command_overload_change(traj: Trajectory) -> float:
@@ -222,8 +232,9 @@ def path_lengths_m(traj: Trajectory) -> NDArray[np.float64]:
 
 
 def mean_path_length_m(traj: Trajectory) -> float:
-    """Mean over agents of the flown path length, m (Table 3's "mean path length")."""
-    return float(path_lengths_m(traj).mean())
+    """Mean over agents (not lost) of the flown path length, m (Table 3's "mean path
+    length")."""
+    return float(path_lengths_m(traj)[traj.counted].mean())
 
 
 def min_separation_m(traj: Trajectory) -> float:
@@ -238,19 +249,21 @@ def min_separation_m(traj: Trajectory) -> float:
 
 
 def terminal_miss_distance_m(traj: Trajectory) -> float:
-    """Max over agents of its closest approach to its slot while flying, m."""
+    """Max over agents (not lost) of its closest approach to its slot while flying, m."""
     _, dist = closest_approach(traj.positions_m[:-1], traj.positions_m[1:], traj.slots[:, :2])
     dist = np.where(traj.active, dist, np.inf)
-    return float(dist.min(axis=0).max())
+    return float(dist.min(axis=0)[traj.counted].max())
 
 
 def episode_metrics(traj: Trajectory, collision_distance_m: float = 50.0) -> dict[str, float]:
     """Every episode metric (``docs/design.md``) for one episode, as Python floats and bools.
 
-    Spread and heading error are NaN unless every UAV arrived; such an episode fails."""
+    Spread and heading error are NaN unless every UAV arrived; such an episode fails. UAVs
+    lost to a fault (``traj.lost``) are left out of every metric but the separation and
+    the command change (which count while they flew)."""
     spread = arrival_time_spread_s(traj)
     heading = max_terminal_heading_error_deg(traj)
-    all_arrived = bool(np.isfinite(traj.arrival_time_s).all())
+    all_arrived = bool(np.isfinite(traj.arrival_time_s[traj.counted]).all())
     separation = min_separation_m(traj)
     collided = bool(traj.collisions) or separation < collision_distance_m
     return {

@@ -27,6 +27,11 @@ ETA = now + distance to go / ground speed (so a head- or tailwind shows); the ti
 resolves the mission's 5 s tolerance (0.5) and saturates at 100 s. The team mean covers
 flying agents' ETAs and the arrival times of those already arrived. The values are computed by
 ``_env_kernels.observations``.
+
+Communication: with ``comms_delay_steps`` k > 0 or ``comms_drop_prob`` p > 0, what an agent
+sees of its teammates (the neighbour blocks, and their ETAs in its team mean) comes from
+their messages, k steps old and each lost with probability p (``comms.py``); a teammate whose
+message was lost is not present (block zero), and its ETA is left out of the mean.
 """
 
 from __future__ import annotations

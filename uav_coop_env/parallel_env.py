@@ -22,18 +22,20 @@ observation (zeros once it has left).
 
 **Infos** (``info_level="flat"``, the default): every agent's info has the keys
 ``FLAT_INFO_KEYS`` at reset and at every step, each a finite Python number: ``arrived``,
-``collided`` (this step), ``arrival_time_s`` and ``terminal_heading_error_deg`` (-1 until the
-agent arrived), ``planned_arrival_s``, ``overload_bias``, ``observation_clipped`` (components
+``collided``, ``lost`` (this step; ``lost``: a "lost" fault, ``faults.py``),
+``arrival_time_s`` and ``terminal_heading_error_deg`` (-1 until the agent arrived),
+``planned_arrival_s``, ``overload_bias``, ``observation_clipped`` (components
 of this observation clipped to their bounds) and one ``reward_<term>`` per reward term (0 at
 reset). Nothing is NaN, so infos compare with ``==`` and stack into tensors.
 ``info_level="full"`` adds the nested forms: ``reward_terms``, ``arrival_pose`` and, at the
 last step, ``episode_metrics`` (None where a metric is undefined).
 
 **Episode end**: an agent terminates when it arrives (first closest approach to its slot
-within ``capture_radius_m``, time and pose interpolated inside the step) or collides (< 50 m,
-both agents); all are truncated after ``max_cycles`` steps. Agents that end leave
-``env.agents``. ``env.unwrapped.episode_metrics`` holds the episode metrics after the end
-(spread and heading NaN unless every UAV arrived), and ``env.unwrapped.trajectory`` the
+within ``capture_radius_m``, time and pose interpolated inside the step), collides (< 50 m,
+both agents) or is lost (``fault="lost"``); all are truncated after ``max_cycles`` steps.
+Agents that end leave ``env.agents``. ``env.unwrapped.episode_metrics`` holds the episode
+metrics after the end (over the UAVs not lost; spread and heading NaN unless every one of
+them arrived), and ``env.unwrapped.trajectory`` the
 recorded trajectory.
 
 **Arguments**: every field of ``EnvConfig`` (unknown keywords raise ValueError).
@@ -52,7 +54,8 @@ from uav_coop_env.env_config import EnvConfig
 from uav_coop_env.rewards import TERMS
 
 #: The keys of every agent's info with ``info_level="flat"``, at reset and at every step.
-FLAT_INFO_KEYS = ("arrived", "collided", "arrival_time_s", "terminal_heading_error_deg",
+FLAT_INFO_KEYS = ("arrived", "collided", "lost", "arrival_time_s",
+                  "terminal_heading_error_deg",
                   "planned_arrival_s", "overload_bias", "observation_clipped") + tuple(
                       f"reward_{t}" for t in TERMS)
 #: What a flat info holds for a value that does not exist yet (no NaN in infos).
@@ -219,16 +222,17 @@ class raw_env(ParallelEnv):  # noqa: N801, D101 (PettingZoo naming; its __doc__ 
         self._obs = obs
         observations = {a: obs[i] for i, a in enumerate(self.agents)}
         zero_terms = [0.0] * len(TERMS)
-        infos = {a: self._info(i, zero_terms, False, False) for i, a in enumerate(self.agents)}
+        infos = {a: self._info(i, zero_terms, False, False, False)
+                 for i, a in enumerate(self.agents)}
         return observations, infos
 
-    def _info(self, i: int, term_row: list[float], arrived: bool, collided: bool
+    def _info(self, i: int, term_row: list[float], arrived: bool, collided: bool, lost: bool
               ) -> dict[str, Any]:
         """Agent ``i``'s info (``FLAT_INFO_KEYS``; the nested extras with "full")."""
         core = self.core
         heading = float(core.terminal_heading_errors_deg()[0, i]) if arrived else NOT_YET
         info: dict[str, Any] = {
-            "arrived": arrived, "collided": collided,
+            "arrived": arrived, "collided": collided, "lost": lost,
             "arrival_time_s": float(core.arrival_time[0, i]) if arrived else NOT_YET,
             "terminal_heading_error_deg": heading,
             "planned_arrival_s": float(core.planned_arrival_s[0]),
@@ -285,7 +289,7 @@ class raw_env(ParallelEnv):  # noqa: N801, D101 (PettingZoo naming; its __doc__ 
             terms[agent] = term_list[i]
             truncs[agent] = trunc_list[i]
             infos[agent] = self._info(i, term_rows[i], bool(res.arrived[0, i]),
-                                      bool(res.collided[0, i]))
+                                      bool(res.collided[0, i]), bool(res.lost[0, i]))
         self.agents = [a for a in self.agents if not ended[self._index[a]]]
         if not self.agents:
             self.episode_metrics = self.core.metrics(0)

@@ -4,9 +4,21 @@
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from typing import Any, NamedTuple
 
 import numpy as np
 from numpy.typing import NDArray
+
+
+class NewEpisode(NamedTuple):
+    """What a new episode draws at reset."""
+
+    scenario: Any                  #: ``scenarios.Scenario``
+    plan: Any                      #: ``planning.CooperativePlan``
+    pool_row: int                  #: its row in the plan pool (-1: planned for it)
+    disturbance: Any               #: ``disturbances.DisturbanceModel``
+    fault: Any                     #: ``faults.FaultDraw``
+    events: np.random.Generator    #: the episode's generator for in-flight events
 
 
 @dataclass
@@ -16,10 +28,11 @@ class StepResult:
     observations: NDArray[np.float32]  # (B, N, obs)
     rewards: NDArray[np.float64]
     terms: dict[str, NDArray[np.float64]]
-    terminated: NDArray[np.bool_]  # ended this step by arrival or collision
+    terminated: NDArray[np.bool_]  # ended this step by arrival, collision or loss
     truncated: NDArray[np.bool_]   # ended this step by the time limit
     arrived: NDArray[np.bool_]     # arrived this step
     collided: NDArray[np.bool_]    # collided this step
+    lost: NDArray[np.bool_]        # lost this step (a "lost" fault, ``faults.py``)
 
 
 @dataclass
@@ -30,6 +43,7 @@ class StepWork:
     actions: NDArray[np.float64]          # (B, N, 2), clipped to [-1, 1]
     cmd: NDArray[np.float64]              # (B, N, 2) executed (n_z, speed) commands
     flying: NDArray[np.bool_]             # flying during this step
+    lost: NDArray[np.bool_]               # lost at the start of this step (not flying)
     overload_change: NDArray[np.float64]  # |command change|, 0 where not flying
     psi0: NDArray[np.float64]             # headings before and after the step
     psi1: NDArray[np.float64]

@@ -199,3 +199,25 @@ for _n, _seed in ((8, 2_300_000), (16, 2_400_000)):
         tests="separation: the team fans out from a narrow sector to slots all round the ring",
         why_hard=f"{_n} UAVs start in a 20 deg sector (500 m apart) and must reach slots "
                  f"{360 / _n:g} deg apart on the ring, so paths cross on the way in"))
+register_task(TaskSpec(
+    name="faults", version=0, eval_seed=2_500_000,
+    env={**_RANDOM, "fault": "degraded", "fault_time_range_s": (60.0, 180.0),
+         "fault_authority": 0.6, "fault_bias": 0.15},
+    description="one UAV's authority drops to 0.6 n_max or its bias jumps to 15 %, mid-flight",
+    tests="arriving together when one UAV, unannounced, turns less or more than commanded",
+    why_hard="the fault strikes 60-180 s in, on a UAV drawn at random; at 0.6 n_max the "
+             "planned 1.2 km arcs are no longer flyable, and a 15 % bias skews every turn"))
+register_task(TaskSpec(
+    name="faults-lost", version=0, eval_seed=2_600_000,
+    env={**_RANDOM, "fault": "lost", "fault_time_range_s": (60.0, 180.0)},
+    description="one UAV is lost mid-flight; the others must still arrive together",
+    tests="the team's timing without one member (metrics over the UAVs not lost)",
+    why_hard="the team mean ETA jumps when a member leaves; policies that track it re-time"))
+register_task(TaskSpec(
+    name="comms", version=0, eval_seed=2_700_000,
+    env={**_RANDOM, "comms_delay_steps": 4, "comms_drop_prob": 0.2},
+    description="teammates' features 2 s late (4 steps), each message lost with p = 0.2",
+    tests="cooperating on what the messages say: the team ETA and the neighbours as "
+          "received, lost ones masked",
+    why_hard="an agent's view of the team is 2 s old and a fifth of it missing each step; "
+             "separation and timing must hold on that"))
