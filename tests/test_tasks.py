@@ -29,14 +29,14 @@ from uav_coop_env.vector import CoopVecEnv
 #: Every task's full configuration, pinned. A change here is a new task version: register
 #: ``name-v(N+1)`` and leave the old one as it is.
 PINNED = {
-    "paper-v0": "b959d4514fe1",
-    "random-v0": "fecfcd76afba",
-    "windy-v0": "3ea113e713bf",
-    "crowded-n8-v0": "9dae452bce9e",
-    "crowded-n16-v0": "9b04007216c0",
-    "faults-v0": "b6eac3218127",
-    "faults-lost-v0": "a9e818cc8ce4",
-    "comms-v0": "a8f94b566ac1",
+    "paper-v0": "42d1095fbdca",
+    "random-v0": "f0a4e127f95b",
+    "windy-v0": "bf799b5fd8bf",
+    "crowded-n8-v0": "e478d413a4f9",
+    "crowded-n16-v0": "e3237ca8751b",
+    "faults-v0": "7658260b8da8",
+    "faults-lost-v0": "d35224100e27",
+    "comms-v0": "518618e77732",
 }
 
 

@@ -65,6 +65,19 @@ class PlannerConfig:
     this many next-best slot choices (ring rotations at least 5 deg apart) are planned and the
     one with the least length spread is kept. 1 is the paper's single choice."""
 
+    deconflict: bool = False
+    """Beyond the paper (off in the v0 tasks, which keep the paper's planner): when the chosen
+    plan's UAVs, flown at the plan's common pace, would come closer than ``separation_m``
+    (``separation.planned_separation``), plan up to ``deconflict_alternatives`` slot choices
+    and keep the equal-length one that keeps them farthest apart, stopping at the first that
+    clears ``separation_m``. A plan without a conflict is the plan without this option."""
+
+    separation_m: float = bounded(500.0, 0.0, 1e5)
+    """The planned separation to keep, m (Table 2's safety distance)."""
+
+    deconflict_alternatives: int = bounded(16, 1, 256, integer=True)
+    """Slot choices tried when deconflicting (the best first, as for ``slot_alternatives``)."""
+
     use_intermediate_point: bool = True
     """Apply the virtual intermediate point of Eq. (4) after the radius step."""
 

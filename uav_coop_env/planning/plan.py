@@ -24,6 +24,7 @@ from uav_coop_env.planning.intermediate import (
     split_lengths,
 )
 from uav_coop_env.planning.radius import check_flyable, optimise_turn_radii
+from uav_coop_env.planning.separation import planned_separation
 from uav_coop_env.planning.slots import SlotChoice, slot_candidates
 from uav_coop_env.reference import ReferencePath
 
@@ -157,14 +158,42 @@ def plan_cooperative(starts: ArrayLike, target: ArrayLike = (0.0, 0.0),
     # The paper's traversal search picks the slots of least length variance at R_min; when
     # Eq. (3) and Eq. (4) cannot then equalise the lengths (the Dubins length jumps where the
     # shortest word switches), the next-best slot choices are tried (beyond the paper).
+    choices = slot_candidates(s, t, cfg, cfg.slot_alternatives)
     best: CooperativePlan | None = None
-    for choice in slot_candidates(s, t, cfg, cfg.slot_alternatives):
+    used = 0
+    for choice in choices:
         plan = _plan_to_slots(s, t, choice, cfg, design_wind_mps)
+        used += 1
         if best is None or plan.length_spread_m < best.length_spread_m:
             best = plan
         if best.length_spread_m <= cfg.length_tolerance_m:
             break
     assert best is not None
+    if cfg.deconflict and planned_separation(best).distance_m < cfg.separation_m:
+        # The next choices (the list is prefix-stable: its first ``used`` are those tried).
+        more = slot_candidates(s, t, cfg, max(cfg.deconflict_alternatives, used))[used:]
+        best = _deconflicted(best, s, t, more, cfg, design_wind_mps)
+    return best
+
+
+def _deconflicted(plan: CooperativePlan, s: NDArray[np.float64], t: NDArray[np.float64],
+                  choices: list[SlotChoice], cfg: PlannerConfig,
+                  design_wind_mps: float) -> CooperativePlan:
+    """``plan``, or the equal-length plan of the next ``choices`` whose UAVs keep the largest
+    planned separation, if ``plan``'s comes closer than ``cfg.separation_m``."""
+    best, best_sep = plan, planned_separation(plan).distance_m
+    for choice in choices:
+        if best_sep >= cfg.separation_m:
+            break
+        try:
+            other = _plan_to_slots(s, t, choice, cfg, design_wind_mps)
+        except ValueError:  # an arc this choice needs is not flyable: not a candidate
+            continue
+        if other.length_spread_m > max(cfg.length_tolerance_m, plan.length_spread_m):
+            continue
+        sep = planned_separation(other).distance_m
+        if sep > best_sep:
+            best, best_sep = other, sep
     return best
 
 

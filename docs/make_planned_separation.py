@@ -1,0 +1,101 @@
+"""Planned separation of the static planner over many random plans, with and without its
+deconfliction (``PlannerConfig.deconflict``).
+
+For each team size (the tasks ``random`` for N = 4, ``crowded-n8`` and ``crowded-n16``), plan
+the scenarios of ``--plans`` seeds both ways and record the closest planned approach of two
+UAVs flown at the plan's common pace (``planning.separation.planned_separation``). Run from
+the repository root:
+
+    python docs/make_planned_separation.py            # 1,000 plans per team size
+    python docs/make_planned_separation.py --plans 100
+
+Writes ``docs/results/planned_separation.md`` and ``.json`` (atomically).
+"""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import json
+import sys
+import time
+from concurrent.futures import ProcessPoolExecutor
+from pathlib import Path
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parent.parent
+sys.path.insert(0, str(ROOT))
+
+from uav_coop_env.atomic_io import atomic_write_text  # noqa: E402
+from uav_coop_env.env_config import EnvConfig  # noqa: E402
+from uav_coop_env.plan_pool import draw_scenario, plan_for  # noqa: E402
+from uav_coop_env.planning.separation import planned_separation  # noqa: E402
+
+TASKS = ("random", "crowded-n8", "crowded-n16")
+#: Scenario seeds: away from every task's evaluation seeds (2,000,000 - 3,000,000).
+FIRST_SEED = 5_000_000
+
+
+def _one(job: tuple[str, int]) -> tuple[float, float, float, float]:
+    """(separation off, on, plan time off, on) of one scenario."""
+    task, seed = job
+    off = EnvConfig.from_kwargs(task=task, plant="point_mass")
+    on = EnvConfig.from_kwargs(task=task, plant="point_mass",
+                               planner=dataclasses.replace(off.planner, deconflict=True))
+    scenario = draw_scenario(off, np.random.default_rng(seed).spawn(3)[0])
+    out = []
+    for config in (off, on):
+        t0 = time.perf_counter()
+        plan = plan_for(config, scenario)
+        out.append((planned_separation(plan).distance_m, time.perf_counter() - t0))
+    return out[0][0], out[1][0], out[0][1], out[1][1]
+
+
+def _stats(sep: np.ndarray, times: np.ndarray) -> dict[str, float]:
+    return {"plans": int(sep.size), "min_m": float(sep.min()),
+            "p5_m": float(np.percentile(sep, 5)), "median_m": float(np.median(sep)),
+            "share_at_least_500_m": float((sep >= 500.0).mean()),
+            "share_at_least_50_m": float((sep >= 50.0).mean()),
+            "median_plan_ms": float(1e3 * np.median(times))}
+
+
+def main() -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--plans", type=int, default=1000, help="scenarios per team size")
+    parser.add_argument("--workers", type=int, default=2)
+    args = parser.parse_args()
+    from tqdm import tqdm
+
+    results = {}
+    with ProcessPoolExecutor(max_workers=args.workers) as pool:
+        for task in TASKS:
+            jobs = [(task, FIRST_SEED + k) for k in range(args.plans)]
+            rows = np.array(list(tqdm(pool.map(_one, jobs, chunksize=4), total=len(jobs),
+                                      desc=task)))
+            results[task] = {"n_uavs": EnvConfig.from_kwargs(task=task).n_uavs,
+                             "off": _stats(rows[:, 0], rows[:, 2]),
+                             "on": _stats(rows[:, 1], rows[:, 3])}
+    lines = ["# Planned separation of the static planner", "",
+             f"Closest planned approach of two UAVs, each flying its reference path at the "
+             f"plan's common pace, over {args.plans} random scenarios per team size (seeds "
+             f"from {FIRST_SEED:,}); without and with `PlannerConfig(deconflict=True)`. "
+             "Regenerate: `python docs/make_planned_separation.py`.", "",
+             "| task | N | deconflict | ≥ 500 m | ≥ 50 m | min (m) | 5th pct (m) | "
+             "median (m) | median plan time (ms) |", "|---|---|---|---|---|---|---|---|---|"]
+    for task, r in results.items():
+        for mode in ("off", "on"):
+            s = r[mode]
+            lines.append(f"| `{task}` | {r['n_uavs']} | {mode} | "
+                         f"{100 * s['share_at_least_500_m']:.1f} % | "
+                         f"{100 * s['share_at_least_50_m']:.1f} % | {s['min_m']:.0f} | "
+                         f"{s['p5_m']:.0f} | {s['median_m']:.0f} | {s['median_plan_ms']:.0f} |")
+    out = ROOT / "docs" / "results" / "planned_separation"
+    atomic_write_text(out.with_suffix(".json"), json.dumps(results, indent=2) + "\n")
+    atomic_write_text(out.with_suffix(".md"), "\n".join(lines) + "\n")
+    print("\n".join(lines))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
