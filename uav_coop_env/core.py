@@ -15,6 +15,7 @@ from numpy.typing import NDArray
 from uav_coop_env.action_mapping import commands_from_actions
 from uav_coop_env.comms import TeamComms
 from uav_coop_env.core_observations import build_observations, check_finite_state, team_mean
+from uav_coop_env.core_records import EpisodeRecords
 from uav_coop_env.disturbances import (
     Disturbance,
     DisturbanceConfig,
@@ -33,10 +34,6 @@ from uav_coop_env.guidance import (
 )
 from uav_coop_env.metrics import (
     TRIM_OVERLOAD,
-    Trajectory,
-    episode_metrics,
-    heading_errors_of,
-    online_episode_metrics,
 )
 from uav_coop_env.observation import ObservationLayout
 from uav_coop_env.plan_pool import PlanPool, draw_scenario, plan_for
@@ -51,7 +48,7 @@ from uav_coop_env.step_types import NewEpisode, StepResult, StepWork
 NOMINAL_FOLLOWER = FollowerGains()
 
 
-class CoopCore:
+class CoopCore(EpisodeRecords):
     """B episodes of the cooperative arrival task.
 
     Episodes keep their own clocks, so any subset can be restarted (``reset_episodes``)
@@ -393,10 +390,6 @@ class CoopCore:
         arrival = self.arrival_time[sel]
         return np.where(np.isfinite(arrival), arrival, eta)
 
-    def terminal_heading_errors_deg(self) -> NDArray[np.float64]:
-        """``(B, N)`` terminal heading errors so far, deg (NaN: not arrived)."""
-        return heading_errors_of(self.arrival_pose, self.targets)
-
     def observations(self, eta: NDArray[np.float64] | None = None,
                      team: NDArray[np.float64] | None = None) -> NDArray[np.float32]:
         """``(B, N, obs)`` per-agent observations (see ``observation.py``); ``eta`` and the
@@ -413,36 +406,3 @@ class CoopCore:
         eta = self.expected_arrival(idx)
         team = team_mean(eta, self.active[idx] | np.isfinite(self.arrival_time[idx]))
         return build_observations(self, idx, eta, team)
-
-    # ----- records -------------------------------------------------------------------------
-    def trajectory(self, b: int = 0) -> Trajectory:
-        """The recorded trajectory of episode ``b`` so far (needs ``record=True``)."""
-        if not self.record:
-            raise RuntimeError("trajectory needs a core built with record=True")
-        return Trajectory(**self._record.arrays(b), slots=self.slots[b],
-                          target=self.targets[b], arrival_time_s=self.arrival_time[b].copy(),
-                          arrival_pose=self.arrival_pose[b].copy(),
-                          collisions=tuple(self._collisions[b]),
-                          lost=self.faults.lost[b].copy())
-
-    def track(self, b: int = 0) -> NDArray[np.float64]:
-        """``(T + 1, N, 2)`` recorded positions of episode ``b`` so far, m (needs
-        ``record=True``; cheaper than the whole ``trajectory``)."""
-        if not self.record:
-            raise RuntimeError("track needs a core built with record=True")
-        return self._record.track(b)
-
-    def metrics(self, b: int = 0) -> dict[str, float]:
-        """Episode metrics of episode ``b`` (docs/design.md)."""
-        return episode_metrics(self.trajectory(b), self.config.collision_distance_m)
-
-    def online_metrics(self, b: int) -> dict[str, float]:
-        """The metrics of episode ``b`` that need no recorded trajectory, by the same rules as
-        ``metrics.episode_metrics`` (path length and terminal miss distance need the record
-        and are left out). Valid once the episode has ended."""
-        separation = float(self.min_separation[b])
-        collided = bool(self._collisions[b]) or separation < self.config.collision_distance_m
-        counted = ~self.faults.lost[b]  # the metrics are over the UAVs not lost (faults.py)
-        return online_episode_metrics(self.arrival_time[b][counted],
-                                      self.terminal_heading_errors_deg()[b][counted],
-                                      float(self.max_overload_change[b]), separation, collided)

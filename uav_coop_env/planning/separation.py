@@ -8,9 +8,12 @@ separation differs from it by how far each follower strays from its path and its
 
 from __future__ import annotations
 
-from typing import NamedTuple
+from typing import TYPE_CHECKING, NamedTuple
 
 import numpy as np
+
+if TYPE_CHECKING:
+    from uav_coop_env.planning.plan import CooperativePlan
 
 #: Time step of the check, s: at 100 m/s two UAVs close at most 100 m between samples on
 #: crossing tracks, well under the 500 m the check is for.
@@ -25,7 +28,8 @@ class PlannedSeparation(NamedTuple):
     pair: tuple[int, int]  #: which two (-1, -1 for a single UAV)
 
 
-def planned_separation(plan, dt_s: float = PLANNED_SEPARATION_DT_S) -> PlannedSeparation:
+def planned_separation(plan: CooperativePlan, dt_s: float = PLANNED_SEPARATION_DT_S
+                       ) -> PlannedSeparation:
     """The closest approach of two UAVs of ``plan`` (a ``CooperativePlan``) flown at the
     plan's common pace, sampled every ``dt_s`` seconds up to the planned arrival."""
     paths = list(plan.reference_paths)
@@ -40,5 +44,5 @@ def planned_separation(plan, dt_s: float = PLANNED_SEPARATION_DT_S) -> PlannedSe
         pos[i, :, 0], pos[i, :, 1] = x, z
     d = np.linalg.norm(pos[:, None] - pos[None, :], axis=-1)  # (N, N, T)
     d[np.arange(n), np.arange(n)] = np.inf
-    i, j, k = np.unravel_index(int(np.argmin(d)), d.shape)
-    return PlannedSeparation(float(d[i, j, k]), float(t[k]), (int(min(i, j)), int(max(i, j))))
+    i, j, k = (int(v) for v in np.unravel_index(int(np.argmin(d)), d.shape))
+    return PlannedSeparation(float(d[i, j, k]), float(t[k]), (min(i, j), max(i, j)))
