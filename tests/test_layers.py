@@ -69,3 +69,46 @@ def test_the_gymnasium_id_is_not_there_before_any_face_is_imported():
 def test_baselines_load_no_training():
     loaded = _loaded_after("import baselines.evaluate, baselines.plots")
     assert "training" not in loaded and "torch" not in loaded
+
+
+def _module_level_imports() -> dict[str, set[str]]:
+    """Module -> the project modules it imports at module level (not inside functions or
+    ``if TYPE_CHECKING:``); ``from pkg import sub`` counts as importing ``pkg.sub``."""
+    import ast
+    from pathlib import Path
+
+    root = Path(__file__).resolve().parent.parent
+    files = {}
+    for pkg in ("uav_coop_env", "baselines", "training"):
+        for f in (root / pkg).rglob("*.py"):
+            name = ".".join(f.relative_to(root).with_suffix("").parts)
+            files[name.removesuffix(".__init__")] = f
+    graph: dict[str, set[str]] = {name: set() for name in files}
+    for name, f in files.items():
+        for node in ast.parse(f.read_text()).body:
+            if isinstance(node, ast.Import):
+                targets = [a.name for a in node.names]
+            elif isinstance(node, ast.ImportFrom) and node.module:
+                subs = [f"{node.module}.{a.name}" for a in node.names]
+                targets = [s for s in subs if s in files] or [node.module]
+            else:
+                continue
+            graph[name] |= {t for t in targets if t in files and t != name}
+    return graph
+
+
+def test_no_import_cycle_anywhere():
+    graph = _module_level_imports()
+    state: dict[str, int] = {}  # 1: on the current path, 2: done
+
+    def visit(module: str, path: list[str]) -> None:
+        state[module] = 1
+        for dep in sorted(graph[module]):
+            assert state.get(dep) != 1, " -> ".join(path + [dep])
+            if dep not in state:
+                visit(dep, path + [dep])
+        state[module] = 2
+
+    for module in sorted(graph):
+        if module not in state:
+            visit(module, [module])

@@ -205,3 +205,18 @@ def test_reduced_leaderboard_covers_every_policy_and_task(tmp_path):
             assert spread is None or math.isfinite(spread["worst"])
     # Guidance flies the random task's two trials inside the envelope (a floor, not a record).
     assert board["tasks"]["random-v0"]["policies"]["guidance"]["successes"] == 2
+
+
+def test_the_published_leaderboard_is_the_committed_board():
+    """README's headline and docs/leaderboard.md are what ``uav-coop leaderboard`` wrote."""
+    from pathlib import Path
+
+    from baselines.leaderboard import board_markdown, headline_markdown
+
+    root = Path(__file__).resolve().parent.parent
+    board = json.loads((root / "docs" / "leaderboard.json").read_text())
+    assert (root / "docs" / "leaderboard.md").read_text() == board_markdown(board)
+    assert headline_markdown(board) in (root / "README.md").read_text()
+    assert set(board["tasks"]) == set(task_names())  # every task is on the board
+    for name, t in board["tasks"].items():  # every policy on all of a task's trials
+        assert {e["trials"] for e in t["policies"].values()} == {TASKS[name].eval_trials}

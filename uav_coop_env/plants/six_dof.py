@@ -11,9 +11,9 @@ from dataclasses import dataclass, field
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+import uav_coop_env.plants._six_dof_kernel as kernel
 from uav_coop_env.atmosphere import GRAVITY_MPS2, isa_density
 from uav_coop_env.config_fields import require_positive
-from uav_coop_env.plants import _six_dof_kernel as kernel
 from uav_coop_env.plants.aero import AeroModel
 from uav_coop_env.plants.base import BatchedPlant, CommandLimits
 from uav_coop_env.plants.layout import SixDof
