@@ -149,6 +149,8 @@ class CoopCore(EpisodeRecords):
         self.last_command = np.zeros((b, n, 2))
         self.max_overload_change = np.zeros(b)
         self.min_separation = np.full(b, np.inf)
+        self._nobody = np.zeros((b, n), dtype=bool)  # "lost this step" without faults; read-only
+        self._nobody.flags.writeable = False
         self._disturbance = Disturbance.calm(b, n)
         self.pos = np.zeros((b, n, 2))
         self.ground_velocity = np.zeros((b, n, 2))
@@ -289,7 +291,7 @@ class CoopCore(EpisodeRecords):
         actions = np.asarray(actions).clip(-1.0, 1.0)  # the method: half np.clip's overhead
         cmd = self.commands_from_actions(actions)
         flying = self.active.copy()
-        disturbance, lost_now = self._disturbance, np.zeros_like(flying)
+        disturbance, lost_now = self._disturbance, self._nobody
         if self.config.fault != "none":
             flying, cmd, bias, lost_now = self.faults.apply(
                 self.time_s, flying, cmd, disturbance.overload_bias, self.limits.max_overload)
@@ -300,7 +302,7 @@ class CoopCore(EpisodeRecords):
         psi0 = self.plant.headings(self.state)  # the state array is replaced, not mutated
         new_state = self.plant.step_trusted(self.state, cmd, disturbance, self._n_sub)
         self.state = np.where(flying[..., None], new_state, self.state)
-        check_finite_state(self.state, self.plant.state_names, self.steps)
+        check_finite_state(self.state, self.plant, self.steps)
         return StepWork(actions=actions, cmd=cmd, flying=flying, lost=lost_now,
                         overload_change=overload_change, psi0=psi0,
                         psi1=self.plant.headings(self.state), pos0=self.pos,

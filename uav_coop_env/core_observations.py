@@ -16,6 +16,7 @@ from uav_coop_env.comms import received_team_mean
 
 if TYPE_CHECKING:
     from uav_coop_env.core import CoopCore
+    from uav_coop_env.plants.base import BatchedPlant
 
 #: "No link mask": every teammate is seen (the kernel reads an empty mask so).
 _EVERYONE = np.zeros((0, 0, 0), dtype=bool)
@@ -48,9 +49,10 @@ def build_observations(core: CoopCore, sel: slice | NDArray[np.intp], eta: NDArr
         return np.ascontiguousarray(a[sel])
 
     rows, n = eta.shape[0], core.n
+    pos, vel = c(core.pos), c(core.ground_velocity)
     if core.comms is None:  # every teammate as it is now
-        nb_pos, nb_vel, nb_active = c(core.pos), c(core.ground_velocity), c(core.active)
-        link, per_agent_team = _EVERYONE, np.broadcast_to(team[:, None], (rows, n))
+        nb_pos, nb_vel, nb_active = pos, vel, c(core.active)
+        link, per_agent_team = _EVERYONE, np.repeat(team[:, None], n, axis=1)
     else:
         nb_pos, nb_vel, msg_eta, nb_active, msg_known, link = core.comms.received(sel)
         per_agent_team = received_team_mean(eta, msg_eta, msg_known, link)
@@ -61,7 +63,7 @@ def build_observations(core: CoopCore, sel: slice | NDArray[np.intp], eta: NDArr
     observations(out, low, high, core.limits.nominal_speed_mps,
                  c(core.plant.headings(core.state)), c(core.plant.airspeeds(core.state)),
                  c(core.proj.s), c(core.proj.cross), c(core.proj.psi),
-                 c(core.table.lengths), c(core.slots), c(core.pos), c(core.ground_velocity),
+                 c(core.table.lengths), c(core.slots), pos, vel,
                  eta, per_agent_team, c(core.last_action),
                  c(np.minimum(core.steps / core.max_cycles, 1.0)), core.layout.n_neighbors,
                  nb_pos, nb_vel, nb_active, link, clipped, first_bad, core.clip_counts)
@@ -77,7 +79,7 @@ def build_observations(core: CoopCore, sel: slice | NDArray[np.intp], eta: NDArr
     return out
 
 
-def check_finite_state(state: NDArray[np.float64], state_names: tuple[str, ...],
+def check_finite_state(state: NDArray[np.float64], plant: BatchedPlant,
                        steps: NDArray[np.int64]) -> None:
     """Raise ``FloatingPointError``, naming the UAV, the episode and the state variable, if
     the plant ``state`` ``(B, N, S)`` is not finite (``steps``: ``(B,)`` steps taken)."""
@@ -86,4 +88,4 @@ def check_finite_state(state: NDArray[np.float64], state_names: tuple[str, ...],
         b, i, k = (int(v) for v in np.argwhere(bad)[0])
         raise FloatingPointError(
             f"plant state of uav_{i} (episode {b}, step {int(steps[b])}): "
-            f"{state_names[k]!r} is {float(state[b, i, k])}")
+            f"{plant.state_names[k]!r} is {float(state[b, i, k])}")
