@@ -35,10 +35,8 @@ def _train_config():
     return TrainConfig
 
 
-def _build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(prog="uav-coop", description=__doc__.splitlines()[0])
-    parser.add_argument("--version", action="version", version=f"uav-coop {__version__}")
-    sub = parser.add_subparsers(dest="command", required=True)
+def _add_plan(sub: argparse._SubParsersAction) -> None:
+    """``uav-coop plan``."""
     plan = sub.add_parser("plan", help="run the static cooperative planner (Sec. 3.1.2)")
     plan.add_argument("--scenario", choices=tuple(SCENARIOS), default="paper",
                       help="; ".join(f"{k}: {v.description}" for k, v in SCENARIOS.items()))
@@ -55,6 +53,10 @@ def _build_parser() -> argparse.ArgumentParser:
                       help="stop at the paper's 1-deg intermediate heading grid")
     plan.add_argument("--plot", metavar="PNG", help="draw the plan to this image file")
     plan.add_argument("--json", metavar="PATH", help="write the plan as JSON to this file")
+
+
+def _add_evaluate(sub: argparse._SubParsersAction) -> None:
+    """``uav-coop evaluate``."""
     ev = sub.add_parser("evaluate", help="run the policies on the same seeded trials")
     from baselines.registry import LEARNED_NAMES, POLICIES  # the policies' layer, for help
 
@@ -80,6 +82,10 @@ def _build_parser() -> argparse.ArgumentParser:
     ev.add_argument("--workers", type=int, default=2)
     ev.add_argument("--out", default="results", help="output folder (resumes if it exists)")
     ev.add_argument("--no-plots", action="store_true")
+
+
+def _add_leaderboard(sub: argparse._SubParsersAction) -> None:
+    """``uav-coop leaderboard``."""
     lb = sub.add_parser("leaderboard", help="every policy on every task: docs/leaderboard.md")
     lb.add_argument("--policies", default="dubins,pso,dubins-cpso,guidance,ppo,sac",
                     help="comma-separated, as for evaluate")
@@ -93,6 +99,10 @@ def _build_parser() -> argparse.ArgumentParser:
                     help="folder of the per-task runs (the build resumes from it)")
     lb.add_argument("--out", default="docs/leaderboard",
                     help="path of the board without suffix: OUT.md and OUT.json")
+
+
+def _add_train(sub: argparse._SubParsersAction) -> None:
+    """``uav-coop train``."""
     # Options left out stay out of the namespace (SUPPRESS): the JSON config, then the
     # TrainConfig defaults fill them, and a given flag always wins.
     tr = sub.add_parser("train", help="train a parameter-shared PPO / SAC policy",
@@ -114,6 +124,14 @@ def _build_parser() -> argparse.ArgumentParser:
     tr.add_argument("--eval-freq", type=int, help=f"default {d.eval_freq}")
     tr.add_argument("--eval-episodes", type=int, help=f"default {d.eval_episodes}")
     tr.add_argument("--plan-pool", type=int, help=f"default {d.plan_pool}")
+
+
+def _build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(prog="uav-coop", description=__doc__.splitlines()[0])
+    parser.add_argument("--version", action="version", version=f"uav-coop {__version__}")
+    sub = parser.add_subparsers(dest="command", required=True)
+    for add in (_add_plan, _add_evaluate, _add_leaderboard, _add_train):
+        add(sub)
     return parser
 
 
