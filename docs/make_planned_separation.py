@@ -37,8 +37,13 @@ TASKS = ("random", "crowded-n8", "crowded-n16")
 FIRST_SEED = 5_000_000
 
 
-def _one(job: tuple[str, int]) -> tuple[float, float, float, float]:
-    """(separation off, on, plan time off, on) of one scenario."""
+#: The later window's start, s: after the first turns out of the start geometry.
+LATER_S = 20.0
+
+
+def _one(job: tuple[str, int]) -> tuple[float, ...]:
+    """(separation off, on, plan time off, on, separation after ``LATER_S`` off, on) of one
+    scenario."""
     task, seed = job
     off = EnvConfig.from_kwargs(task=task, plant="point_mass")
     on = EnvConfig.from_kwargs(task=task, plant="point_mass",
@@ -48,12 +53,14 @@ def _one(job: tuple[str, int]) -> tuple[float, float, float, float]:
     for config in (off, on):
         t0 = time.perf_counter()
         plan = plan_for(config, scenario)
-        out.append((planned_separation(plan).distance_m, time.perf_counter() - t0))
-    return out[0][0], out[1][0], out[0][1], out[1][1]
+        out.append((planned_separation(plan).distance_m, time.perf_counter() - t0,
+                    planned_separation(plan, after_s=LATER_S).distance_m))
+    return out[0][0], out[1][0], out[0][1], out[1][1], out[0][2], out[1][2]
 
 
-def _stats(sep: np.ndarray, times: np.ndarray) -> dict[str, float]:
+def _stats(sep: np.ndarray, times: np.ndarray, later: np.ndarray) -> dict[str, float]:
     return {"plans": int(sep.size), "min_m": float(sep.min()),
+            "share_at_least_500_m_after_20_s": float((later >= 500.0).mean()),
             "p5_m": float(np.percentile(sep, 5)), "median_m": float(np.median(sep)),
             "share_at_least_500_m": float((sep >= 500.0).mean()),
             "share_at_least_50_m": float((sep >= 50.0).mean()),
@@ -74,20 +81,24 @@ def main() -> int:
             rows = np.array(list(tqdm(pool.map(_one, jobs, chunksize=4), total=len(jobs),
                                       desc=task)))
             results[task] = {"n_uavs": EnvConfig.from_kwargs(task=task).n_uavs,
-                             "off": _stats(rows[:, 0], rows[:, 2]),
-                             "on": _stats(rows[:, 1], rows[:, 3])}
+                             "off": _stats(rows[:, 0], rows[:, 2], rows[:, 4]),
+                             "on": _stats(rows[:, 1], rows[:, 3], rows[:, 5])}
     lines = ["# Planned separation of the static planner", "",
              f"Closest planned approach of two UAVs, each flying its reference path at the "
              f"plan's common pace, over {args.plans} random scenarios per team size (seeds "
              f"from {FIRST_SEED:,}); without and with `PlannerConfig(deconflict=True)`. "
-             "Regenerate: `python docs/make_planned_separation.py`.", "",
-             "| task | N | deconflict | ≥ 500 m | ≥ 50 m | min (m) | 5th pct (m) | "
-             "median (m) | median plan time (ms) |", "|---|---|---|---|---|---|---|---|---|"]
+             "Regenerate: `python docs/make_planned_separation.py`. \"≥ 500 m after 20 s\" "
+             "leaves out the first 20 s, in which starts 500 m apart with arbitrary "
+             "headings decide the separation whatever the plan.", "",
+             "| task | N | deconflict | ≥ 500 m | ≥ 500 m after 20 s | ≥ 50 m | min (m) | "
+             "5th pct (m) | median (m) | median plan time (ms) |",
+             "|---|---|---|---|---|---|---|---|---|---|"]
     for task, r in results.items():
         for mode in ("off", "on"):
             s = r[mode]
             lines.append(f"| `{task}` | {r['n_uavs']} | {mode} | "
                          f"{100 * s['share_at_least_500_m']:.1f} % | "
+                         f"{100 * s['share_at_least_500_m_after_20_s']:.1f} % | "
                          f"{100 * s['share_at_least_50_m']:.1f} % | {s['min_m']:.0f} | "
                          f"{s['p5_m']:.0f} | {s['median_m']:.0f} | {s['median_plan_ms']:.0f} |")
     out = ROOT / "docs" / "results" / "planned_separation"

@@ -47,6 +47,8 @@ def test_planned_separation_matches_a_fine_sweep(seed):
     assert got.distance_m == pytest.approx(_brute_force(plan), abs=50.0)
     i, j = got.pair
     assert 0 <= i < j < len(plan.uavs) and 0.0 <= got.time_s <= plan.arrival_time_s
+    later = planned_separation(plan, after_s=20.0)
+    assert later.time_s >= 20.0 and later.distance_m >= got.distance_m
 
 
 def test_deconfliction_keeps_clear_plans_and_clears_conflicting_ones():

@@ -28,16 +28,18 @@ class PlannedSeparation(NamedTuple):
     pair: tuple[int, int]  #: which two (-1, -1 for a single UAV)
 
 
-def planned_separation(plan: CooperativePlan, dt_s: float = PLANNED_SEPARATION_DT_S
-                       ) -> PlannedSeparation:
+def planned_separation(plan: CooperativePlan, dt_s: float = PLANNED_SEPARATION_DT_S,
+                       after_s: float = 0.0) -> PlannedSeparation:
     """The closest approach of two UAVs of ``plan`` (a ``CooperativePlan``) flown at the
-    plan's common pace, sampled every ``dt_s`` seconds up to the planned arrival."""
+    plan's common pace, sampled every ``dt_s`` seconds from ``after_s`` up to the planned
+    arrival (``after_s`` > 0 leaves out the first seconds, where starts a few hundred metres
+    apart with arbitrary headings decide the separation whatever the plan)."""
     paths = list(plan.reference_paths)
     n = len(paths)
     if n < 2:
         return PlannedSeparation(float("inf"), 0.0, (-1, -1))
     arrival = plan.arrival_time_s
-    t = np.arange(0.0, arrival + dt_s, dt_s)
+    t = np.arange(min(after_s, arrival), arrival + dt_s, dt_s)
     pos = np.empty((n, t.size, 2))
     for i, path in enumerate(paths):
         x, z, _, _ = path.sample(np.minimum(t * path.length / arrival, path.length))
