@@ -165,7 +165,9 @@ def board_markdown(board: dict[str, Any]) -> str:
              headline_markdown(board),
              "Per task: spread and heading over the trials in which every UAV arrived "
              "(median / worst); max Δn over all trials (a worst value equal to a policy's "
-             "rate limit is that limit); goal: trials that succeed with spread <= 1 s, "
+             "rate limit is that limit; Δn counts the executed commands, so where an "
+             "authority loss, `faults`, limits a command the moment it strikes, it can "
+             "exceed a policy's own limit); goal: trials that succeed with spread <= 1 s, "
              "heading <= 1° and Δn <= 0.3.\n"]
     for task, t in board["tasks"].items():
         parts.append(f"## `{task}`: {t['description']}\n\n{t['trials']} trials, seeds "
