@@ -135,13 +135,18 @@ class EvalConfig:
         return json.dumps(given, sort_keys=True, default=list)
 
 
+def _scenario_name(config: EnvConfig) -> str:
+    """A row's ``scenario``: the registered name, or "custom" for a ``Scenario`` given."""
+    return config.scenario if isinstance(config.scenario, str) else "custom"
+
+
 def _trial(job: tuple[str, int, int, dict[str, Any], str]) -> dict:
     policy, trial, seed, env_kwargs, overrides = job
     row, env = run_episode(policy, None, None, seed, env_kwargs)
     config = env.unwrapped.config
     return {"policy": policy, "trial": trial, "seed": seed, "task": config.task or "",
             "overrides": overrides,
-            "scenario": config.scenario if isinstance(config.scenario, str) else "custom",
+            "scenario": _scenario_name(config),
             "plant": config.plant, **row}
 
 
@@ -261,10 +266,8 @@ class ResumeMismatchError(ValueError):
 
 
 def _check_resume(rows: list[dict], config: EvalConfig) -> None:
-    env = config.env_config()
-    scenario = env.scenario if isinstance(env.scenario, str) else "custom"
     expected = (("task", config.task or ""), ("overrides", config.overrides),
-                ("scenario", scenario), ("plant", config.plant))
+                ("scenario", _scenario_name(config.env_config())), ("plant", config.plant))
     for r in rows:
         mismatch = [k for k, v in expected if r[k] != v]
         if mismatch or r["seed"] != config.seed + r["trial"]:

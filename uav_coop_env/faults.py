@@ -57,19 +57,17 @@ def draw_fault(fault: str, time_range_s: tuple[float, float], n_uavs: int,
     return FaultDraw(uav, time_s, AUTHORITY_LOSS if rng.random() < 0.5 else BIAS_JUMP)
 
 
-def struck(uav: NDArray[np.intp], time_s: NDArray[np.float64], kind: NDArray[np.intp],
-           now_s: NDArray[np.float64], n_uavs: int, which: int) -> NDArray[np.bool_]:
-    """``(B, N)``: UAVs under a fault of kind ``which`` at time ``now_s`` ``(B,)``.
+def struck(uav: NDArray[np.intp], time_s: NDArray[np.float64], now_s: NDArray[np.float64],
+           n_uavs: int) -> NDArray[np.bool_]:
+    """``(B, N)``: the UAVs under their episode's fault at time ``now_s`` ``(B,)``.
 
     Args:
         uav: ``(B,)`` UAV struck per episode (-1: none).
         time_s: ``(B,)`` fault times, s.
-        kind: ``(B,)`` fault codes.
         now_s: ``(B,)`` the time now, s.
         n_uavs: N.
-        which: the fault code asked for.
     """
-    on = (kind == which) & (now_s >= time_s)
+    on = now_s >= time_s
     return on[:, None] & (np.arange(n_uavs)[None, :] == uav[:, None])
 
 
@@ -114,15 +112,18 @@ class EpisodeFaults:
             lost now does not), the commands with degraded authority applied, the biases with
             jumps applied (new arrays where changed), and ``(B, N)`` the UAVs lost now.
         """
-        lost_now = flying & struck(self.uav, self.time_s, self.kind, now_s, self.n, LOST)
+        hit = struck(self.uav, self.time_s, now_s, self.n)
+        if not hit.any():
+            return flying, command, overload_bias, np.zeros_like(flying)
+        lost_now = flying & hit & (self.kind == LOST)[:, None]
         self.lost |= lost_now
-        weak = struck(self.uav, self.time_s, self.kind, now_s, self.n, AUTHORITY_LOSS)
+        weak = hit & (self.kind == AUTHORITY_LOSS)[:, None]
         if weak.any():
             limit = self.authority * max_overload
             command = command.copy()
             command[..., 0] = np.where(weak, command[..., 0].clip(-limit, limit),
                                        command[..., 0])
-        jumped = struck(self.uav, self.time_s, self.kind, now_s, self.n, BIAS_JUMP)
+        jumped = hit & (self.kind == BIAS_JUMP)[:, None]
         if jumped.any():
             overload_bias = np.where(jumped, self.bias, overload_bias)
         return flying & ~lost_now, command, overload_bias, lost_now

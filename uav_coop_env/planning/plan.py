@@ -158,10 +158,13 @@ def plan_cooperative(starts: ArrayLike, target: ArrayLike = (0.0, 0.0),
     # The paper's traversal search picks the slots of least length variance at R_min; when
     # Eq. (3) and Eq. (4) cannot then equalise the lengths (the Dubins length jumps where the
     # shortest word switches), the next-best slot choices are tried (beyond the paper).
-    choices = slot_candidates(s, t, cfg, cfg.slot_alternatives)
+    # One traversal search for every choice that may be planned (the list is prefix-stable:
+    # its first ``slot_alternatives`` are those the paper's fallback tries).
+    count = max(cfg.slot_alternatives, cfg.deconflict_alternatives if cfg.deconflict else 0)
+    choices = slot_candidates(s, t, cfg, count)
     best: CooperativePlan | None = None
     used = 0
-    for choice in choices:
+    for choice in choices[:cfg.slot_alternatives]:
         plan = _plan_to_slots(s, t, choice, cfg, design_wind_mps)
         used += 1
         if best is None or plan.length_spread_m < best.length_spread_m:
@@ -169,10 +172,8 @@ def plan_cooperative(starts: ArrayLike, target: ArrayLike = (0.0, 0.0),
         if best.length_spread_m <= cfg.length_tolerance_m:
             break
     assert best is not None
-    if cfg.deconflict and planned_separation(best).distance_m < cfg.separation_m:
-        # The next choices (the list is prefix-stable: its first ``used`` are those tried).
-        more = slot_candidates(s, t, cfg, max(cfg.deconflict_alternatives, used))[used:]
-        best = _deconflicted(best, s, t, more, cfg, design_wind_mps)
+    if cfg.deconflict:
+        best = _deconflicted(best, s, t, choices[used:], cfg, design_wind_mps)
     return best
 
 
