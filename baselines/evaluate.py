@@ -23,13 +23,13 @@ import io
 import json
 import math
 from collections.abc import Sequence
-from concurrent.futures import ProcessPoolExecutor, as_completed
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
+from baselines.backends import BACKENDS, run_trials
 from baselines.episode import LIMIT_COLUMNS, METRICS, run_episode
 from baselines.registry import POLICIES, make_policy
 from uav_coop_env.atomic_io import atomic_write_text
@@ -68,8 +68,11 @@ class EvalConfig:
         trials: trials (default: the task's ``eval_trials``, else 50).
         seed: trial k uses env seed ``seed + k`` (default: the task's ``eval_seed``, else 0).
         plant: the plant (always recorded; the tasks' default is "six_dof").
-        workers: worker processes (1: in this process).
+        workers: worker processes (1: in this process), or the CPUs of a local Ray.
         out: output folder (a run resumes there).
+        backend: where the trials run, "process" or "ray" (``baselines.backends``); the
+            rows are the same.
+        address: with "ray": a running cluster's address; None: a local Ray.
     """
 
     policies: tuple[str, ...] = ("dubins", "pso", "dubins-cpso", "guidance")
@@ -81,6 +84,8 @@ class EvalConfig:
     out: str = "results"
     task: str | None = None
     env: tuple[tuple[str, Any], ...] = ()
+    backend: str = "process"
+    address: str | None = None
 
     def __post_init__(self) -> None:
         for name in self.policies:
@@ -111,6 +116,10 @@ class EvalConfig:
             raise ValueError(f"seed must be >= 0; got {self.seed}")
         if not 1 <= self.workers <= 64:
             raise ValueError(f"workers must be in [1, 64]; got {self.workers}")
+        if self.backend not in BACKENDS:
+            raise ValueError(f"backend must be one of {BACKENDS}; got {self.backend!r}")
+        if self.address is not None and self.backend != "ray":
+            raise ValueError("address needs backend='ray'")
 
     def env_kwargs(self) -> dict[str, Any]:
         """The keywords every episode's env is built from (before the policy's own)."""
@@ -290,17 +299,13 @@ def evaluate(config: EvalConfig, progress: bool = True, plots: bool = True) -> d
     tasks = [(p, k, config.seed + k, env_kwargs, overrides)
              for k in range(config.trials) for p in config.policies if (p, k) not in done]
     bar = tqdm(total=len(tasks), desc="episodes", disable=not progress, unit="ep")
-    if config.workers == 1:
-        for task in tasks:
-            rows.append(_trial(task))
-            _write_rows(csv_path, rows)
-            bar.update()
-    else:
-        with ProcessPoolExecutor(max_workers=config.workers) as pool:
-            for fut in as_completed([pool.submit(_trial, t) for t in tasks]):
-                rows.append(fut.result())
-                _write_rows(csv_path, rows)
-                bar.update()
+
+    def record(row: dict) -> None:
+        rows.append(row)
+        _write_rows(csv_path, rows)  # atomic: an interrupted run resumes from here
+        bar.update()
+
+    run_trials(_trial, tasks, record, config.backend, config.workers, config.address)
     bar.close()
     summary = summarise(rows, config.policies)
     atomic_write_text(out / "summary.json", json.dumps(

@@ -36,7 +36,7 @@ class PathFollower:
         proj = type(prog)(s=prog.s[None], cross=prog.cross[None], psi=prog.psi[None])
         n = vector_field_overload(env.reference_table, proj, env.airspeeds[None],
                                   env.ground_velocities[None], env.poses[None, :, 2],
-                                  env.limits.max_overload, self.gains)[0]
+                                  env.limits.max_overload, self.gains, env.wind_estimate)[0]
         self._last = rate_limit(n, self._last, self.gains.max_overload_change)
         return self._last
 
@@ -48,7 +48,10 @@ class DubinsConfig:
     speed_mps: float | None = None
     """Commanded airspeed, constant, m/s; None: the vehicle's V0 (Table 2: initial velocity
     100 m/s)."""
-    follower: FollowerGains = field(default_factory=FollowerGains)
+    follower: FollowerGains = field(
+        default_factory=lambda: FollowerGains(terminal_wind_compensation=False))
+    """The lateral loop; blind to the wind by default (its terminal wind compensation works
+    from the time to go, and the pure static method looks at no time)."""
 
 
 class DubinsPolicy:
@@ -68,7 +71,8 @@ class DubinsPolicy:
        over ground), so the UAV holds the ground path in a crosswind;
     4. terminal air-heading phase: in the last 1.5 km the error is taken against the *air
        heading* instead, with a soft cross-track pull (e_scale 2 km), because the mission
-       scores the heading at arrival; the crab angle is traded for a little drift;
+       scores the heading at arrival; the crab angle is traded for a little drift (the
+       wind compensation ``GuidancePolicy`` uses is off: it works from the time to go);
     5. n_z = V dchi/dt / g, clipped to n_max, and moved at most 0.25 per decision step from
        the previous command (from the trim command on the first step).
 
@@ -103,6 +107,7 @@ class GuidanceConfig:
     """Vector-field follower plus arrival-time consensus."""
 
     follower: FollowerGains = field(default_factory=FollowerGains)
+    """The lateral loop, with its terminal wind compensation (it knows the mean wind)."""
     min_time_to_go_s: float = 1.0
     """Floor on the time left when computing the speed that arrives on time, s."""
 

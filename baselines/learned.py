@@ -5,8 +5,9 @@ are stacked and passed through it in one batch (deterministic actions). The poli
 ``action_mode`` it was trained in (read from ``model.json`` beside the ``.zip``); the harness
 builds the environment accordingly (``action_mode`` attribute).
 
-Shipped models live in ``training/models/`` (``ppo.zip``, ``sac.zip``); ``ppo`` / ``sac`` in
-``uav-coop evaluate --policies`` load them, ``ppo:path/to/model.zip`` loads another.
+Shipped models live in ``training/models/`` (``SHIPPED_MODELS``: ``ppo``, ``sac``,
+``ppo-windy``, ``ppo-crowded``); those names in ``uav-coop evaluate --policies`` load them,
+``ppo:path/to/model.zip`` loads another.
 """
 
 from __future__ import annotations
@@ -20,15 +21,36 @@ import numpy as np
 #: Folder of the shipped models.
 MODELS_DIR = Path(__file__).resolve().parent.parent / "training" / "models"
 ALGOS = ("ppo", "sac")
+#: The shipped models by name: name -> (algorithm, file in ``MODELS_DIR``). ``docs/learned.md``
+#: says how each was trained.
+SHIPPED_MODELS = {
+    "ppo": ("ppo", "ppo.zip"),
+    "sac": ("sac", "sac.zip"),
+    "ppo-windy": ("ppo", "ppo_windy.zip"),
+    "ppo-crowded": ("ppo", "ppo_crowded_n8.zip"),
+}
+#: The env keywords that make a policy's interface (what its actions mean, what its
+#: observations hold, how long a step is): a model is flown with the values it was trained
+#: with. Everything else (task, scenario, disturbances, team size) is the test's to choose.
+INTERFACE_KEYS = ("action_mode", "residual_scale", "residual_nominal", "n_neighbors", "dt")
+
+
+def is_learned(spec: str) -> bool:
+    """Whether ``spec`` names a learned policy (a shipped model or ``ALGO:PATH``)."""
+    return spec in SHIPPED_MODELS or spec.partition(":")[0] in ALGOS
 
 
 def resolve_model(spec: str) -> tuple[str, Path]:
-    """``"ppo"`` / ``"sac"`` (shipped) or ``"ppo:path.zip"`` -> (algo, model path)."""
-    algo, _, path = spec.partition(":")
-    if algo not in ALGOS:
-        raise ValueError(f"learned policy must be 'ppo', 'sac', 'ppo:PATH' or 'sac:PATH'; "
-                         f"got {spec!r}")
-    model = Path(path) if path else MODELS_DIR / f"{algo}.zip"
+    """A shipped model's name (``SHIPPED_MODELS``) or ``"ALGO:path.zip"`` -> (algo, path)."""
+    if spec in SHIPPED_MODELS:
+        algo, file = SHIPPED_MODELS[spec]
+        model = MODELS_DIR / file
+    else:
+        algo, _, path = spec.partition(":")
+        if algo not in ALGOS or not path:
+            raise ValueError(f"learned policy must be one of {sorted(SHIPPED_MODELS)} (shipped) "
+                             f"or 'ppo:PATH' / 'sac:PATH'; got {spec!r}")
+        model = Path(path)
     if model.suffix != ".zip":
         model = model.with_suffix(".zip")
     if not model.exists():
@@ -40,7 +62,7 @@ class LearnedPolicy:
     """A trained SB3 model as a ``Policy`` (``baselines.policy``).
 
     Args:
-        spec: ``"ppo"``, ``"sac"`` or ``"ALGO:path/to/model.zip"``.
+        spec: a shipped model's name (``SHIPPED_MODELS``) or ``"ALGO:path/to/model.zip"``.
     """
 
     def __init__(self, spec: str = "ppo") -> None:
@@ -51,9 +73,9 @@ class LearnedPolicy:
                                          if meta_path.exists() else {})
         config = self.metadata.get("config", {})
         self.action_mode = config.get("action_mode", "absolute")
-        #: The env keywords the policy was trained with (its action mapping must match).
+        #: The interface keywords the policy was trained with (``INTERFACE_KEYS``).
         self.env_kwargs = {**{k: v for k, v in config.get("env", {}).items()
-                              if k != "reward_weights"}, "action_mode": self.action_mode}
+                              if k in INTERFACE_KEYS}, "action_mode": self.action_mode}
         self._model = None
 
     def _load(self) -> Any:

@@ -6,15 +6,16 @@ from collections.abc import Callable
 from typing import Any
 
 from baselines.guidance import DubinsPolicy, GuidancePolicy
+from baselines.learned import SHIPPED_MODELS, LearnedPolicy, is_learned, resolve_model
 from baselines.swarm_policies import DubinsCPSOPolicy, PSOPolicy
 
 #: The one list of scripted policies: name -> constructor (no arguments). The harness, the
-#: CLI help and the docs read it. Learned ones are named "ppo", "sac" (the shipped models in
-#: training/models/) or "ppo:PATH" / "sac:PATH" (``baselines.learned``). A new scripted
+#: CLI help and the docs read it. Learned ones are named by ``learned.SHIPPED_MODELS`` (the
+#: models in training/models/) or "ppo:PATH" / "sac:PATH" (``baselines.learned``). A new scripted
 #: policy is its own module plus one ``register_policy`` line (``CONTRIBUTING.md``).
 POLICIES: dict[str, Callable[[], Any]] = {}
 #: How learned policies are named (resolved by ``baselines.learned``).
-LEARNED_NAMES = ("ppo", "sac", "ppo:PATH", "sac:PATH")
+LEARNED_NAMES = (*SHIPPED_MODELS, "ppo:PATH", "sac:PATH")
 
 
 def register_policy(name: str, factory: Callable[[], Any]) -> None:
@@ -22,7 +23,7 @@ def register_policy(name: str, factory: Callable[[], Any]) -> None:
     seed)`` and ``act(observations, env)`` (``baselines.policy.Policy``)."""
     if not isinstance(name, str) or not name or ":" in name:
         raise ValueError(f"policy name must be a non-empty string without ':'; got {name!r}")
-    if name in POLICIES or name in ("ppo", "sac"):
+    if name in POLICIES or name in LEARNED_NAMES:
         raise ValueError(f"policy {name!r} is already registered")
     POLICIES[name] = factory
 
@@ -37,9 +38,7 @@ def make_policy(name: str, load: bool = True) -> Any:
     """The policy called ``name`` (scripted or learned); ``load=False`` only checks it."""
     if name in POLICIES:
         return POLICIES[name]() if load else None
-    if name.partition(":")[0] in ("ppo", "sac"):
-        from baselines.learned import LearnedPolicy, resolve_model
-
+    if is_learned(name):
         return LearnedPolicy(name) if load else resolve_model(name)
     raise ValueError(f"unknown policy {name!r}; available: {sorted(POLICIES)} and "
                      f"{', '.join(LEARNED_NAMES)} (learned)")

@@ -9,7 +9,7 @@ import pytest
 
 import baselines.evaluate as ev
 from baselines.evaluate import EvalConfig, evaluate, run_episode
-from baselines.guidance import DubinsPolicy, GuidancePolicy
+from baselines.guidance import DubinsPolicy, FollowerGains, GuidanceConfig, GuidancePolicy
 from baselines.policy import Policy
 from uav_coop_env import uav_coop_v0
 
@@ -62,6 +62,36 @@ def test_dubins_flies_v0_and_guidance_synchronises():
     assert m_g["all_arrived"] and m_g["arrival_time_spread_s"] < 1.0
     assert m_g["max_terminal_heading_error_deg"] < 2.0
     assert m_g["arrival_time_spread_s"] < m_d["arrival_time_spread_s"]
+
+
+def _lateral_offsets_at_arrival(compensate: bool) -> tuple[np.ndarray, np.ndarray]:
+    """Guidance on Table 2 (5.7 m/s wind, point mass): each UAV's signed offset from its slot
+    across the slot heading at arrival, m, and the crosswind drift of the last 1.5 km
+    flown on the slot heading, m."""
+    gains = FollowerGains(terminal_wind_compensation=compensate)
+    policy = GuidancePolicy(GuidanceConfig(follower=gains))
+    env = uav_coop_v0.parallel_env(scenario="paper", plant="point_mass", action_mode="absolute")
+    obs, _ = env.reset(seed=0)
+    policy.reset(env)
+    while env.agents:
+        obs, *_ = env.step(policy.act(obs, env))
+    core = env.unwrapped.core
+    slots, pose, wind = core.slots[0], core.arrival_pose[0], core.mean_wind[0]
+    normal = np.stack([-np.sin(slots[:, 2]), np.cos(slots[:, 2])], axis=1)
+    drift = (normal @ wind) * gains.terminal_distance_m / core.limits.nominal_speed_mps
+    return np.sum((pose[:, :2] - slots[:, :2]) * normal, axis=1), drift
+
+
+def test_terminal_wind_compensation_arrives_on_the_slot():
+    """Flying the last stretch on the air heading drifts with the crosswind (w_perp * 15 s,
+    47-71 m here); tracking the path in the air mass removes the drift."""
+    offset_on, drift = _lateral_offsets_at_arrival(True)
+    offset_off, _ = _lateral_offsets_at_arrival(False)
+    assert np.abs(drift).min() > 40.0
+    assert np.abs(offset_on).max() < 5.0
+    assert np.abs(offset_off).max() > 0.6 * np.abs(drift).max()
+    # uncorrected, the UAV drifts downwind: the offset has the drift's sign
+    assert (np.sign(offset_off) == np.sign(drift)).all()
 
 
 def test_harness_writes_resumes_and_summarises(tmp_path, monkeypatch):

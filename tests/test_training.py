@@ -12,7 +12,12 @@ import pytest
 
 pytest.importorskip("stable_baselines3")
 
-from baselines.learned import MODELS_DIR, LearnedPolicy  # noqa: E402
+from baselines.learned import (  # noqa: E402
+    INTERFACE_KEYS,
+    MODELS_DIR,
+    SHIPPED_MODELS,
+    LearnedPolicy,
+)
 from training.config import TrainConfig  # noqa: E402
 from uav_coop_env import uav_coop_v0  # noqa: E402
 from uav_coop_env.cli import main  # noqa: E402
@@ -120,12 +125,18 @@ def test_supersuit_route_trains_with_sb3():
     assert model.num_timesteps >= 512
 
 
-@pytest.mark.parametrize("algo", ["ppo", "sac"])
-def test_shipped_models_load_and_fly_the_paper_scenario(algo):
-    """The committed models load, act inside the action space and bring the team home."""
-    assert (MODELS_DIR / f"{algo}.zip").exists() and (MODELS_DIR / f"{algo}.json").exists()
-    policy = LearnedPolicy(algo)
-    assert policy.env_kwargs["action_mode"] == "residual"
+@pytest.mark.parametrize("name", sorted(SHIPPED_MODELS))
+def test_shipped_models_load_and_fly_the_paper_scenario(name):
+    """The committed models load, act inside the action space and bring the team home,
+    whatever task they were trained on (only their interface keywords come with them)."""
+    algo, file = SHIPPED_MODELS[name]
+    model = MODELS_DIR / file
+    assert model.exists() and model.with_suffix(".json").exists()
+    for stem in ("_eval.csv", "_learning_curve.png"):
+        assert (MODELS_DIR / (model.stem + stem)).exists()
+    policy = LearnedPolicy(name)
+    assert policy.algo == algo and policy.env_kwargs["action_mode"] == "residual"
+    assert set(policy.env_kwargs) <= set(INTERFACE_KEYS)
     env = uav_coop_v0.parallel_env(scenario="paper", plant="point_mass", **policy.env_kwargs)
     obs, _ = env.reset(seed=0)
     policy.reset(env, 0)
@@ -136,3 +147,15 @@ def test_shipped_models_load_and_fly_the_paper_scenario(algo):
         obs, *_ = env.step(actions)
     metrics = env.unwrapped.episode_metrics
     assert metrics["all_arrived"] and metrics["arrival_time_spread_s"] < 5.0
+
+
+def test_a_model_refuses_an_env_with_another_interface():
+    """``ppo-windy`` corrects the wind-aware follower; flown over the wind-blind one its
+    actions would mean something else, so the env it is given must match."""
+    policy = LearnedPolicy("ppo-windy")
+    assert policy.env_kwargs["residual_nominal"] == "vector_field_wind"
+    env = uav_coop_v0.parallel_env(task="crowded-n8", plant="point_mass",
+                                   **{**policy.env_kwargs, "residual_nominal": "vector_field"})
+    env.reset(seed=0)
+    with pytest.raises(ValueError, match="residual_nominal"):
+        policy.reset(env, 0)

@@ -71,3 +71,11 @@ def rotate_unit(c0: float, s0: float, angle: float) -> tuple[float, float]:
     cos_a = 1.0 - a2 / 2.0 * (1.0 - a2 / 12.0 * (1.0 - a2 / 30.0 * (1.0 - a2 / 56.0
                                                                      * (1.0 - a2 / 90.0))))
     return c0 * cos_a - s0 * sin_a, s0 * cos_a + c0 * sin_a
+
+
+def heading_vector(magnitude: float, heading_deg: float) -> NDArray[np.float64]:
+    """``(2,)`` vector of ``magnitude`` pointing along ``heading_deg`` (measured like heading:
+    (cos, sin) in the (x, z) plane), e.g. a wind from its speed and the direction it blows
+    toward."""
+    a = np.deg2rad(heading_deg)
+    return magnitude * np.array([np.cos(a), np.sin(a)])

@@ -79,7 +79,14 @@ def _add_evaluate(sub: argparse._SubParsersAction) -> None:
                     help="trial k uses env seed SEED + k (default: the task's evaluation "
                          "seed, else 0)")
     ev.add_argument("--plant", choices=tuple(PLANTS), default="six_dof")
-    ev.add_argument("--workers", type=int, default=2)
+    ev.add_argument("--workers", type=int, default=2,
+                    help="worker processes (or a local Ray's CPUs); default 2")
+    ev.add_argument("--backend", choices=("process", "ray"), default="process",
+                    help="where trials run: a process pool (default) or Ray tasks (the "
+                         "ray extra); the rows are the same")
+    ev.add_argument("--address", default=None, metavar="ADDR",
+                    help="with --backend ray: a running Ray cluster ('auto' or host:port); "
+                         "default: a local Ray")
     ev.add_argument("--out", default="results", help="output folder (resumes if it exists)")
     ev.add_argument("--no-plots", action="store_true")
 
@@ -243,7 +250,7 @@ def _run_evaluate(args: argparse.Namespace) -> int:
                             task=args.task, scenario=args.scenario,
                             env=parse_env_overrides(args.env), trials=args.trials,
                             seed=args.seed, plant=args.plant, workers=args.workers,
-                            out=args.out)
+                            out=args.out, backend=args.backend, address=args.address)
     except (ValueError, TypeError) as exc:
         raise SystemExit(f"uav-coop evaluate: {exc}") from exc
     start = time.perf_counter()

@@ -44,8 +44,10 @@ from uav_coop_env.reference_table import Projection, ReferenceTable
 from uav_coop_env.rewards import reward_terms
 from uav_coop_env.step_types import NewEpisode, StepResult, StepWork
 
-#: The residual mode's nominal follower: the scripted baselines' gains (``FollowerGains``).
-NOMINAL_FOLLOWER = FollowerGains()
+#: The residual mode's nominal followers (``EnvConfig.residual_nominal``): the scripted
+#: baselines' gains (``FollowerGains``), blind to the wind or given the mean wind.
+NOMINAL_FOLLOWERS = {"vector_field": FollowerGains(terminal_wind_compensation=False),
+                     "vector_field_wind": FollowerGains()}
 
 
 class CoopCore(EpisodeRecords):
@@ -133,6 +135,8 @@ class CoopCore(EpisodeRecords):
             self.table.select(np.array([e.pool_row for e in episodes]))
         b, n = self.batch, self.n
         self.targets = np.empty((b, 2))
+        #: ``(B, 2)`` each episode's mean wind (``Scenario.mean_wind_mps``), m/s.
+        self.mean_wind = np.zeros((b, 2))
         self.slots = np.empty((b, n, 3))
         self.planned_arrival_s = np.empty(b)
         self.bias = np.empty((b, n))
@@ -193,6 +197,7 @@ class CoopCore(EpisodeRecords):
         """Write the per-episode arrays of freshly drawn episodes ``idx`` (state excluded)."""
         for e in idx.tolist():
             self.targets[e] = self.scenarios[e].target
+            self.mean_wind[e] = self.scenarios[e].mean_wind_mps
             self.slots[e] = [u.slot for u in self.plans[e].uavs]
             self.planned_arrival_s[e] = self.plans[e].arrival_time_s
             part = self._disturbances[e].step()  # the first step's disturbance
@@ -246,11 +251,11 @@ class CoopCore(EpisodeRecords):
             cmd[..., 0] = l1_overload(self.table, self.proj, self.pos, self.ground_velocity,
                                       n_max)
         else:
+            gains = NOMINAL_FOLLOWERS[self.config.residual_nominal]
             n = vector_field_overload(self.table, self.proj, self.plant.airspeeds(self.state),
                                       self.ground_velocity, self.plant.headings(self.state),
-                                      n_max, NOMINAL_FOLLOWER)
-            self._last_nominal = rate_limit(n, self._last_nominal,
-                                            NOMINAL_FOLLOWER.max_overload_change)
+                                      n_max, gains, self.mean_wind[:, None, :])
+            self._last_nominal = rate_limit(n, self._last_nominal, gains.max_overload_change)
             cmd[..., 0] = self._last_nominal
         cmd[..., 1] = self.limits.nominal_speed_mps
         return cmd

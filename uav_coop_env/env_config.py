@@ -25,7 +25,7 @@ from uav_coop_env.scenarios import SCENARIOS, Scenario, ScenarioSpec
 from uav_coop_env.tasks import TASKS, task_kwargs
 
 ACTION_MODES = ("absolute", "residual")
-RESIDUAL_NOMINALS = ("vector_field", "l1")
+RESIDUAL_NOMINALS = ("vector_field", "vector_field_wind", "l1")
 RENDER_MODES = ("human", "rgb_array")
 TURBULENCE = ("none", "light", "moderate", "severe")
 INFO_LEVELS = ("flat", "full")
@@ -105,8 +105,11 @@ class EnvConfig:
     corrections, and its exploration noise, from pushing UAVs off the plan."""
     residual_nominal: str = one_of("vector_field", RESIDUAL_NOMINALS)
     """Residual mode's nominal follower: "vector_field" (the scripted baselines' rate-limited
-    follower with its terminal heading phase, ``guidance.py``; the zero action then flies
-    like ``DubinsPolicy``) or "l1" (L1 guidance, L1 = 500 m: cuts arcs, ~5 deg heading
+    follower with its terminal heading phase, ``guidance.py``, blind to the wind: the zero
+    action then flies like ``DubinsPolicy``), "vector_field_wind" (the same follower given
+    the scenario's mean wind: it flies the last 1.5 km in the air mass and so arrives on
+    the slot in a crosswind, ``FollowerGains.terminal_wind_compensation``; the lateral loop
+    of ``GuidancePolicy``) or "l1" (L1 guidance, L1 = 500 m: cuts arcs, ~5 deg heading
     error at the slot)."""
     capture_radius_m: float = bounded(100.0, 1.0, 5000.0)
     """Arrival: first closest approach within this distance of the terminal slot."""

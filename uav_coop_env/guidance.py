@@ -83,14 +83,34 @@ class FollowerGains:
     course and the heading differ by the crab angle (3.3 deg at 5.7 m/s)."""
     terminal_cross_track_scale_m: float = 2000.0
     """e_scale in that final stretch: a gentle pull back to the path, so that the crosswind
-    drift (< 90 m over 15 s at 5.7 m/s) is traded against heading error, not removed."""
+    drift (< 90 m over 15 s at 5.7 m/s) is traded against heading error, not removed. Given
+    the wind, the drift is flown out in the air mass instead (``terminal_wind_compensation``)
+    and this is the scale of the air-frame cross-track error: turbulence moves the UAVs
+    +-20-40 m sideways, and a stiffer pull turns each metre into heading error at arrival."""
+    terminal_wind_compensation: bool = True
+    """Given the mean wind, track the path in the air mass in that final stretch
+    (``vector_field_overload``); False: steer the heading and accept the drift."""
 
 
 def vector_field_overload(table: ReferenceTable, proj: Projection,
                           airspeed: NDArray[np.float64], ground_velocity: NDArray[np.float64],
                           heading: NDArray[np.float64], max_overload: float,
-                          gains: FollowerGains) -> NDArray[np.float64]:
+                          gains: FollowerGains, wind: NDArray[np.float64] | None = None
+                          ) -> NDArray[np.float64]:
     """Overload command ``(B, N)`` of the vector-field follower, before rate limiting.
+
+    In the last ``gains.terminal_distance_m`` the law steers the *air heading* along the path
+    tangent, because the mission scores the heading at arrival. Given the mean ``wind`` it
+    tracks the path in the air mass: the UAV's air-frame position ``q = p + w tau`` (tau its
+    time to go) moves with the air velocity and meets the ground position at arrival, so
+    holding ``q`` on the path with the heading on the tangent arrives at the slot on the slot
+    heading whatever the crosswind (the cross-track error of ``q`` is ``e + tau w . n``, n
+    the path's left normal). Before the stretch the shift is held at its entry value, so the
+    UAV flies the ground path offset upwind by the drift to come and the switch to the air
+    heading injects no cross-track error. Without ``wind`` the crosswind drift of that
+    stretch is left uncorrected (``terminal_cross_track_scale_m`` only pulls gently). The
+    near-misses this removes: under ``windy`` (wind to 10 m/s) UAVs drifted past their slot
+    100-154 m off, beyond the 100 m capture radius.
 
     Args:
         table: the reference paths.
@@ -100,21 +120,37 @@ def vector_field_overload(table: ReferenceTable, proj: Projection,
         heading: ``(B, N)`` air-relative heading psi, rad.
         max_overload: |n_z| limit.
         gains: the law's constants.
+        wind: mean wind (w_x, w_z), m/s, broadcastable to ``(B, N, 2)``; None: not known.
     """
     chi = np.arctan2(ground_velocity[..., 1], ground_velocity[..., 0])
     speed_g = np.hypot(ground_velocity[..., 0], ground_velocity[..., 1])
+    remaining = table.lengths - proj.s
+    near = remaining < gains.terminal_distance_m
+    s_ref, psi_ref, cross = proj.s, proj.psi, proj.cross
+    along_speed = speed_g  # the curvature feed-forward's speed: ground, or air in the air mass
+    if wind is not None and gains.terminal_wind_compensation:
+        # The air-frame position q = p + w tau, its foot on the path and its cross-track
+        # error, to first order (tau w is <= 150 m against arcs of >= 1 km). Before the final
+        # stretch tau is held at its entry value, so the UAV already flies the upwind-offset
+        # ground path and the switch to the air heading injects no error.
+        w = np.broadcast_to(wind, ground_velocity.shape)
+        time_to_go = (np.clip(remaining, 0.0, gains.terminal_distance_m)
+                      / np.maximum(speed_g, 1.0))
+        c, sn = np.cos(proj.psi), np.sin(proj.psi)
+        s_ref = proj.s + time_to_go * (w[..., 0] * c + w[..., 1] * sn)
+        cross = proj.cross + time_to_go * (w[..., 1] * c - w[..., 0] * sn)
+        psi_ref = proj.psi + wrap_to_pi(table.point(s_ref)[2] - table.point(proj.s)[2])
+        along_speed = np.where(near, airspeed, speed_g)
     half = 0.5 * gains.curvature_preview_s * speed_g
-    kappa = np.mean([table.curvature(proj.s + o * half)
+    kappa = np.mean([table.curvature(s_ref + o * half)
                      for o in np.linspace(-1.0, 1.0, 9)], axis=0)
-    # Near the slot, steer the air heading (not the ground course) along the path tangent,
-    # with a softer cross-track pull: the tangent ends on the slot heading, so the heading
-    # at arrival points at the centre whatever the crosswind; the drift it costs is small.
-    near = table.lengths - proj.s < gains.terminal_distance_m
     scale = np.where(near, gains.terminal_cross_track_scale_m, gains.cross_track_scale_m)
-    chi_d = proj.psi - np.deg2rad(gains.approach_angle_deg) * (2 / np.pi) * np.arctan(
-        proj.cross / scale)
+    chi_d = psi_ref - np.deg2rad(gains.approach_angle_deg) * (2 / np.pi) * np.arctan(
+        cross / scale)
+    # Near the slot, steer the air heading (not the ground course) along the path tangent:
+    # the tangent ends on the slot heading, so the heading at arrival points at the centre.
     steered = np.where(near, heading, chi)
-    chi_rate = speed_g * kappa + gains.course_gain_per_s * wrap_to_pi(chi_d - steered)
+    chi_rate = along_speed * kappa + gains.course_gain_per_s * wrap_to_pi(chi_d - steered)
     return np.clip(airspeed * chi_rate / GRAVITY_MPS2, -max_overload, max_overload)
 
 

@@ -163,9 +163,7 @@ class raw_env(ParallelEnv):  # noqa: N801, D101 (PettingZoo naming; its __doc__ 
     def wind_estimate(self) -> np.ndarray:
         """``(2,)`` the scenario's mean wind (w_x, w_z), m/s: what a wind estimator on board
         would converge to (turbulence and gusts excluded)."""
-        s = self.core.scenarios[0]
-        a = np.deg2rad(s.wind_direction_deg)
-        return s.wind_speed_mps * np.array([np.cos(a), np.sin(a)])
+        return self.core.mean_wind[0].copy()
 
     @property
     def reference_table(self):

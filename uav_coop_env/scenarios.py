@@ -11,6 +11,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+from uav_coop_env.angles import heading_vector
 from uav_coop_env.planning.config import PlannerConfig
 
 #: Table 2: start positions (m) and headings (deg) of UAVs 1-4, target at the origin.
@@ -103,6 +104,12 @@ class Scenario:
     wind_direction_deg: float = 0.0
     terminal_radius_m: float | None = None
     name: str = "custom"
+
+    @property
+    def mean_wind_mps(self) -> NDArray[np.float64]:
+        """``(2,)`` the constant (mean) wind (w_x, w_z), m/s: what a wind estimator on board
+        converges to (turbulence and gusts excluded)."""
+        return heading_vector(self.wind_speed_mps, self.wind_direction_deg)
 
     def __post_init__(self) -> None:
         starts = np.asarray(self.starts, dtype=np.float64)

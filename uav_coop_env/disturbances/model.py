@@ -13,6 +13,7 @@ from dataclasses import dataclass, field
 import numpy as np
 from numpy.typing import NDArray
 
+from uav_coop_env.angles import heading_vector
 from uav_coop_env.disturbances.dryden import SEVERITIES, discretise, dryden_parameters
 from uav_coop_env.disturbances.sample import Disturbance
 from uav_coop_env.limits import VehicleLimits
@@ -83,8 +84,7 @@ class DisturbanceConfig:
     @property
     def wind_mps(self) -> NDArray[np.float64]:
         """Constant wind (w_x, w_z), m/s."""
-        a = np.deg2rad(self.wind_direction_deg)
-        return self.wind_speed_mps * np.array([np.cos(a), np.sin(a)])
+        return heading_vector(self.wind_speed_mps, self.wind_direction_deg)
 
 
 class DisturbanceModel:
