@@ -6,8 +6,8 @@ are stacked and passed through it in one batch (deterministic actions). The poli
 builds the environment accordingly (``action_mode`` attribute).
 
 Shipped models live in ``training/models/`` (``SHIPPED_MODELS``: ``ppo``, ``sac``,
-``ppo-windy``, ``ppo-crowded``); those names in ``uav-coop evaluate --policies`` load them,
-``ppo:path/to/model.zip`` loads another.
+``ppo-windy``, ``ppo-crowded``, ``sac-windy``); those names in ``uav-coop evaluate
+--policies`` load them, ``ppo:path/to/model.zip`` loads another.
 """
 
 from __future__ import annotations
@@ -28,6 +28,7 @@ SHIPPED_MODELS = {
     "sac": ("sac", "sac.zip"),
     "ppo-windy": ("ppo", "ppo_windy.zip"),
     "ppo-crowded": ("ppo", "ppo_crowded_n8.zip"),
+    "sac-windy": ("sac", "sac_windy.zip"),
 }
 #: The env keywords that make a policy's interface (what its actions mean, what its
 #: observations hold, how long a step is): a model is flown with the values it was trained

@@ -14,8 +14,8 @@ The env goes to TorchRL's own ``PettingZooWrapper`` with no wrapper of ours in b
 One parameter-shared Gaussian actor (tanh-squashed into the [-1, 1] action box) acts for
 every UAV from its own observation in both variants.
 
-    python examples/torchrl_mappo.py --critic mappo --iterations 50
-    python examples/torchrl_mappo.py --critic ippo --plant six_dof
+    python examples/torchrl_mappo.py --critic mappo --iterations 10
+    python examples/torchrl_mappo.py --critic ippo --plant six_dof --iterations 5
 """
 
 from __future__ import annotations
@@ -102,7 +102,7 @@ def train(critic: str = "mappo", iterations: int = 20, frames_per_batch: int = 2
     env = make_env(seed, **env_kwargs)
     actor, value = make_modules(env, critic)
     loss = ClipPPOLoss(actor_network=actor, critic_network=value, clip_epsilon=0.2,
-                       entropy_coeff=1e-3, normalize_advantage=False)
+                       entropy_coeff=1e-3, normalize_advantage=True)
     loss.set_keys(reward=(GROUP, "reward"), action=(GROUP, "action"),
                   sample_log_prob=(GROUP, "sample_log_prob"), value=(GROUP, "state_value"),
                   done=(GROUP, "done"), terminated=(GROUP, "terminated"))
