@@ -14,6 +14,7 @@ from typing import Any
 import numpy as np
 
 from baselines.policy import actions_from_commands
+from baselines.replan import AuthorityReplanner, ReplanConfig
 from uav_coop_env.guidance import FollowerGains, rate_limit, vector_field_overload
 
 __all__ = ["DubinsConfig", "DubinsPolicy", "FollowerGains", "GuidanceConfig", "GuidancePolicy",
@@ -30,15 +31,36 @@ class PathFollower:
     def reset(self) -> None:
         self._last = None  # the first command ramps from trim (``rate_limit``)
 
-    def overload(self, env: Any) -> np.ndarray:
-        """``(N,)`` overload commands (``uav_coop_env.guidance.vector_field_overload``)."""
-        prog = env.path_progress
-        proj = type(prog)(s=prog.s[None], cross=prog.cross[None], psi=prog.psi[None])
-        n = vector_field_overload(env.reference_table, proj, env.airspeeds[None],
-                                  env.ground_velocities[None], env.poses[None, :, 2],
-                                  env.limits.max_overload, self.gains, env.wind_estimate)[0]
+    def raw_overload(self, env: Any, table: Any = None, proj: Any = None,
+                     agents: np.ndarray | None = None) -> np.ndarray:
+        """Overload commands before the rate limit
+        (``uav_coop_env.guidance.vector_field_overload``): ``(N,)`` on the env's reference
+        paths, or, given a one-episode ``table`` and ``proj`` over the UAVs ``agents``,
+        ``(len(agents),)`` on those paths instead."""
+        if table is None:
+            prog = env.path_progress
+            table = env.reference_table
+            proj = type(prog)(s=prog.s[None], cross=prog.cross[None], psi=prog.psi[None])
+            agents = np.arange(len(env.possible_agents))
+        assert agents is not None
+        return vector_field_overload(table, proj, env.airspeeds[None, agents],
+                                     env.ground_velocities[None, agents],
+                                     env.poses[None, agents, 2], env.limits.max_overload,
+                                     self.gains, env.wind_estimate)[0]
+
+    @property
+    def last(self) -> np.ndarray | None:
+        """The last ``(N,)`` rate-limited command (None before the first)."""
+        return self._last
+
+    def limited(self, n: np.ndarray) -> np.ndarray:
+        """``n`` moved at most the rate limit from the last command (then remembered)."""
         self._last = rate_limit(n, self._last, self.gains.max_overload_change)
         return self._last
+
+    def overload(self, env: Any) -> np.ndarray:
+        """``(N,)`` rate-limited overload commands on the env's reference paths."""
+        return self.limited(self.raw_overload(env))
 
 
 @dataclass(frozen=True)
@@ -110,6 +132,8 @@ class GuidanceConfig:
     """The lateral loop, with its terminal wind compensation (it knows the mean wind)."""
     min_time_to_go_s: float = 1.0
     """Floor on the time left when computing the speed that arrives on time, s."""
+    replan: ReplanConfig = field(default_factory=ReplanConfig)
+    """Re-plan a UAV whose turn authority dropped (``baselines.replan``)."""
 
 
 class GuidancePolicy:
@@ -127,6 +151,7 @@ class GuidancePolicy:
     def __init__(self, config: GuidanceConfig | None = None) -> None:
         self.config = GuidanceConfig() if config is None else config
         self.follower = PathFollower(self.config.follower)
+        self.replanner = AuthorityReplanner(self.config.replan)
 
     @property
     def overload_change_limit(self) -> float:
@@ -134,17 +159,25 @@ class GuidancePolicy:
         return self.config.follower.max_overload_change
 
     def reset(self, env: Any, seed: int | None = None) -> None:
-        del env, seed
+        del seed
         self.follower.reset()
+        self.replanner.reset(len(env.possible_agents))
 
     def act(self, observations: dict, env: Any) -> dict[str, np.ndarray]:
-        n = self.follower.overload(env)
+        self.replanner.observe(env, self.follower.last)
+        n = self.follower.raw_overload(env)
         prog = env.path_progress
-        lengths = env.reference_table.lengths[0]
-        remaining = np.maximum(lengths - prog.s, 0.0)
+        remaining = np.maximum(env.reference_table.lengths[0] - prog.s, 0.0)
+        path_heading = prog.psi.copy()
+        for i, (table, proj) in self.replanner.progress(env).items():
+            n[i] = self.follower.raw_overload(env, table, proj, np.array([i]))[0]
+            remaining[i] = max(float(table.lengths[0, 0] - proj.s[0, 0]), 0.0)
+            path_heading[i] = proj.psi[0, 0]
+        n = self.follower.limited(n)
         w = env.wind_estimate
-        tail = w[0] * np.cos(prog.psi) + w[1] * np.sin(prog.psi)  # wind along the path
-        v_min, v_max = env.limits.speed_range_mps
+        tail = w[0] * np.cos(path_heading) + w[1] * np.sin(path_heading)  # along the path
+        v_min = env.limits.speed_range_mps[0]
+        v_max = self.replanner.speed_caps(env)  # V0 on a re-planned path
         t = env.time_s
         flying = np.array([a in env.agents for a in env.possible_agents])
         arrival = env.arrival_times

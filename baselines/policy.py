@@ -3,9 +3,9 @@
 A policy is reset with the environment (after ``env.reset``) and then asked for one action
 per live agent each step. Scripted planners read privileged state through the env's public
 accessors (``poses``, ``airspeeds``, ``ground_velocities``, ``wind_estimate``,
-``reference_table``, ``path_progress``, ``arrival_times``, ``limits``, ``plan``) and never its
-private attributes; they
-act in ``action_mode="absolute"`` through ``env.action_for_command``.
+``reference_table``, ``path_progress``, ``arrival_times``, ``executed_commands``, ``limits``,
+``plan``) and never its private attributes; they act in ``action_mode="absolute"`` through
+``env.action_for_command``.
 """
 
 from __future__ import annotations

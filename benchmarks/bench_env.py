@@ -59,13 +59,31 @@ def main() -> None:
         with contextlib.redirect_stdout(buf):
             performance_benchmark(uav_coop_v0.env(plant=plant))
         print("  pettingzoo performance_benchmark (AEC):", " ".join(buf.getvalue().split()))
-    try:
-        from mpe2 import simple_spread_v3
-    except ImportError:
-        print("MPE2 simple_spread: mpe2 not installed (measured here before: ~2,500 env-steps/s)")
+    spread = simple_spread_module()
+    if spread is None:
+        print("MPE2 simple_spread: mpe2 not installed")
     else:
-        env = simple_spread_v3.parallel_env(N=4, continuous_actions=True)
-        print(f"MPE2 simple_spread N=4: {steps_per_second(env, seconds):8,.0f} env-steps/s")
+        env = spread.parallel_env(N=4, continuous_actions=True)
+        print(f"MPE2 {spread.__name__.rsplit('.', 1)[-1]} N=4: "
+              f"{steps_per_second(env, seconds):8,.0f} env-steps/s")
+
+
+def simple_spread_module():
+    """MPE2's ``simple_spread`` module under whatever version suffix the installed mpe2 uses
+    (``simple_spread_v3`` up to mpe2 1.1, ``simple_spread_v4`` from 1.2), or None."""
+    import importlib
+    import pkgutil
+
+    try:
+        import mpe2
+    except ImportError:
+        return None
+    names = [m.name for m in pkgutil.iter_modules(mpe2.__path__)
+             if m.name.startswith("simple_spread_v") and m.name[len("simple_spread_v"):].isdigit()]
+    if not names:
+        return None
+    newest = max(names, key=lambda n: int(n[len("simple_spread_v"):]))
+    return importlib.import_module(f"mpe2.{newest}")
 
 
 if __name__ == "__main__":

@@ -12,6 +12,7 @@ from baselines.evaluate import EvalConfig, evaluate, run_episode
 from baselines.guidance import DubinsPolicy, FollowerGains, GuidanceConfig, GuidancePolicy
 from baselines.policy import Policy
 from uav_coop_env import uav_coop_v0
+from uav_coop_env.atmosphere import GRAVITY_MPS2
 
 
 def _fly(policy, seed=0, scenario="paper"):
@@ -327,3 +328,44 @@ def test_envelope_counts_a_missing_uav_as_a_failure():
                              "Δn ≤ 0.5": 2, "no collision": 2, "all five": 1}
     # Spread statistics are over the all-arrived trial only.
     assert s["arrival_time_spread_s"]["n"] == 1 and s["arrival_time_spread_s"]["max"] == 1.0
+
+
+def _fly_faults(seed: int, replan: bool):
+    from baselines.replan import ReplanConfig
+
+    policy = GuidancePolicy(GuidanceConfig(replan=ReplanConfig(enabled=replan)))
+    env = uav_coop_v0.parallel_env(task="faults", plant="point_mass", action_mode="absolute")
+    obs, _ = env.reset(seed=seed)
+    policy.reset(env, seed)
+    while env.agents:
+        obs, *_ = env.step(policy.act(obs, env))
+    return env, policy
+
+
+def test_guidance_replans_a_uav_that_lost_turn_authority():
+    """``faults``, seed 5,500,018 (not an evaluation seed): UAV 2 loses authority (0.6 n_max)
+    with tighter arcs ahead than it can hold. On the static plan it misses its slot by
+    1.7 km; re-planned at a radius it can fly, every UAV arrives, together. The new arcs need
+    at most ``load_fraction`` of the authority at the design speed."""
+    env_static, _ = _fly_faults(5_500_018, replan=False)
+    env, policy = _fly_faults(5_500_018, replan=True)
+    assert not env_static.unwrapped.episode_metrics["all_arrived"]
+    assert env_static.unwrapped.episode_metrics["terminal_miss_distance_m"] > 1000.0
+    m = env.unwrapped.episode_metrics
+    assert policy.replanner.replanned == (2,)
+    assert m["success"] and m["arrival_time_spread_s"] < 1.0
+    table, _ = policy.replanner._paths[2]
+    config, v = policy.replanner.config, policy.replanner._design_speed(env)
+    need = v ** 2 * np.abs(table.kappa).max() / GRAVITY_MPS2
+    assert need <= config.load_fraction * 0.6 * env.unwrapped.limits.max_overload + 1e-9
+
+
+def test_no_replan_without_an_authority_loss():
+    """Where no command is limited (a bias fault, or an authority loss no arc of the path
+    reaches), nobody is re-planned and the flight is exactly the static plan's."""
+    for seed in (5_500_000, 5_500_001):  # neither limits a command (checked)
+        env_a, pol_a = _fly_faults(seed, replan=True)
+        env_b, _ = _fly_faults(seed, replan=False)
+        assert pol_a.replanner.replanned == ()
+        assert np.array_equal(env_a.unwrapped.trajectory.positions_m,
+                              env_b.unwrapped.trajectory.positions_m)

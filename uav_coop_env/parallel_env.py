@@ -187,6 +187,13 @@ class raw_env(ParallelEnv):  # noqa: N801, D101 (PettingZoo naming; its __doc__ 
         return self.core.scenarios[0]
 
     @property
+    def executed_commands(self) -> np.ndarray:
+        """``(N, 2)`` the (n_z, V) commands the plants executed at the last step: what was
+        commanded, after any actuator limit (an authority-loss fault); before the first step
+        the trim command. An autopilot knows these (its actuators' saturation)."""
+        return self.core.last_command[0].copy()
+
+    @property
     def arrival_times(self) -> np.ndarray:
         """``(N,)`` interpolated arrival times so far, s (NaN: not arrived)."""
         return self.core.arrival_time[0].copy()
