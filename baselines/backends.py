@@ -9,6 +9,12 @@ writing are the harness's, whatever the backend).
 
 from __future__ import annotations
 
+import ctypes
+import os
+import signal
+import sys
+import threading
+import time
 from collections.abc import Callable, Sequence
 from concurrent.futures import ProcessPoolExecutor, as_completed
 from typing import Any
@@ -42,9 +48,36 @@ def run_trials(fn: Callable[[Any], dict], tasks: Sequence[Any], on_row: Callable
         for task in tasks:
             on_row(fn(task))
     else:
-        with ProcessPoolExecutor(max_workers=workers) as pool:
+        with ProcessPoolExecutor(max_workers=workers, initializer=exit_with_parent,
+                                 initargs=(os.getpid(),)) as pool:
             for future in as_completed([pool.submit(fn, task) for task in tasks]):
                 on_row(future.result())
+
+
+def exit_with_parent(parent_pid: int) -> None:
+    """Pool-worker initializer: the worker ends when the harness process dies, even by
+    SIGKILL, so no orphan keeps computing (and holding memory) after a killed run.
+
+    On Linux the kernel sends the worker SIGTERM when its parent dies
+    (``prctl(PR_SET_PDEATHSIG)``); elsewhere, and as a second line, a daemon thread checks
+    every second that the parent is still the one that started it.
+    """
+    if sys.platform.startswith("linux"):
+        try:
+            libc = ctypes.CDLL(None, use_errno=True)
+            libc.prctl(1, signal.SIGTERM)  # 1 = PR_SET_PDEATHSIG
+        except (OSError, AttributeError):
+            pass
+    if os.getppid() != parent_pid:  # the parent died before the prctl took hold
+        os._exit(1)
+
+    def watch() -> None:
+        while True:
+            time.sleep(1.0)
+            if os.getppid() != parent_pid:
+                os._exit(1)
+
+    threading.Thread(target=watch, name="exit-with-parent", daemon=True).start()
 
 
 def _run_on_ray(fn: Callable[[Any], dict], tasks: Sequence[Any],

@@ -197,6 +197,31 @@ def test_wrong_shape_unknown_and_missing_agents(env):
         env.step(acts)
 
 
+@pytest.mark.parametrize("bad", ["x", "1", ["0.5", "0"], [None, 0.0], {"n": 0.0},
+                                 np.array([True, False])])
+def test_non_numeric_action_names_the_agent_and_changes_nothing(env, bad):
+    """Strings (even "1", which numpy would turn into 1.0), None, dicts, booleans: a
+    TypeError naming the agent, and the env is where it was."""
+    before = env.state().copy()
+    with pytest.raises(TypeError, match="action of uav_1 must be numbers"):
+        env.step(_acts(env, uav_1=bad))
+    assert np.array_equal(env.state(), before) and env.core.steps[0] == 0
+
+
+def test_non_numeric_actions_on_the_other_faces():
+    from uav_coop_env.centralized_env import UAVCoopCentralEnv
+    from uav_coop_env.vector import CoopVecEnv
+
+    central = UAVCoopCentralEnv(**FAST)
+    central.reset(seed=0)
+    with pytest.raises(TypeError, match="action must be numbers"):
+        central.step(["x"] * 8)
+    vec = CoopVecEnv(n_teams=1, seed=0, plan_pool=0, **FAST)
+    vec.reset()
+    with pytest.raises(TypeError, match="actions must be numbers"):
+        vec.step_async(np.array([["a", "b"]] * vec.num_envs))
+
+
 def test_out_of_range_actions_are_clipped(env):
     a = env.step(_acts(env, uav_0=np.array([5.0, -5.0], np.float32)))
     cmd = env.core.last_command[0, 0]

@@ -16,6 +16,16 @@ from numpy.typing import NDArray
 from uav_coop_env.limits import VehicleLimits
 
 
+def numeric_actions(value: object, what: str) -> NDArray[np.float64]:
+    """``value`` as a float64 array, or a ``TypeError`` naming ``what``: only numbers are
+    actions (numpy would turn the string "1" into 1.0 and fail on "x" deep inside)."""
+    arr = np.asarray(value)
+    if arr.dtype.kind not in "iuf":
+        raise TypeError(f"{what} must be numbers (floats in [-1, 1]); got {value!r} "
+                        f"(dtype {arr.dtype})")
+    return arr.astype(np.float64, copy=False)
+
+
 def commands_from_actions(actions: NDArray[np.float64], limits: VehicleLimits,
                           nominal: NDArray[np.float64] | None = None,
                           residual_scale: tuple[float, float] = (1.0, 1.0),

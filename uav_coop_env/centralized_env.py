@@ -17,6 +17,7 @@ import numpy as np
 from gymnasium import spaces
 
 import uav_coop_env.registration  # noqa: F401  (importing any face registers the Gymnasium ids)
+from uav_coop_env.action_mapping import numeric_actions
 from uav_coop_env.parallel_env import finite_or_none, raw_env
 
 
@@ -39,7 +40,7 @@ class UAVCoopCentralEnv(gym.Env):
         return self.parallel.state(), {"agents": infos}
 
     def step(self, action):
-        a = np.asarray(action, dtype=np.float64)
+        a = numeric_actions(action, "action")
         if a.shape != self.action_space.shape:
             raise ValueError(f"action must have shape {self.action_space.shape}; got {a.shape}")
         if not np.isfinite(a).all():

@@ -49,6 +49,7 @@ import numpy as np
 from gymnasium import spaces
 from pettingzoo import ParallelEnv
 
+from uav_coop_env.action_mapping import numeric_actions
 from uav_coop_env.core import CoopCore
 from uav_coop_env.env_config import EnvConfig
 from uav_coop_env.rewards import TERMS
@@ -261,7 +262,7 @@ class raw_env(ParallelEnv):  # noqa: N801, D101 (PettingZoo naming; its __doc__ 
                 raise ValueError(f"unknown agent {agent!r}; agents are {self.possible_agents}")
             if agent not in self.agents:
                 continue  # documented: actions for agents that have left are ignored
-            a = np.asarray(action, dtype=np.float64)
+            a = numeric_actions(action, f"action of {agent}")
             if a.shape != (2,):
                 raise ValueError(f"action of {agent} must have shape (2,); got {a.shape}")
             if not np.isfinite(a).all():

@@ -44,6 +44,7 @@ except ImportError as err:  # pragma: no cover - exercised only without the extr
                       "pip install 'uav_coop_env[train]'") from err
 
 import uav_coop_env.registration  # noqa: F401  (importing any face registers the Gymnasium ids)
+from uav_coop_env.action_mapping import numeric_actions
 from uav_coop_env.core import CoopCore
 from uav_coop_env.env_config import EnvConfig
 from uav_coop_env.parallel_env import check_seed, finite_or_none
@@ -121,7 +122,7 @@ class CoopVecEnv(VecEnv):
 
     # ----- stepping ---------------------------------------------------------------------------
     def step_async(self, actions: np.ndarray) -> None:
-        a = np.asarray(actions, dtype=np.float64)
+        a = numeric_actions(actions, "actions")
         if a.shape != (self.num_envs, 2):
             raise ValueError(f"actions must have shape ({self.num_envs}, 2); got {a.shape}")
         bad = ~np.isfinite(a).all(axis=1)

@@ -1,0 +1,71 @@
+"""A killed ``uav-coop evaluate``: its pool workers die with it, and the same command resumes
+to the rows of a run that was never interrupted."""
+
+from __future__ import annotations
+
+import csv
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+RUN = ["--policies", "dubins,guidance", "--scenario", "random", "--plant", "point_mass",
+       "--trials", "8", "--seed", "11", "--workers", "2", "--no-plots"]
+
+
+def _command(out: Path) -> list[str]:
+    return [sys.executable, "-m", "uav_coop_env.cli", "evaluate", *RUN, "--out", str(out)]
+
+
+def _rows(out: Path) -> list[dict]:
+    with open(out / "episodes.csv", newline="") as f:
+        rows = list(csv.DictReader(f))
+    for r in rows:
+        r.pop("decision_ms")  # wall time
+    return sorted(rows, key=lambda r: (r["policy"], int(r["trial"])))
+
+
+def _children(pid: int) -> list[int]:
+    found = []
+    for task in Path(f"/proc/{pid}/task").glob("*"):
+        text = (task / "children").read_text().split()
+        found += [int(c) for c in text]
+    return found
+
+
+def _alive(pid: int) -> bool:
+    try:
+        state = Path(f"/proc/{pid}/stat").read_text().split()[2]
+    except FileNotFoundError:
+        return False
+    return state != "Z"  # a zombie has exited; only its entry waits to be reaped
+
+
+def test_sigkill_leaves_no_worker_and_the_run_resumes(tmp_path):
+    whole = tmp_path / "whole"
+    subprocess.run(_command(whole), check=True, capture_output=True)
+    killed = tmp_path / "killed"
+    proc = subprocess.Popen(_command(killed), stdout=subprocess.DEVNULL,
+                            stderr=subprocess.DEVNULL)
+    deadline = time.monotonic() + 120
+    workers: list[int] = []
+    while time.monotonic() < deadline:  # until some rows are written, not all
+        workers = _children(proc.pid) or workers
+        csv_path = killed / "episodes.csv"
+        if csv_path.exists() and len(csv_path.read_text().splitlines()) >= 3:
+            break
+        time.sleep(0.05)
+    workers = _children(proc.pid) or workers
+    assert len(workers) == 2, "the pool's two workers were running"
+    os.kill(proc.pid, signal.SIGKILL)
+    proc.wait()
+    written = len(_rows(killed))
+    assert 2 <= written < 16, "killed mid-way"
+    end = time.monotonic() + 10
+    while any(_alive(w) for w in workers) and time.monotonic() < end:
+        time.sleep(0.1)
+    assert not [w for w in workers if _alive(w)], "a pool worker outlived its parent"
+    subprocess.run(_command(killed), check=True, capture_output=True)  # the same command
+    assert _rows(killed) == _rows(whole)
