@@ -34,11 +34,12 @@ from baselines.episode import LIMIT_COLUMNS, METRICS, run_episode
 from baselines.registry import POLICIES, make_policy
 from uav_coop_env.atomic_io import atomic_write_text
 from uav_coop_env.env_config import EnvConfig
+from uav_coop_env.folder_lock import FolderInUseError, exclusive_folder
 from uav_coop_env.scenarios import SCENARIOS
 from uav_coop_env.tasks import get_task
 
 __all__ = ["COLUMNS", "ENVELOPE", "LIMIT_COLUMNS", "METRICS", "POLICIES", "EvalConfig",
-           "ResumeMismatchError",
+           "FolderInUseError", "ResumeMismatchError",
            "evaluate", "make_policy", "run_episode", "summarise", "summary_markdown"]
 
 #: Table A2's envelope (Appendix C, and the text of Sec. 4.2.2): each test per trial; a
@@ -285,11 +286,21 @@ def _check_resume(rows: list[dict], config: EvalConfig) -> None:
 
 
 def evaluate(config: EvalConfig, progress: bool = True, plots: bool = True) -> dict[str, dict]:
-    """Run (or resume) an evaluation; returns the summary."""
+    """Run (or resume) an evaluation; returns the summary.
+
+    Raises:
+        FolderInUseError: another live run is writing to ``config.out``.
+        ResumeMismatchError: ``config.out`` holds the rows of a different run.
+    """
+    # One writer per folder (uav_coop_env.folder_lock): a second run on it refuses.
+    with exclusive_folder(config.out, "uav-coop evaluate"):
+        return _evaluate_locked(config, progress, plots)
+
+
+def _evaluate_locked(config: EvalConfig, progress: bool, plots: bool) -> dict[str, dict]:
     from tqdm import tqdm
 
     out = Path(config.out)
-    out.mkdir(parents=True, exist_ok=True)
     csv_path = out / "episodes.csv"
     rows = read_rows(csv_path)
     _check_resume(rows, config)

@@ -69,3 +69,22 @@ def test_sigkill_leaves_no_worker_and_the_run_resumes(tmp_path):
     assert not [w for w in workers if _alive(w)], "a pool worker outlived its parent"
     subprocess.run(_command(killed), check=True, capture_output=True)  # the same command
     assert _rows(killed) == _rows(whole)
+
+
+def test_a_second_run_on_a_busy_folder_refuses_and_a_killed_one_leaves_no_lock(tmp_path):
+    """Two runs on one folder at once: the second exits with a message naming the folder
+    and writes nothing. The lock is the kernel's (flock): once the first is killed the
+    folder is free, and the same command resumes there."""
+    out = tmp_path / "shared"
+    first = subprocess.Popen(_command(out), stdout=subprocess.DEVNULL,
+                             stderr=subprocess.DEVNULL)
+    deadline = time.monotonic() + 120
+    while not (out / "episodes.csv").exists() and time.monotonic() < deadline:
+        time.sleep(0.05)
+    second = subprocess.run(_command(out), capture_output=True, text=True)
+    assert second.returncode != 0
+    assert f"{out} is in use: another uav-coop evaluate is writing there" in second.stderr
+    first.send_signal(signal.SIGKILL)
+    first.wait()
+    subprocess.run(_command(out), check=True, capture_output=True)
+    assert len(_rows(out)) == 16

@@ -243,7 +243,13 @@ def parse_env_overrides(items: Sequence[str]) -> tuple[tuple[str, Any], ...]:
 
 
 def _run_evaluate(args: argparse.Namespace) -> int:
-    from baselines.evaluate import EvalConfig, ResumeMismatchError, evaluate, summary_markdown
+    from baselines.evaluate import (
+        EvalConfig,
+        FolderInUseError,
+        ResumeMismatchError,
+        evaluate,
+        summary_markdown,
+    )
 
     try:
         config = EvalConfig(policies=tuple(p.strip() for p in args.policies.split(",") if p),
@@ -256,7 +262,7 @@ def _run_evaluate(args: argparse.Namespace) -> int:
     start = time.perf_counter()
     try:
         summary = evaluate(config, plots=not args.no_plots)
-    except ResumeMismatchError as exc:
+    except (ResumeMismatchError, FolderInUseError) as exc:
         raise SystemExit(f"uav-coop evaluate: {exc}") from exc
     print(summary_markdown(summary, config))
     print(f"wrote {args.out}/episodes.csv, summary.md, summary.json"
@@ -266,7 +272,7 @@ def _run_evaluate(args: argparse.Namespace) -> int:
 
 
 def _run_leaderboard(args: argparse.Namespace) -> int:
-    from baselines.evaluate import ResumeMismatchError
+    from baselines.evaluate import FolderInUseError, ResumeMismatchError
     from baselines.leaderboard import LeaderboardConfig, build_leaderboard, headline_markdown
 
     def names(text: str) -> tuple[str, ...]:
@@ -280,7 +286,7 @@ def _run_leaderboard(args: argparse.Namespace) -> int:
         for task in config.tasks:
             config.eval_config(task)  # every run's options checked before any runs
         board = build_leaderboard(config)
-    except (ValueError, TypeError, ResumeMismatchError) as exc:
+    except (ValueError, TypeError, ResumeMismatchError, FolderInUseError) as exc:
         raise SystemExit(f"uav-coop leaderboard: {exc}") from exc
     print(headline_markdown(board))
     print(f"wrote {args.out}.md and {args.out}.json in {time.perf_counter() - start:.1f} s")
