@@ -39,7 +39,7 @@ from uav_coop_env.scenarios import SCENARIOS
 from uav_coop_env.tasks import get_task
 
 __all__ = ["COLUMNS", "ENVELOPE", "LIMIT_COLUMNS", "METRICS", "POLICIES", "EvalConfig",
-           "FolderInUseError", "ResumeMismatchError",
+           "CorruptResultsError", "FolderInUseError", "ResumeMismatchError",
            "evaluate", "make_policy", "run_episode", "summarise", "summary_markdown"]
 
 #: Table A2's envelope (Appendix C, and the text of Sec. 4.2.2): each test per trial; a
@@ -160,15 +160,51 @@ def _trial(job: tuple[str, int, int, dict[str, Any], str]) -> dict:
             "plant": config.plant, **row}
 
 
+class CorruptResultsError(ValueError):
+    """An ``episodes.csv`` that this harness did not write, or that was cut or edited: it is
+    never overwritten; the message names the file and the line."""
+
+
+#: Columns that files written before tasks existed lack (read as "" and "{}").
+_LATER_COLUMNS = {"task": "", "overrides": "{}"}
+
+
 def read_rows(path: Path) -> list[dict]:
+    """The rows of an ``episodes.csv`` (none if it does not exist).
+
+    Raises:
+        CorruptResultsError: the file is not one this harness wrote (its header lacks a
+            column) or a row is cut short or has a trial/seed that is not an integer.
+    """
     if not path.exists():
         return []
-    with path.open(newline="") as f:
-        rows = list(csv.DictReader(f))
-    for r in rows:
-        r["trial"], r["seed"] = int(r["trial"]), int(r["seed"])
-        r.setdefault("task", "")  # files written before tasks existed
-        r.setdefault("overrides", "{}")
+    try:
+        with path.open(newline="") as f:
+            reader = csv.DictReader(f)
+            header = reader.fieldnames or []
+            missing = [c for c in COLUMNS if c not in header and c not in _LATER_COLUMNS]
+            if missing:
+                raise CorruptResultsError(
+                    f"{path} is not an episodes file of uav-coop evaluate (its header lacks "
+                    f"{', '.join(missing[:4])}{', ...' if len(missing) > 4 else ''}); it is "
+                    f"left as it is: move it away or use another output folder")
+            rows = list(reader)
+    except UnicodeDecodeError as exc:
+        raise CorruptResultsError(f"{path} is not a text CSV file ({exc.reason}); it is left "
+                                  f"as it is: move it away or use another output folder"
+                                  ) from None
+    for line, r in enumerate(rows, start=2):
+        if None in r.values() or None in r:
+            raise CorruptResultsError(f"{path}, line {line}: the row is cut short or has "
+                                      f"extra cells; the file is left as it is")
+        try:
+            r["trial"], r["seed"] = int(r["trial"]), int(r["seed"])
+        except ValueError:
+            raise CorruptResultsError(f"{path}, line {line}: trial {r['trial']!r} / seed "
+                                      f"{r['seed']!r} are not integers; the file is left as "
+                                      f"it is") from None
+        for column, default in _LATER_COLUMNS.items():
+            r.setdefault(column, default)
     return rows
 
 
@@ -291,6 +327,7 @@ def evaluate(config: EvalConfig, progress: bool = True, plots: bool = True) -> d
     Raises:
         FolderInUseError: another live run is writing to ``config.out``.
         ResumeMismatchError: ``config.out`` holds the rows of a different run.
+        CorruptResultsError: its ``episodes.csv`` is not one this harness wrote, or is cut.
     """
     # One writer per folder (uav_coop_env.folder_lock): a second run on it refuses.
     with exclusive_folder(config.out, "uav-coop evaluate"):

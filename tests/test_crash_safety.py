@@ -88,3 +88,38 @@ def test_a_second_run_on_a_busy_folder_refuses_and_a_killed_one_leaves_no_lock(t
     first.wait()
     subprocess.run(_command(out), check=True, capture_output=True)
     assert len(_rows(out)) == 16
+
+
+def test_a_cut_or_foreign_results_file_is_refused_and_left_as_it_is(tmp_path):
+    """A results file cut short, edited, foreign or binary: an error naming the file (and
+    the line), never a traceback from the CSV reader, and the file is not overwritten."""
+    import pytest
+
+    from baselines.evaluate import CorruptResultsError, EvalConfig, evaluate
+
+    whole = tmp_path / "whole"
+    config = EvalConfig(policies=("dubins",), scenario="random", plant="point_mass",
+                        trials=2, seed=3, workers=1, out=str(whole))
+    evaluate(config, progress=False, plots=False)
+    good = (whole / "episodes.csv").read_text()
+    cut = good[: good.index("\n", good.index("\n") + 1) + 40]  # header, a row, part of one
+    cases = {"cut": (cut.encode(), "line 3: the row is cut short"),
+             "foreign": (b"name,score\nx,1\n", "is not an episodes file"),
+             "binary": (b"\xff\xfe\x00garbage", "is not a text CSV file"),
+             "bad trial": (good.replace("\ndubins,0,", "\ndubins,zero,", 1).encode(),
+                           "line 2: trial 'zero'")}
+    for name, (content, message) in cases.items():
+        folder = tmp_path / name.replace(" ", "_")
+        folder.mkdir()
+        (folder / "episodes.csv").write_bytes(content)
+        with pytest.raises(CorruptResultsError, match=message) as info:
+            evaluate(EvalConfig(**{**config.__dict__, "out": str(folder)}), progress=False,
+                     plots=False)
+        assert str(folder / "episodes.csv") in str(info.value), name
+        assert (folder / "episodes.csv").read_bytes() == content, name
+    cli = subprocess.run([sys.executable, "-m", "uav_coop_env.cli", "evaluate", "--policies",
+                          "dubins", "--plant", "point_mass", "--trials", "2", "--seed", "3",
+                          "--workers", "1", "--no-plots", "--out", str(tmp_path / "foreign")],
+                         capture_output=True, text=True)
+    assert cli.returncode != 0 and "Traceback" not in cli.stderr
+    assert "is not an episodes file of uav-coop evaluate" in cli.stderr

@@ -244,6 +244,7 @@ def parse_env_overrides(items: Sequence[str]) -> tuple[tuple[str, Any], ...]:
 
 def _run_evaluate(args: argparse.Namespace) -> int:
     from baselines.evaluate import (
+        CorruptResultsError,
         EvalConfig,
         FolderInUseError,
         ResumeMismatchError,
@@ -262,7 +263,7 @@ def _run_evaluate(args: argparse.Namespace) -> int:
     start = time.perf_counter()
     try:
         summary = evaluate(config, plots=not args.no_plots)
-    except (ResumeMismatchError, FolderInUseError) as exc:
+    except (ResumeMismatchError, FolderInUseError, CorruptResultsError) as exc:
         raise SystemExit(f"uav-coop evaluate: {exc}") from exc
     print(summary_markdown(summary, config))
     print(f"wrote {args.out}/episodes.csv, summary.md, summary.json"
@@ -272,7 +273,7 @@ def _run_evaluate(args: argparse.Namespace) -> int:
 
 
 def _run_leaderboard(args: argparse.Namespace) -> int:
-    from baselines.evaluate import FolderInUseError, ResumeMismatchError
+    from baselines.evaluate import CorruptResultsError, FolderInUseError, ResumeMismatchError
     from baselines.leaderboard import LeaderboardConfig, build_leaderboard, headline_markdown
 
     def names(text: str) -> tuple[str, ...]:
@@ -286,7 +287,8 @@ def _run_leaderboard(args: argparse.Namespace) -> int:
         for task in config.tasks:
             config.eval_config(task)  # every run's options checked before any runs
         board = build_leaderboard(config)
-    except (ValueError, TypeError, ResumeMismatchError, FolderInUseError) as exc:
+    except (ValueError, TypeError, ResumeMismatchError, FolderInUseError,
+            CorruptResultsError) as exc:
         raise SystemExit(f"uav-coop leaderboard: {exc}") from exc
     print(headline_markdown(board))
     print(f"wrote {args.out}.md and {args.out}.json in {time.perf_counter() - start:.1f} s")
