@@ -11,11 +11,12 @@ from baselines.swarm_policies import DubinsCPSOPolicy, PSOPolicy
 
 #: The one list of scripted policies: name -> constructor (no arguments). The harness, the
 #: CLI help and the docs read it. Learned ones are named by ``learned.SHIPPED_MODELS`` (the
-#: models in training/models/) or "ppo:PATH" / "sac:PATH" (``baselines.learned``). A new scripted
+#: models in training/models/), "ppo:PATH" / "sac:PATH" (safe files) or "ppo-zip:PATH" /
+#: "sac-zip:PATH" (trusted SB3 zips), all resolved by ``baselines.learned``. A new scripted
 #: policy is its own module plus one ``register_policy`` line (``CONTRIBUTING.md``).
 POLICIES: dict[str, Callable[[], Any]] = {}
 #: How learned policies are named (resolved by ``baselines.learned``).
-LEARNED_NAMES = (*SHIPPED_MODELS, "ppo:PATH", "sac:PATH")
+LEARNED_NAMES = (*SHIPPED_MODELS, "ppo:PATH", "sac:PATH", "ppo-zip:PATH", "sac-zip:PATH")
 
 
 def register_policy(name: str, factory: Callable[[], Any]) -> None:

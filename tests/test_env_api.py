@@ -84,6 +84,24 @@ def test_pettingzoo_render():
                                                          **FAST))
 
 
+def test_rendering_envs_dropped_without_close_leave_no_figure_open():
+    """Pickled copies and envs thrown away without close() (as fuzzers, vector wrappers and
+    notebooks do) must not pile up figures in pyplot."""
+    import gc
+
+    import matplotlib.pyplot as plt
+
+    before = set(plt.get_fignums())
+    for seed in range(25):
+        env = uav_coop_v0.parallel_env(render_mode="rgb_array", **FAST)
+        env.reset(seed=seed)
+        assert env.render().shape[2] == 3
+        pickle.loads(pickle.dumps(env)).render()
+        del env
+    gc.collect()
+    assert set(plt.get_fignums()) == before
+
+
 def test_gymnasium_and_sb3_checkers():
     env = gymnasium.make("UAVCoop-v0", **FAST)
     gym_check_env(env.unwrapped)

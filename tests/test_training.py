@@ -37,7 +37,7 @@ def test_ppo_smoke_run_writes_a_loadable_model_and_seeds_reproduce(tmp_path, cap
     runs = [tmp_path / "a", tmp_path / "b", tmp_path / "c"]
     for run, seed in zip(runs, ("3", "3", "4"), strict=True):
         assert main(["train", "--algo", "ppo", "--seed", seed, "--out", str(run), *SMOKE]) == 0
-    assert "model.zip" in capsys.readouterr().out
+    assert "model.safetensors" in capsys.readouterr().out
     info = json.loads((runs[0] / "model.json").read_text())
     assert info["num_timesteps"] == 4096 and info["config"]["action_mode"] == "residual"
     assert set(info["final_eval"]) == {"point_mass", "six_dof"}
@@ -51,7 +51,7 @@ def test_ppo_smoke_run_writes_a_loadable_model_and_seeds_reproduce(tmp_path, cap
     assert first_update(runs[0]) == first_update(runs[1])
     assert first_update(runs[0]) != first_update(runs[2])
     # The model flies the ParallelEnv through the harness's policy interface.
-    policy = LearnedPolicy(f"ppo:{runs[0] / 'model.zip'}")
+    policy = LearnedPolicy(f"ppo:{runs[0] / 'model'}")
     env = uav_coop_v0.parallel_env(scenario="random", plant="point_mass",
                                    action_mode=policy.action_mode)
     obs, _ = env.reset(seed=0)
@@ -80,18 +80,29 @@ def test_absolute_action_mode_trains_too(tmp_path):
     run = tmp_path / "abs"
     assert main(["train", "--algo", "ppo", "--action-mode", "absolute", "--out", str(run),
                  *SMOKE]) == 0
-    assert LearnedPolicy(f"ppo:{run / 'model.zip'}").action_mode == "absolute"
+    assert LearnedPolicy(f"ppo:{run / 'model.safetensors'}").action_mode == "absolute"
 
 
-def test_sac_smoke_run(tmp_path):
+def test_sac_smoke_run_resumes_with_its_replay_buffer(tmp_path):
+    from training.checkpoint import read_checkpoint
+
     run = tmp_path / "s"
-    assert main(["train", "--algo", "sac", "--out", str(run), "--timesteps", "1200",
-                 "--n-envs", "1", "--plan-pool", "4", "--eval-freq", "0",
-                 "--eval-episodes", "1", "--config", str(_json(tmp_path, {
-                     "learning_starts": 200, "batch_size": 64, "buffer_size": 5000,
-                     "eval_plants": ["point_mass"]}))]) == 0
-    assert json.loads((run / "model.json").read_text())["num_timesteps"] >= 1200
-    assert (run / "replay_buffer.pkl").exists()
+    args = ["train", "--algo", "sac", "--out", str(run), "--timesteps", "1200",
+            "--n-envs", "1", "--plan-pool", "4", "--eval-freq", "0",
+            "--eval-episodes", "1", "--config", str(_json(tmp_path, {
+                "learning_starts": 200, "batch_size": 64, "buffer_size": 5000,
+                "eval_plants": ["point_mass"]}))]
+    assert main(args) == 0
+    state = read_checkpoint(run / "checkpoint.pt")
+    reached = state["num_timesteps"]
+    assert reached >= 1200 and state["replay_buffer"]["pos"] == reached // 4  # 4 sub-envs
+    assert "log_ent_coef" in state["variables"]
+    args[args.index("--timesteps") + 1] = "2000"
+    assert main(args) == 0
+    state = read_checkpoint(run / "checkpoint.pt")
+    # The buffer carried on: every transition of both runs is in it.
+    assert state["replay_buffer"]["pos"] == state["num_timesteps"] // 4
+    assert state["history"] == [reached, state["num_timesteps"]]
 
 
 def _json(tmp_path: Path, data: dict) -> Path:

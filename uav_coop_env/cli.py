@@ -13,6 +13,7 @@ import json
 import sys
 import time
 from collections.abc import Sequence
+from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -133,11 +134,20 @@ def _add_train(sub: argparse._SubParsersAction) -> None:
     tr.add_argument("--plan-pool", type=int, help=f"default {d.plan_pool}")
 
 
+def _add_export_model(sub: argparse._SubParsersAction) -> None:
+    """``uav-coop export-model``."""
+    ex = sub.add_parser("export-model", help="convert a trusted SB3 zip into the safe model "
+                        "format (.safetensors + .json)")
+    ex.add_argument("algo", choices=("ppo", "sac"))
+    ex.add_argument("zip", help="the SB3 zip; loading it unpickles Python objects, so only a "
+                    "file you trust")
+
+
 def _build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="uav-coop", description=__doc__.splitlines()[0])
     parser.add_argument("--version", action="version", version=f"uav-coop {__version__}")
     sub = parser.add_subparsers(dest="command", required=True)
-    for add in (_add_plan, _add_evaluate, _add_leaderboard, _add_train):
+    for add in (_add_plan, _add_evaluate, _add_leaderboard, _add_train, _add_export_model):
         add(sub)
     return parser
 
@@ -305,7 +315,8 @@ def _run_train(args: argparse.Namespace) -> int:
     from training.train import train
 
     given = vars(args)
-    fields = json.loads(open(given.pop("config")).read()) if "config" in given else {}
+    fields = _read_json_object(given.pop("config"), "uav-coop train --config") \
+        if "config" in given else {}
     given.pop("command")
     fields.update(given)
     train_config = _train_config()
@@ -319,7 +330,43 @@ def _run_train(args: argparse.Namespace) -> int:
     except ValueError as exc:
         raise SystemExit(f"uav-coop train: {exc}") from exc
     print(json.dumps(info["final_eval"], indent=2))
-    print(f"wrote {config.out}/model.zip after {info['num_timesteps']} timesteps")
+    print(f"wrote {config.out}/model.safetensors + model.json after {info['num_timesteps']} "
+          f"timesteps")
+    return 0
+
+
+def _read_json_object(path: str, who: str) -> dict:
+    """The JSON object in ``path``; a missing, unreadable or malformed file exits with a
+    message naming it (no traceback)."""
+    try:
+        data = json.loads(Path(path).read_text())
+    except OSError as exc:
+        raise SystemExit(f"{who}: cannot read {path}: {exc.strerror}") from None
+    except (UnicodeDecodeError, json.JSONDecodeError) as exc:
+        raise SystemExit(f"{who}: {path} is not valid JSON: {exc}") from None
+    if not isinstance(data, dict):
+        raise SystemExit(f"{who}: {path} must hold a JSON object of field names and values")
+    return data
+
+
+def _run_export_model(args: argparse.Namespace) -> int:
+    try:
+        import stable_baselines3  # noqa: F401
+    except ImportError as exc:
+        raise SystemExit("uav-coop export-model needs the train extra: pip install "
+                         "torch==2.13.0 && pip install -e '.[train]'") from exc
+    from baselines.policy_file import read_metadata
+    from training.export import export_sb3_zip
+
+    zip_path = Path(args.zip)
+    if zip_path.suffix != ".zip" or not zip_path.is_file():
+        raise SystemExit(f"uav-coop export-model: no SB3 zip {zip_path}")
+    meta_path = zip_path.with_suffix(".json")
+    meta = read_metadata(meta_path) if meta_path.exists() else {}
+    n_neighbors = meta.get("config", {}).get("env", {}).get("n_neighbors",
+                                                               EnvConfig().n_neighbors)
+    out = export_sb3_zip(args.algo, zip_path, n_neighbors, meta)
+    print(f"wrote {out} and {out.with_suffix('.json')}")
     return 0
 
 
@@ -334,6 +381,8 @@ def main(argv: Sequence[str] | None = None) -> int:
         return _run_train(args)
     if args.command == "leaderboard":
         return _run_leaderboard(args)
+    if args.command == "export-model":
+        return _run_export_model(args)
     raise AssertionError(f"unhandled command {args.command}")  # pragma: no cover
 
 

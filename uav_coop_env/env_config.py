@@ -7,6 +7,7 @@ that names the field and the allowed range (a typo must never fall back to a def
 from __future__ import annotations
 
 import dataclasses
+import math
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -20,6 +21,7 @@ from uav_coop_env.config_fields import (
 from uav_coop_env.faults import FAULTS
 from uav_coop_env.limits import VehicleLimits
 from uav_coop_env.planning import PlannerConfig
+from uav_coop_env.planning.radius import flyable_radius_m
 from uav_coop_env.plants import PLANTS
 from uav_coop_env.scenarios import SCENARIOS, Scenario, ScenarioSpec
 from uav_coop_env.tasks import TASKS, task_kwargs
@@ -217,6 +219,26 @@ class EnvConfig:
                                  f"env's vehicle {self.vehicle}; set vehicle= on the env only")
             object.__setattr__(self, "planner", dataclasses.replace(self.planner,
                                                                     vehicle=self.vehicle))
+        self._check_arcs_flyable_in_the_strongest_wind()
+
+    def _check_arcs_flyable_in_the_strongest_wind(self) -> None:
+        """Where each episode draws its wind up to ``wind_max_mps``, every plan's tightest arc
+        (``planner.min_turn_radius_m``: the longest path keeps it, Eq. (3)) must be flyable
+        at V0 + that wind, or every reset would refuse its plan; say so here, at
+        configuration time."""
+        spec, planner = self.scenario_spec, self.planner
+        assert planner is not None
+        if spec is None or not spec.wind_drawn or planner.allow_infeasible_turns:
+            return
+        speed = planner.nominal_speed_mps + self.wind_max_mps
+        need = flyable_radius_m(speed, planner.max_overload)
+        if planner.min_turn_radius_m < need:
+            raise ValueError(
+                f"wind_max_mps={self.wind_max_mps:g} needs planned arcs of at least {need:.0f} m "
+                f"(n_max {planner.max_overload:g} at V0 + wind = {speed:g} m/s); "
+                f"planner.min_turn_radius_m is {planner.min_turn_radius_m:g} m: raise it, e.g. "
+                f"planner={{'min_turn_radius_m': {math.ceil(need / 100) * 100}}}, or lower "
+                f"wind_max_mps")
 
     @property
     def scenario_spec(self) -> ScenarioSpec | None:

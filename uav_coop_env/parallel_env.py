@@ -253,6 +253,16 @@ class raw_env(ParallelEnv):  # noqa: N801, D101 (PettingZoo naming; its __doc__ 
                 info["arrival_pose"] = tuple(float(v) for v in core.arrival_pose[0, i])
         return info
 
+    def check_action(self, agent: str, action: object) -> np.ndarray:
+        """``action`` of live ``agent`` as a float64 (2,) array, or the ``TypeError`` /
+        ``ValueError`` naming the agent (numbers only, shape (2,), finite). Changes nothing."""
+        a = numeric_actions(action, f"action of {agent}")
+        if a.shape != (2,):
+            raise ValueError(f"action of {agent} must have shape (2,); got {a.shape}")
+        if not np.isfinite(a).all():
+            raise ValueError(f"action of {agent} must be finite; got {a.tolist()}")
+        return a
+
     def _action_array(self, actions: dict) -> np.ndarray:
         if not isinstance(actions, dict):
             raise TypeError(f"actions must be a dict agent -> action; got {type(actions).__name__}")
@@ -262,12 +272,7 @@ class raw_env(ParallelEnv):  # noqa: N801, D101 (PettingZoo naming; its __doc__ 
                 raise ValueError(f"unknown agent {agent!r}; agents are {self.possible_agents}")
             if agent not in self.agents:
                 continue  # documented: actions for agents that have left are ignored
-            a = numeric_actions(action, f"action of {agent}")
-            if a.shape != (2,):
-                raise ValueError(f"action of {agent} must have shape (2,); got {a.shape}")
-            if not np.isfinite(a).all():
-                raise ValueError(f"action of {agent} must be finite; got {a.tolist()}")
-            arr[0, self._index[agent]] = a
+            arr[0, self._index[agent]] = self.check_action(agent, action)
         missing = [a for a in self.agents if a not in actions]
         if missing:
             raise ValueError(f"missing actions for live agents {missing}")

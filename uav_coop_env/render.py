@@ -25,17 +25,28 @@ class Renderer:
     def _setup(self):
         import matplotlib
 
-        if self.mode == "rgb_array" or not (os.environ.get("DISPLAY") or
-                                            os.environ.get("MPLBACKEND")):
-            matplotlib.use("Agg", force=False)
-        import matplotlib.pyplot as plt
-
-        self._plt = plt
         dpi = 100
-        self._fig = plt.figure(figsize=(self.size_px / dpi, self.size_px / dpi), dpi=dpi)
-        if self.mode == "human" and matplotlib.get_backend().lower() != "agg":
-            plt.ion()
-            self._fig.show()
+        size = (self.size_px / dpi, self.size_px / dpi)
+        gui = self.mode == "human" and bool(os.environ.get("DISPLAY") or
+                                            os.environ.get("MPLBACKEND"))
+        if gui:
+            import matplotlib.pyplot as plt
+
+            self._plt = plt
+            self._fig = plt.figure(figsize=size, dpi=dpi)
+            if matplotlib.get_backend().lower() != "agg":
+                plt.ion()
+                self._fig.show()
+        else:
+            # A figure pyplot does not know: it goes with the env when the env is garbage
+            # (pickled copies and envs dropped without close() leave nothing open), and the
+            # process's matplotlib backend is left as it was.
+            from matplotlib.backends.backend_agg import FigureCanvasAgg
+            from matplotlib.figure import Figure
+
+            self._plt = None
+            self._fig = Figure(figsize=size, dpi=dpi)
+            FigureCanvasAgg(self._fig)
 
     def frame(self, core) -> NDArray[np.uint8] | None:
         """Draw the current state; returns ``(H, W, 3)`` uint8 for "rgb_array"."""
@@ -48,7 +59,9 @@ class Renderer:
         km = KM
         plan = core.plans[0]
         draw_ring(ax, tuple(core.targets[0]), plan.ring_radius_m)
-        colors = self._plt.rcParams["axes.prop_cycle"].by_key()["color"]
+        import matplotlib
+
+        colors = matplotlib.rcParams["axes.prop_cycle"].by_key()["color"]
         track = core.track(0)  # (T, N, 2)
         psi = core.plant.headings(core.state)[0]
         span = max(np.ptp(track[..., 0]), np.ptp(track[..., 1]), 4 * plan.ring_radius_m) * km
@@ -79,13 +92,13 @@ class Renderer:
         ax.grid(alpha=0.3)
         fig.canvas.draw()
         if self.mode == "human":
-            if self._plt.get_backend().lower() != "agg":
+            if self._plt is not None and self._plt.get_backend().lower() != "agg":
                 self._plt.pause(0.001)
             return None
         rgba = np.asarray(fig.canvas.buffer_rgba())
         return rgba[..., :3].copy()
 
     def close(self) -> None:
-        if self._fig is not None:
+        if self._fig is not None and self._plt is not None:
             self._plt.close(self._fig)
-            self._fig = None
+        self._fig = None
