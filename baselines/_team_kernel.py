@@ -4,6 +4,9 @@ The cost of every particle (one decision for every UAV of the team) is its predi
 over the horizon (``swarm_policies`` module docstring), evaluated in one compiled loop. The
 headings' cos/sin are advanced by rotating through each step's small heading change (series,
 error < 1e-10 below 0.1 rad), so the prediction needs no trigonometric call per step.
+Particles are the innermost loop (the arrays are laid out particle-last) and each particle's
+arithmetic is the scalar model's in the same order, so the loops vectorise and the costs are
+the same to the bit as a particle-at-a-time loop (whole episodes reproduce exactly).
 ``tests/test_baselines.py`` checks it against a plain numpy implementation.
 """
 
@@ -52,8 +55,82 @@ class TeamProblem(NamedTuple):
     terminal: np.ndarray        #: (N,) bool: UAVs in the terminal phase
 
 
-@njit(cache=True)
-def team_cost(x, mode, q):  # noqa: C901 (one compiled pass per particle: splitting it costs calls in the hot loop)
+# error_model="numpy": a float division without the zero check that raises
+# ZeroDivisionError (speeds are >= v_min > 0); that check is a branch that stops the particle
+# loops from vectorising.
+@njit(cache=True, error_model="numpy")
+def _predict(xt, q, pos, v_end, psi_end, slot_dist, slot_psi, slot_bearing):  # noqa: C901
+    """Fly every particle's decision over the horizon (module docstring), particles in the
+    innermost loop: each particle's arithmetic is the scalar model's, in the same order (so
+    the results are the same to the bit), and the loops over particles vectorise.
+
+    ``xt`` is the particles transposed, (2N, P). Writes ``pos`` (H, N, 2, P), and per (N, P):
+    ``v_end``, ``psi_end``, ``slot_dist`` (the closest predicted approach to the slot),
+    ``slot_psi`` (heading there) and, for terminal UAVs, ``slot_bearing`` (bearing from there
+    to the ring centre)."""
+    (pose, speed, wind, dt, horizon, v_min, v_max, n_max, target, tangent, heading_weight,
+     flying, feedforward, safety, collision, separation_weight, spread_weight, crash_penalty,
+     t_end, slots, centre, terminal) = q
+    n_p = xt.shape[1]
+    n_uav = pose.shape[0]
+    c, s, c_new, s_new = np.empty(n_p), np.empty(n_p), np.empty(n_p), np.empty(n_p)
+    v, psi, px, pz = np.empty(n_p), np.empty(n_p), np.empty(n_p), np.empty(n_p)
+    turn, best2 = np.empty(n_p), np.empty(n_p)
+    slot_x, slot_z = np.empty(n_p), np.empty(n_p)
+    wx, wz = wind[0], wind[1]
+    for i in range(n_uav):
+        c0, s0 = math.cos(pose[i, 2]), math.sin(pose[i, 2])
+        c[:], s[:], psi[:] = c0, s0, pose[i, 2]
+        v[:], px[:], pz[:] = speed[i], pose[i, 0], pose[i, 1]
+        best2[:] = math.inf
+        slot_x[:], slot_z[:] = pose[i, 0], pose[i, 1]
+        sx, sz = slots[i, 0], slots[i, 1]
+        overload, rate, at_psi = xt[i], xt[n_uav + i], slot_psi[i]
+        for k in range(horizon):
+            ff = feedforward[k, i]
+            for p in range(n_p):
+                n_k = min(n_max, max(-n_max, overload[p] + ff))
+                a = dt * G * n_k / v[p]
+                turn[p] = a
+                # rotate_unit's series branch, written out so the loop stays call-free.
+                a2 = a * a
+                sin_a = a * (1.0 - a2 / 6.0 * (1.0 - a2 / 20.0 * (1.0 - a2 / 42.0
+                                                                  * (1.0 - a2 / 72.0))))
+                cos_a = 1.0 - a2 / 2.0 * (1.0 - a2 / 12.0 * (1.0 - a2 / 30.0 * (
+                    1.0 - a2 / 56.0 * (1.0 - a2 / 90.0))))
+                c_new[p] = c[p] * cos_a - s[p] * sin_a
+                s_new[p] = s[p] * cos_a + c[p] * sin_a
+            # rotate_unit's exact branch, where it applies (a separate pass: a max reduction in
+            # the loop above would keep it from vectorising).
+            for p in range(n_p):
+                if abs(turn[p]) > 0.3:
+                    c_new[p], s_new[p] = rotate_unit(c[p], s[p], turn[p])
+            row_x, row_z = pos[k, i, 0], pos[k, i, 1]
+            for p in range(n_p):
+                cp, sp, vp = c_new[p], s_new[p], v[p]
+                c[p], s[p] = cp, sp
+                psi_p = psi[p] + turn[p]
+                psi[p] = psi_p
+                x_p = px[p] + dt * (vp * cp + wx)
+                z_p = pz[p] + dt * (vp * sp + wz)
+                px[p], pz[p] = x_p, z_p
+                v[p] = min(v_max, max(v_min, vp + dt * rate[p]))
+                row_x[p], row_z[p] = x_p, z_p
+                d2 = (x_p - sx) ** 2 + (z_p - sz) ** 2
+                better = d2 < best2[p]
+                best2[p] = d2 if better else best2[p]
+                at_psi[p] = psi_p if better else at_psi[p]
+                slot_x[p] = x_p if better else slot_x[p]
+                slot_z[p] = z_p if better else slot_z[p]
+        v_end[i, :], psi_end[i, :] = v, psi
+        slot_dist[i, :] = np.sqrt(best2)
+        if terminal[i]:  # one atan2 per UAV, at its predicted closest approach
+            for p in range(n_p):
+                slot_bearing[i, p] = math.atan2(centre[1] - slot_z[p], centre[0] - slot_x[p])
+
+
+@njit(cache=True, error_model="numpy")
+def team_cost(x, mode, q):  # noqa: C901 (one compiled pass: splitting it costs calls in the hot loop)
     """``(P,)`` cost of particles ``x`` ``(P, 2N)`` = (overloads, speed rates) for the
     ``TeamProblem`` ``q``; each predicted step's overload (decision + feed-forward) is limited
     to ``n_max`` as the plant does. Dubins-CPSO UAVs flagged ``terminal`` are scored as the
@@ -67,81 +144,70 @@ def team_cost(x, mode, q):  # noqa: C901 (one compiled pass per particle: splitt
     n_p, d = x.shape
     n_uav = d // 2
     out = np.empty(n_p)
-    pos = np.empty((horizon, n_uav, 2))
-    v_end = np.empty(n_uav)
-    psi_end = np.empty(n_uav)
-    slot_dist = np.empty(n_uav)
-    slot_psi = np.empty(n_uav)
-    slot_bearing = np.empty(n_uav)
+    pos = np.empty((horizon, n_uav, 2, n_p))
+    v_end, psi_end = np.empty((n_uav, n_p)), np.empty((n_uav, n_p))
+    slot_dist, slot_psi = np.empty((n_uav, n_p)), np.empty((n_uav, n_p))
+    slot_bearing = np.empty((n_uav, n_p))
+    _predict(np.ascontiguousarray(x.T), q, pos, v_end, psi_end, slot_dist, slot_psi,
+             slot_bearing)
     n_fly = 0
     for i in range(n_uav):
         n_fly += flying[i]
-    for p in range(n_p):
+    # Every particle's cost is summed term by term in the order of the scalar model (so
+    # the sums are the same to the bit), particles innermost.
+    cost = np.zeros(n_p)
+    last = horizon - 1
+    if mode == CPSO:
+        mean_v = np.zeros(n_p)
         for i in range(n_uav):
-            psi = pose[i, 2]
-            c, s = math.cos(psi), math.sin(psi)
-            v, px, pz = speed[i], pose[i, 0], pose[i, 1]
-            best2 = math.inf
-            slot_x, slot_z = px, pz
-            for k in range(horizon):
-                n_k = min(n_max, max(-n_max, x[p, i] + feedforward[k, i]))
-                turn = dt * G * n_k / v
-                c, s = rotate_unit(c, s, turn)
-                psi += turn
-                px += dt * (v * c + wind[0])
-                pz += dt * (v * s + wind[1])
-                v = min(v_max, max(v_min, v + dt * x[p, n_uav + i]))
-                pos[k, i, 0], pos[k, i, 1] = px, pz
-                d2 = (px - slots[i, 0]) ** 2 + (pz - slots[i, 1]) ** 2
-                if d2 < best2:
-                    best2, slot_psi[i] = d2, psi
-                    slot_x, slot_z = px, pz
-            v_end[i], psi_end[i] = v, psi
-            slot_dist[i] = math.sqrt(best2)
-            if terminal[i]:  # one atan2 per UAV, at its predicted closest approach
-                slot_bearing[i] = math.atan2(centre[1] - slot_z, centre[0] - slot_x)
-        cost = 0.0
-        if mode == CPSO:
-            mean_v = 0.0
-            for i in range(n_uav):
-                if flying[i]:
-                    mean_v += v_end[i] / n_fly
-            for i in range(n_uav):
-                if flying[i]:
+            if flying[i]:
+                for p in range(n_p):
+                    mean_v[p] += v_end[i, p] / n_fly
+        for i in range(n_uav):
+            if flying[i]:
+                for p in range(n_p):
                     if terminal[i]:
-                        miss = slot_dist[i]
-                        err = wrap_scalar_to_pi(slot_psi[i] - slot_bearing[i])
+                        miss = slot_dist[i, p]
+                        err = wrap_scalar_to_pi(slot_psi[i, p] - slot_bearing[i, p])
                     else:
-                        miss = math.hypot(pos[horizon - 1, i, 0] - target[i, 0],
-                                          pos[horizon - 1, i, 1] - target[i, 1])
-                        err = wrap_scalar_to_pi(psi_end[i] - tangent[i])
-                    cost += (miss + heading_weight[i] * abs(err) + abs(v_end[i] - mean_v)) / n_fly
-        else:
-            lo, hi = math.inf, -math.inf
-            for i in range(n_uav):
-                if flying[i]:
-                    dist = math.hypot(pos[horizon - 1, i, 0] - target[i, 0],
-                                      pos[horizon - 1, i, 1] - target[i, 1])
-                    eta = t_end + dist / v_end[i]
-                    lo, hi = min(lo, eta), max(hi, eta)
-                    cost += dist / n_fly
-            cost += spread_weight * (hi - lo)
-        crash = False
+                        miss = math.hypot(pos[last, i, 0, p] - target[i, 0],
+                                          pos[last, i, 1, p] - target[i, 1])
+                        err = wrap_scalar_to_pi(psi_end[i, p] - tangent[i])
+                    cost[p] += (miss + heading_weight[i] * abs(err)
+                                + abs(v_end[i, p] - mean_v[p])) / n_fly
+    else:
+        lo, hi = np.full(n_p, math.inf), np.full(n_p, -math.inf)
         for i in range(n_uav):
-            for j in range(i + 1, n_uav):
-                if flying[i] and flying[j]:
-                    closest2 = math.inf
-                    for k in range(horizon):
-                        dx, dz = pos[k, i, 0] - pos[k, j, 0], pos[k, i, 1] - pos[k, j, 1]
-                        closest2 = min(closest2, dx * dx + dz * dz)
-                    closest = math.sqrt(closest2)
+            if flying[i]:
+                for p in range(n_p):
+                    dist = math.hypot(pos[last, i, 0, p] - target[i, 0],
+                                      pos[last, i, 1, p] - target[i, 1])
+                    eta = t_end + dist / v_end[i, p]
+                    lo[p], hi[p] = min(lo[p], eta), max(hi[p], eta)
+                    cost[p] += dist / n_fly
+        for p in range(n_p):
+            cost[p] += spread_weight * (hi[p] - lo[p])
+    crash = np.zeros(n_p, dtype=np.bool_)
+    closest2 = np.empty(n_p)
+    for i in range(n_uav):
+        for j in range(i + 1, n_uav):
+            if flying[i] and flying[j]:
+                closest2[:] = math.inf
+                for k in range(horizon):
+                    xi, zi, xj, zj = pos[k, i, 0], pos[k, i, 1], pos[k, j, 0], pos[k, j, 1]
+                    for p in range(n_p):
+                        dx, dz = xi[p] - xj[p], zi[p] - zj[p]
+                        closest2[p] = min(closest2[p], dx * dx + dz * dz)
+                for p in range(n_p):
+                    closest = math.sqrt(closest2[p])
                     # Both orders of the pair count, as in the numpy reference.
                     # Quadratic: gentle at the edge of the safety distance (paths that merge
                     # near the ring pass 300-500 m apart harmlessly), steep close in.
                     intrusion = max(0.0, 1.0 - closest / safety)
-                    cost += 2.0 * separation_weight * intrusion * intrusion
-                    crash |= closest < collision
-        out[p] = cost + (crash_penalty if crash else 0.0)
+                    cost[p] += 2.0 * separation_weight * intrusion * intrusion
+                    crash[p] |= closest < collision
+    for p in range(n_p):
+        out[p] = cost[p] + (crash_penalty if crash[p] else 0.0)
     return out
 
 
