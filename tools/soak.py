@@ -94,7 +94,7 @@ def soak_vecenv(agent_steps: int, n_agents: int = 1024, seed: int = 0,
     obs = env.reset()
     steps = agent_steps // env.num_envs
     non_finite = episodes = 0
-    memory = []
+    memory, widths = [], []
     started = time.perf_counter()
     for k in tqdm(range(steps), desc="vecenv soak", unit="step", disable=not progress):
         obs, rewards, dones, _ = env.step(rng.uniform(-1, 1, (env.num_envs, 2))
@@ -104,14 +104,27 @@ def soak_vecenv(agent_steps: int, n_agents: int = 1024, seed: int = 0,
         episodes += int(dones.sum())
         if (k + 1) % max(steps // 50, 1) == 0:
             memory.append((k + 1, resident_mib()))
+            widths.append(env.core.table.n_samples)
     later = memory[len(memory) // 10:]
+    # The reference table holds every team's paths sampled every ds metres up to the longest
+    # plan drawn so far (plus an extension); a longer plan widens it for every row. Its
+    # growth is bounded by the longest plan the scenario can give, and is reported apart.
+    table = env.core.table
+    column_mib = 4 * table.x.shape[0] * table.x.shape[1] * 8 / 2**20  # x, z, psi, kappa
+    start_width = widths[len(widths) // 10] if widths else table.n_samples
     return {"agents": env.num_envs, "agent_steps": steps * env.num_envs,
             "agent_episodes_ended": episodes, "non_finite_steps": non_finite,
             "wall_s": time.perf_counter() - started,
             "rss_mib_after_warmup": later[0][1] if later else None,
             "rss_mib_end": memory[-1][1] if memory else None,
             "rss_growth_mib_per_million_agent_steps":
-                _growth_per(later, 1e6 / env.num_envs)}
+                _growth_per(later, 1e6 / env.num_envs),
+            "reference_table_samples_after_warmup": start_width,
+            "reference_table_samples_end": table.n_samples,
+            "reference_table_growth_mib": (table.n_samples - start_width) * column_mib,
+            "rss_growth_mib_besides_the_table": (
+                (memory[-1][1] - later[0][1]) - (table.n_samples - start_width) * column_mib
+                if later else None)}
 
 
 def main() -> None:
@@ -123,8 +136,11 @@ def main() -> None:
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--out", default="soak.json")
     args = parser.parse_args()
-    result = {"parallel_env": soak_episodes(args.episodes, args.max_cycles, args.seed),
-              "vecenv": soak_vecenv(args.vec_agent_steps, seed=args.seed)}
+    result = {}
+    if args.episodes:
+        result["parallel_env"] = soak_episodes(args.episodes, args.max_cycles, args.seed)
+    if args.vec_agent_steps:
+        result["vecenv"] = soak_vecenv(args.vec_agent_steps, seed=args.seed)
     atomic_write_text(args.out, json.dumps(result, indent=2) + "\n")
     for part, figures in result.items():
         print(part)

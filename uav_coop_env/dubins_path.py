@@ -6,6 +6,7 @@ words and lengths is ``dubins.py``.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -83,8 +84,10 @@ class DubinsPath:
         x, z, psi, _ = self.sample(np.array([self.length]))
         return float(x[0]), float(z[0]), float(psi[0])
 
+    @cached_property
     def _segment_starts(self) -> NDArray[np.float64]:
-        """``(4, 3)`` poses at the start of each segment and at the end."""
+        """``(4, 3)`` poses at the start of each segment and at the end (computed once: the
+        path is frozen, and planning samples it many times)."""
         poses = np.empty((4, 3))
         poses[0] = self.start
         for k, (ell, kappa) in enumerate(zip(self.segment_lengths, self.curvatures, strict=True)):
@@ -107,7 +110,7 @@ class DubinsPath:
         s = np.asarray(s, dtype=np.float64)
         if not np.isfinite(s).all():
             raise ValueError("s must be finite arc lengths in metres")
-        starts = self._segment_starts()
+        starts = self._segment_starts
         bounds = np.cumsum((0.0,) + tuple(self.segment_lengths))
         seg = np.clip(np.searchsorted(bounds, s, side="right") - 1, 0, 2)
         kappa = np.asarray(self.curvatures)[seg]
