@@ -42,7 +42,10 @@ def test_the_numpy_actor_equals_sb3_predict(tmp_path, algo):
     low, high = env.observation_space.low, env.observation_space.high
     obs = rng.uniform(low, high, size=(4000, low.size)).astype(np.float32)
     expected, _ = model.predict(obs, deterministic=True)
-    np.testing.assert_allclose(network.act(obs), expected, atol=1e-5)
+    # float32 both ways, summed in different orders: differences scale with the layers'
+    # pre-activations (up to ~25 here: observations reach 10), ~1e-6 of them. A wrong
+    # activation, layer order or output mapping is off by 1e-2 or more.
+    np.testing.assert_allclose(network.act(obs), expected, atol=1e-4)
     assert np.abs(expected[:, 0]).max() > 0.95  # the comparison reaches the clip / squash
 
 
