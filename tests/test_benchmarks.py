@@ -36,3 +36,12 @@ def test_bench_dubins_runs():
 @pytest.mark.parametrize("script", ["bench_plants.py", "bench_env.py"])
 def test_slow_benchmarks_run(script):
     assert "/s" in _run(script)
+
+
+def test_bench_memory_runs():
+    pytest.importorskip("stable_baselines3")
+    out = subprocess.run([sys.executable, "-m", "benchmarks.bench_memory", "--agents", "16",
+                          "--steps", "20", "--trials", "2", "--pool", "4"],
+                         capture_output=True, text=True, timeout=600, cwd=ROOT)
+    assert out.returncode == 0, out.stderr[-2000:]
+    assert "CoopVecEnv, 16 agents" in out.stdout and "evaluate, 2 trials" in out.stdout
