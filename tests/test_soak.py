@@ -54,3 +54,15 @@ def test_soak_every_task(task, plant):
             core = env.unwrapped.core
             assert core.faults.uav[0] >= 0 and core.faults.time_s[0] <= core.time_s[0]
     assert steps >= 150
+
+
+def test_soak_whole_flights_by_the_follower():
+    """Random residuals on the path follower fly every task's plans to their end on both
+    plants, so arrivals, collisions, misses and faults all happen: no exception, nothing
+    non-finite, nothing outside the airframe's envelope (``tools.flight_checks``)."""
+    from tools.soak import soak_episodes
+
+    result = soak_episodes(16, max_cycles=1200, seed=3, progress=False, follower=True)
+    assert result["exceptions"] == 0, result["exception_messages"]
+    assert result["non_finite"] == 0 and result["outside_envelope"] == 0, result["problems"]
+    assert result["episodes"] == 16 and result["arrivals"] > 20

@@ -62,6 +62,8 @@ class FlightStats:
     max_airspeed: float = -math.inf
     max_abs_overload: float = 0.0
     max_altitude_error: float = 0.0
+    arrivals: int = 0
+    collisions: int = 0
     problems: list[str] = field(default_factory=list)
 
     def note(self, what: str) -> None:
@@ -72,6 +74,8 @@ class FlightStats:
                    envelope: Envelope) -> None:
         """Check one ParallelEnv step's outputs and the plant state behind them."""
         self.steps += 1
+        self.arrivals += sum(bool(info["arrived"]) for info in infos.values())
+        self.collisions += sum(bool(info["collided"]) for info in infos.values())
         core = env.unwrapped.core
         values = [*obs.values(), np.fromiter(rewards.values(), float, len(rewards)),
                   np.asarray([v for info in infos.values() for v in info.values()
@@ -98,7 +102,8 @@ class FlightStats:
                           f"m/s, |n| {n.max():.2f}, altitude error {alt.max():.0f} m")
 
     def merge(self, other: FlightStats) -> None:
-        for name in ("steps", "episodes", "non_finite", "outside_envelope"):
+        for name in ("steps", "episodes", "non_finite", "outside_envelope", "arrivals",
+                     "collisions"):
             setattr(self, name, getattr(self, name) + getattr(other, name))
         self.min_airspeed = min(self.min_airspeed, other.min_airspeed)
         self.max_airspeed = max(self.max_airspeed, other.max_airspeed)

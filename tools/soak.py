@@ -2,11 +2,13 @@
 actions, then a CoopVecEnv auto-resetting for millions of agent-steps; counts exceptions and
 non-finite values, checks the envelope (``tools.flight_checks``) and tracks resident memory.
 
-    python -m tools.soak --episodes 10000 --vec-agent-steps 10000000
+    python -m tools.soak --episodes 10000 --vec-agent-steps 10000000 --follower-episodes 1000
 
 Episodes are cut at ``--max-cycles`` decision steps (the tasks fly up to 600 s; the point is
 many resets, faults and disturbances, not long flights); faults strike in the first 90 s so
-that they happen inside every cut episode. Memory growth per 1,000 episodes is the slope of a
+that they happen inside every cut episode. A second set of episodes is flown whole by the path
+follower with random residual actions (``--follower-episodes``), so that arrivals,
+collisions and misses happen too. Memory growth per 1,000 episodes is the slope of a
 line fitted to the resident memory sampled after the warm-up (the first 10 % of episodes).
 """
 
@@ -38,15 +40,23 @@ def _growth_per(samples: list[tuple[float, float]], per: float) -> float:
 
 
 def soak_episodes(episodes: int, max_cycles: int = 200, seed: int = 0,
-                  progress: bool = True) -> dict[str, Any]:
+                  progress: bool = True, follower: bool = False) -> dict[str, Any]:
     """``episodes`` episodes cycling over every task x plant; one env per pair, reused (as a
-    trainer would), reset with a new seed each time."""
+    trainer would), reset with a new seed each time.
+
+    ``follower``: the actions are residuals on the path follower instead (residual mode, the
+    same random / bang-bang actions at a fifth of the authority), so that teams fly their
+    plans to the end: arrivals, collisions and misses happen, which random absolute actions
+    from 20 km out never reach within an episode."""
     pairs = [(t, p) for t in task_names() for p in PLANTS]
     envs = {}
+    mode_kwargs = ({"action_mode": "residual", "residual_scale": (0.2, 0.2)} if follower
+                   else {})
     for task, plant in pairs:
         strike = {"fault_time_range_s": (2.0, 90.0)} if task.startswith("faults") else {}
         envs[task, plant] = uav_coop_v0.parallel_env(task=task, plant=plant,
-                                                     max_cycles=max_cycles, **strike)
+                                                     max_cycles=max_cycles, **strike,
+                                                     **mode_kwargs)
     stats, exceptions, memory = FlightStats(), [], []
     rng = np.random.default_rng(seed)
     warm = max(episodes // 10, 1)
@@ -132,6 +142,8 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--episodes", type=int, default=10_000)
     parser.add_argument("--max-cycles", type=int, default=200)
+    parser.add_argument("--follower-episodes", type=int, default=1000,
+                        help="episodes flown whole by the path follower with random residuals")
     parser.add_argument("--vec-agent-steps", type=int, default=10_000_000)
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--out", default="soak.json")
@@ -139,6 +151,9 @@ def main() -> None:
     result = {}
     if args.episodes:
         result["parallel_env"] = soak_episodes(args.episodes, args.max_cycles, args.seed)
+    if args.follower_episodes:  # whole flights: up to the tasks' own time limit
+        result["parallel_env_follower"] = soak_episodes(
+            args.follower_episodes, 1200, args.seed + 1, follower=True)
     if args.vec_agent_steps:
         result["vecenv"] = soak_vecenv(args.vec_agent_steps, seed=args.seed)
     atomic_write_text(args.out, json.dumps(result, indent=2) + "\n")
