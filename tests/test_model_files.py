@@ -168,3 +168,28 @@ def test_a_policy_refuses_an_env_with_another_observation_layout():
     env.reset(seed=0)
     with pytest.raises(ValueError, match="n_neighbors|observation layout"):
         policy.reset(env, 0)
+
+
+def test_a_policy_with_its_own_features_extractor_is_not_exported_silently():
+    """The exported network starts at the first Linear layer; whatever an extractor computes
+    before it would be dropped, so export refuses it."""
+    pytest.importorskip("stable_baselines3")
+    import torch
+    from stable_baselines3 import PPO
+    from stable_baselines3.common.torch_layers import BaseFeaturesExtractor
+
+    from training.export import network_from_sb3
+    from uav_coop_env.vector import CoopVecEnv
+
+    class Scaled(BaseFeaturesExtractor):
+        def __init__(self, space):
+            super().__init__(space, features_dim=space.shape[0])
+
+        def forward(self, obs):
+            return 2.0 * torch.flatten(obs, 1)
+
+    env = CoopVecEnv(n_teams=1, seed=0, plan_pool=2, plant="point_mass", scenario="random")
+    model = PPO("MlpPolicy", env, device="cpu",
+                policy_kwargs={"features_extractor_class": Scaled})
+    with pytest.raises(ValueError, match="Scaled features extractor"):
+        network_from_sb3(model, 3)

@@ -39,19 +39,25 @@ def _linear_stack(modules: list[Any], last: Any) -> tuple[list[Any], list[str]]:
 
 
 def network_from_sb3(model: Any, n_neighbors: int) -> PolicyNetwork:
-    """The deterministic actor of an SB3 PPO or SAC ``MlpPolicy`` (flat Box observations, no
-    observation normalisation) as a ``PolicyNetwork`` reading the layout for ``n_neighbors``."""
+    """The deterministic actor of an SB3 PPO or SAC ``MlpPolicy`` (flat Box observations) as a
+    ``PolicyNetwork`` reading the layout for ``n_neighbors``. Observation normalisation
+    (SB3's ``VecNormalize``) lives outside the model file and is not carried: ``uav-coop
+    train`` does not use it, and an exported policy trained with it would need it applied."""
     policy = model.policy
     if hasattr(policy, "actor"):  # SAC: tanh(mu(latent_pi(obs))), scaled to the action box
+        extractor = policy.actor.features_extractor
         layers, activations = _linear_stack(list(policy.actor.latent_pi), policy.actor.mu)
         output = "tanh"
     else:  # PPO: action_net(policy_net(obs)), the Gaussian's mean, clipped to the box
-        if not getattr(policy, "share_features_extractor", True) and \
-                type(policy.pi_features_extractor).__name__ != "FlattenExtractor":
-            raise ValueError("only flat observations can be exported")
+        extractor = policy.pi_features_extractor
         layers, activations = _linear_stack(list(policy.mlp_extractor.policy_net),
                                             policy.action_net)
         output = "clip"
+    # The exported network starts at the first Linear layer: anything the features
+    # extractor computes before it would be lost, so only SB3's plain flatten is accepted.
+    if type(extractor).__name__ != "FlattenExtractor":
+        raise ValueError(f"cannot export a policy with a {type(extractor).__name__} features "
+                         f"extractor (only SB3's FlattenExtractor on flat observations)")
     fields = tuple((name, size) for name, size, _, _ in ObservationLayout(n_neighbors).fields)
     weights = tuple(np.ascontiguousarray(lay.weight.detach().cpu().numpy(), dtype=np.float32)
                     for lay in layers)
