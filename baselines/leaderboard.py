@@ -68,6 +68,10 @@ class LeaderboardConfig:
         workers: worker processes per evaluation.
         runs: folder of the per-task evaluation runs (kept: the build resumes from them).
         out: the board's path without suffix; ``.md`` and ``.json`` are written.
+        update: run only ``tasks`` and keep every other task's entry from the board already
+            at ``out`` (same plant and policies), so that a new task or version joins the
+            board without re-running the rest; the board then holds every task's newest
+            version, in ladder order. A full build (no ``update``) gives the same entries.
     """
 
     policies: tuple[str, ...] = DEFAULT_POLICIES
@@ -77,8 +81,11 @@ class LeaderboardConfig:
     workers: int = 2
     runs: str = "leaderboard_runs"
     out: str = "docs/leaderboard"
+    update: bool = False
 
     def __post_init__(self) -> None:
+        if self.update and not self.tasks:
+            raise ValueError("update needs the tasks to run (the others come from the board)")
         names = self.tasks or task_names()
         object.__setattr__(self, "tasks", tuple(get_task(t).full_name for t in names))
 
@@ -121,6 +128,7 @@ def board_entry(rows: Sequence[dict[str, Any]], collision_distance_m: float) -> 
 def build_leaderboard(config: LeaderboardConfig, progress: bool = True) -> dict[str, Any]:
     """Run (or resume) every task's evaluation, then write the board; returns it."""
     board: dict[str, Any] = {"plant": config.plant, "goal": GOAL, "tasks": {}}
+    kept = _kept_entries(config) if config.update else {}
     for task in config.tasks:
         run = config.eval_config(task)
         evaluate(run, progress=progress, plots=False)
@@ -132,9 +140,37 @@ def build_leaderboard(config: LeaderboardConfig, progress: bool = True) -> dict[
             "policies": {p: board_entry([r for r in rows if r["policy"] == p], collision)
                          for p in config.policies},
         }
+    if config.update:  # every newest task, in ladder order
+        board["tasks"] = {t: board["tasks"].get(t) or kept[t] for t in task_names()}
     atomic_write_text(f"{config.out}.json", json.dumps(board, indent=2) + "\n")
     atomic_write_text(f"{config.out}.md", board_markdown(board))
     return board
+
+
+def _kept_entries(config: LeaderboardConfig) -> dict[str, Any]:
+    """The entries an ``update`` keeps: those of the board at ``config.out`` for the newest
+    tasks it does not run. ValueError if that board is missing, of another plant or other
+    policies, or lacks one of them."""
+    path = Path(f"{config.out}.json")
+    try:
+        old = json.loads(path.read_text())
+    except (OSError, ValueError) as exc:
+        raise ValueError(f"update: cannot read the board {path}: {exc}") from exc
+    if old.get("plant") != config.plant:
+        raise ValueError(f"update: {path} is of plant {old.get('plant')!r}, this build of "
+                         f"{config.plant!r}")
+    kept = {}
+    for task in task_names():
+        if task in config.tasks:
+            continue
+        entry = old.get("tasks", {}).get(task)
+        if entry is None:
+            raise ValueError(f"update: {path} has no entry for {task}; run it too (--tasks)")
+        if set(entry["policies"]) != set(config.policies):
+            raise ValueError(f"update: {path}'s {task} has policies "
+                             f"{sorted(entry['policies'])}, this build {sorted(config.policies)}")
+        kept[task] = entry
+    return kept
 
 
 def _pair(stats: dict[str, float] | None, digits: int = 2) -> str:

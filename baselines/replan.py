@@ -18,6 +18,7 @@ there at that radius: the others then wait for it as far as their slowest speed 
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass
 from typing import Any
 
@@ -25,8 +26,13 @@ import numpy as np
 
 from uav_coop_env.atmosphere import GRAVITY_MPS2
 from uav_coop_env.dubins_path import shortest_path
+from uav_coop_env.planning import plan_to_assigned_slots
 from uav_coop_env.reference import ReferencePath
 from uav_coop_env.reference_table import Projection, ReferenceTable
+
+#: The end of a team re-plan's path where it may come near its slot, m; before it, a pass
+#: within three capture radii of the slot would count as the arrival.
+_FINAL_APPROACH_M = 500.0
 
 
 @dataclass(frozen=True)
@@ -43,6 +49,16 @@ class ReplanConfig:
     """The new arcs need at most this share of the authority left (room to correct)."""
     speed_margin_mps: float = 5.0
     """Above V0 + |wind| in the radius (gusts, turbulence)."""
+    team: bool = True
+    """When the re-planned UAV, flying its new path at V0, would arrive after the latest
+    another can make at the slowest airspeed (struck close to its slot, it needs a loop),
+    re-plan the whole team instead: equal-length paths from where each UAV is to its own
+    slot, every arc at the struck UAV's radius (``planning.plan_to_assigned_slots``), so
+    that they still arrive together. False (or where that plan fails): the struck UAV alone,
+    the others waiting as far as their slowest speed allows."""
+    team_length_tolerance_m: float = 50.0
+    """A team re-plan is used only if its path lengths agree to within this, m (the arrival
+    consensus absorbs the rest: 50 m is 0.5 s at V0)."""
 
 
 class AuthorityReplanner:
@@ -82,7 +98,13 @@ class AuthorityReplanner:
         for i in np.flatnonzero(self._limited_steps >= c.detect_steps).tolist():
             authority = float(abs(executed[i]))
             if i not in self._paths and self._plan_unflyable(env, i, authority):
-                self._paths[i] = (self._new_path(env, i, authority), 0.0)
+                table, radius = self._new_path(env, i, authority)
+                team = (self._team_paths(env, radius, flying)
+                        if c.team and self._others_cannot_wait(env, i, table, flying) else None)
+                if team is None:
+                    self._paths[i] = (table, 0.0)
+                else:
+                    self._paths = {j: (t, 0.0) for j, t in team.items()}
 
     def _design_speed(self, env: Any) -> float:
         return (env.limits.nominal_speed_mps + float(np.hypot(*env.wind_estimate))
@@ -98,11 +120,57 @@ class AuthorityReplanner:
         need = self._design_speed(env) ** 2 * (kappa.max() if kappa.size else 0.0) / GRAVITY_MPS2
         return bool(need > self.config.load_fraction * authority)
 
-    def _new_path(self, env: Any, i: int, authority: float) -> ReferenceTable:
+    def _new_path(self, env: Any, i: int, authority: float) -> tuple[ReferenceTable, float]:
+        """UAV i's own new path (one row, one UAV) and its arcs' radius, m."""
         radius = self._design_speed(env) ** 2 / (
             GRAVITY_MPS2 * self.config.load_fraction * authority)
         path = shortest_path(env.poses[i], env.plan.uavs[i].slot, radius)
-        return ReferenceTable([[ReferencePath((path,))]])
+        return ReferenceTable([[ReferencePath((path,))]]), radius
+
+    def _remaining(self, env: Any, j: int) -> float:
+        """Path left to UAV j, m (on its re-planned path if it has one)."""
+        if j in self._paths:
+            table, s_prev = self._paths[j]
+            return max(float(table.lengths[0, 0]) - s_prev, 0.0)
+        return max(float(env.reference_table.lengths[0, j] - env.path_progress.s[j]), 0.0)
+
+    def _others_cannot_wait(self, env: Any, i: int, table: ReferenceTable,
+                            flying: np.ndarray) -> bool:
+        """Whether UAV i at V0 on its new path arrives after another flying UAV can at the
+        slowest airspeed (both in still air: the wind moves both alike)."""
+        others = [j for j in np.flatnonzero(flying).tolist() if j != i]
+        if not others:
+            return False
+        v_min = env.limits.speed_range_mps[0]
+        latest = min(self._remaining(env, j) / v_min for j in others)
+        return float(table.lengths[0, 0]) / env.limits.nominal_speed_mps > latest
+
+    def _team_paths(self, env: Any, radius: float,
+                    flying: np.ndarray) -> dict[int, ReferenceTable] | None:
+        """Equal-length paths for every flying UAV from where it is to its slot, every arc at
+        ``radius`` or wider; None if no such plan is found."""
+        index = np.flatnonzero(flying)
+        base = env.unwrapped.config.planner
+        config = dataclasses.replace(
+            base, min_turn_radius_m=radius,
+            max_turn_radius_m=max(base.max_turn_radius_m, radius + base.max_turn_radius_m
+                                  - base.min_turn_radius_m),
+            deconflict=False)
+        try:
+            plan = plan_to_assigned_slots(env.poses[index], env.plan, index, config,
+                                          float(np.hypot(*env.wind_estimate)))
+        except ValueError:
+            return None
+        if plan.length_spread_m > self.config.team_length_tolerance_m:
+            return None
+        capture = env.unwrapped.config.capture_radius_m
+        for u in plan.uavs:  # a path that passes its own slot on the way would end there
+            s = np.arange(0.0, max(u.path.length - _FINAL_APPROACH_M, 0.0), 50.0)
+            x, z, _, _ = u.path.sample(s)
+            if s.size and np.hypot(x - u.slot[0], z - u.slot[1]).min() < 3.0 * capture:
+                return None
+        return {int(j): ReferenceTable([[u.path]]) for j, u in zip(index, plan.uavs,
+                                                                   strict=True)}
 
     def progress(self, env: Any) -> dict[int, tuple[ReferenceTable, Projection]]:
         """Each re-planned UAV's table and its projection on it now (remembered for the next

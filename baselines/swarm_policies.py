@@ -50,6 +50,7 @@ import numpy as np
 
 from baselines._team_kernel import CPSO, PSO, TeamProblem, optimise_team
 from baselines.policy import actions_from_commands
+from baselines.replan import AuthorityReplanner, ReplanConfig
 from baselines.swarm import SwarmConfig
 from uav_coop_env.atmosphere import GRAVITY_MPS2
 from uav_coop_env.config_fields import check_range, require_positive
@@ -133,6 +134,10 @@ class SwarmPlannerConfig:
     t + H dt (its path length L times (t + H dt) / T, T the planned common arrival), so it
     does."""
 
+    replan: ReplanConfig = field(default_factory=ReplanConfig)
+    """Dubins-CPSO: re-plan a UAV whose turn authority dropped (``baselines.replan``, as
+    Guidance does) and re-time the team's schedule around its new path."""
+
     def __post_init__(self) -> None:
         require_positive(self, ("max_speed_rate_mps2", "safety_distance_m",
                                 "collision_distance_m", "spread_weight_m_per_s", "crash_penalty",
@@ -155,7 +160,8 @@ class _SwarmPolicy:
         #: ``(N, 3)`` terminal slot poses of the episode's plan (read once, not every step).
         self._slots = np.array([u.slot for u in env.plan.uavs])
 
-    def _bounds(self, env: Any, window: float | None, offset: np.ndarray | None):
+    def _bounds(self, env: Any, window: float | None, offset: np.ndarray | None,
+                speed_cap: np.ndarray | None = None):
         lim = env.limits
         n_uav = len(env.possible_agents)
         v = env.airspeeds
@@ -173,20 +179,22 @@ class _SwarmPolicy:
         if offset is not None:  # the decision is an offset on top of a feed-forward
             low_n, high_n = low_n - offset, high_n - offset
         low_a = np.maximum(-a, (v_min - v) / dt)
-        high_a = np.minimum(a, (v_max - v) / dt)
+        cap = v_max if speed_cap is None else speed_cap
+        high_a = np.minimum(a, (cap - v) / dt)
         return np.concatenate([low_n, low_a]), np.concatenate([high_n, high_a])
 
     def _solve(self, env: Any, target: np.ndarray, tangent: np.ndarray,
                heading_weight: np.ndarray,
                feedforward: np.ndarray | None, window: float | None, t_end: float,
-               terminal: np.ndarray) -> dict[str, np.ndarray]:
+               terminal: np.ndarray, speed_cap: np.ndarray | None = None
+               ) -> dict[str, np.ndarray]:
         """Optimise (compiled), remember the commanded decision (for the window and the
         warm start), and turn it into actions."""
         cfg = self.config
         n_uav = len(env.possible_agents)
         h = cfg.horizon_steps
         offset = None if feedforward is None else feedforward[0]
-        low, high = self._bounds(env, window, offset)
+        low, high = self._bounds(env, window, offset, speed_cap)
         seeds = np.zeros((0, 2 * n_uav))
         if self._last is not None:
             seeds = self._last.copy()[None]
@@ -228,6 +236,29 @@ class DubinsCPSOPolicy(_SwarmPolicy):
         """Its own limit: the overload search window around the previous command."""
         return self.config.max_overload_change
 
+    def reset(self, env: Any, seed: int | None = None) -> None:
+        super().reset(env, seed)
+        self.replanner = AuthorityReplanner(self.config.replan)
+        self.replanner.reset(len(env.possible_agents))
+        #: After a re-plan: (time it happened s, new common arrival s, ``(N,)`` progress
+        #: then m, ``(N,)`` path lengths m, the re-planned UAV's on its new path).
+        self._retimed: tuple[float, float, np.ndarray, np.ndarray] | None = None
+
+    def _retime(self, env: Any, replanned: dict) -> None:
+        """A UAV was re-planned: from now on every UAV's schedule runs from where it is to
+        its path's end at a common arrival no earlier than the planned one, and no earlier
+        than the re-planned UAVs can make at V0 (the others then fly slower: the same
+        consensus as Guidance's, on the schedule)."""
+        t = env.time_s
+        progress = env.path_progress.s.copy()
+        lengths = env.reference_table.lengths[0].copy()
+        arrival = env.plan.arrival_time_s if self._retimed is None else self._retimed[1]
+        v0 = env.limits.nominal_speed_mps
+        for i, (table, proj) in replanned.items():
+            progress[i], lengths[i] = float(proj.s[0, 0]), float(table.lengths[0, 0])
+            arrival = max(arrival, t + (lengths[i] - progress[i]) / v0)
+        self._retimed = (t, arrival, progress, lengths)
+
     def act(self, observations: dict, env: Any) -> dict[str, np.ndarray]:
         cfg = self.config
         dt = env.unwrapped.config.dt
@@ -236,20 +267,39 @@ class DubinsCPSOPolicy(_SwarmPolicy):
         spacing = v0 * dt
         s = env.path_progress.s
         h = cfg.horizon_steps
+        n_uav = len(env.possible_agents)
+        before = set(self.replanner.replanned)
+        self.replanner.observe(env, None if self._last is None else self._last[:n_uav])
+        replanned = self.replanner.progress(env)
+        if set(replanned) != before:
+            self._retime(env, replanned)
         if cfg.schedule == "time":
             # Where the plan's schedule puts the UAV at t + H dt: every path flown so as to
             # end at the common planned arrival T (at V0 when the lengths are equal, as the
             # planner makes them; a path left shorter is flown a little slower).
-            lengths = table.lengths[0]
-            target_s = lengths * (env.time_s + h * dt) / env.plan.arrival_time_s
+            if self._retimed is None:
+                lengths = table.lengths[0]
+                target_s = lengths * (env.time_s + h * dt) / env.plan.arrival_time_s
+            else:
+                t_r, arrival, progress, lengths = self._retimed
+                share = (env.time_s + h * dt - t_r) / max(arrival - t_r, dt)
+                target_s = progress + (lengths - progress) * share
         else:  # the paper's: H waypoints past the nearest one
             target_s = (np.round(s / spacing) + h) * spacing
-        wx, wz, wpsi = table.point(target_s[None])
+        wx, wz, wpsi = (v[0].copy() for v in table.point(target_s[None]))
+        for i, (own, proj) in replanned.items():  # a re-planned UAV aims along its new path
+            aim = target_s[i] if cfg.schedule == "time" else (
+                (np.round(proj.s[0, 0] / spacing) + h) * spacing)
+            x, z, psi = own.point(np.array([[aim]]))
+            wx[i], wz[i], wpsi[i] = x[0, 0], z[0, 0], psi[0, 0]
         feedforward = None
         if cfg.curvature_feedforward:
             # The path's own turn along the predicted progress: n = V V0 kappa / g.
             ahead = s[None, :] + spacing * np.arange(h)[:, None]
             kappa = np.stack([table.curvature(row[None])[0] for row in ahead])
+            for i, (own, proj) in replanned.items():
+                kappa[:, i] = [own.curvature(np.array([[proj.s[0, 0] + spacing * k]]))[0, 0]
+                               for k in range(h)]
             feedforward = env.airspeeds * v0 * kappa / GRAVITY_MPS2
         # The terminal phase starts by the distance to the slot itself, not along the path:
         # a UAV pushed far off its path (the projection then follows no longer) still gets it.
@@ -257,8 +307,9 @@ class DubinsCPSOPolicy(_SwarmPolicy):
                 < cfg.terminal_heading_distance_m)
         weight = np.where(near, cfg.terminal_heading_weight_m_per_rad,
                           cfg.heading_weight_m_per_rad)
-        return self._solve(env, np.stack([wx[0], wz[0]], axis=-1), wpsi[0], weight,
-                           feedforward, cfg.max_overload_change, 0.0, near)
+        return self._solve(env, np.stack([wx, wz], axis=-1), wpsi, weight,
+                           feedforward, cfg.max_overload_change, 0.0, near,
+                           speed_cap=self.replanner.speed_caps(env) if replanned else None)
 
 
 #: Traditional PSO: CPSO's swarm without chaos, crossover or mutation (module docstring).

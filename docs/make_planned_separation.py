@@ -27,12 +27,19 @@ import numpy as np
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
 
+from uav_coop_env.atmosphere import GRAVITY_MPS2  # noqa: E402
 from uav_coop_env.atomic_io import atomic_write_text  # noqa: E402
 from uav_coop_env.env_config import EnvConfig  # noqa: E402
 from uav_coop_env.plan_pool import draw_scenario, plan_for  # noqa: E402
-from uav_coop_env.planning.separation import planned_separation  # noqa: E402
+from uav_coop_env.planning.separation import (  # noqa: E402
+    pairwise_closest_m,
+    planned_separation,
+    start_escape_m,
+)
 
-TASKS = ("random", "crowded-n8", "crowded-n16")
+TASKS = ("random-v0", "crowded-n8-v0", "crowded-n16-v0")
+#: Table 2's safety distance, m.
+SAFETY_M = 500.0
 #: Scenario seeds: away from every task's evaluation seeds (2,000,000 - 3,000,000).
 FIRST_SEED = 5_000_000
 
@@ -42,8 +49,8 @@ LATER_S = 20.0
 
 
 def _one(job: tuple[str, int]) -> tuple[float, ...]:
-    """(separation off, on, plan time off, on, separation after ``LATER_S`` off, on) of one
-    scenario."""
+    """Of one scenario: (separation off, on, plan time off, on, separation after ``LATER_S``
+    off, on, whether its starts allow 500 m: 1.0 or 0.0)."""
     task, seed = job
     off = EnvConfig.from_kwargs(task=task, plant="point_mass")
     on = EnvConfig.from_kwargs(task=task, plant="point_mass",
@@ -55,16 +62,37 @@ def _one(job: tuple[str, int]) -> tuple[float, ...]:
         plan = plan_for(config, scenario)
         out.append((planned_separation(plan).distance_m, time.perf_counter() - t0,
                     planned_separation(plan, after_s=LATER_S).distance_m))
-    return out[0][0], out[1][0], out[0][1], out[1][1], out[0][2], out[1][2]
+    starts = np.array([u.start for u in plan.uavs])
+    vehicle = off.vehicle
+    tightest = vehicle.nominal_speed_mps ** 2 / (GRAVITY_MPS2 * vehicle.max_overload)
+    bound = np.minimum(start_escape_m(starts, vehicle.nominal_speed_mps, tightest), SAFETY_M)
+    allowed = bool((bound >= SAFETY_M).all())
+    # How far the deconflicted plan's worst pair falls short of what its starts allow.
+    closest, _ = pairwise_closest_m(plan)
+    shortfall = float(np.max(bound - closest))
+    return (out[0][0], out[1][0], out[0][1], out[1][1], out[0][2], out[1][2], float(allowed),
+            shortfall)
 
 
-def _stats(sep: np.ndarray, times: np.ndarray, later: np.ndarray) -> dict[str, float]:
-    return {"plans": int(sep.size), "min_m": float(sep.min()),
-            "share_at_least_500_m_after_20_s": float((later >= 500.0).mean()),
+def _stats(sep: np.ndarray, times: np.ndarray, later: np.ndarray,
+           allowed: np.ndarray, shortfall: np.ndarray | None) -> dict[str, float]:
+    within = {} if shortfall is None else {
+        "share_within_50_m_of_what_starts_allow": float((shortfall <= 50.0).mean()),
+        "worst_shortfall_below_what_starts_allow_m": float(shortfall.max())}
+    return {**within, "plans": int(sep.size), "min_m": float(sep.min()),
+            "share_at_least_500_m_after_20_s": float((later >= SAFETY_M).mean()),
             "p5_m": float(np.percentile(sep, 5)), "median_m": float(np.median(sep)),
-            "share_at_least_500_m": float((sep >= 500.0).mean()),
+            "share_at_least_500_m": float((sep >= SAFETY_M).mean()),
             "share_at_least_50_m": float((sep >= 50.0).mean()),
+            "share_starts_allow_500_m": float(allowed.mean()),
+            "share_at_least_500_m_where_starts_allow":
+                float((sep[allowed] >= SAFETY_M).mean()) if allowed.any() else float("nan"),
             "median_plan_ms": float(1e3 * np.median(times))}
+
+
+def _percent(share: float) -> str:
+    """A share as a percentage, "–" where there was nothing to count."""
+    return "–" if np.isnan(share) else f"{100 * share:.1f} %"
 
 
 def main() -> int:
@@ -80,19 +108,31 @@ def main() -> int:
             jobs = [(task, FIRST_SEED + k) for k in range(args.plans)]
             rows = np.array(list(tqdm(pool.map(_one, jobs, chunksize=4), total=len(jobs),
                                       desc=task)))
+            allowed = rows[:, 6] > 0.5
             results[task] = {"n_uavs": EnvConfig.from_kwargs(task=task).n_uavs,
-                             "off": _stats(rows[:, 0], rows[:, 2], rows[:, 4]),
-                             "on": _stats(rows[:, 1], rows[:, 3], rows[:, 5])}
+                             "off": _stats(rows[:, 0], rows[:, 2], rows[:, 4], allowed, None),
+                             "on": _stats(rows[:, 1], rows[:, 3], rows[:, 5], allowed,
+                                          rows[:, 7])}
     lines = ["# Planned separation of the static planner", "",
              f"Closest planned approach of two UAVs, each flying its reference path at the "
              f"plan's common pace, over {args.plans} random scenarios per team size (seeds "
-             f"from {FIRST_SEED:,}); without and with `PlannerConfig(deconflict=True)`. "
-             "Regenerate: `python docs/make_planned_separation.py`. \"≥ 500 m after 20 s\" "
-             "leaves out the first 20 s, in which starts 500 m apart with arbitrary "
-             "headings decide the separation whatever the plan.", "",
+             f"from {FIRST_SEED:,}); without and with `PlannerConfig(deconflict=True)` (the "
+             "planner of `crowded-n8-v1` and `crowded-n16-v1`). Regenerate: "
+             "`python docs/make_planned_separation.py`.", "",
+             "- \"≥ 500 m after 20 s\" leaves out the first 20 s, in which starts 500 m "
+             "apart with arbitrary headings decide most of the separation.",
+             "- \"starts allow 500 m\": scenarios in which, for every pair, some pair of "
+             "constant turns out of the start (7 curvatures each, from hard left to hard "
+             "right at the vehicle's tightest turn, V0^2 / (g n_max)) keeps the two 500 m "
+             "apart over the first 30 s (`separation.start_escape_m`). In the others, two "
+             "UAVs start so close and so headed that no plan can keep them 500 m apart; "
+             "\"≥ 500 m where the starts allow\" is the share of the first kind.",
+             "- \"within 50 m of what the starts allow\" (deconflicted plans): every pair "
+             "keeps at least min(500 m, the separation its starts allow) less 50 m.", "",
              "| task | N | deconflict | ≥ 500 m | ≥ 500 m after 20 s | ≥ 50 m | min (m) | "
-             "5th pct (m) | median (m) | median plan time (ms) |",
-             "|---|---|---|---|---|---|---|---|---|---|"]
+             "5th pct (m) | median (m) | starts allow 500 m | ≥ 500 m where the starts "
+             "allow | within 50 m of what the starts allow | median plan time (ms) |",
+             "|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
     for task, r in results.items():
         for mode in ("off", "on"):
             s = r[mode]
@@ -100,7 +140,12 @@ def main() -> int:
                          f"{100 * s['share_at_least_500_m']:.1f} % | "
                          f"{100 * s['share_at_least_500_m_after_20_s']:.1f} % | "
                          f"{100 * s['share_at_least_50_m']:.1f} % | {s['min_m']:.0f} | "
-                         f"{s['p5_m']:.0f} | {s['median_m']:.0f} | {s['median_plan_ms']:.0f} |")
+                         f"{s['p5_m']:.0f} | {s['median_m']:.0f} | "
+                         f"{100 * s['share_starts_allow_500_m']:.1f} % | "
+                         f"{_percent(s['share_at_least_500_m_where_starts_allow'])} | "
+                         + (f"{100 * s['share_within_50_m_of_what_starts_allow']:.1f} % | "
+                            if mode == "on" else "– | ")
+                         + f"{s['median_plan_ms']:.0f} |")
     out = ROOT / "docs" / "results" / "planned_separation"
     atomic_write_text(out.with_suffix(".json"), json.dumps(results, indent=2) + "\n")
     atomic_write_text(out.with_suffix(".md"), "\n".join(lines) + "\n")

@@ -330,10 +330,13 @@ def test_envelope_counts_a_missing_uav_as_a_failure():
     assert s["arrival_time_spread_s"]["n"] == 1 and s["arrival_time_spread_s"]["max"] == 1.0
 
 
-def _fly_faults(seed: int, replan: bool):
+def _fly_faults(seed: int, replan: bool, cpso: bool = False, team: bool = True):
     from baselines.replan import ReplanConfig
+    from baselines.swarm_policies import DubinsCPSOPolicy, SwarmPlannerConfig
 
-    policy = GuidancePolicy(GuidanceConfig(replan=ReplanConfig(enabled=replan)))
+    config = ReplanConfig(enabled=replan, team=team)
+    policy = (DubinsCPSOPolicy(SwarmPlannerConfig(replan=config)) if cpso
+              else GuidancePolicy(GuidanceConfig(replan=config)))
     env = uav_coop_v0.parallel_env(task="faults", plant="point_mass", action_mode="absolute")
     obs, _ = env.reset(seed=seed)
     policy.reset(env, seed)
@@ -360,12 +363,55 @@ def test_guidance_replans_a_uav_that_lost_turn_authority():
     assert need <= config.load_fraction * 0.6 * env.unwrapped.limits.max_overload + 1e-9
 
 
+def test_dubins_cpso_replans_a_uav_that_lost_turn_authority_and_retimes_the_team():
+    """The same fault for Dubins-CPSO: on the static plan UAV 2 misses its slot by ~1 km;
+    re-planned, it aims along its new path on a schedule re-timed for the whole team (no
+    earlier than UAV 2 can make at V0), and every UAV arrives, together."""
+    env_static, _ = _fly_faults(5_500_018, replan=False, cpso=True)
+    env, policy = _fly_faults(5_500_018, replan=True, cpso=True)
+    assert not env_static.unwrapped.episode_metrics["all_arrived"]
+    assert env_static.unwrapped.episode_metrics["terminal_miss_distance_m"] > 800.0
+    m = env.unwrapped.episode_metrics
+    assert policy.replanner.replanned == (2,) and policy._retimed is not None
+    assert m["success"] and m["arrival_time_spread_s"] < 1.0
+    t_r, arrival, _, lengths = policy._retimed
+    assert arrival >= env.unwrapped.plan.arrival_time_s and t_r < arrival
+    assert lengths[2] == pytest.approx(policy.replanner._paths[2][0].lengths[0, 0])
+
+
+@pytest.mark.parametrize("cpso", [False, True])
+def test_a_uav_struck_near_its_slot_gets_the_whole_team_replanned(cpso):
+    """``faults``, seed 5,500,011 (not an evaluation seed): UAV 2 loses authority with
+    about 3 km to go; at the radius it can fly it needs a loop, and re-planned alone it
+    arrives over 100 s after the others (Guidance), or misses (Dubins-CPSO). Re-planned as a
+    team, every UAV gets an equal-length path at that radius or wider from where it is to its
+    own slot, and all arrive together."""
+    alone, _ = _fly_faults(5_500_011, replan=True, cpso=cpso, team=False)
+    env, policy = _fly_faults(5_500_011, replan=True, cpso=cpso, team=True)
+    before = alone.unwrapped.episode_metrics
+    assert not before["success"]
+    if before["all_arrived"]:
+        assert before["arrival_time_spread_s"] > 100.0
+    m = env.unwrapped.episode_metrics
+    assert policy.replanner.replanned == (0, 1, 2, 3)
+    assert m["success"] and m["arrival_time_spread_s"] < 1.0
+    tables = [policy.replanner._paths[j][0] for j in range(4)]
+    lengths = np.array([float(t.lengths[0, 0]) for t in tables])
+    assert np.ptp(lengths) <= policy.replanner.config.team_length_tolerance_m
+    # Every arc at least as wide as the struck UAV needs (what its own re-plan would fly).
+    widest_curvature = max(np.abs(t.kappa).max() for t in tables)
+    v = policy.replanner._design_speed(env)
+    need = v ** 2 * widest_curvature / GRAVITY_MPS2
+    authority = 0.6 * env.unwrapped.limits.max_overload
+    assert need <= policy.replanner.config.load_fraction * authority + 1e-6
+
+
 def test_no_replan_without_an_authority_loss():
     """Where no command is limited (a bias fault, or an authority loss no arc of the path
     reaches), nobody is re-planned and the flight is exactly the static plan's."""
-    for seed in (5_500_000, 5_500_001):  # neither limits a command (checked)
-        env_a, pol_a = _fly_faults(seed, replan=True)
-        env_b, _ = _fly_faults(seed, replan=False)
+    for seed, cpso in ((5_500_000, False), (5_500_001, False), (5_500_000, True)):
+        env_a, pol_a = _fly_faults(seed, replan=True, cpso=cpso)  # no command limited
+        env_b, _ = _fly_faults(seed, replan=False, cpso=cpso)
         assert pol_a.replanner.replanned == ()
         assert np.array_equal(env_a.unwrapped.trajectory.positions_m,
                               env_b.unwrapped.trajectory.positions_m)

@@ -9,6 +9,7 @@ import dataclasses
 import numpy as np
 import pytest
 
+from uav_coop_env.atmosphere import GRAVITY_MPS2
 from uav_coop_env.env_config import EnvConfig
 from uav_coop_env.plan_pool import draw_scenario, plan_for
 from uav_coop_env.planning.separation import planned_separation
@@ -70,3 +71,107 @@ def test_deconfliction_keeps_clear_plans_and_clears_conflicting_ones():
     assert (before < 500).sum() >= 5  # the check has conflicts to work on
     # Measured on 1,000 plans in docs/results/planned_separation.md; here a reduced floor.
     assert (after < 500).sum() <= 0.5 * (before < 500).sum()
+
+
+def _crowded(n_plans, first_seed=8100):
+    off = EnvConfig.from_kwargs(task="crowded-n8-v0", plant="point_mass")
+    on = EnvConfig.from_kwargs(task="crowded-n8-v1", plant="point_mass")
+    assert on.planner.deconflict and not off.planner.deconflict
+    return off, on, [_scenario(off, first_seed + k) for k in range(n_plans)]
+
+
+def test_batched_positions_equal_each_path_sampled_on_its_own():
+    from uav_coop_env.planning.separation import _positions
+
+    _, on, scenarios = _crowded(6, first_seed=8200)
+    legs_seen = 0
+    for scenario in scenarios:
+        paths = list(plan_for(on, scenario).reference_paths)
+        legs_seen += sum(len(p.segments) == 3 for p in paths)
+        lengths = np.array([p.length for p in paths])
+        arc = np.linspace(0.0, 1.0, 301)[None, :] * lengths[:, None]
+        x, z = _positions(paths, arc)
+        for i, path in enumerate(paths):
+            xr, zr, _, _ = path.sample(arc[i])
+            np.testing.assert_allclose(x[i], xr, atol=1e-6)
+            np.testing.assert_allclose(z[i], zr, atol=1e-6)
+    assert legs_seen > 0  # departure legs (three Dubins paths) covered too
+
+
+def _escape_brute_force(p, q, speed, radius, horizon=30.0, dt=0.05):
+    """Largest closest approach of two UAVs over constant turns, by stepping headings."""
+    best = 0.0
+    for ki in np.linspace(-1, 1, 7) / radius:
+        for kj in np.linspace(-1, 1, 7) / radius:
+            a, b = np.array(p, float), np.array(q, float)
+            closest = np.hypot(*(a[:2] - b[:2]))
+            for _ in range(int(horizon / dt)):
+                for pose, k in ((a, ki), (b, kj)):  # midpoint heading: second order
+                    mid = pose[2] + 0.5 * speed * k * dt
+                    pose[:2] += speed * dt * np.array([np.cos(mid), np.sin(mid)])
+                    pose[2] += speed * k * dt
+                closest = min(closest, np.hypot(*(a[:2] - b[:2])))
+            best = max(best, closest)
+    return best
+
+
+def test_start_escape_against_closed_form_and_brute_force():
+    from uav_coop_env.planning.separation import start_escape_m
+
+    v, r = 100.0, 1000.0
+    # Head-on 600 m apart: they meet in 3 s, far too soon for any turn to open the gap.
+    head_on = start_escape_m(np.array([[0.0, 0.0, 0.0], [600.0, 0.0, np.pi]]), v, r)
+    assert head_on[0, 1] < 500.0 and head_on[0, 0] == np.inf
+    # Side by side on parallel tracks: flying straight keeps the 600 m.
+    parallel = start_escape_m(np.array([[0.0, 0.0, 0.0], [0.0, 600.0, 0.0]]), v, r)
+    assert parallel[0, 1] == pytest.approx(600.0)
+    rng = np.random.default_rng(5)
+    for _ in range(3):
+        p = (0.0, 0.0, rng.uniform(0, 2 * np.pi))
+        q = (*(rng.uniform(500, 900) * np.array([1.0, 0.0])), rng.uniform(0, 2 * np.pi))
+        got = start_escape_m(np.array([p, q]), v, r)[0, 1]
+        # 0.5 s samples against 0.05 s steps: within the distance closed in 0.25 s at 2 V0.
+        assert got == pytest.approx(_escape_brute_force(p, q, v, r), abs=50.0)
+
+
+def test_deconflicted_crowded_plans_keep_equal_lengths_and_well_formed_legs():
+    off, on, scenarios = _crowded(10)
+    cfg = on.planner
+    v0 = cfg.nominal_speed_mps
+    for scenario in scenarios:
+        p0, p1 = plan_for(off, scenario), plan_for(on, scenario)
+        assert p1.length_spread_m <= max(cfg.length_tolerance_m, p0.length_spread_m)
+        legs = [u.path.segments[0] for u in p1.uavs if len(u.path.segments) == 3]
+        if legs:  # every UAV has one, all of one of the configured durations
+            assert len(legs) == len(p1.uavs)
+            assert len({round(leg.length, 6) for leg in legs}) == 1
+            assert min(abs(legs[0].length - v0 * d) for d in cfg.deconflict_departure_s) < 1e-6
+            for leg in legs:  # a constant turn at R_min or a line
+                assert sum(v > 0 for v in leg.segment_lengths) == 1
+                assert leg.radius == cfg.min_turn_radius_m
+        for u in p1.uavs:
+            np.testing.assert_allclose(u.path.start, u.start)
+            assert u.path.end[:2] == pytest.approx(u.slot[:2], abs=1e-6)
+
+
+def test_deconfliction_clears_most_crowded_conflicts_the_starts_allow():
+    # Measured on 1,000 plans per team size in docs/results/planned_separation.md (there
+    # N = 8: 18 % of plans >= 500 m with the v0 planner's deconfliction, about half now,
+    # and most of the rest forced by the starts); here a reduced version.
+    from uav_coop_env.planning.separation import pairwise_closest_m, start_escape_m
+
+    off, on, scenarios = _crowded(12)
+    vehicle = on.vehicle
+    tightest = vehicle.nominal_speed_mps ** 2 / (GRAVITY_MPS2 * vehicle.max_overload)
+    clear_off = clear_on = allowed = clear_allowed = 0
+    for scenario in scenarios:
+        p0, p1 = plan_for(off, scenario), plan_for(on, scenario)
+        clear_off += pairwise_closest_m(p0)[0].min() >= 500.0
+        closest = pairwise_closest_m(p1)[0]
+        clear_on += closest.min() >= 500.0
+        starts = np.array([u.start for u in p1.uavs])
+        if (start_escape_m(starts, vehicle.nominal_speed_mps, tightest) >= 500.0).all():
+            allowed += 1
+            clear_allowed += closest.min() >= 500.0
+    assert clear_on >= clear_off + 3
+    assert allowed >= 4 and clear_allowed >= 0.7 * allowed

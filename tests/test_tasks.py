@@ -3,6 +3,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import math
 
@@ -34,6 +35,8 @@ PINNED = {
     "windy-v0": "bf799b5fd8bf",
     "crowded-n8-v0": "e478d413a4f9",
     "crowded-n16-v0": "e3237ca8751b",
+    "crowded-n8-v1": "cb720b11f012",
+    "crowded-n16-v1": "7008ee270ff1",
     "faults-v0": "7658260b8da8",
     "faults-lost-v0": "d35224100e27",
     "comms-v0": "518618e77732",
@@ -55,6 +58,20 @@ def test_every_task_has_a_card_with_its_seeds():
         assert f"{spec.eval_seed:,}" in cards, name
 
 
+def test_options_that_act_only_when_switched_on_enter_the_digest_only_then():
+    # deconflict_swaps does nothing unless planner.deconflict is on (ACTS_ONLY_WITH): v0
+    # tasks, which leave it off, keep their digests; a task that switches it on sees it.
+    off = get_task("crowded-n8-v0")
+    on = get_task("crowded-n8-v1")
+    base_off = EnvConfig.from_kwargs(task="crowded-n8-v0")
+    assert config_digest(base_off, off) == config_digest(
+        EnvConfig.from_kwargs(task="crowded-n8-v0", planner={"deconflict_swaps": 3}), off)
+    base_on = EnvConfig.from_kwargs(task="crowded-n8-v1")
+    assert config_digest(base_on, on) != config_digest(
+        EnvConfig.from_kwargs(task="crowded-n8-v1",
+                              planner={"deconflict": True, "deconflict_swaps": 3}), on)
+
+
 def test_the_digest_sees_defaults_and_seeds():
     spec = get_task("random")
     base = EnvConfig.from_kwargs(task="random")
@@ -67,7 +84,7 @@ def test_the_digest_sees_defaults_and_seeds():
 @pytest.mark.parametrize("name", sorted(PINNED))
 def test_every_face_builds_every_task(name):
     spec = TASKS[name]
-    parallel = uav_coop_v0.parallel_env(task=spec.name, plant="point_mass")
+    parallel = uav_coop_v0.parallel_env(task=name, plant="point_mass")
     obs, _ = parallel.reset(seed=spec.eval_seed)
     assert parallel.config.task == name and len(obs) == parallel.config.n_uavs
     for key, value in spec.env.items():
@@ -83,7 +100,11 @@ def test_every_face_builds_every_task(name):
 
 def test_task_names_resolve_to_the_newest_version_and_errors_name_the_choices():
     assert get_task("windy").full_name == "windy-v0" == get_task("windy-v0").full_name
-    assert task_names() == tuple(PINNED)
+    newest = {}
+    for name in PINNED:  # PINNED lists the ladder in order, later versions after earlier
+        newest[TASKS[name].name] = name
+    assert task_names() == tuple(newest.values())
+    assert get_task("crowded-n8").full_name == "crowded-n8-v1"
     with pytest.raises(ValueError, match="windy-v0"):
         get_task("gale")
     with pytest.raises(ValueError, match="task"):
@@ -205,6 +226,24 @@ def test_reduced_leaderboard_covers_every_policy_and_task(tmp_path):
             assert spread is None or math.isfinite(spread["worst"])
     # Guidance flies the random task's two trials inside the envelope (a floor, not a record).
     assert board["tasks"]["random-v0"]["policies"]["guidance"]["successes"] == 2
+
+    # An update re-runs one task (here in a fresh runs folder) and keeps the others' entries:
+    # the same board as the full build, up to the decision times measured anew.
+    updated = build_leaderboard(dataclasses.replace(
+        config, tasks=("random",), update=True, runs=str(tmp_path / "runs2")), progress=False)
+    assert list(updated["tasks"]) == list(task_names())
+    assert (tmp_path / "runs2" / "random-v0_point_mass").is_dir()
+    assert not (tmp_path / "runs2" / "windy-v0_point_mass").exists()
+
+    def untimed(b):
+        return {t: {p: {k: v for k, v in e.items() if k != "decision_ms"}
+                    for p, e in entry["policies"].items()} for t, entry in b["tasks"].items()}
+    assert untimed(updated) == untimed(board)
+    for bad, match in (({"plant": "six_dof"}, "plant"), ({"policies": ("dubins",)}, "policies"),
+                       ({"out": str(tmp_path / "nothing")}, "cannot read")):
+        with pytest.raises(ValueError, match=match):
+            build_leaderboard(dataclasses.replace(config, tasks=("random",), update=True,
+                                                  **bad), progress=False)
 
 
 def test_the_published_leaderboard_is_the_committed_board():

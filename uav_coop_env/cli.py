@@ -107,6 +107,10 @@ def _add_leaderboard(sub: argparse._SubParsersAction) -> None:
                     help="folder of the per-task runs (the build resumes from it)")
     lb.add_argument("--out", default="docs/leaderboard",
                     help="path of the board without suffix: OUT.md and OUT.json")
+    lb.add_argument("--update", action="store_true",
+                    help="run only --tasks and keep the other tasks' entries of the board "
+                         "at OUT (same plant and policies): a new task joins the board "
+                         "without re-running the rest")
 
 
 def _add_train(sub: argparse._SubParsersAction) -> None:
@@ -293,7 +297,8 @@ def _run_leaderboard(args: argparse.Namespace) -> int:
     try:
         config = LeaderboardConfig(policies=names(args.policies), tasks=names(args.tasks),
                                    plant=args.plant, trials=args.trials,
-                                   workers=args.workers, runs=args.runs, out=args.out)
+                                   workers=args.workers, runs=args.runs, out=args.out,
+                                   update=args.update)
         for task in config.tasks:
             config.eval_config(task)  # every run's options checked before any runs
         board = build_leaderboard(config)

@@ -44,13 +44,22 @@ def check_range(name: str, value: float, low: float, high: float,
         raise ValueError(f"{name} must be in {bracket}{low}, {high}]; got {value}")
 
 
+#: Field metadata key: the name of the switch (a bool field of the same dataclass) without
+#: which the field has no effect. A task's digest leaves such a field out while its switch
+#: is off (``tasks.task_fields``), so adding an option that acts only when switched on does
+#: not change the tasks that leave it off.
+ACTS_ONLY_WITH = "acts_only_with"
+
+
 def bounded(default: Any, low: float, high: float, *, integer: bool = False,
-            low_open: bool = False) -> Any:
+            low_open: bool = False, acts_only_with: str | None = None) -> Any:
     """A dataclass field whose allowed range is declared with it: ``[low, high]`` (or
-    ``(low, high]``), an int when ``integer``; ``check_declared`` enforces it."""
-    return dataclasses.field(default=default, metadata={"range": (low, high),
-                                                        "integer": integer,
-                                                        "low_open": low_open})
+    ``(low, high]``), an int when ``integer``; ``check_declared`` enforces it.
+    ``acts_only_with``: see ``ACTS_ONLY_WITH``."""
+    metadata: dict[str, Any] = {"range": (low, high), "integer": integer, "low_open": low_open}
+    if acts_only_with is not None:
+        metadata[ACTS_ONLY_WITH] = acts_only_with
+    return dataclasses.field(default=default, metadata=metadata)
 
 
 def one_of(default: Any, choices: tuple[Any, ...], *, optional: bool = False) -> Any:

@@ -85,7 +85,7 @@ class DubinsPath:
         return float(x[0]), float(z[0]), float(psi[0])
 
     @cached_property
-    def _segment_starts(self) -> NDArray[np.float64]:
+    def segment_starts(self) -> NDArray[np.float64]:
         """``(4, 3)`` poses at the start of each segment and at the end (computed once: the
         path is frozen, and planning samples it many times)."""
         poses = np.empty((4, 3))
@@ -110,7 +110,7 @@ class DubinsPath:
         s = np.asarray(s, dtype=np.float64)
         if not np.isfinite(s).all():
             raise ValueError("s must be finite arc lengths in metres")
-        starts = self._segment_starts
+        starts = self.segment_starts
         bounds = np.cumsum((0.0,) + tuple(self.segment_lengths))
         seg = np.clip(np.searchsorted(bounds, s, side="right") - 1, 0, 2)
         kappa = np.asarray(self.curvatures)[seg]
@@ -152,6 +152,32 @@ def shortest_path(q0: ArrayLike, q1: ArrayLike, radius: float,
     seg = word_segments(p0, p1, r)
     code = int(choose_words(seg, p0, p1, words)[0])
     return _path_from(p0[0], r[0], code, seg[code, 0])
+
+
+def shortest_paths(q0s: ArrayLike, q1s: ArrayLike, radii: ArrayLike,
+                   words: WordSelection = "all") -> list[DubinsPath]:
+    """The shortest Dubins path of every pose pair, computed in one batch.
+
+    The same paths as ``shortest_path`` pair by pair (the batched core is elementwise), for
+    a fraction of the time when there are many.
+
+    Args:
+        q0s: ``(M, 3)`` start poses ``(x_m, z_m, psi_rad)``.
+        q1s: ``(M, 3)`` goal poses.
+        radii: turning radius, m, scalar or ``(M,)``; > 0.
+        words: as for ``shortest_path``.
+
+    Returns:
+        ``M`` ``DubinsPath`` objects, in pair order.
+    """
+    p0 = as_pose_array(q0s, "q0s")
+    p1 = as_pose_array(q1s, "q1s")
+    if p0.shape != p1.shape:
+        raise ValueError(f"q0s and q1s must have the same shape; got {p0.shape} and {p1.shape}")
+    r = as_radii(radii, p0.shape[0])
+    seg = word_segments(p0, p1, r)
+    codes = choose_words(seg, p0, p1, words)
+    return [_path_from(p0[k], r[k], int(code), seg[code, k]) for k, code in enumerate(codes)]
 
 
 def path_of_word(q0: ArrayLike, q1: ArrayLike, radius: float, word: str) -> DubinsPath:

@@ -21,7 +21,7 @@ from uav_coop_env.config_fields import (
 from uav_coop_env.faults import FAULTS
 from uav_coop_env.limits import VehicleLimits
 from uav_coop_env.planning import PlannerConfig
-from uav_coop_env.planning.radius import flyable_radius_m
+from uav_coop_env.planning.radius import tightest_flyable_radius_m
 from uav_coop_env.plants import PLANTS
 from uav_coop_env.scenarios import SCENARIOS, Scenario, ScenarioSpec
 from uav_coop_env.tasks import TASKS, task_kwargs
@@ -231,7 +231,7 @@ class EnvConfig:
         if spec is None or not spec.wind_drawn or planner.allow_infeasible_turns:
             return
         speed = planner.nominal_speed_mps + self.wind_max_mps
-        need = flyable_radius_m(speed, planner.max_overload)
+        need = tightest_flyable_radius_m(planner, self.wind_max_mps)
         if planner.min_turn_radius_m < need:
             raise ValueError(
                 f"wind_max_mps={self.wind_max_mps:g} needs planned arcs of at least {need:.0f} m "

@@ -27,6 +27,8 @@ from dataclasses import dataclass
 from types import MappingProxyType
 from typing import Any
 
+from uav_coop_env.config_fields import ACTS_ONLY_WITH
+
 #: A versioned task name: letters, digits, hyphens, then "-v" and the version number.
 _VERSIONED = re.compile(r"^(?P<base>[a-z][a-z0-9-]*?)-v(?P<version>\d+)$")
 #: Fields that change how an environment is watched, not the task.
@@ -132,9 +134,11 @@ def task_kwargs(name: str, **overrides: Any) -> dict[str, Any]:
 
 
 def _plain(value: Any) -> Any:
-    """A JSON-able form of a config value (dataclasses as dicts, tuples as lists)."""
+    """A JSON-able form of a config value (dataclasses as dicts, tuples as lists; fields
+    whose switch is off left out, ``config_fields.ACTS_ONLY_WITH``)."""
     if dataclasses.is_dataclass(value) and not isinstance(value, type):
-        return {f.name: _plain(getattr(value, f.name)) for f in dataclasses.fields(value)}
+        return {f.name: _plain(getattr(value, f.name)) for f in dataclasses.fields(value)
+                if getattr(value, f.metadata.get(ACTS_ONLY_WITH, ""), True)}
     if isinstance(value, tuple | list):
         return [_plain(v) for v in value]
     if isinstance(value, Mapping):
@@ -191,7 +195,7 @@ register_task(TaskSpec(
     tests="holding the schedule and the final heading through a stochastic air mass",
     why_hard="turbulence and gusts move UAVs off their paths and ETAs near the slot, where "
              "there is the least room to correct; 10 m/s is 10 % of V0"))
-for _n, _seed in ((8, 2_300_000), (16, 2_400_000)):
+for _n, _seed, _seed_v1 in ((8, 2_300_000, 2_800_000), (16, 2_400_000, 2_900_000)):
     register_task(TaskSpec(
         name=f"crowded-n{_n}", version=0, eval_seed=_seed,
         env={**_RANDOM, "n_uavs": _n, "random_bearing_range_deg": (-10.0, 10.0)},
@@ -199,6 +203,18 @@ for _n, _seed in ((8, 2_300_000), (16, 2_400_000)):
         tests="separation: the team fans out from a narrow sector to slots all round the ring",
         why_hard=f"{_n} UAVs start in a 20 deg sector (500 m apart) and must reach slots "
                  f"{360 / _n:g} deg apart on the ring, so paths cross on the way in"))
+    # v1: the same task with the deconflicting planner (PlannerConfig.deconflict), which
+    # keeps the planned paths 500 m apart wherever the starts allow it.
+    register_task(TaskSpec(
+        name=f"crowded-n{_n}", version=1, eval_seed=_seed_v1,
+        env={**_RANDOM, "n_uavs": _n, "random_bearing_range_deg": (-10.0, 10.0),
+             "planner": {"deconflict": True}},
+        description=f"N = {_n} from a 20 deg start sector, deconflicted plan",
+        tests="separation: flying a plan whose paths keep 500 m apart where the starts allow",
+        why_hard=f"{_n} UAVs start in a 20 deg sector (500 m apart) and must reach slots "
+                 f"{360 / _n:g} deg apart on the ring; the plan turns them apart out of "
+                 f"the start and uncrosses their paths, but some starts force a pair "
+                 f"closer than 500 m whatever the plan"))
 register_task(TaskSpec(
     name="faults", version=0, eval_seed=2_500_000,
     env={**_RANDOM, "fault": "degraded", "fault_time_range_s": (60.0, 180.0),

@@ -2,6 +2,12 @@
 intermediate points. ``plan_cooperative`` is the entry point."""
 
 from uav_coop_env.planning.config import PlannerConfig
-from uav_coop_env.planning.plan import CooperativePlan, UAVPlan, plan_cooperative
+from uav_coop_env.planning.plan import (
+    CooperativePlan,
+    UAVPlan,
+    plan_cooperative,
+    plan_to_assigned_slots,
+)
 
-__all__ = ["CooperativePlan", "PlannerConfig", "UAVPlan", "plan_cooperative"]
+__all__ = ["CooperativePlan", "PlannerConfig", "UAVPlan", "plan_cooperative",
+           "plan_to_assigned_slots"]

@@ -6,6 +6,7 @@ from dataclasses import dataclass, field
 from typing import Any
 
 from uav_coop_env.config_fields import (
+    ACTS_ONLY_WITH,
     bounded,
     check_declared,
     check_range,
@@ -68,15 +69,27 @@ class PlannerConfig:
     deconflict: bool = False
     """Beyond the paper (off in the v0 tasks, which keep the paper's planner): when the chosen
     plan's UAVs, flown at the plan's common pace, would come closer than ``separation_m``
-    (``separation.planned_separation``), plan up to ``deconflict_alternatives`` slot choices
-    and keep the equal-length one that keeps them farthest apart, stopping at the first that
-    clears ``separation_m``. A plan without a conflict is the plan without this option."""
+    (``separation.pairwise_closest_m``), search for the equal-length plan of least conflict
+    depth (``separation.conflict_depth_m``): first over ``deconflict_alternatives`` slot
+    choices, then over up to ``deconflict_swaps`` slot swaps of the closest pair
+    (``plan._deconflicted``), stopping as soon as no pair is closer than ``separation_m``.
+    A plan without a conflict is the plan without this option."""
 
     separation_m: float = bounded(500.0, 0.0, 1e5)
     """The planned separation to keep, m (Table 2's safety distance)."""
 
     deconflict_alternatives: int = bounded(16, 1, 256, integer=True)
     """Slot choices tried when deconflicting (the best first, as for ``slot_alternatives``)."""
+
+    deconflict_swaps: int = bounded(48, 0, 4096, integer=True, acts_only_with="deconflict")
+    """Most swapped-slot plans tried when deconflicting, after the slot choices (each is a
+    full Eq. (3)-(4) plan: about 15 ms for N = 8 on one core)."""
+
+    deconflict_departure_s: tuple[float, ...] = field(
+        default=(10.0, 20.0, 30.0), metadata={ACTS_ONLY_WITH: "deconflict"})
+    """Departure-leg durations tried, s, shortest first, when slot choices and swaps leave a
+    conflict (``deconflict`` stage 3): every UAV first flies this long on a constant turn
+    that turns the pairs in conflict out of the start apart. Empty: no departure legs."""
 
     use_intermediate_point: bool = True
     """Apply the virtual intermediate point of Eq. (4) after the radius step."""
@@ -115,6 +128,11 @@ class PlannerConfig:
             low, high = self.terminal_radius_range_m
             check_range("terminal_radius_range_m[0]", low, 0.0, 1e6, low_open=True)
             check_range("terminal_radius_range_m[1]", high, low, 1e6)
+        if not isinstance(self.deconflict_departure_s, tuple) or not all(
+                isinstance(v, int | float) and not isinstance(v, bool)
+                and 0.0 < v <= 600.0 for v in self.deconflict_departure_s):
+            raise ValueError("deconflict_departure_s must be a tuple of durations in "
+                             f"(0, 600] s; got {self.deconflict_departure_s!r}")
         # Ranges that depend on another field, and the words, stay here.
         check_range("max_turn_radius_m", self.max_turn_radius_m, self.min_turn_radius_m, 1e6)
         if self.words not in ("all", "paper"):
@@ -144,6 +162,8 @@ class PlannerConfig:
     def from_dict(cls, values: dict[str, Any]) -> PlannerConfig:
         """Build from a mapping, rejecting unknown keys (a typo must not fall back silently)."""
         reject_unknown(cls, values, "PlannerConfig field")
+        if isinstance(values.get("deconflict_departure_s"), list):  # from JSON
+            values = {**values, "deconflict_departure_s": tuple(values["deconflict_departure_s"])}
         if isinstance(values.get("vehicle"), dict):
             values = {**values, "vehicle": VehicleLimits(**values["vehicle"])}
         return cls(**values)

@@ -10,22 +10,24 @@
 
 from __future__ import annotations
 
+import dataclasses
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from uav_coop_env.dubins_path import shortest_path
+from uav_coop_env.dubins import shortest_length_codes
+from uav_coop_env.dubins_path import shortest_paths
 from uav_coop_env.planning.config import PlannerConfig
+from uav_coop_env.planning.deconflict import deconflicted
 from uav_coop_env.planning.intermediate import (
     min_variance_selection,
     refine_to_common_length,
     split_lengths,
 )
 from uav_coop_env.planning.radius import check_flyable, optimise_turn_radii
-from uav_coop_env.planning.separation import planned_separation
-from uav_coop_env.planning.slots import SlotChoice, slot_candidates
+from uav_coop_env.planning.slots import SlotChoice, ring_slots, slot_candidates
 from uav_coop_env.reference import ReferencePath
 
 
@@ -37,9 +39,12 @@ class UAVPlan:
         start: start pose ``(x_m, z_m, psi_rad)``.
         slot: terminal slot pose (on the ring, heading at the target centre).
         slot_index: index of that slot on the ring (slot 0 at ``ring_rotation_rad``).
-        turn_radius_m: turning radius of every arc of the path (Eq. (3)), m.
+        turn_radius_m: turning radius of every arc of the path (Eq. (3)) after the departure
+            leg, if any, m.
         intermediate: pose at the virtual intermediate point, or None without one.
-        path: the reference path (one Dubins path, or two joined at the intermediate point).
+        path: the reference path: one Dubins path, or two joined at the intermediate point;
+            with a deconflicted plan's departure leg (a constant turn at R_min, or a line)
+            in front (``deconflict``).
     """
 
     start: tuple[float, float, float]
@@ -154,7 +159,46 @@ def plan_cooperative(starts: ArrayLike, target: ArrayLike = (0.0, 0.0),
     if rng is not None and not isinstance(rng, np.random.Generator):
         raise TypeError(f"rng must be a numpy.random.Generator or None; got {type(rng).__name__}")
     s, t = _validate_inputs(starts, target)
+    return _plan(s, t, cfg, design_wind_mps, departures=True)
 
+
+def plan_to_assigned_slots(starts: ArrayLike, plan: CooperativePlan,
+                           uav_indices: ArrayLike, config: PlannerConfig,
+                           design_wind_mps: float = 0.0) -> CooperativePlan:
+    """Equal-length paths from ``starts`` to the slots ``plan`` assigned to the UAVs
+    ``uav_indices``: Eq. (3) and Eq. (4) for those slots as they are (no slot search), e.g.
+    to re-plan a team in flight from where it is (``baselines.replan``).
+
+    Args:
+        starts: ``(M, 3)`` poses ``(x_m, z_m, psi_rad)`` of the UAVs ``uav_indices``.
+        plan: the plan whose ring and assignment are kept.
+        uav_indices: ``(M,)`` which of ``plan``'s UAVs, in the order of ``starts``.
+        config: planner parameters (e.g. a larger ``min_turn_radius_m`` than the plan's).
+        design_wind_mps: as for ``plan_cooperative``.
+
+    Returns:
+        A ``CooperativePlan`` of the M UAVs, in the order of ``starts``; ValueError where an
+        arc it needs is not flyable.
+    """
+    s, t = _validate_inputs(starts, plan.target)
+    index = np.asarray(uav_indices, dtype=np.intp)
+    if index.shape != (s.shape[0],) or not ((index >= 0) & (index < len(plan.uavs))).all():
+        raise ValueError(f"uav_indices must be {s.shape[0]} indices of the plan's "
+                         f"{len(plan.uavs)} UAVs; got {np.asarray(uav_indices).tolist()}")
+    slots = ring_slots(len(plan.uavs), plan.ring_radius_m, plan.ring_rotation_rad, plan.target)
+    assignment = np.array([plan.uavs[i].slot_index for i in index], dtype=np.intp)
+    lengths, _ = shortest_length_codes(s, slots[assignment], config.min_turn_radius_m,
+                                       config.words)
+    choice = SlotChoice(ring_radius_m=plan.ring_radius_m, rotation_rad=plan.ring_rotation_rad,
+                        slots=slots, assignment=assignment, lengths_m=lengths,
+                        variance_m2=float(np.var(lengths)))
+    return _plan_to_slots(s, t, choice, config, design_wind_mps)
+
+
+def _plan(s: NDArray[np.float64], t: NDArray[np.float64], cfg: PlannerConfig,
+          design_wind_mps: float, departures: bool) -> CooperativePlan:
+    """``plan_cooperative`` on validated inputs (``departures``: whether deconfliction may
+    put departure legs in front; not when planning from the end of those legs)."""
     # The paper's traversal search picks the slots of least length variance at R_min; when
     # Eq. (3) and Eq. (4) cannot then equalise the lengths (the Dubins length jumps where the
     # shortest word switches), the next-best slot choices are tried (beyond the paper).
@@ -173,28 +217,14 @@ def plan_cooperative(starts: ArrayLike, target: ArrayLike = (0.0, 0.0),
             break
     assert best is not None
     if cfg.deconflict:
-        best = _deconflicted(best, s, t, choices[used:], cfg, design_wind_mps)
-    return best
-
-
-def _deconflicted(plan: CooperativePlan, s: NDArray[np.float64], t: NDArray[np.float64],
-                  choices: list[SlotChoice], cfg: PlannerConfig,
-                  design_wind_mps: float) -> CooperativePlan:
-    """``plan``, or the equal-length plan of the next ``choices`` whose UAVs keep the largest
-    planned separation, if ``plan``'s comes closer than ``cfg.separation_m``."""
-    best, best_sep = plan, planned_separation(plan).distance_m
-    for choice in choices:
-        if best_sep >= cfg.separation_m:
-            break
-        try:
-            other = _plan_to_slots(s, t, choice, cfg, design_wind_mps)
-        except ValueError:  # an arc this choice needs is not flyable: not a candidate
-            continue
-        if other.length_spread_m > max(cfg.length_tolerance_m, plan.length_spread_m):
-            continue
-        sep = planned_separation(other).distance_m
-        if sep > best_sep:
-            best, best_sep = other, sep
+        # Plans from the departure legs' ends (stage 3) get a quarter of the swap budget
+        # each, so that the legs' few tries cost about as much as the swaps before them.
+        inner = dataclasses.replace(cfg, deconflict_swaps=cfg.deconflict_swaps // 4)
+        best = deconflicted(
+            best, s, cfg, choices[used:],
+            plan_to=lambda choice: _plan_to_slots(s, t, choice, cfg, design_wind_mps),
+            plan_from=(lambda virtual: _plan(virtual, t, inner, design_wind_mps, False))
+            if departures else None)
     return best
 
 
@@ -208,7 +238,7 @@ def _plan_to_slots(s: NDArray[np.float64], t: NDArray[np.float64], choice: SlotC
     check_flyable(radii, cfg, design_wind_mps)
     spreads["radius"] = float(np.ptp(lengths))
 
-    direct = [shortest_path(s[i], goals[i], radii[i], cfg.words) for i in range(n)]
+    direct = shortest_paths(s, goals, radii, cfg.words)
     if not cfg.use_intermediate_point:
         paths = [ReferencePath((p,)) for p in direct]
         intermediates: list[tuple[float, float, float] | None] = [None] * n
@@ -230,9 +260,10 @@ def _plan_to_slots(s: NDArray[np.float64], t: NDArray[np.float64], choice: SlotC
             spreads["intermediate_refined"] = float(np.ptp(refined))
         points = [(float(midpoints[i, 0]), float(midpoints[i, 1]), float(headings[i]))
                   for i in range(n)]
-        paths = [ReferencePath((shortest_path(s[i], points[i], radii[i], cfg.words),
-                                shortest_path(points[i], goals[i], radii[i], cfg.words)))
-                 for i in range(n)]
+        legs = np.array(points)
+        first = shortest_paths(s, legs, radii, cfg.words)
+        second = shortest_paths(legs, goals, radii, cfg.words)
+        paths = [ReferencePath((first[i], second[i])) for i in range(n)]
         intermediates = [*points]
 
     uavs = tuple(UAVPlan(start=_pose(s[i]), slot=_pose(goals[i]),

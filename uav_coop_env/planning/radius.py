@@ -77,6 +77,12 @@ def flyable_radius_m(speed_mps: float, max_overload: float) -> float:
     return speed_mps * speed_mps / (GRAVITY_MPS2 * max_overload)
 
 
+def tightest_flyable_radius_m(config: PlannerConfig, design_wind_mps: float) -> float:
+    """The tightest arc the vehicle can fly with a tailwind of ``design_wind_mps`` on it, m:
+    at ground speed V0 + wind, n_max allows R = (V0 + w)^2 / (g n_max) (level turn)."""
+    return flyable_radius_m(config.nominal_speed_mps + design_wind_mps, config.max_overload)
+
+
 def check_flyable(radii_m: NDArray[np.float64], config: PlannerConfig,
                   design_wind_mps: float) -> None:
     """Raise ValueError if a planned radius needs more than ``config.max_overload`` at
@@ -84,7 +90,7 @@ def check_flyable(radii_m: NDArray[np.float64], config: PlannerConfig,
     if config.allow_infeasible_turns:
         return
     speed = config.nominal_speed_mps + design_wind_mps
-    need = flyable_radius_m(speed, config.max_overload)
+    need = tightest_flyable_radius_m(config, design_wind_mps)
     tight = float(np.min(radii_m))
     if tight < need:
         overload = speed * speed / (GRAVITY_MPS2 * tight)

@@ -11,6 +11,9 @@ from __future__ import annotations
 from typing import TYPE_CHECKING, NamedTuple
 
 import numpy as np
+from numpy.typing import NDArray
+
+from uav_coop_env.dubins_path import advance_pose
 
 if TYPE_CHECKING:
     from uav_coop_env.planning.plan import CooperativePlan
@@ -28,23 +31,117 @@ class PlannedSeparation(NamedTuple):
     pair: tuple[int, int]  #: which two (-1, -1 for a single UAV)
 
 
+def pairwise_closest_m(plan: CooperativePlan, dt_s: float = PLANNED_SEPARATION_DT_S,
+                       after_s: float = 0.0) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """The closest planned approach of every pair of UAVs of ``plan`` flown at the plan's
+    common pace, sampled every ``dt_s`` seconds from ``after_s`` to the planned arrival.
+
+    Returns:
+        ``(N, N)`` closest distances, m (inf on the diagonal), and ``(N, N)`` times of them,
+        s from the start.
+    """
+    paths = list(plan.reference_paths)
+    n = len(paths)
+    arrival = plan.arrival_time_s
+    t = np.arange(min(after_s, arrival), arrival + dt_s, dt_s)
+    lengths = np.array([path.length for path in paths])
+    x, z = _positions(paths, np.minimum(t[None, :] * lengths[:, None] / arrival,
+                                        lengths[:, None]))
+    dx, dz = x[:, None] - x[None, :], z[:, None] - z[None, :]
+    d2 = dx * dx + dz * dz  # (N, N, T)
+    d2[np.arange(n), np.arange(n)] = np.inf
+    k = np.argmin(d2, axis=-1)
+    return np.sqrt(np.take_along_axis(d2, k[..., None], axis=-1)[..., 0]), t[k]
+
+
+def _positions(paths: list, arc_m: NDArray[np.float64]
+               ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """``(N, T)`` plane positions of every path at its own ``(N, T)`` arc lengths (within
+    ``[0, length]``), all segments of all paths advanced in one call."""
+    starts, lengths, kappa = [], [], []
+    for path in paths:
+        poses = np.concatenate([seg.segment_starts[:3] for seg in path.segments])
+        starts.append(poses)
+        lengths.append(np.concatenate([seg.segment_lengths for seg in path.segments]))
+        kappa.append(np.concatenate([seg.curvatures for seg in path.segments]))
+    width = max(len(v) for v in lengths)
+    pose = np.zeros((len(paths), width, 3))
+    seg_len, curv = np.zeros((len(paths), width)), np.zeros((len(paths), width))
+    for i in range(len(paths)):  # ragged (1 to 3 Dubins paths each) -> padded
+        m = len(lengths[i])
+        pose[i, :m], seg_len[i, :m], curv[i, :m] = starts[i], lengths[i], kappa[i]
+        pose[i, m:] = paths[i].segments[-1].segment_starts[3]  # padding: the end pose
+    bounds = np.cumsum(seg_len, axis=1) - seg_len  # (N, S) arc length at each segment start
+    # The last segment starting at or before s (padding starts at the end: s = length lands
+    # on it and advances 0 from the end pose).
+    seg = np.clip((bounds[:, None, :] <= arc_m[:, :, None]).sum(axis=-1) - 1, 0, width - 1)
+    rows = np.arange(len(paths))[:, None]
+    origin = pose[rows, seg]
+    x, z, _ = advance_pose(origin[..., 0], origin[..., 1], origin[..., 2],
+                           arc_m - bounds[rows, seg], curv[rows, seg])
+    return x, z
+
+
 def planned_separation(plan: CooperativePlan, dt_s: float = PLANNED_SEPARATION_DT_S,
                        after_s: float = 0.0) -> PlannedSeparation:
     """The closest approach of two UAVs of ``plan`` (a ``CooperativePlan``) flown at the
     plan's common pace, sampled every ``dt_s`` seconds from ``after_s`` up to the planned
     arrival (``after_s`` > 0 leaves out the first seconds, where starts a few hundred metres
     apart with arbitrary headings decide the separation whatever the plan)."""
-    paths = list(plan.reference_paths)
-    n = len(paths)
-    if n < 2:
+    if len(plan.uavs) < 2:
         return PlannedSeparation(float("inf"), 0.0, (-1, -1))
-    arrival = plan.arrival_time_s
-    t = np.arange(min(after_s, arrival), arrival + dt_s, dt_s)
-    pos = np.empty((n, t.size, 2))
-    for i, path in enumerate(paths):
-        x, z, _, _ = path.sample(np.minimum(t * path.length / arrival, path.length))
-        pos[i, :, 0], pos[i, :, 1] = x, z
-    d = np.linalg.norm(pos[:, None] - pos[None, :], axis=-1)  # (N, N, T)
-    d[np.arange(n), np.arange(n)] = np.inf
-    i, j, k = (int(v) for v in np.unravel_index(int(np.argmin(d)), d.shape))
-    return PlannedSeparation(float(d[i, j, k]), float(t[k]), (min(i, j), max(i, j)))
+    closest, when = pairwise_closest_m(plan, dt_s, after_s)
+    i, j = (int(v) for v in np.unravel_index(int(np.argmin(closest)), closest.shape))
+    return PlannedSeparation(float(closest[i, j]), float(when[i, j]), (min(i, j), max(i, j)))
+
+
+def conflict_depth_m(closest_m: NDArray[np.float64], separation_m: float) -> float:
+    """How far a plan falls short of ``separation_m``, summed over its pairs, m: the sum
+    over pairs i < j of ``max(0, separation_m - closest_m[i, j])`` (0: no conflict).
+    Summed rather than the worst pair alone so that a change which clears one pair without
+    bringing another closer counts as progress."""
+    upper = closest_m[np.triu_indices(closest_m.shape[0], 1)]
+    return float(np.clip(separation_m - upper, 0.0, None).sum())
+
+
+#: Horizon of ``start_escape_m``, s: long enough for any pair to turn away from each other
+#: (a 90 deg turn at the tightest radius takes ~16 s at V0), short enough that a sustained
+#: hard turn does not circle back into the check.
+START_ESCAPE_HORIZON_S = 30.0
+
+
+def start_escape_m(starts: NDArray[np.float64], speed_mps: float, min_radius_m: float,
+                   horizon_s: float = START_ESCAPE_HORIZON_S, levels: int = 7,
+                   dt_s: float = PLANNED_SEPARATION_DT_S) -> NDArray[np.float64]:
+    """What the start geometry allows whatever the plan: for every pair, the largest closest
+    approach over the first ``horizon_s`` seconds that any two constant turns give (each UAV
+    flies one of ``levels`` curvatures from hard left to hard right at ``min_radius_m``, or
+    straight, at ``speed_mps``).
+
+    A pair below the safety distance here cannot be kept apart by any plan of constant turns
+    out of the start (a plan's first arc or line is one), so no planner choice (slots,
+    words, timing) clears it; give ``min_radius_m`` the vehicle's tightest turn (not the
+    planner's) so that the bound is generous.
+
+    Args:
+        starts: ``(N, 3)`` start poses ``(x_m, z_m, psi_rad)``.
+        speed_mps: speed along the path, m/s (the plan's common pace, V0).
+        min_radius_m: tightest turn radius, m.
+        horizon_s: how long the turns are flown, s.
+        levels: curvatures per UAV, evenly spaced over [-1, 1] / ``min_radius_m``.
+        dt_s: time step of the check, s.
+
+    Returns:
+        ``(N, N)`` distances, m (inf on the diagonal).
+    """
+    s = np.asarray(starts, dtype=np.float64)
+    n = s.shape[0]
+    curvature = np.linspace(-1.0 / min_radius_m, 1.0 / min_radius_m, levels)
+    arc = speed_mps * np.arange(0.0, horizon_s + dt_s, dt_s)
+    x, z, _ = advance_pose(s[:, 0, None, None], s[:, 1, None, None], s[:, 2, None, None],
+                           arc[None, None, :], curvature[None, :, None])  # (N, L, T)
+    dx = x[:, None, :, None, :] - x[None, :, None, :, :]  # (N, N, L, L, T)
+    dz = z[:, None, :, None, :] - z[None, :, None, :, :]
+    best = np.hypot(dx, dz).min(axis=-1).max(axis=(2, 3))
+    best[np.arange(n), np.arange(n)] = np.inf
+    return best
