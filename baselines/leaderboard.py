@@ -28,11 +28,12 @@ from typing import Any
 import numpy as np
 
 from baselines.evaluate import EvalConfig, as_float, evaluate, read_rows
+from baselines.learned import SHIPPED_MODELS
 from uav_coop_env.atomic_io import atomic_write_text
 from uav_coop_env.tasks import get_task, task_names
 
 #: The policies a board shows by default: the scripted baselines and the shipped models.
-DEFAULT_POLICIES = ("dubins", "pso", "dubins-cpso", "guidance", "ppo", "sac")
+DEFAULT_POLICIES = ("dubins", "pso", "dubins-cpso", "guidance", *SHIPPED_MODELS)
 #: The suite's target for one trial: success, and these bounds.
 GOAL = {"arrival_time_spread_s": 1.0, "max_terminal_heading_error_deg": 1.0,
         "max_command_overload_change": 0.3}

@@ -155,9 +155,9 @@ def test_deconflicted_crowded_plans_keep_equal_lengths_and_well_formed_legs():
 
 
 def test_deconfliction_clears_most_crowded_conflicts_the_starts_allow():
-    # Measured on 1,000 plans per team size in docs/results/planned_separation.md (there
-    # N = 8: 18 % of plans >= 500 m with the v0 planner's deconfliction, about half now,
-    # and most of the rest forced by the starts); here a reduced version.
+    # Measured on 1,000 plans per team size in docs/results/planned_separation.md (N = 8:
+    # 5.7 % of the paper's plans >= 500 m, 48.6 % deconflicted, 85.7 % of those whose starts
+    # allow it); here a reduced version.
     from uav_coop_env.planning.separation import pairwise_closest_m, start_escape_m
 
     off, on, scenarios = _crowded(12)

@@ -257,5 +257,7 @@ def test_the_published_leaderboard_is_the_committed_board():
     assert (root / "docs" / "leaderboard.md").read_text() == board_markdown(board)
     assert headline_markdown(board) in (root / "README.md").read_text()
     assert set(board["tasks"]) == set(task_names())  # every task is on the board
+    from baselines.leaderboard import DEFAULT_POLICIES  # what a plain rebuild flies
+    assert all(list(t["policies"]) == list(DEFAULT_POLICIES) for t in board["tasks"].values())
     for name, t in board["tasks"].items():  # every policy on all of a task's trials
         assert {e["trials"] for e in t["policies"].values()} == {TASKS[name].eval_trials}

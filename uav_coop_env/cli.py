@@ -95,8 +95,9 @@ def _add_evaluate(sub: argparse._SubParsersAction) -> None:
 def _add_leaderboard(sub: argparse._SubParsersAction) -> None:
     """``uav-coop leaderboard``."""
     lb = sub.add_parser("leaderboard", help="every policy on every task: docs/leaderboard.md")
-    lb.add_argument("--policies", default="dubins,pso,dubins-cpso,guidance,ppo,sac",
-                    help="comma-separated, as for evaluate")
+    lb.add_argument("--policies", default="",
+                    help="comma-separated, as for evaluate (default: the scripted baselines "
+                         "and every shipped model, the committed board's)")
     lb.add_argument("--tasks", default="", help="comma-separated task names (default: all: "
                                                  + ", ".join(task_names()) + ")")
     lb.add_argument("--plant", choices=tuple(PLANTS), default="six_dof")
@@ -288,14 +289,20 @@ def _run_evaluate(args: argparse.Namespace) -> int:
 
 def _run_leaderboard(args: argparse.Namespace) -> int:
     from baselines.evaluate import CorruptResultsError, FolderInUseError, ResumeMismatchError
-    from baselines.leaderboard import LeaderboardConfig, build_leaderboard, headline_markdown
+    from baselines.leaderboard import (
+        DEFAULT_POLICIES,
+        LeaderboardConfig,
+        build_leaderboard,
+        headline_markdown,
+    )
 
     def names(text: str) -> tuple[str, ...]:
         return tuple(p.strip() for p in text.split(",") if p.strip())
 
     start = time.perf_counter()
     try:
-        config = LeaderboardConfig(policies=names(args.policies), tasks=names(args.tasks),
+        config = LeaderboardConfig(policies=names(args.policies) or DEFAULT_POLICIES,
+                                   tasks=names(args.tasks),
                                    plant=args.plant, trials=args.trials,
                                    workers=args.workers, runs=args.runs, out=args.out,
                                    update=args.update)

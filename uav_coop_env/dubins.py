@@ -251,7 +251,7 @@ def shortest_length_codes(q0s: ArrayLike, q1s: ArrayLike, radii: ArrayLike,
     if q0.shape != q1.shape:
         raise ValueError(f"q0s and q1s must have the same shape; got {q0.shape} and {q1.shape}")
     radius = as_radii(radii, q0.shape[0])
-    rows = _word_rows(words)
+    _word_rows(words)  # an unknown word is refused before any work
     if backend not in ("auto", "numba", "numpy"):
         raise ValueError(f"backend must be 'auto', 'numba' or 'numpy'; got {backend!r}")
     if backend == "auto":
@@ -259,17 +259,31 @@ def shortest_length_codes(q0s: ArrayLike, q1s: ArrayLike, radii: ArrayLike,
     if backend == "numba":
         from uav_coop_env._dubins_kernel import shortest_kernel
 
-        allowed = np.zeros(len(WORDS), dtype=np.bool_)
-        if rows is not None:
-            allowed[rows] = True
+        allowed, paper = kernel_word_args(words)
         lengths = np.empty(q0.shape[0])
         codes = np.empty(q0.shape[0], dtype=np.intp)
         shortest_kernel(np.ascontiguousarray(q0), np.ascontiguousarray(q1),
-                        np.ascontiguousarray(radius), allowed, rows is None, lengths, codes)
+                        np.ascontiguousarray(radius), allowed, paper, lengths, codes)
         return lengths, codes
     seg = word_segments(q0, q1, radius)
     codes = choose_words(seg, q0, q1, words)
     return seg[codes, np.arange(q0.shape[0])].sum(axis=1), codes
+
+
+def kernel_word_args(words: WordSelection) -> tuple[NDArray[np.bool_], bool]:
+    """The word selection as ``shortest_kernel`` takes it: ``(6,)`` eligible words, and
+    whether the paper's Table 1 rule picks the word instead."""
+    rows = _word_rows(words)
+    allowed = np.zeros(len(WORDS), dtype=np.bool_)
+    if rows is not None:
+        allowed[rows] = True
+    return allowed, rows is None
+
+
+def jit_disabled() -> bool:
+    """True when numba's JIT is switched off (``NUMBA_DISABLE_JIT=1``): compiled loops then
+    run as slow Python, and the numpy references are used instead."""
+    return _jit_disabled()
 
 
 def _jit_disabled() -> bool:

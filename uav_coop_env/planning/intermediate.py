@@ -14,7 +14,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from uav_coop_env.angles import wrap_to_pi
-from uav_coop_env.dubins import shortest_length_codes
+from uav_coop_env.dubins import jit_disabled, kernel_word_args, shortest_length_codes
 
 _BISECTION_STEPS = 50
 #: A refined heading is accepted when its path length is this close to the common length, m.
@@ -91,6 +91,33 @@ def split_lengths(starts: NDArray[np.float64], midpoints: NDArray[np.float64],
     return (both[: n * k] + both[n * k:]).reshape(n, k)
 
 
+def _bisect_numpy(starts, midpoints, goals, radii, lo, hi, lo_below, target: float, words):
+    """The heading bisection of ``refine_to_common_length`` in numpy (the reference of
+    ``_bisect_compiled``)."""
+    for _ in range(_BISECTION_STEPS):
+        mid = 0.5 * (lo + hi)
+        below = split_lengths(starts, midpoints, goals, radii, mid[:, None], words)[:, 0] \
+            <= target
+        move_lo = below == lo_below
+        lo = np.where(move_lo, mid, lo)
+        hi = np.where(move_lo, hi, mid)
+    return lo, hi
+
+
+def _bisect_compiled(starts, midpoints, goals, radii, lo, hi, lo_below, target: float,
+                     words):
+    """The same bisection in one compiled call (``_bisection_kernel.bisect_headings``)."""
+    from uav_coop_env.planning._bisection_kernel import bisect_headings
+
+    allowed, paper = kernel_word_args(words)
+    lo, hi = np.array(lo, dtype=np.float64), np.array(hi, dtype=np.float64)
+    s, m, g, r = (np.ascontiguousarray(a, dtype=np.float64)
+                  for a in (starts, midpoints, goals, radii))
+    bisect_headings(s, m, g, r, lo, hi, np.ascontiguousarray(lo_below, dtype=np.bool_), target,
+                    allowed, paper, _BISECTION_STEPS)
+    return lo, hi
+
+
 def refine_to_common_length(starts, midpoints, goals, radii, grid: NDArray[np.float64],
                             grid_lengths: NDArray[np.float64], picked_headings: NDArray[np.float64],
                             picked_lengths: NDArray[np.float64], words: str,
@@ -130,13 +157,9 @@ def refine_to_common_length(starts, midpoints, goals, radii, grid: NDArray[np.fl
     lo = grid[col]
     hi = lo + (grid[1] - grid[0])
     lo_below = f[uav, col] <= 0
-    for _ in range(_BISECTION_STEPS):
-        mid = 0.5 * (lo + hi)
-        below = split_lengths(starts[uav], midpoints[uav], goals[uav], radii[uav],
-                              mid[:, None], words)[:, 0] <= target
-        move_lo = below == lo_below
-        lo = np.where(move_lo, mid, lo)
-        hi = np.where(move_lo, hi, mid)
+    bisect = _bisect_numpy if jit_disabled() else _bisect_compiled
+    lo, hi = bisect(starts[uav], midpoints[uav], goals[uav], radii[uav], lo, hi, lo_below,
+                    float(target), words)
     sol = 0.5 * (lo + hi)
     sol_len = split_lengths(starts[uav], midpoints[uav], goals[uav], radii[uav],
                             sol[:, None], words)[:, 0]

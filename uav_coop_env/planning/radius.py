@@ -14,7 +14,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from uav_coop_env.atmosphere import GRAVITY_MPS2
-from uav_coop_env.dubins import shortest_length_codes
+from uav_coop_env.dubins import jit_disabled, kernel_word_args, shortest_length_codes
 from uav_coop_env.planning.config import PlannerConfig
 
 _BISECTION_STEPS = 40  # grid step / 2^40: far below a micrometre of radius
@@ -22,6 +22,28 @@ _BISECTION_STEPS = 40  # grid step / 2^40: far below a micrometre of radius
 
 def _lengths(starts, goals, radii, words) -> NDArray[np.float64]:
     return shortest_length_codes(starts, goals, radii, words)[0]
+
+
+def _bisect_numpy(starts, goals, lo, hi, target: float, words):
+    """The radius bisection of Eq. (3) in numpy (the reference of ``_bisect_compiled``)."""
+    for _ in range(_BISECTION_STEPS):
+        mid = 0.5 * (lo + hi)
+        grows = _lengths(starts, goals, mid, words) >= target
+        hi = np.where(grows, mid, hi)
+        lo = np.where(grows, lo, mid)
+    return lo, hi
+
+
+def _bisect_compiled(starts, goals, lo, hi, target: float, words):
+    """The same bisection in one compiled call (``_bisection_kernel.bisect_radii``)."""
+    from uav_coop_env.planning._bisection_kernel import bisect_radii
+
+    allowed, paper = kernel_word_args(words)
+    lo, hi = np.array(lo, dtype=np.float64), np.array(hi, dtype=np.float64)
+    bisect_radii(np.ascontiguousarray(starts, dtype=np.float64),
+                 np.ascontiguousarray(goals, dtype=np.float64), lo, hi, target, allowed,
+                 paper, _BISECTION_STEPS)
+    return lo, hi
 
 
 def optimise_turn_radii(starts: NDArray[np.float64], goals: NDArray[np.float64],
@@ -58,11 +80,8 @@ def optimise_turn_radii(starts: NDArray[np.float64], goals: NDArray[np.float64],
     if crossing.any():
         idx = np.flatnonzero(crossing)
         lo, hi = grid[first[idx] - 1], grid[first[idx]]
-        for _ in range(_BISECTION_STEPS):
-            mid = 0.5 * (lo + hi)
-            grows = _lengths(starts[idx], goals[idx], mid, config.words) >= target
-            hi = np.where(grows, mid, hi)
-            lo = np.where(grows, lo, mid)
+        bisect = _bisect_numpy if jit_disabled() else _bisect_compiled
+        lo, hi = bisect(starts[idx], goals[idx], lo, hi, float(target), config.words)
         # A jump in L(R) (the shortest word switching) can sit inside the bracket; then keep
         # whichever end is closer to maxL.
         l_lo = _lengths(starts[idx], goals[idx], lo, config.words)

@@ -1,0 +1,49 @@
+"""The planner's compiled bisections (``planning/_bisection_kernel.py``) against their numpy
+references, to the bit: plans must not depend on which one ran."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from uav_coop_env.planning import intermediate, radius
+
+
+def _poses(rng, m):
+    return np.column_stack([rng.uniform(-2e4, 2e4, m), rng.uniform(-2e4, 2e4, m),
+                            rng.uniform(0.0, 2 * np.pi, m)])
+
+
+@pytest.mark.parametrize("words", ["all", "paper"])
+def test_radius_bisection_compiled_equals_numpy(words):
+    rng = np.random.default_rng(1)
+    starts, goals = _poses(rng, 40), _poses(rng, 40)
+    lo = rng.uniform(1000.0, 2000.0, 40)
+    hi = lo + 10.0
+    target = float(np.median(radius._lengths(starts, goals, hi, words)))
+    ref = radius._bisect_numpy(starts, goals, lo.copy(), hi.copy(), target, words)
+    got = radius._bisect_compiled(starts, goals, lo.copy(), hi.copy(), target, words)
+    np.testing.assert_array_equal(got[0], ref[0])
+    np.testing.assert_array_equal(got[1], ref[1])
+    assert (ref[1] - ref[0] < 1e-6).all() and not np.array_equal(ref[0], lo)  # it bisected
+
+
+@pytest.mark.parametrize("words", ["all", "paper"])
+def test_heading_bisection_compiled_equals_numpy(words):
+    rng = np.random.default_rng(2)
+    m = 40
+    starts, goals = _poses(rng, m), _poses(rng, m)
+    midpoints = 0.5 * (starts[:, :2] + goals[:, :2])
+    radii = rng.uniform(1200.0, 3000.0, m)
+    lo = rng.uniform(0.0, 2 * np.pi, m)
+    hi = lo + np.pi  # wide brackets: many straddle the target, so both ends move
+    at_lo = intermediate.split_lengths(starts, midpoints, goals, radii, lo[:, None], words)[:, 0]
+    target = float(np.median(at_lo))
+    lo_below = at_lo <= target
+    ref = intermediate._bisect_numpy(starts, midpoints, goals, radii, lo.copy(), hi.copy(),
+                                     lo_below, target, words)
+    got = intermediate._bisect_compiled(starts, midpoints, goals, radii, lo.copy(), hi.copy(),
+                                        lo_below, target, words)
+    np.testing.assert_array_equal(got[0], ref[0])
+    np.testing.assert_array_equal(got[1], ref[1])
+    assert (ref[0] != lo).any() and (ref[1] != hi).any()  # both ends moved somewhere
