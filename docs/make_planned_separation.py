@@ -125,8 +125,10 @@ def main() -> int:
              "constant turns out of the start (7 curvatures each, from hard left to hard "
              "right at the vehicle's tightest turn, V0^2 / (g n_max)) keeps the two 500 m "
              "apart over the first 30 s (`separation.start_escape_m`). In the others, two "
-             "UAVs start so close and so headed that no plan can keep them 500 m apart; "
-             "\"≥ 500 m where the starts allow\" is the share of the first kind.",
+             "UAVs start so close and so headed that no turn held from the start keeps "
+             "them 500 m apart (an estimate: a plan that changes its turn within those 30 s "
+             "is not covered); \"≥ 500 m where the starts allow\" is the share of the "
+             "first kind.",
              "- \"within 50 m of what the starts allow\" (deconflicted plans): every pair "
              "keeps at least min(500 m, the separation its starts allow) less 50 m.", "",
              "| task | N | deconflict | ≥ 500 m | ≥ 500 m after 20 s | ≥ 50 m | min (m) | "

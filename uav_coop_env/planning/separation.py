@@ -118,10 +118,10 @@ def start_escape_m(starts: NDArray[np.float64], speed_mps: float, min_radius_m: 
     flies one of ``levels`` curvatures from hard left to hard right at ``min_radius_m``, or
     straight, at ``speed_mps``).
 
-    A pair below the safety distance here cannot be kept apart by any plan of constant turns
-    out of the start (a plan's first arc or line is one), so no planner choice (slots,
-    words, timing) clears it; give ``min_radius_m`` the vehicle's tightest turn (not the
-    planner's) so that the bound is generous.
+    A pair below the safety distance here is not kept apart by any turn held from the start
+    for ``horizon_s``: an estimate of what the starts allow, not a proof (a plan that changes
+    its turn sooner is not covered). Give ``min_radius_m`` the vehicle's tightest turn (not
+    the planner's) for a generous estimate.
 
     Args:
         starts: ``(N, 3)`` start poses ``(x_m, z_m, psi_rad)``.
