@@ -3,8 +3,9 @@
 Run: python benchmarks/bench_env.py [--quick]
 
 Targets: point-mass >= 10,000 env-steps/s, 6-DOF >= 2,500 env-steps/s (N = 4),
-reset including planning <= 20 ms. PettingZoo's ``performance_benchmark`` runs too, and
-MPE2's ``simple_spread`` (N = 4, continuous) beside it when ``mpe2`` is installed.
+reset including planning <= 5 ms at N = 4 and <= 20 ms at N = 16. PettingZoo's
+``performance_benchmark`` runs too, and MPE2's ``simple_spread`` (N = 4, continuous) beside
+it when ``mpe2`` is installed.
 """
 
 from __future__ import annotations
@@ -12,6 +13,7 @@ from __future__ import annotations
 import argparse
 import contextlib
 import io
+import statistics
 import time
 
 from uav_coop_env import uav_coop_v0
@@ -33,12 +35,20 @@ def steps_per_second(env, seconds: float) -> float:
     return steps / (time.perf_counter() - t0)
 
 
-def reset_ms(env, repeats: int = 20) -> float:
+def reset_ms(env, repeats: int = 20, rounds: int = 1) -> float:
+    """Median over ``rounds`` of the mean time of ``repeats`` resets (new seeds), ms."""
     env.reset(seed=0)
-    t0 = time.perf_counter()
-    for k in range(repeats):
-        env.reset(seed=k)
-    return (time.perf_counter() - t0) / repeats * 1e3
+    times = []
+    for r in range(rounds):
+        t0 = time.perf_counter()
+        for k in range(repeats):
+            env.reset(seed=1000 + r * repeats + k)
+        times.append((time.perf_counter() - t0) / repeats * 1e3)
+    return float(statistics.median(times))
+
+
+#: Reset with its plan, 6-DOF: (task, resets per round, target ms).
+RESET_CASES = (("random-v0", 60, 5.0), ("crowded-n16-v0", 20, 20.0))
 
 
 def main() -> None:
@@ -59,6 +69,11 @@ def main() -> None:
         with contextlib.redirect_stdout(buf):
             performance_benchmark(uav_coop_v0.env(plant=plant))
         print("  pettingzoo performance_benchmark (AEC):", " ".join(buf.getvalue().split()))
+    for task, repeats, target in RESET_CASES:
+        env = uav_coop_v0.parallel_env(task=task, plant="six_dof")
+        ms = reset_ms(env, repeats if not args.quick else 5, rounds=3)
+        print(f"reset incl. plan, {task} (N = {env.config.n_uavs}, 6-DOF), median of 3 "
+              f"rounds: {ms:.1f} ms (target {target:g} ms)")
     spread = simple_spread_module()
     if spread is None:
         print("MPE2 simple_spread: mpe2 not installed")

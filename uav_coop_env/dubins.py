@@ -255,7 +255,7 @@ def shortest_length_codes(q0s: ArrayLike, q1s: ArrayLike, radii: ArrayLike,
     if backend not in ("auto", "numba", "numpy"):
         raise ValueError(f"backend must be 'auto', 'numba' or 'numpy'; got {backend!r}")
     if backend == "auto":
-        backend = "numpy" if _jit_disabled() else "numba"
+        backend = "numpy" if jit_disabled() else "numba"
     if backend == "numba":
         from uav_coop_env._dubins_kernel import shortest_kernel
 
@@ -283,11 +283,6 @@ def kernel_word_args(words: WordSelection) -> tuple[NDArray[np.bool_], bool]:
 def jit_disabled() -> bool:
     """True when numba's JIT is switched off (``NUMBA_DISABLE_JIT=1``): compiled loops then
     run as slow Python, and the numpy references are used instead."""
-    return _jit_disabled()
-
-
-def _jit_disabled() -> bool:
-    """True when numba's JIT is switched off (``NUMBA_DISABLE_JIT=1``), so loops are slow."""
     from numba import config
 
     return bool(getattr(config, "DISABLE_JIT"))  # noqa: B009 (set at run time by numba)

@@ -31,7 +31,6 @@ from typing import TYPE_CHECKING
 import numpy as np
 from numpy.typing import NDArray
 
-from uav_coop_env.dubins import shortest_length_codes
 from uav_coop_env.dubins_path import DubinsPath, advance_pose
 from uav_coop_env.planning.config import PlannerConfig
 from uav_coop_env.planning.separation import (
@@ -40,7 +39,7 @@ from uav_coop_env.planning.separation import (
     pairwise_closest_m,
     start_escape_m,
 )
-from uav_coop_env.planning.slots import SlotChoice, ring_slots
+from uav_coop_env.planning.slots import SlotChoice, assigned_choice, ring_slots
 from uav_coop_env.reference import ReferencePath
 
 if TYPE_CHECKING:
@@ -118,10 +117,8 @@ def deconflicted(plan: CooperativePlan, s: NDArray[np.float64], cfg: PlannerConf
             return None
         return other if other.length_spread_m <= limit else None
 
-    if pairwise_closest_m(plan)[0].min() >= cfg.separation_m:
-        return plan
     best = _Best(plan, s, cfg)
-    if best.clear:
+    if best.clear or -best.score[1] >= cfg.separation_m:  # nothing to do
         return plan
     choice = _choice_of(plan, s, cfg)
     for other in choices:  # stage 1
@@ -216,11 +213,9 @@ def _with_departures(plan: CooperativePlan, legs: list[DubinsPath],
 
 def _choice_of(plan: CooperativePlan, s: NDArray[np.float64], cfg: PlannerConfig) -> SlotChoice:
     """The ``SlotChoice`` ``plan`` was planned to (its ring, slots and assignment)."""
-    n = len(plan.uavs)
-    slots = ring_slots(n, plan.ring_radius_m, plan.ring_rotation_rad, plan.target)
-    assignment = np.array([u.slot_index for u in plan.uavs], dtype=np.intp)
-    return _with_assignment(plan.ring_radius_m, plan.ring_rotation_rad, slots, assignment, s,
-                            cfg)
+    slots = ring_slots(len(plan.uavs), plan.ring_radius_m, plan.ring_rotation_rad, plan.target)
+    return assigned_choice(s, slots, plan.ring_radius_m, plan.ring_rotation_rad,
+                           [u.slot_index for u in plan.uavs], cfg)
 
 
 def _swapped(choice: SlotChoice, a: int, b: int, s: NDArray[np.float64],
@@ -228,15 +223,5 @@ def _swapped(choice: SlotChoice, a: int, b: int, s: NDArray[np.float64],
     """``choice`` with UAVs ``a`` and ``b`` exchanging their slots."""
     assignment = choice.assignment.copy()
     assignment[[a, b]] = assignment[[b, a]]
-    return _with_assignment(choice.ring_radius_m, choice.rotation_rad, choice.slots,
-                            assignment, s, cfg)
-
-
-def _with_assignment(radius_m: float, rotation_rad: float, slots: NDArray[np.float64],
-                     assignment: NDArray[np.intp], s: NDArray[np.float64],
-                     cfg: PlannerConfig) -> SlotChoice:
-    """A ``SlotChoice`` of the given ring and assignment, its lengths at R_min."""
-    lengths, _ = shortest_length_codes(s, slots[assignment], cfg.min_turn_radius_m, cfg.words)
-    return SlotChoice(ring_radius_m=radius_m, rotation_rad=rotation_rad, slots=slots,
-                      assignment=assignment, lengths_m=lengths,
-                      variance_m2=float(np.var(lengths)))
+    return assigned_choice(s, choice.slots, choice.ring_radius_m, choice.rotation_rad,
+                           assignment, cfg)

@@ -17,7 +17,6 @@ from dataclasses import dataclass, field
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from uav_coop_env.dubins import shortest_length_codes
 from uav_coop_env.dubins_path import shortest_paths
 from uav_coop_env.planning.config import PlannerConfig
 from uav_coop_env.planning.deconflict import deconflicted
@@ -27,7 +26,12 @@ from uav_coop_env.planning.intermediate import (
     split_lengths,
 )
 from uav_coop_env.planning.radius import check_flyable, optimise_turn_radii
-from uav_coop_env.planning.slots import SlotChoice, ring_slots, slot_candidates
+from uav_coop_env.planning.slots import (
+    SlotChoice,
+    assigned_choice,
+    ring_slots,
+    slot_candidates,
+)
 from uav_coop_env.reference import ReferencePath
 
 
@@ -186,12 +190,8 @@ def plan_to_assigned_slots(starts: ArrayLike, plan: CooperativePlan,
         raise ValueError(f"uav_indices must be {s.shape[0]} indices of the plan's "
                          f"{len(plan.uavs)} UAVs; got {np.asarray(uav_indices).tolist()}")
     slots = ring_slots(len(plan.uavs), plan.ring_radius_m, plan.ring_rotation_rad, plan.target)
-    assignment = np.array([plan.uavs[i].slot_index for i in index], dtype=np.intp)
-    lengths, _ = shortest_length_codes(s, slots[assignment], config.min_turn_radius_m,
-                                       config.words)
-    choice = SlotChoice(ring_radius_m=plan.ring_radius_m, rotation_rad=plan.ring_rotation_rad,
-                        slots=slots, assignment=assignment, lengths_m=lengths,
-                        variance_m2=float(np.var(lengths)))
+    choice = assigned_choice(s, slots, plan.ring_radius_m, plan.ring_rotation_rad,
+                             [plan.uavs[i].slot_index for i in index], config)
     return _plan_to_slots(s, t, choice, config, design_wind_mps)
 
 

@@ -74,6 +74,27 @@ class SlotChoice:
         return self.slots[self.assignment]
 
 
+def assigned_choice(starts: NDArray[np.float64], slots: NDArray[np.float64],
+                    ring_radius_m: float, rotation_rad: float, assignment: ArrayLike,
+                    config: PlannerConfig) -> SlotChoice:
+    """The ``SlotChoice`` of a given ring and assignment (no search), its lengths at R_min.
+
+    Args:
+        starts: ``(M, 3)`` start poses of the UAVs assigned.
+        slots: ``(N, 3)`` ring slot poses (``ring_slots``), N >= M.
+        ring_radius_m: the ring's radius, m.
+        rotation_rad: bearing of slot 0, rad.
+        assignment: ``(M,)`` ring slot index of each UAV.
+        config: planner configuration (R_min and the words).
+    """
+    index = np.asarray(assignment, dtype=np.intp)
+    lengths, _ = shortest_length_codes(starts, slots[index], config.min_turn_radius_m,
+                                       config.words)
+    return SlotChoice(ring_radius_m=float(ring_radius_m), rotation_rad=float(rotation_rad),
+                      slots=slots, assignment=index, lengths_m=lengths,
+                      variance_m2=float(np.var(lengths)))
+
+
 def candidate_ring_radii(config: PlannerConfig) -> NDArray[np.float64]:
     """Ring radii searched: the fixed radius, or the annulus in ``terminal_radius_step_m``."""
     if config.terminal_radius_range_m is None:
