@@ -14,6 +14,7 @@ Random actions; one torch thread for VMAS; our point mass unless the row says 6-
 | CoopVecEnv, 256 agents | agent-steps/s | VMAS ``simple_spread``, 4 agents x 64 envs | >= 2x |
 | CoopVecEnv, 4096 agents | agent-steps/s | VMAS, 1024 envs | >= 1x |
 | CoopVecEnv, 16,384 agents (``--large``) | agent-steps/s | VMAS, 4096 envs | >= 1x |
+| CoopVecEnv, 4096 agents, moderate turbulence, 1 gust/min | agent-steps/s | ours, calm | >= 0.5x |
 
 MPE2's module is found by whatever version suffix the installed mpe2 uses
 (``bench_env.simple_spread_module``).
@@ -55,11 +56,16 @@ def mpe2_parallel() -> Callable[[float], float] | None:
     return lambda seconds: steps_per_second(env, seconds)
 
 
-def ours_vec(agents: int) -> Callable[[float], float]:
+#: The disturbed row's air: the ``windy`` task's turbulence and gusts.
+DISTURBED = {"turbulence": "moderate", "gust_rate_per_min": 1.0}
+
+
+def ours_vec(agents: int, **extra: object) -> Callable[[float], float]:
     teams = agents // 4
-    pool = PlanPool.build(EnvConfig.from_kwargs(**KWARGS), min(256, 4 * teams),
+    kwargs = {**KWARGS, **extra}
+    pool = PlanPool.build(EnvConfig.from_kwargs(**kwargs), min(256, 4 * teams),
                           np.random.default_rng(0))
-    env = CoopVecEnv(n_teams=teams, seed=0, plan_pool=pool, **KWARGS)
+    env = CoopVecEnv(n_teams=teams, seed=0, plan_pool=pool, **kwargs)
     return lambda seconds: rate_vec(env, seconds)
 
 
@@ -101,7 +107,9 @@ def main() -> None:
             ("CoopVecEnv 256 agents (agent-steps/s)", ours_vec(256), vmas_vec(64),
              "VMAS simple_spread 64 envs", 2.0),
             ("CoopVecEnv 4096 agents (agent-steps/s)", ours_vec(4096), vmas_vec(1024),
-             "VMAS 1024 envs", 1.0)]
+             "VMAS 1024 envs", 1.0),
+            ("CoopVecEnv 4096 agents, turbulence + gusts (agent-steps/s)",
+             ours_vec(4096, **DISTURBED), ours_vec(4096), "ours without them", 0.5)]
     if args.large:
         rows.append(("CoopVecEnv 16384 agents (agent-steps/s)", ours_vec(16384),
                      vmas_vec(4096), "VMAS 4096 envs", 1.0))

@@ -2,9 +2,10 @@
 
 State is held as arrays ``(B, N, ...)``: B episodes x N UAVs. ``step`` reads as the
 orchestration: actions -> commands -> disturbances -> plant -> events (arrival, collision)
--> projection on the reference paths -> observations, rewards, terminations. Nothing in it
-loops over UAVs; the only loop over episodes draws stochastic disturbances (each episode owns
-its generator, so it replays bit for bit whatever it is batched with).
+-> projection on the reference paths -> observations, rewards, terminations. No step
+loops over UAVs or episodes (the stochastic disturbances are stepped as one batch,
+``disturbances/batch.py``, each episode still drawing from its own generator, so it replays
+bit for bit whatever it is batched with).
 """
 
 from __future__ import annotations
@@ -22,6 +23,7 @@ from uav_coop_env.disturbances import (
     DisturbanceModel,
     GustConfig,
 )
+from uav_coop_env.disturbances.batch import EpisodeDisturbances
 from uav_coop_env.env_config import EnvConfig
 from uav_coop_env.episode_record import EpisodeRecord
 from uav_coop_env.events import detect_events
@@ -119,7 +121,11 @@ class CoopCore(EpisodeRecords):
         episodes = [self._new_episode(rng) for rng in rngs]
         self.scenarios = [e.scenario for e in episodes]
         self.plans = [e.plan for e in episodes]
-        self._disturbances = [e.disturbance for e in episodes]
+        # Every episode's stochastic wind in one batch (each still draws from its own
+        # generator, the numbers those of its own model: disturbances/batch.py).
+        self._winds = EpisodeDisturbances(episodes[0].disturbance, self.batch, self.n)
+        for k, e in enumerate(episodes):
+            self._winds.install(k, e.disturbance)
         self._event_rngs = [e.events for e in episodes]
         self.faults = EpisodeFaults(self.batch, self.n, self.config.fault_authority,
                                     self.config.fault_bias)
@@ -180,7 +186,8 @@ class CoopCore(EpisodeRecords):
             new = self._new_episode(rng)
             plan, row = new.plan, new.pool_row
             self.scenarios[e], self.plans[e] = new.scenario, plan
-            self._disturbances[e], self._event_rngs[e] = new.disturbance, new.events
+            self._winds.install(e, new.disturbance)
+            self._event_rngs[e] = new.events
             self.faults.install(e, new.fault)
             if self.pool is None:
                 self.table.set_row(e, list(plan.reference_paths))
@@ -200,11 +207,11 @@ class CoopCore(EpisodeRecords):
             self.mean_wind[e] = self.scenarios[e].mean_wind_mps
             self.slots[e] = [u.slot for u in self.plans[e].uavs]
             self.planned_arrival_s[e] = self.plans[e].arrival_time_s
-            part = self._disturbances[e].step()  # the first step's disturbance
-            self._disturbance.wind_mps[e] = part.wind_mps[0]
-            self._disturbance.wind_rate_mps2[e] = part.wind_rate_mps2[0]
-            self._disturbance.overload_bias[e] = part.overload_bias[0]
-            self.bias[e] = self._disturbances[e].overload_bias[0]
+        part = self._winds.step(idx)  # the first step's disturbance
+        self._disturbance.wind_mps[idx] = part.wind_mps
+        self._disturbance.wind_rate_mps2[idx] = part.wind_rate_mps2
+        self._disturbance.overload_bias[idx] = part.overload_bias
+        self.bias[idx] = part.overload_bias
         self.time_s[idx] = 0.0
         self.steps[idx] = 0
         self.active[idx] = True
@@ -232,9 +239,9 @@ class CoopCore(EpisodeRecords):
 
     def _next_disturbance(self) -> None:
         """The disturbance of the coming step; a constant wind and bias are set once per
-        episode (the per-episode loop only runs every step for turbulence and gusts)."""
+        episode (only turbulence and gusts change them step by step)."""
         if self._stochastic_wind:
-            self._disturbance = Disturbance.of_episodes([m.step() for m in self._disturbances])
+            self._disturbance = self._winds.step()
 
     def _air_velocity(self) -> NDArray[np.float64]:
         psi, v = self.plant.headings(self.state), self.plant.airspeeds(self.state)

@@ -11,6 +11,7 @@ from functools import cached_property
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from uav_coop_env._path_kernel import advance_poses, sample_path, segment_poses
 from uav_coop_env.dubins import (
     WORDS,
     WordSelection,
@@ -24,20 +25,21 @@ from uav_coop_env.dubins import (
 def advance_pose(x, z, psi, length, curvature):
     """Pose after flying ``length`` metres at constant signed ``curvature`` (1/m).
 
-    Exact for arcs (positive curvature turns toward increasing psi) and lines (curvature 0).
-    All arguments broadcast; returns ``(x, z, psi)`` arrays.
+    Exact for arcs (positive curvature turns toward increasing psi)::
+
+        psi' = psi + kappa l,  x' = x + (sin psi' - sin psi) / kappa,
+        z' = z - (cos psi' - cos psi) / kappa,
+
+    and lines (curvature 0): ``x' = x + l cos psi, z' = z + l sin psi``. All arguments
+    broadcast; returns ``(x, z, psi)`` arrays (computed by ``_path_kernel.advance_poses``).
     """
-    x, z, psi, length, curvature = np.broadcast_arrays(
+    arrays = np.broadcast_arrays(
         *(np.asarray(v, dtype=np.float64) for v in (x, z, psi, length, curvature)))
-    turn = curvature * length
-    psi_end = psi + turn
-    straight = curvature == 0.0
-    safe_k = np.where(straight, 1.0, curvature)
-    x_arc = x + (np.sin(psi_end) - np.sin(psi)) / safe_k
-    z_arc = z - (np.cos(psi_end) - np.cos(psi)) / safe_k
-    x_new = np.where(straight, x + length * np.cos(psi), x_arc)
-    z_new = np.where(straight, z + length * np.sin(psi), z_arc)
-    return x_new, z_new, psi_end
+    shape = arrays[0].shape
+    flat = [np.ascontiguousarray(a).ravel() for a in arrays]
+    out = [np.empty(flat[0].shape) for _ in range(3)]
+    advance_poses(*flat, *out)
+    return tuple(o.reshape(shape) for o in out)
 
 
 @dataclass(frozen=True)
@@ -89,10 +91,10 @@ class DubinsPath:
         """``(4, 3)`` poses at the start of each segment and at the end (computed once: the
         path is frozen, and planning samples it many times)."""
         poses = np.empty((4, 3))
-        poses[0] = self.start
-        for k, (ell, kappa) in enumerate(zip(self.segment_lengths, self.curvatures, strict=True)):
-            x, z, psi = poses[k]
-            poses[k + 1] = np.array(advance_pose(x, z, psi, ell, kappa)).ravel()
+        x, z, psi = self.start
+        segment_poses(float(x), float(z), float(psi),
+                      np.asarray(self.segment_lengths, dtype=np.float64),
+                      self._curvature_array, poses)
         return poses
 
     def sample(self, s: ArrayLike) -> tuple[NDArray[np.float64], ...]:
@@ -110,18 +112,19 @@ class DubinsPath:
         s = np.asarray(s, dtype=np.float64)
         if not np.isfinite(s).all():
             raise ValueError("s must be finite arc lengths in metres")
-        starts = self.segment_starts
-        bounds = np.cumsum((0.0,) + tuple(self.segment_lengths))
-        seg = np.clip(np.searchsorted(bounds, s, side="right") - 1, 0, 2)
-        kappa = np.asarray(self.curvatures)[seg]
-        local = s - bounds[seg]
-        # Past either end, continue straight along the tangent from the nearest end pose.
-        before, after = s < 0.0, s > bounds[-1]
-        origin = np.where(after[..., None], starts[3], starts[seg])
-        local = np.where(after, s - bounds[-1], local)
-        kappa = np.where(before | after, 0.0, kappa)
-        x, z, psi = advance_pose(origin[..., 0], origin[..., 1], origin[..., 2], local, kappa)
-        return x, z, psi, kappa
+        flat = np.ascontiguousarray(s).ravel()
+        out = [np.empty(flat.shape) for _ in range(4)]
+        sample_path(self.segment_starts, self._bounds, self._curvature_array, flat, *out)
+        return tuple(o.reshape(s.shape) for o in out)
+
+    @cached_property
+    def _bounds(self) -> NDArray[np.float64]:
+        """``(4,)`` arc lengths at the segments' starts and at the end, m."""
+        return np.cumsum((0.0,) + tuple(self.segment_lengths))
+
+    @cached_property
+    def _curvature_array(self) -> NDArray[np.float64]:
+        return np.asarray(self.curvatures, dtype=np.float64)
 
 
 def _path_from(q0, radius: float, word_code: int, seg_row) -> DubinsPath:

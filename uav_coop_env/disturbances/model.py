@@ -9,12 +9,18 @@ state, same disturbances. Draws iterate over arrays in a fixed order, never over
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from functools import lru_cache
 
 import numpy as np
 from numpy.typing import NDArray
 
 from uav_coop_env.angles import heading_vector
-from uav_coop_env.disturbances.dryden import SEVERITIES, discretise, dryden_parameters
+from uav_coop_env.disturbances.dryden import (
+    SEVERITIES,
+    DiscreteFilter,
+    discretise,
+    dryden_parameters,
+)
 from uav_coop_env.disturbances.sample import Disturbance
 from uav_coop_env.limits import VehicleLimits
 
@@ -87,6 +93,55 @@ class DisturbanceConfig:
         return heading_vector(self.wind_speed_mps, self.wind_direction_deg)
 
 
+@lru_cache(maxsize=32)
+def turbulence_filters(severity: str, altitude_m: float, airspeed_mps: float, dt: float
+                       ) -> tuple[NDArray[np.float64], tuple[DiscreteFilter, ...]]:
+    """Intensities ``(3,)`` (m/s) and exact discrete filters of the u, v, w components of
+    Dryden turbulence of ``severity`` at an altitude, flown through at an airspeed, stepped
+    every ``dt`` s (cached: every episode of a task shares them; the arrays are read only)."""
+    params = dryden_parameters(altitude_m, severity)
+    filters = tuple(discretise(params.scale_m[k] / airspeed_mps, lateral=k > 0, dt=dt)
+                    for k in range(3))
+    for filt in filters:
+        for array in (filt.ad, filt.chol_q, filt.c, filt.chol_p):
+            array.flags.writeable = False
+    sigma = np.array(params.sigma_mps)
+    sigma.flags.writeable = False
+    return sigma, filters
+
+
+def filter_step(state: NDArray[np.float64], filt: DiscreteFilter,
+                noise: NDArray[np.float64]) -> NDArray[np.float64]:
+    """One step of a Dryden filter: ``(..., n)`` state and ``(..., n)`` standard normals."""
+    return state @ filt.ad.T + noise @ filt.chol_q.T
+
+
+def add_turbulence(wind: NDArray[np.float64], states: list[NDArray[np.float64]],
+                   filters: tuple[DiscreteFilter, ...] | list[DiscreteFilter],
+                   sigma_mps: NDArray[np.float64], cos_a: float | NDArray[np.float64],
+                   sin_a: float | NDArray[np.float64]) -> None:
+    """Add the turbulence of filter ``states`` (u along the mean wind at angle a, v across
+    it, w up) to ``wind`` ``(..., N, 3)`` in place; cos a and sin a broadcast against
+    ``(..., N)``."""
+    u, v, w = (sigma_mps[k] * (states[k] @ filters[k].c) for k in range(3))
+    wind[..., 0] += u * cos_a - v * sin_a
+    wind[..., 1] += u * sin_a + v * cos_a
+    wind[..., 2] += w
+
+
+def add_gusts(wind: NDArray[np.float64], time_s: float | NDArray[np.float64],
+              start: NDArray[np.float64],
+              duration: NDArray[np.float64], amplitude: NDArray[np.float64],
+              direction: NDArray[np.float64]) -> None:
+    """Add each UAV's 1-cosine gust (``GustConfig``) at ``time_s`` to ``wind`` in place."""
+    local = time_s - start
+    inside = (local >= 0) & (local <= duration)
+    shape = 0.5 * (1.0 - np.cos(2.0 * np.pi * np.clip(local / duration, 0, 1)))
+    speed = np.where(inside, amplitude * shape, 0.0)
+    wind[..., 0] += speed * np.cos(direction)
+    wind[..., 1] += speed * np.sin(direction)
+
+
 class DisturbanceModel:
     """Generates one ``Disturbance`` per decision step for B episodes x N UAVs.
 
@@ -118,16 +173,17 @@ class DisturbanceModel:
         self._filters = []
         self._states = []
         if config.turbulence != "none":
-            params = dryden_parameters(config.turbulence_altitude_m, config.turbulence)
-            self.sigma_mps = np.array(params.sigma_mps)
-            for k in range(3):
-                filt = discretise(params.scale_m[k] / config.turbulence_airspeed_mps,
-                                  lateral=k > 0, dt=self.dt)
+            self.sigma_mps, filters = turbulence_filters(
+                config.turbulence, config.turbulence_altitude_m,
+                config.turbulence_airspeed_mps, self.dt)
+            for filt in filters:
                 n = filt.ad.shape[0]
                 self._filters.append(filt)
                 self._states.append(rng.standard_normal(self.shape + (n,)) @ filt.chol_p.T)
         else:
             self.sigma_mps = np.zeros(3)
+        a = np.deg2rad(config.wind_direction_deg)
+        self.wind_axes = (np.cos(a), np.sin(a))  # (cos, sin) of the mean wind's direction
         g = config.gusts
         self._gust_on = g.rate_per_min > 0
         if self._gust_on:
@@ -148,41 +204,32 @@ class DisturbanceModel:
                                       / self.config.turbulence_airspeed_mps)
         self._gust_dir[which] = self._rng.uniform(0.0, 2.0 * np.pi, k)
 
-    def _gust_speed(self) -> NDArray[np.float64]:
-        local = self.time_s - self._gust_start
-        inside = (local >= 0) & (local <= self._gust_duration)
-        shape = 0.5 * (1.0 - np.cos(2.0 * np.pi * np.clip(local / self._gust_duration, 0, 1)))
-        return np.where(inside, self._gust_amp * shape, 0.0)
-
     def _wind_at_now(self) -> NDArray[np.float64]:
         """``(B, N, 3)`` wind (w_x, w_z, w_up) at the current time."""
         wind = np.zeros(self.shape + (3,))
         wind[..., :2] = self.config.wind_mps
         if self._filters:
-            u, v, w = (self.sigma_mps[k] * (self._states[k] @ self._filters[k].c)
-                       for k in range(3))
-            a = np.deg2rad(self.config.wind_direction_deg)
-            wind[..., 0] += u * np.cos(a) - v * np.sin(a)
-            wind[..., 1] += u * np.sin(a) + v * np.cos(a)
-            wind[..., 2] += w
+            add_turbulence(wind, self._states, self._filters, self.sigma_mps, *self.wind_axes)
         if self._gust_on:
-            speed = self._gust_speed()
-            wind[..., 0] += speed * np.cos(self._gust_dir)
-            wind[..., 1] += speed * np.sin(self._gust_dir)
+            add_gusts(wind, self.time_s, self._gust_start, self._gust_duration,
+                      self._gust_amp, self._gust_dir)
         return wind
 
     def _advance(self) -> None:
         self.time_s += self.dt
         for k, filt in enumerate(self._filters):
             noise = self._rng.standard_normal(self._states[k].shape)
-            self._states[k] = self._states[k] @ filt.ad.T + noise @ filt.chol_q.T
+            self._states[k] = filter_step(self._states[k], filt, noise)
         if self._gust_on:
             ended = self.time_s > self._gust_start + self._gust_duration
             if ended.any():
-                wait = self._rng.exponential(60.0 / self.config.gusts.rate_per_min,
-                                             int(ended.sum()))
-                self._gust_start[ended] = (self._gust_start + self._gust_duration)[ended] + wait
-                self._draw_gusts(ended)
+                self._next_gusts(ended)
+
+    def _next_gusts(self, ended: NDArray[np.bool_]) -> None:
+        """Draw the next gust of every UAV whose gust has passed (a Poisson wait after it)."""
+        wait = self._rng.exponential(60.0 / self.config.gusts.rate_per_min, int(ended.sum()))
+        self._gust_start[ended] = (self._gust_start + self._gust_duration)[ended] + wait
+        self._draw_gusts(ended)
 
     def step(self) -> Disturbance:
         """The disturbance of the next decision step (wind at its start and its rate)."""

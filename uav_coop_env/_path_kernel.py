@@ -1,0 +1,69 @@
+"""Compiled sampling of Dubins paths: the pose after a constant-curvature flight, and the
+pose and curvature of one path at many arc lengths (``dubins_path.advance_pose`` and
+``DubinsPath.sample`` call these; the formulas are documented there).
+
+A reset samples every reference path on the table's 5 m grid (some 20,000 points per plan);
+in numpy each sample pays for both the arc and the line formula and for the sines of the
+segment's start heading again. Per sample here, with the same floating-point operations in
+the same order, so the samples are the numpy formula's to the bit
+(``tests/test_path_kernel.py`` holds them equal).
+"""
+
+from __future__ import annotations
+
+import math
+
+from numba import njit
+
+
+@njit(cache=True, inline="always")
+def _advance(x, z, psi, length, curvature):
+    """Pose after ``length`` m at signed ``curvature`` 1/m from (x, z, psi)."""
+    psi_end = psi + curvature * length
+    if curvature == 0.0:
+        return x + length * math.cos(psi), z + length * math.sin(psi), psi_end
+    return (x + (math.sin(psi_end) - math.sin(psi)) / curvature,
+            z - (math.cos(psi_end) - math.cos(psi)) / curvature, psi_end)
+
+
+@njit(cache=True)
+def advance_poses(x, z, psi, length, curvature, out_x, out_z, out_psi):
+    """Elementwise ``_advance`` over 1-D arrays of one length."""
+    for k in range(x.shape[0]):
+        out_x[k], out_z[k], out_psi[k] = _advance(x[k], z[k], psi[k], length[k], curvature[k])
+
+
+@njit(cache=True)
+def sample_path(starts, bounds, curvatures, s, out_x, out_z, out_psi, out_kappa):
+    """Pose and curvature of one Dubins path at 1-D arc lengths ``s``.
+
+    ``starts`` (4, 3): the poses at the start of each segment and at the end; ``bounds``
+    (4,): the arc lengths there; ``curvatures`` (3,). Before the start and past the end the
+    path goes on straight along the nearest end's tangent (curvature 0)."""
+    end = bounds[3]
+    for k in range(s.shape[0]):
+        sk = s[k]
+        # numpy.searchsorted(bounds, sk, side="right") - 1, clipped to a segment.
+        seg = -1
+        for q in range(4):
+            if bounds[q] <= sk:
+                seg = q
+        seg = min(max(seg, 0), 2)
+        if sk > end:
+            o, local, kappa = 3, sk - end, 0.0
+        else:
+            o, local = seg, sk - bounds[seg]
+            kappa = 0.0 if sk < 0.0 else curvatures[seg]
+        out_x[k], out_z[k], out_psi[k] = _advance(starts[o, 0], starts[o, 1], starts[o, 2],
+                                                  local, kappa)
+        out_kappa[k] = kappa
+
+
+@njit(cache=True)
+def segment_poses(x, z, psi, lengths, curvatures, out):
+    """``out`` (4, 3): the start pose (x, z, psi) and the pose after each of the three
+    segments of ``lengths`` (3,) m at ``curvatures`` (3,) 1/m, flown in turn."""
+    out[0, 0], out[0, 1], out[0, 2] = x, z, psi
+    for k in range(3):
+        out[k + 1, 0], out[k + 1, 1], out[k + 1, 2] = _advance(
+            out[k, 0], out[k, 1], out[k, 2], lengths[k], curvatures[k])

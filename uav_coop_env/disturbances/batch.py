@@ -1,0 +1,164 @@
+"""``EpisodeDisturbances``: the stochastic disturbances of B episodes stepped as one batch.
+
+Each episode owns its generator (so it replays bit for bit whatever it is batched with), and
+``DisturbanceModel`` draws from it step by step. Stepping B such models is a Python loop of
+B small steps; here the episodes' states live in ``(B, N, ...)`` arrays and one step is a
+few array operations over all of them, with the same numbers to the bit:
+
+* **the same draws in the same order.** A model's step draws, from its episode's generator,
+  the turbulence filters' standard normals (u, v, w in turn) and then, only when a UAV's gust
+  has passed, the next gust (a Poisson wait, amplitude, length, direction). Consecutive
+  standard normals of one generator are the same whether drawn one step at a time or many
+  steps in one call, so each episode draws the normals of many steps at once into a buffer,
+  up to (and including) the first step at which one of its gusts can end; the gust is drawn
+  at that step as the model draws it, and the buffer refills after it.
+* **the same arithmetic**: the filter step, the turbulence and the gust shapes are the
+  functions of ``model.py``, applied to the stacked arrays.
+
+``tests/test_disturbance_batch.py`` holds the winds equal to those of B separate models.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numpy.typing import NDArray
+
+from uav_coop_env.disturbances.model import (
+    DisturbanceModel,
+    add_gusts,
+    add_turbulence,
+    filter_step,
+)
+from uav_coop_env.disturbances.sample import Disturbance
+
+#: Most decision steps of normals an episode draws ahead: B x this x 5 N float64 (1.3 MB for
+#: B = 1024 teams of 4 UAVs).
+_AHEAD_STEPS = 32
+#: How much sooner than its computed end a gust is taken to end when deciding how far ahead
+#: to draw, s: far above the rounding of a clock summed over a flight.
+_END_MARGIN_S = 1e-6
+#: A gust's arrays: the batch's name, the model's.
+_GUST_ARRAYS = (("start", "_gust_start"), ("duration", "_gust_duration"), ("amp", "_gust_amp"),
+                ("dir", "_gust_dir"))
+
+
+class EpisodeDisturbances:
+    """The disturbances of B episodes x N UAVs (turbulence and gusts), stepped together.
+
+    ``install(e, model)`` hands episode e a freshly built ``DisturbanceModel`` (its initial
+    draws made, its generator then read only through this batch); ``step(idx)`` gives the
+    next decision step's ``Disturbance`` of episodes ``idx``, as ``model.step()`` of each
+    would. Every episode must share the model's turbulence and gust settings (one task); the
+    mean wind may differ.
+
+    Args:
+        template: a model of the settings shared by every episode (filters, gust rate, dt).
+        batch, n_uavs: B and N.
+    """
+
+    def __init__(self, template: DisturbanceModel, batch: int, n_uavs: int) -> None:
+        self.dt = template.dt
+        self._filters = list(template._filters)
+        self.sigma_mps = template.sigma_mps
+        self._gust_rate = template.config.gusts.rate_per_min
+        self._gust_on = template._gust_on
+        b, n = batch, n_uavs
+        self.time_s = np.zeros(b)
+        self.overload_bias = np.zeros((b, n))
+        self._mean_wind = np.zeros((b, 2))
+        self._axes = np.zeros((b, 2))  # (cos, sin) of each episode's mean wind direction
+        self._states = [np.zeros((b, n, f.ad.shape[0])) for f in self._filters]
+        self._gust = {k: np.zeros((b, n)) for k in ("start", "duration", "amp", "dir")}
+        self._current = np.zeros((b, n, 3))
+        self._models: list[DisturbanceModel | None] = [None] * b
+        # Normals drawn ahead: (B, steps, sum of filter orders x N), read at _next_row.
+        self._width = sum(f.ad.shape[0] for f in self._filters) * n
+        self._ahead = np.zeros((b, _AHEAD_STEPS, self._width))
+        self._next_row = np.zeros(b, dtype=np.intp)
+        self._rows = np.zeros(b, dtype=np.intp)
+
+    def install(self, episode: int, model: DisturbanceModel) -> None:
+        """Take over a fresh model (batch 1, no step taken yet) as episode ``episode``."""
+        if model.shape[0] != 1 or model.time_s != 0.0:
+            raise ValueError("install takes a fresh single-episode DisturbanceModel")
+        e = episode
+        self._models[e] = model
+        self.time_s[e] = model.time_s
+        self.overload_bias[e] = model.overload_bias[0]
+        self._mean_wind[e] = model.config.wind_mps
+        self._axes[e] = model.wind_axes
+        for k, state in enumerate(model._states):
+            self._states[k][e] = state[0]
+        if self._gust_on:
+            # The model keeps drawing episode e's gusts (``_next_gusts``), into views of the
+            # batch's rows: one rule for the draws, written once.
+            for key, name in _GUST_ARRAYS:
+                self._gust[key][e] = getattr(model, name)[0]
+                setattr(model, name, self._gust[key][e:e + 1])
+        self._current[e] = model._current[0]
+        self._next_row[e] = self._rows[e] = 0
+
+    # ------------------------------------------------------------------------------------
+    def _draw_ahead(self, e: int) -> None:
+        """Refill episode e's normals: every step before the first at which one of its gusts
+        can end, and that step (its normals come before its gust draw)."""
+        steps = _AHEAD_STEPS
+        if self._gust_on:
+            end = float((self._gust["start"][e] + self._gust["duration"][e]).min())
+            # The steps k = 0, 1, ... after now end at time_s + (k + 1) dt; those with
+            # (k + 1) dt <= end - time_s - margin cannot see a gust end.
+            clear = int((end - self.time_s[e] - _END_MARGIN_S) // self.dt)
+            steps = min(steps, max(clear, 0) + 1)
+        rng = self._models[e]._rng  # type: ignore[union-attr]
+        self._ahead[e, :steps] = rng.standard_normal((steps, self._width))
+        self._next_row[e], self._rows[e] = 0, steps
+
+    def _noise(self, idx: NDArray[np.intp]) -> list[NDArray[np.float64]]:
+        """This step's normals of episodes ``idx``, split per filter ``(len(idx), N, n_k)``."""
+        for e in idx[self._next_row[idx] >= self._rows[idx]].tolist():
+            self._draw_ahead(e)
+        flat = self._ahead[idx, self._next_row[idx]]
+        self._next_row[idx] += 1
+        parts, at = [], 0
+        for state in self._states:
+            size = state.shape[1] * state.shape[2]
+            parts.append(flat[:, at:at + size].reshape(len(idx), *state.shape[1:]))
+            at += size
+        return parts
+
+    def _advance(self, idx: NDArray[np.intp]) -> None:
+        self.time_s[idx] += self.dt
+        if self._filters:
+            for k, noise in enumerate(self._noise(idx)):
+                self._states[k][idx] = filter_step(self._states[k][idx], self._filters[k],
+                                                   noise)
+        if self._gust_on:
+            g = self._gust
+            ended = self.time_s[idx, None] > g["start"][idx] + g["duration"][idx]
+            for row in np.flatnonzero(ended.any(axis=1)).tolist():
+                model = self._models[int(idx[row])]
+                assert model is not None
+                model._next_gusts(ended[row][None])  # writes into this batch's rows
+
+    def _wind_at_now(self, idx: NDArray[np.intp]) -> NDArray[np.float64]:
+        wind = np.zeros((len(idx),) + self._current.shape[1:])
+        wind[..., :2] = self._mean_wind[idx, None, :]
+        if self._filters:
+            add_turbulence(wind, [s[idx] for s in self._states], self._filters, self.sigma_mps,
+                           self._axes[idx, 0, None], self._axes[idx, 1, None])
+        if self._gust_on:
+            g = self._gust
+            add_gusts(wind, self.time_s[idx, None], g["start"][idx], g["duration"][idx],
+                      g["amp"][idx], g["dir"][idx])
+        return wind
+
+    def step(self, idx: NDArray[np.intp] | None = None) -> Disturbance:
+        """The next decision step's disturbance of episodes ``idx`` (default: all), in
+        their order: wind at the step's start, its rate, the bias."""
+        idx = np.arange(len(self.time_s)) if idx is None else np.asarray(idx, dtype=np.intp)
+        start = self._current[idx]
+        self._advance(idx)
+        now = self._wind_at_now(idx)
+        self._current[idx] = now
+        return Disturbance(wind_mps=start, wind_rate_mps2=(now - start) / self.dt,
+                           overload_bias=self.overload_bias[idx])
