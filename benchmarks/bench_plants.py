@@ -5,6 +5,10 @@ Run: python benchmarks/bench_plants.py [--quick]
 Targets: point-mass >= 5,000,000/s at B*N = 4096; 6-DOF >= 100,000/s at 4096 and
 >= 10,000/s at 4 (the ParallelEnv case). Random commands within the limits, calm air; the
 figures include the Python-side validation of every call.
+
+Then the 6-DOF's accuracy at each internal step: the largest position difference over 12 km
+of flight (turns both ways at up to the overload limit, speed changes, in moderate
+turbulence) from the same flight integrated at 0.0025 s.
 """
 
 from __future__ import annotations
@@ -39,6 +43,35 @@ def rate(plant, bodies: int, seconds: float) -> float:
     return bodies * steps / (time.perf_counter() - t0)
 
 
+def position_error_m(internal_dt_s: float, reference_dt_s: float = 0.0025,
+                     distance_m: float = 12_000.0) -> float:
+    """Largest distance, over ``distance_m`` of flight of 4 UAVs, between the 6-DOF flown at
+    ``internal_dt_s`` and at ``reference_dt_s`` (the same commands and air), m."""
+    from uav_coop_env.disturbances import DisturbanceConfig, DisturbanceModel
+
+    plants = [SixDofPlant(SixDofConfig(internal_dt_s=h)) for h in (internal_dt_s,
+                                                                    reference_dt_s)]
+    v0, n_max = plants[0].limits.nominal_speed_mps, plants[0].limits.max_overload
+    steps = int(distance_m / (v0 * 0.5))
+    rng = np.random.default_rng(1)
+    # A command schedule held 10 s at a time: turns both ways and speed changes.
+    hold = 20
+    n_cmd = rng.uniform(-n_max, n_max, (steps // hold + 1, 4)).repeat(hold, axis=0)
+    v_cmd = rng.uniform(0.85 * v0, 1.15 * v0, (steps // hold + 1, 4)).repeat(hold, axis=0)
+    air = DisturbanceModel(DisturbanceConfig(wind_speed_mps=5.0, turbulence="moderate"), 1, 4,
+                           np.random.default_rng(2), dt=0.5)
+    winds = [air.step() for _ in range(steps)]
+    poses = np.column_stack([np.arange(4) * 3000.0, np.zeros(4), np.zeros(4)])[None]
+    states = [plant.initial_state(poses) for plant in plants]
+    worst = 0.0
+    for k in range(steps):
+        cmd = np.stack([n_cmd[k], v_cmd[k]], -1)[None]
+        states = [plant.step(x, cmd, winds[k]) for plant, x in zip(plants, states, strict=True)]
+        a, b = (plant.positions(x) for plant, x in zip(plants, states, strict=True))
+        worst = max(worst, float(np.hypot(*(a - b).reshape(-1, 2).T).max()))
+    return worst
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--quick", action="store_true")
@@ -57,6 +90,9 @@ def main() -> None:
             target = TARGETS.get((name, bodies))
             note = "" if target is None else f"{target:,.0f} ({r / target:.2f}x)"
             print(f"{name:34s} {bodies:>6d} {r:>15,.0f}  {note}")
+    for h in (0.01, 0.02):
+        print(f"six_dof internal step {h:g} s: largest position error over 12 km against "
+              f"the 0.0025 s RK4: {position_error_m(h):.3g} m")
 
 
 if __name__ == "__main__":

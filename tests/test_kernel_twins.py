@@ -1,6 +1,7 @@
 """Numpy twins of the compiled env kernels: the path projection against a brute-force
 projection onto the exact path, the observation builder against the feature table of
-``observation.py`` written out in numpy."""
+``observation.py`` written out in numpy, the step's bookkeeping against its rules in numpy
+(events, progress, ETAs, metrics, rewards)."""
 
 from __future__ import annotations
 
@@ -174,3 +175,100 @@ def test_point_mass_kernel_equals_its_equations_in_numpy():
         want = _numpy_point_mass_step(state, command, wind, rate, bias, plant.config, 0.5)
         np.testing.assert_allclose(got, want, rtol=1e-11, atol=1e-8)
         state = got
+
+
+def _numpy_bookkeeping(core, w):
+    """What ``CoopCore._bookkeep`` computes, written out in numpy (``events.detect_events``,
+    ``rewards.reward_terms`` and the progress rules of ``core.py``), on copies."""
+    from uav_coop_env.events import detect_events
+    from uav_coop_env.metrics import heading_errors_of
+    from uav_coop_env.rewards import reward_terms
+
+    c, dt = core.config, core.config.dt
+    e = detect_events(w.pos0, w.pos1, w.psi0, w.psi1, core.slots, w.flying,
+                      c.capture_radius_m, c.collision_distance_m)
+    arrival_time, arrival_pose = core.arrival_time.copy(), core.arrival_pose.copy()
+    if e.arrival_pose is not None:
+        arrival_time = np.where(e.arrived, w.t0[:, None] + e.arrival_tau * dt, arrival_time)
+        arrival_pose = np.where(e.arrived[..., None], e.arrival_pose, arrival_pose)
+    time_s, steps = w.t0 + dt, core.steps + 1
+    truncated = w.flying & ~(e.arrived | e.collided) & (steps >= core.max_cycles)[:, None]
+    gv = np.where(w.flying[..., None], (w.pos1 - w.pos0) / dt, core.ground_velocity)
+    proj = core.table.project(w.pos1.copy(), core.proj.s)
+    past_end = w.flying & ~e.arrived & (proj.s > core.table.lengths + c.capture_radius_m)
+    missed = (past_end | truncated) & ~core.miss_counted
+    active = w.flying & ~(e.arrived | e.collided) & ~truncated
+    to_go = np.maximum(core.table.lengths - proj.s, 0.0)
+    eta = time_s[:, None] + to_go / np.maximum(np.linalg.norm(gv, axis=-1), 1.0)
+    eta = np.where(np.isfinite(arrival_time), arrival_time, eta)
+    known = w.flying | np.isfinite(arrival_time)
+    count = known.sum(axis=1)
+    total = np.where(known, eta, 0.0).sum(axis=1)
+    team = np.where(count > 0, total / np.maximum(count, 1), eta.mean(axis=1))
+    heading = heading_errors_of(arrival_pose, core.targets)
+    terms = reward_terms(
+        c.reward_weights, progress_m=np.where(
+            w.flying, np.minimum(proj.s, core.table.lengths)
+            - np.minimum(core.proj.s, core.table.lengths), 0.0),
+        flown_m=np.linalg.norm(w.pos1 - w.pos0, axis=-1),
+        cross_track_m=np.where(w.flying, proj.cross, 0.0),
+        timing_s=np.where(w.flying, eta - team[:, None], 0.0),
+        overload_change=w.overload_change, nearest_m=e.nearest_m,
+        safety_m=c.safety_distance_m, arrived=e.arrived,
+        arrival_offset_s=arrival_time - team[:, None],
+        heading_error_deg=heading if e.arrived.any() else np.zeros_like(eta),
+        collided=e.collided, missed=missed)
+    return {"arrived": e.arrived, "collided": e.collided, "truncated": truncated,
+            "missed": missed, "active": active, "eta": eta, "team": team,
+            "arrival_time": arrival_time, "arrival_pose": arrival_pose, "time_s": time_s,
+            "ground_velocity": gv, "s": proj.s, "cross": proj.cross, "path_psi": proj.psi,
+            "min_separation": np.minimum(core.min_separation, e.nearest_m.min(axis=1)),
+            "max_overload_change": np.maximum(core.max_overload_change,
+                                              w.overload_change.max(axis=1)),
+            "terms": np.stack(list(terms.values())),
+            "rewards": np.sum(list(terms.values()), axis=0),
+            "collisions": e.collisions}
+
+
+@pytest.mark.parametrize(("task", "seeds"), [("paper-v0", (0,)), ("crowded-n8-v0", (6, 8)),
+                                             ("crowded-n16-v0", (1,)), ("faults-lost-v0", (3,))])
+def test_bookkeeping_kernel_equals_its_rules_in_numpy_to_the_bit(task, seeds):
+    """Whole flights of the path follower (residual mode, zero actions) with noise: arrivals,
+    collisions (crowded starts), lost UAVs, misses and truncation all pass through."""
+    env = uav_coop_v0.parallel_env(task=task, plant="point_mass", action_mode="residual",
+                                   max_cycles=700)
+    core = env.core
+    real = core._bookkeep
+    seen = {"arrived": 0, "collided": 0, "steps": 0}
+
+    def checked(w):
+        want = _numpy_bookkeeping(core, w)
+        logged = [len(log) for log in core._collisions]
+        rewards, terms = real(w)
+        got = {"arrived": w.arrived, "collided": w.collided, "truncated": w.truncated,
+               "missed": w.missed, "active": core.active, "eta": w.eta, "team": w.team,
+               "arrival_time": core.arrival_time, "arrival_pose": core.arrival_pose,
+               "time_s": core.time_s, "ground_velocity": core.ground_velocity,
+               "s": core.proj.s, "cross": core.proj.cross, "path_psi": core.proj.psi,
+               "min_separation": core.min_separation,
+               "max_overload_change": core.max_overload_change,
+               "terms": np.stack(list(terms.values())), "rewards": rewards}
+        for key, value in got.items():
+            np.testing.assert_array_equal(value, want[key], err_msg=key)
+        new = [entry for b, log in enumerate(core._collisions) for entry in log[logged[b]:]]
+        assert [(i, j, d) for _, i, j, d in new] == [(i, j, d) for _, _, i, j, d in
+                                                     want["collisions"]]
+        seen["arrived"] += int(w.arrived.sum())
+        seen["collided"] += int(w.collided.sum())
+        seen["steps"] += 1
+        return rewards, terms
+
+    core._bookkeep = checked
+    rng = np.random.default_rng(5)
+    for seed in seeds:
+        env.reset(seed=seed)
+        while env.agents:
+            env.step({a: rng.normal(0.0, 0.05, 2).clip(-1, 1) for a in env.agents})
+    assert seen["arrived"] >= 2 and seen["steps"] > 100
+    if task.startswith("crowded"):
+        assert seen["collided"] >= 1

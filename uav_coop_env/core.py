@@ -13,6 +13,7 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import NDArray
 
+from uav_coop_env._bookkeeping_kernel import bookkeeping, expected_arrivals
 from uav_coop_env.action_mapping import commands_from_actions
 from uav_coop_env.comms import TeamComms
 from uav_coop_env.core_observations import build_observations, check_finite_state, team_mean
@@ -26,7 +27,6 @@ from uav_coop_env.disturbances import (
 from uav_coop_env.disturbances.batch import EpisodeDisturbances
 from uav_coop_env.env_config import EnvConfig
 from uav_coop_env.episode_record import EpisodeRecord
-from uav_coop_env.events import detect_events
 from uav_coop_env.faults import EpisodeFaults, draw_fault
 from uav_coop_env.guidance import (
     FollowerGains,
@@ -43,13 +43,16 @@ from uav_coop_env.planning import CooperativePlan
 from uav_coop_env.plants import make_plant
 from uav_coop_env.plants.base import substeps
 from uav_coop_env.reference_table import Projection, ReferenceTable
-from uav_coop_env.rewards import reward_terms
+from uav_coop_env.rewards import TERMS
 from uav_coop_env.step_types import NewEpisode, StepResult, StepWork
 
 #: The residual mode's nominal followers (``EnvConfig.residual_nominal``): the scripted
 #: baselines' gains (``FollowerGains``), blind to the wind or given the mean wind.
 NOMINAL_FOLLOWERS = {"vector_field": FollowerGains(terminal_wind_compensation=False),
                      "vector_field_wind": FollowerGains()}
+#: The state arrays the bookkeeping changes (``CoopCore._bookkeep``).
+_BOOKKEEPING_STATE = ("steps", "arrival_time", "arrival_pose", "collided", "ground_velocity",
+                      "miss_counted", "last_action", "min_separation", "max_overload_change")
 
 
 class CoopCore(EpisodeRecords):
@@ -88,6 +91,10 @@ class CoopCore(EpisodeRecords):
         #: ``(B, N)`` components clipped in the latest observation of each agent.
         self.obs_clipped = np.zeros((batch, self.n), dtype=np.int32)
         self._stochastic_wind = config.turbulence != "none" or config.gust_rate_per_min > 0
+        rw = config.reward_weights  # in the order the bookkeeping kernel reads them
+        self._weights = np.array([rw.progress, rw.cross_track, rw.timing, rw.smoothness,
+                                  rw.separation, rw.arrival_bonus, rw.arrival_spread,
+                                  rw.heading_error, rw.collision, rw.miss], dtype=np.float64)
         self.comms: TeamComms | None = None  # delayed, lossy teammate messages (comms.py)
 
     # ----- reset ---------------------------------------------------------------------------
@@ -276,16 +283,12 @@ class CoopCore(EpisodeRecords):
     def step(self, actions: NDArray[np.float64]) -> StepResult:
         """Advance every episode one decision step; ``actions`` ``(B, N, 2)`` in [-1, 1].
 
-        The stages, in order: commands and the plant (``_advance``), the events inside the
-        step (``_events``), progress along the paths and who is still flying (``_progress``),
-        the online metrics, the reward terms, the record, the next disturbance, and the
-        observations."""
+        The stages, in order: commands and the plant (``_advance``); the bookkeeping
+        (``_bookkeep``: the events inside the step, the clock, progress along the paths and
+        who is still flying, the ETAs, the online metrics, the reward terms); the record, the
+        next disturbance, and the observations."""
         w = self._advance(actions)
-        self._events(w)
-        self._progress(w)
-        self._update_metrics(w)
-        terms = self._reward_terms(w)
-        rewards = np.sum(list(terms.values()), axis=0)
+        rewards, terms = self._bookkeep(w)
         self._record_step(w)
         if self.comms is not None:  # this step's messages, read from the next observation on
             self.comms.broadcast(self.pos, self.ground_velocity, w.eta, self.active,
@@ -320,70 +323,58 @@ class CoopCore(EpisodeRecords):
                         psi1=self.plant.headings(self.state), pos0=self.pos,
                         pos1=self.plant.positions(self.state), t0=self.time_s)
 
-    def _events(self, w: StepWork) -> None:
-        """Arrivals and collisions inside the step (``events.py``), then the clock and the
-        time limit."""
-        c, dt = self.config, self.config.dt
-        e = detect_events(w.pos0, w.pos1, w.psi0, w.psi1, self.slots, w.flying,
-                          c.capture_radius_m, c.collision_distance_m)
-        for episode, tau, i, j, distance in e.collisions:
-            self._collisions[episode].append((w.t0[episode] + tau * dt, i, j, distance))
-        if e.arrival_pose is not None:
-            self.arrival_time = np.where(e.arrived, w.t0[:, None] + e.arrival_tau * dt,
-                                         self.arrival_time)
-            self.arrival_pose = np.where(e.arrived[..., None], e.arrival_pose,
-                                         self.arrival_pose)
-        self.collided |= e.collided
-        self.time_s = w.t0 + dt
-        self.steps += 1
-        w.arrived, w.collided, w.nearest = e.arrived, e.collided, e.nearest_m
-        w.truncated = np.asarray(w.flying & ~(e.arrived | e.collided)
-                                 & (self.steps >= self.max_cycles)[:, None])
+    def _bookkeep(self, w: StepWork) -> tuple[NDArray[np.float64], dict[str, NDArray[np.float64]]]:
+        """Everything the step changes after the plant, in one compiled pass
+        (``_bookkeeping_kernel.bookkeeping``): the events (``events.py``) and the collision
+        log, the clock and the time limit; ground velocity, progress along the paths, a miss
+        penalised once (on first passing the path's end without arriving, or at truncation),
+        who flies on, the ETAs (``expected_arrival``) and their team mean; the online metrics;
+        every reward term (``rewards.py``). Returns the rewards and the terms by name.
 
-    def _progress(self, w: StepWork) -> None:
-        """Ground velocity, projection on the paths, misses, who flies on, and the ETAs."""
-        c, dt = self.config, self.config.dt
-        self.ground_velocity = np.where(w.flying[..., None], (w.pos1 - w.pos0) / dt,
-                                        self.ground_velocity)
-        self.pos = w.pos1.copy()
-        w.s_prev = self.proj.s
-        self.proj = self.table.project(self.pos, w.s_prev)
-        # A miss is penalised once: on first passing the path's end without arriving (its
-        # slot is behind it) or at truncation, whichever comes first.
-        past_end = (w.flying & ~w.arrived
-                    & (self.proj.s > self.table.lengths + c.capture_radius_m))
-        w.missed = (past_end | w.truncated) & ~self.miss_counted
-        self.miss_counted |= w.missed
-        self.last_action = np.where(w.flying[..., None], w.actions, self.last_action)
+        The state arrays it changes are replaced by changed copies, never written in place:
+        a caller (a delayed message, a record) may hold the old ones."""
+        c, (b, n) = self.config, w.flying.shape
+        pos = w.pos1.copy()
+        state = {k: getattr(self, k).copy() for k in _BOOKKEEPING_STATE}
+        s = self.proj.s.copy()
+        cross, path_psi = np.empty((b, n)), np.empty((b, n))
+        time_s = np.empty(b)
+        flags = np.empty((5, b, n), dtype=bool)  # arrived, collided, truncated, missed, active
+        settings = np.array([c.dt, c.capture_radius_m, c.collision_distance_m,
+                             c.safety_distance_m, float(self.max_cycles), self.table.ds])
+        nearest, eta, team = np.empty((b, n)), np.empty((b, n)), np.empty(b)
+        terms, rewards = np.empty((len(TERMS), b, n)), np.empty((b, n))
+        pair_tau, pair_dist = np.empty((b, n, n)), np.empty((b, n, n))
+        t = self.table
+        bookkeeping(np.ascontiguousarray(w.pos0), pos, np.ascontiguousarray(w.psi0),
+                    np.ascontiguousarray(w.psi1), self.slots, w.flying, w.actions,
+                    w.overload_change, w.t0, state["steps"], settings, self._weights,
+                    t.x, t.z, t.psi, t.rows, t._back, t._window, t.lengths,
+                    state["arrival_time"], state["arrival_pose"], state["collided"],
+                    state["ground_velocity"], s, cross, path_psi, state["miss_counted"],
+                    state["last_action"], state["min_separation"],
+                    state["max_overload_change"], time_s, flags[0], flags[1], flags[2],
+                    flags[3], flags[4], nearest, eta, team,
+                    terms, rewards, pair_tau, pair_dist)
+        crash = pair_dist < c.collision_distance_m
+        if crash.any():  # every pair closer than the collision distance, as events.py logs it
+            for e, i, j in np.argwhere(np.triu(crash)).tolist():
+                self._collisions[e].append((float(w.t0[e] + pair_tau[e, i, j] * c.dt), i, j,
+                                            float(pair_dist[e, i, j])))
+        for k, value in state.items():
+            setattr(self, k, value)
+        w.arrived, w.collided, w.truncated, w.missed, active = flags
+        w.s_prev, w.nearest, w.eta, w.team = self.proj.s, nearest, eta, team
+        self.time_s, self.pos, self.active = time_s, pos, active.copy()
+        self.proj = Projection(s=s, cross=cross, psi=path_psi)
         self.last_command = w.cmd
-        self.active = w.flying & ~(w.arrived | w.collided) & ~w.truncated
-        w.eta = self.expected_arrival()
-        w.team = team_mean(w.eta, w.flying | np.isfinite(self.arrival_time))
-
-    def _update_metrics(self, w: StepWork) -> None:
-        """The online metrics that accumulate over the episode (``online_metrics``)."""
-        self.min_separation = np.minimum(self.min_separation, w.nearest.min(axis=1))
-        self.max_overload_change = np.maximum(self.max_overload_change,
-                                              w.overload_change.max(axis=1))
-
-    def _reward_terms(self, w: StepWork) -> dict[str, NDArray[np.float64]]:
-        """Every reward term of the step (``rewards.py``)."""
-        c = self.config
-        heading_err = (self.terminal_heading_errors_deg() if w.arrived.any()
-                       else np.zeros((self.batch, self.n)))
-        return reward_terms(
-            # Progress counts up to the path's end only: flying past the slot earns nothing
-            # (else missing the slot and flying on along the extension would pay).
-            c.reward_weights, progress_m=np.where(
-                w.flying, np.minimum(self.proj.s, self.table.lengths)
-                - np.minimum(w.s_prev, self.table.lengths), 0.0),
-            flown_m=np.linalg.norm(w.pos1 - w.pos0, axis=-1),
-            cross_track_m=np.where(w.flying, self.proj.cross, 0.0),
-            timing_s=np.where(w.flying, w.eta - w.team[:, None], 0.0),
-            overload_change=w.overload_change, nearest_m=w.nearest,
-            safety_m=c.safety_distance_m, arrived=w.arrived,
-            arrival_offset_s=self.arrival_time - w.team[:, None],
-            heading_error_deg=heading_err, collided=w.collided, missed=w.missed)
+        if w.arrived.any():  # the heading-error term needs the arrival's heading error
+            heading = self.terminal_heading_errors_deg()
+            terms[TERMS.index("heading_error")] = np.where(
+                w.arrived, -c.reward_weights.heading_error * np.minimum(heading / 5.0, 2.0),
+                0.0)
+            rewards = terms.sum(axis=0)  # in TERMS order, as the kernel adds them
+        return rewards, dict(zip(TERMS, terms, strict=True))
 
     def _record_step(self, w: StepWork) -> None:
         if self.record:
@@ -397,12 +388,11 @@ class CoopCore(EpisodeRecords):
         else now + distance to go / ground speed. Ground speed, not airspeed: along the path
         a headwind or tailwind is what makes arrival times drift apart, so the timing
         feature and reward must see it."""
-        sel = episodes
-        to_go = np.maximum(self.table.lengths[sel] - self.proj.s[sel], 0.0)
-        ground_speed = np.maximum(np.linalg.norm(self.ground_velocity[sel], axis=-1), 1.0)
-        eta = self.time_s[sel, None] + to_go / ground_speed
-        arrival = self.arrival_time[sel]
-        return np.where(np.isfinite(arrival), arrival, eta)
+        idx = np.arange(self.batch)[episodes]
+        eta = np.empty((len(idx), self.n))
+        expected_arrivals(self.time_s[idx], self.table.lengths[idx], self.proj.s[idx],
+                          self.ground_velocity[idx], self.arrival_time[idx], eta)
+        return eta
 
     def observations(self, eta: NDArray[np.float64] | None = None,
                      team: NDArray[np.float64] | None = None) -> NDArray[np.float32]:

@@ -11,6 +11,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 from numpy.typing import NDArray
 
+from uav_coop_env._bookkeeping_kernel import team_means
 from uav_coop_env._env_kernels import observations
 from uav_coop_env.comms import received_team_mean
 
@@ -24,10 +25,11 @@ _EVERYONE = np.zeros((0, 0, 0), dtype=bool)
 
 def team_mean(eta: NDArray[np.float64], known: NDArray[np.bool_]) -> NDArray[np.float64]:
     """``(B,)`` mean of ``eta`` ``(B, N)`` over the ``known`` agents (all of them where none
-    is)."""
-    count = known.sum(axis=1)
-    total = np.where(known, eta, 0.0).sum(axis=1)
-    return np.where(count > 0, total / np.maximum(count, 1), eta.mean(axis=1))
+    is); ``_bookkeeping_kernel.team_means`` computes it."""
+    out = np.empty(eta.shape[0])
+    team_means(np.ascontiguousarray(eta, dtype=np.float64),
+               np.ascontiguousarray(known, dtype=np.bool_), out)
+    return out
 
 
 def build_observations(core: CoopCore, sel: slice | NDArray[np.intp], eta: NDArray[np.float64],

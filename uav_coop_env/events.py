@@ -7,6 +7,10 @@ so each event has a time inside it: the fraction ``tau`` of the step at the clos
   capture radius (and not at the step's very end, which the next step sees first).
 - **Collision**: two flying UAVs come closer than the collision distance.
 - Where both happen to one UAV in a step, whichever came first counts.
+
+The environments compute them inside the step's compiled bookkeeping
+(``_bookkeeping_kernel.py``); ``detect_events`` is the same rule in numpy, the reference the
+tests hold the kernel to (and a readable statement of it).
 """
 
 from __future__ import annotations

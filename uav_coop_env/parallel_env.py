@@ -61,6 +61,7 @@ FLAT_INFO_KEYS = ("arrived", "collided", "lost", "arrival_time_s",
                       f"reward_{t}" for t in TERMS)
 #: What a flat info holds for a value that does not exist yet (no NaN in infos).
 NOT_YET = -1.0
+_REWARD_KEYS = tuple(f"reward_{name}" for name in TERMS)
 
 
 def finite_or_none(metrics: dict[str, Any]) -> dict[str, Any]:
@@ -227,31 +228,37 @@ class raw_env(ParallelEnv):  # noqa: N801, D101 (PettingZoo naming; its __doc__ 
         self.episode_metrics = None
         self._obs = obs
         observations = {a: obs[i] for i, a in enumerate(self.agents)}
-        zero_terms = [0.0] * len(TERMS)
-        infos = {a: self._info(i, zero_terms, False, False, False)
-                 for i, a in enumerate(self.agents)}
+        n = len(self.possible_agents)
+        nobody = [False] * n
+        infos = self._infos(self.agents, [[0.0] * len(TERMS)] * n, nobody, nobody, nobody)
         return observations, infos
 
-    def _info(self, i: int, term_row: list[float], arrived: bool, collided: bool, lost: bool
-              ) -> dict[str, Any]:
-        """Agent ``i``'s info (``FLAT_INFO_KEYS``; the nested extras with "full")."""
+    def _infos(self, agents: list[str], term_rows: list[list[float]], arrived: list[bool],
+               collided: list[bool], lost: list[bool]) -> dict[str, dict[str, Any]]:
+        """Each of ``agents``' info (``FLAT_INFO_KEYS``; the nested extras with "full"), from
+        per-agent rows (index i of ``uav_i``); each array is turned into Python numbers once."""
         core = self.core
-        heading = float(core.terminal_heading_errors_deg()[0, i]) if arrived else NOT_YET
-        info: dict[str, Any] = {
-            "arrived": arrived, "collided": collided, "lost": lost,
-            "arrival_time_s": float(core.arrival_time[0, i]) if arrived else NOT_YET,
-            "terminal_heading_error_deg": heading,
-            "planned_arrival_s": float(core.planned_arrival_s[0]),
-            "overload_bias": float(core.bias[0, i]),
-            "observation_clipped": int(core.obs_clipped[0, i]),
-        }
-        for name, value in zip(TERMS, term_row, strict=True):
-            info[f"reward_{name}"] = value
-        if self.config.info_level == "full":
-            info["reward_terms"] = dict(zip(TERMS, term_row, strict=True))
-            if arrived:
-                info["arrival_pose"] = tuple(float(v) for v in core.arrival_pose[0, i])
-        return info
+        heading = core.terminal_heading_errors_deg()[0].tolist() if any(arrived) else None
+        arrival_time, bias = core.arrival_time[0].tolist(), core.bias[0].tolist()
+        clipped, planned = core.obs_clipped[0].tolist(), float(core.planned_arrival_s[0])
+        full = self.config.info_level == "full"
+        infos = {}
+        for agent in agents:
+            i = self._index[agent]
+            info: dict[str, Any] = {
+                "arrived": arrived[i], "collided": collided[i], "lost": lost[i],
+                "arrival_time_s": arrival_time[i] if arrived[i] else NOT_YET,
+                "terminal_heading_error_deg": heading[i] if heading and arrived[i] else NOT_YET,
+                "planned_arrival_s": planned, "overload_bias": bias[i],
+                "observation_clipped": clipped[i],
+            }
+            info.update(zip(_REWARD_KEYS, term_rows[i], strict=True))
+            if full:
+                info["reward_terms"] = dict(zip(TERMS, term_rows[i], strict=True))
+                if arrived[i]:
+                    info["arrival_pose"] = tuple(float(v) for v in core.arrival_pose[0, i])
+            infos[agent] = info
+        return infos
 
     def check_action(self, agent: str, action: object) -> np.ndarray:
         """``action`` of live ``agent`` as a float64 (2,) array, or the ``TypeError`` /
@@ -288,7 +295,7 @@ class raw_env(ParallelEnv):  # noqa: N801, D101 (PettingZoo naming; its __doc__ 
         obs = res.observations[0]
         self._obs = obs
         ended = res.terminated[0] | res.truncated[0]
-        observations, rewards, terms, truncs, infos = {}, {}, {}, {}, {}
+        observations, rewards, terms, truncs = {}, {}, {}, {}
         # One conversion to Python floats/bools per array (SB3/RLlib want Python scalars).
         reward_list = res.rewards[0].tolist()
         term_list, trunc_list = res.terminated[0].tolist(), res.truncated[0].tolist()
@@ -299,8 +306,8 @@ class raw_env(ParallelEnv):  # noqa: N801, D101 (PettingZoo naming; its __doc__ 
             rewards[agent] = reward_list[i]
             terms[agent] = term_list[i]
             truncs[agent] = trunc_list[i]
-            infos[agent] = self._info(i, term_rows[i], bool(res.arrived[0, i]),
-                                      bool(res.collided[0, i]), bool(res.lost[0, i]))
+        infos = self._infos(self.agents, term_rows, res.arrived[0].tolist(),
+                            res.collided[0].tolist(), res.lost[0].tolist())
         self.agents = [a for a in self.agents if not ended[self._index[a]]]
         if not self.agents:
             self.episode_metrics = self.core.metrics(0)

@@ -32,6 +32,10 @@ Why these shapes: the alternatives we tried were exploited by PPO (residual mode
 
 T_team is the team's mean expected arrival (arrival times of those who arrived, ETAs of the
 others). Each term is returned separately so the infos show them (``reward_<term>``).
+
+The environments compute the terms inside the step's compiled bookkeeping
+(``_bookkeeping_kernel.reward_terms``); ``reward_terms`` here is the same formula in numpy,
+the reference the tests hold the kernel to.
 """
 
 from __future__ import annotations

@@ -50,7 +50,7 @@ class StepWork:
     pos0: NDArray[np.float64]             # (B, N, 2) positions before and after the step
     pos1: NDArray[np.float64]
     t0: NDArray[np.float64]               # (B,) time at the start of the step
-    # Set by the later stages (``_events``, then ``_progress``).
+    # Set by the bookkeeping (``CoopCore._bookkeep``).
     arrived: NDArray[np.bool_] = field(init=False)
     collided: NDArray[np.bool_] = field(init=False)
     truncated: NDArray[np.bool_] = field(init=False)
