@@ -252,7 +252,7 @@ def test_bookkeeping_kernel_equals_its_rules_in_numpy_to_the_bit(task, seeds):
                "s": core.proj.s, "cross": core.proj.cross, "path_psi": core.proj.psi,
                "min_separation": core.min_separation,
                "max_overload_change": core.max_overload_change,
-               "terms": np.stack(list(terms.values())), "rewards": rewards}
+               "terms": terms, "rewards": rewards}
         for key, value in got.items():
             np.testing.assert_array_equal(value, want[key], err_msg=key)
         new = [entry for b, log in enumerate(core._collisions) for entry in log[logged[b]:]]

@@ -109,6 +109,9 @@ def bookkeeping(pos0, pos1, psi0, psi1, slots, flying, actions, overload_change,
     ``s`` holds the along-track positions before the step and gets those after (``cross``,
     ``path_psi`` with them). The heading-error reward term is left at 0: it needs the
     arrival's heading error, which the caller adds where someone arrived (rare).
+
+    Returns ``(pairs closer than the collision distance, arrivals)`` of the step, so the
+    caller looks for either only when there is one.
     """
     nb, nn = flying.shape
     dt, capture, collision_m, safety_m = settings[0], settings[1], settings[2], settings[3]
@@ -118,10 +121,14 @@ def bookkeeping(pos0, pos1, psi0, psi1, slots, flying, actions, overload_change,
     step_events(pos0, pos1, slots, flying, slot_tau, slot_dist, pair_tau, pair_dist)
     s_prev = s.copy()
     project(tx, tz, tpsi, rows, ds, pos1, s_prev, back, window, s, cross, path_psi)
+    n_crash_pairs, n_arrived = 0, 0
     for b in range(nb):
         time_s[b] = t0[b] + dt
         steps[b] += 1
         out_of_time = steps[b] >= max_cycles
+        for i in range(nn):
+            for j in range(i + 1, nn):
+                n_crash_pairs += pair_dist[b, i, j] < collision_m
         step_nearest = math.inf
         step_change = -math.inf
         for i in range(nn):
@@ -143,6 +150,7 @@ def bookkeeping(pos0, pos1, psi0, psi1, slots, flying, actions, overload_change,
             step_nearest = min(step_nearest, near)
             step_change = max(step_change, overload_change[b, i])
             if got_there:
+                n_arrived += 1
                 tau = slot_tau[b, i]
                 arrival_time[b, i] = t0[b] + tau * dt
                 for k in range(2):
@@ -172,6 +180,7 @@ def bookkeeping(pos0, pos1, psi0, psi1, slots, flying, actions, overload_change,
     reward_terms(flying, s, s_prev, lengths, pos0, pos1, cross, eta, team, overload_change,
                  nearest, arrived, collided, missed, arrival_time, safety_m, weights, terms,
                  rewards)
+    return n_crash_pairs, n_arrived
 
 
 @njit(cache=True)

@@ -50,9 +50,6 @@ from uav_coop_env.step_types import NewEpisode, StepResult, StepWork
 #: baselines' gains (``FollowerGains``), blind to the wind or given the mean wind.
 NOMINAL_FOLLOWERS = {"vector_field": FollowerGains(terminal_wind_compensation=False),
                      "vector_field_wind": FollowerGains()}
-#: The state arrays the bookkeeping changes (``CoopCore._bookkeep``).
-_BOOKKEEPING_STATE = ("steps", "arrival_time", "arrival_pose", "collided", "ground_velocity",
-                      "miss_counted", "last_action", "min_separation", "max_overload_change")
 
 
 class CoopCore(EpisodeRecords):
@@ -91,6 +88,11 @@ class CoopCore(EpisodeRecords):
         #: ``(B, N)`` components clipped in the latest observation of each agent.
         self.obs_clipped = np.zeros((batch, self.n), dtype=np.int32)
         self._stochastic_wind = config.turbulence != "none" or config.gust_rate_per_min > 0
+        # What the bookkeeping kernel reads: dt, capture radius, collision and safety
+        # distances, then (set each step) max cycles and the path table's sample spacing.
+        self._settings = np.array([config.dt, config.capture_radius_m,
+                                   config.collision_distance_m, config.safety_distance_m,
+                                   0.0, 0.0])
         rw = config.reward_weights  # in the order the bookkeeping kernel reads them
         self._weights = np.array([rw.progress, rw.cross_track, rw.timing, rw.smoothness,
                                   rw.separation, rw.arrival_bonus, rw.arrival_spread,
@@ -323,58 +325,54 @@ class CoopCore(EpisodeRecords):
                         psi1=self.plant.headings(self.state), pos0=self.pos,
                         pos1=self.plant.positions(self.state), t0=self.time_s)
 
-    def _bookkeep(self, w: StepWork) -> tuple[NDArray[np.float64], dict[str, NDArray[np.float64]]]:
+    def _bookkeep(self, w: StepWork) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
         """Everything the step changes after the plant, in one compiled pass
         (``_bookkeeping_kernel.bookkeeping``): the events (``events.py``) and the collision
         log, the clock and the time limit; ground velocity, progress along the paths, a miss
         penalised once (on first passing the path's end without arriving, or at truncation),
         who flies on, the ETAs (``expected_arrival``) and their team mean; the online metrics;
-        every reward term (``rewards.py``). Returns the rewards and the terms by name.
+        every reward term (``rewards.py``). Returns the rewards ``(B, N)`` and the terms
+        ``(len(TERMS), B, N)``, in ``TERMS`` order.
 
-        The state arrays it changes are replaced by changed copies, never written in place:
-        a caller (a delayed message, a record) may hold the old ones."""
+        It writes the episode state arrays (arrival times and poses, ground velocity, ...) in
+        place: what keeps a step's values (the record, the delayed messages) copies them."""
         c, (b, n) = self.config, w.flying.shape
         pos = w.pos1.copy()
-        state = {k: getattr(self, k).copy() for k in _BOOKKEEPING_STATE}
         s = self.proj.s.copy()
         cross, path_psi = np.empty((b, n)), np.empty((b, n))
         time_s = np.empty(b)
         flags = np.empty((5, b, n), dtype=bool)  # arrived, collided, truncated, missed, active
-        settings = np.array([c.dt, c.capture_radius_m, c.collision_distance_m,
-                             c.safety_distance_m, float(self.max_cycles), self.table.ds])
         nearest, eta, team = np.empty((b, n)), np.empty((b, n)), np.empty(b)
         terms, rewards = np.empty((len(TERMS), b, n)), np.empty((b, n))
         pair_tau, pair_dist = np.empty((b, n, n)), np.empty((b, n, n))
         t = self.table
-        bookkeeping(np.ascontiguousarray(w.pos0), pos, np.ascontiguousarray(w.psi0),
-                    np.ascontiguousarray(w.psi1), self.slots, w.flying, w.actions,
-                    w.overload_change, w.t0, state["steps"], settings, self._weights,
-                    t.x, t.z, t.psi, t.rows, t._back, t._window, t.lengths,
-                    state["arrival_time"], state["arrival_pose"], state["collided"],
-                    state["ground_velocity"], s, cross, path_psi, state["miss_counted"],
-                    state["last_action"], state["min_separation"],
-                    state["max_overload_change"], time_s, flags[0], flags[1], flags[2],
-                    flags[3], flags[4], nearest, eta, team,
-                    terms, rewards, pair_tau, pair_dist)
-        crash = pair_dist < c.collision_distance_m
-        if crash.any():  # every pair closer than the collision distance, as events.py logs it
-            for e, i, j in np.argwhere(np.triu(crash)).tolist():
+        self._settings[4:] = self.max_cycles, t.ds  # the ParallelEnv may change max_cycles
+        n_crash_pairs, n_arrived = bookkeeping(
+            np.ascontiguousarray(w.pos0), pos, np.ascontiguousarray(w.psi0),
+            np.ascontiguousarray(w.psi1), self.slots, w.flying, w.actions, w.overload_change,
+            w.t0, self.steps, self._settings, self._weights, t.x, t.z, t.psi, t.rows, t._back,
+            t._window, t.lengths, self.arrival_time, self.arrival_pose, self.collided,
+            self.ground_velocity, s, cross, path_psi, self.miss_counted, self.last_action,
+            self.min_separation, self.max_overload_change, time_s, flags[0], flags[1],
+            flags[2], flags[3], flags[4], nearest, eta, team, terms, rewards, pair_tau,
+            pair_dist)
+        if n_crash_pairs:  # every pair closer than the collision distance, as events.py logs
+            crash = np.triu(pair_dist < c.collision_distance_m)
+            for e, i, j in np.argwhere(crash).tolist():
                 self._collisions[e].append((float(w.t0[e] + pair_tau[e, i, j] * c.dt), i, j,
                                             float(pair_dist[e, i, j])))
-        for k, value in state.items():
-            setattr(self, k, value)
         w.arrived, w.collided, w.truncated, w.missed, active = flags
         w.s_prev, w.nearest, w.eta, w.team = self.proj.s, nearest, eta, team
         self.time_s, self.pos, self.active = time_s, pos, active.copy()
         self.proj = Projection(s=s, cross=cross, psi=path_psi)
         self.last_command = w.cmd
-        if w.arrived.any():  # the heading-error term needs the arrival's heading error
+        if n_arrived:  # the heading-error term needs the arrival's heading error
             heading = self.terminal_heading_errors_deg()
             terms[TERMS.index("heading_error")] = np.where(
                 w.arrived, -c.reward_weights.heading_error * np.minimum(heading / 5.0, 2.0),
                 0.0)
             rewards = terms.sum(axis=0)  # in TERMS order, as the kernel adds them
-        return rewards, dict(zip(TERMS, terms, strict=True))
+        return rewards, terms
 
     def _record_step(self, w: StepWork) -> None:
         if self.record:

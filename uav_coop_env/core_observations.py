@@ -47,8 +47,10 @@ def build_observations(core: CoopCore, sel: slice | NDArray[np.intp], eta: NDArr
         team: ``(rows,)`` their team mean arrival, s (used without comms; with them each
             agent's mean is over the messages it has, ``comms.py``).
     """
+    every = isinstance(sel, slice) and sel == slice(None)
+
     def c(a: NDArray) -> NDArray:
-        return np.ascontiguousarray(a[sel])
+        return np.ascontiguousarray(a if every else a[sel])
 
     rows, n = eta.shape[0], core.n
     pos, vel = c(core.pos), c(core.ground_velocity)

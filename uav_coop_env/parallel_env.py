@@ -274,6 +274,12 @@ class raw_env(ParallelEnv):  # noqa: N801, D101 (PettingZoo naming; its __doc__ 
         if not isinstance(actions, dict):
             raise TypeError(f"actions must be a dict agent -> action; got {type(actions).__name__}")
         arr = np.zeros((1, len(self.possible_agents), 2))
+        fast = self._checked_together(actions)
+        if fast is not None:
+            if len(fast) == len(self.possible_agents):  # everyone flies: in their order
+                return fast[None]
+            arr[0, [self._index[a] for a in self.agents]] = fast
+            return arr
         for agent, action in actions.items():
             if agent not in self._index:
                 raise ValueError(f"unknown agent {agent!r}; agents are {self.possible_agents}")
@@ -284,6 +290,29 @@ class raw_env(ParallelEnv):  # noqa: N801, D101 (PettingZoo naming; its __doc__ 
         if missing:
             raise ValueError(f"missing actions for live agents {missing}")
         return arr
+
+    def _checked_together(self, actions: dict) -> np.ndarray | None:
+        """The live agents' actions as one float64 ``(live, 2)`` array when they are exactly
+        the live agents', numeric numpy arrays, and pass ``check_action``'s checks taken all
+        at once (shape (2,), finite); else None, and ``_action_array`` checks them one by
+        one, so an error names its agent."""
+        if len(actions) != len(self.agents):
+            return None
+        try:
+            values = [actions[a] for a in self.agents]
+        except KeyError:
+            return None
+        # Numeric arrays only: stacked together, booleans or strings would become numbers.
+        if not all(type(v) is np.ndarray and v.dtype.kind in "iuf" for v in values):
+            return None
+        try:
+            batch = np.asarray(values)
+        except ValueError:  # arrays of different shapes
+            return None
+        if batch.dtype.kind not in "iuf" or batch.shape != (len(self.agents), 2) \
+                or not np.isfinite(batch).all():
+            return None
+        return batch.astype(np.float64, copy=False)
 
     def step(self, actions: dict):
         if not self.agents:
@@ -299,7 +328,7 @@ class raw_env(ParallelEnv):  # noqa: N801, D101 (PettingZoo naming; its __doc__ 
         # One conversion to Python floats/bools per array (SB3/RLlib want Python scalars).
         reward_list = res.rewards[0].tolist()
         term_list, trunc_list = res.terminated[0].tolist(), res.truncated[0].tolist()
-        term_rows = np.stack([res.terms[k][0] for k in TERMS], axis=1).tolist()
+        term_rows = res.terms[:, 0, :].T.tolist()  # per agent, in TERMS order
         for agent in self.agents:
             i = self._index[agent]
             observations[agent] = obs[i]

@@ -27,7 +27,7 @@ class StepResult:
 
     observations: NDArray[np.float32]  # (B, N, obs)
     rewards: NDArray[np.float64]
-    terms: dict[str, NDArray[np.float64]]
+    terms: NDArray[np.float64]     # (len(TERMS), B, N) reward terms, rewards.TERMS order
     terminated: NDArray[np.bool_]  # ended this step by arrival, collision or loss
     truncated: NDArray[np.bool_]   # ended this step by the time limit
     arrived: NDArray[np.bool_]     # arrived this step

@@ -1,0 +1,45 @@
+#!/usr/bin/env bash
+# Two commits' speed measured in one session, alternately (two rounds), nothing else running:
+# the peers benchmark (this checkout's bench_peers.py, run against each commit's package),
+# bench_env.py (ParallelEnv rates and resets, also this checkout's), each commit's own
+# bench_planners.py and bench_plants.py, and the default `uav-coop evaluate`, timed.
+#
+# Run from the repository root, in a venv with the bench extra and pyswarms
+# (pip install torch==2.13.0 && pip install -e ".[bench]" pyswarms):
+#     bash benchmarks/before_after.sh OLD_COMMIT NEW_COMMIT > docs/results/speed_before_after.txt
+# Each commit is checked out into a temporary worktree (removed at the end).
+set -uo pipefail
+here=$(pwd)
+py=${PYTHON:-python}
+tmp=$(mktemp -d)
+trap 'git -C "$here" worktree remove --force "$tmp/old" >/dev/null 2>&1;
+      git -C "$here" worktree remove --force "$tmp/new" >/dev/null 2>&1; rm -rf "$tmp"' EXIT
+git worktree add -f --detach "$tmp/old" "$1" >/dev/null 2>&1
+git worktree add -f --detach "$tmp/new" "$2" >/dev/null 2>&1
+echo "before: $(git log -1 --format='%h %s' "$1" | cut -c1-80)"
+echo "after:  $(git log -1 --format='%h %s' "$2" | cut -c1-80)"
+echo "machine: $(nproc) cores, $($py --version 2>&1)"
+cd "$tmp"
+for tree in old new; do  # warm-up: each tree's numba cache
+    PYTHONPATH=$tmp/$tree $py "$here/benchmarks/bench_env.py" --quick > /dev/null 2>&1
+    PYTHONPATH=$tmp/$tree $py "$tmp/$tree/benchmarks/bench_planners.py" --quick > /dev/null 2>&1
+done
+for round in 1 2; do
+    for tree in old new; do
+        echo "=================== $tree, round $round"
+        PYTHONPATH=$tmp/$tree $py "$here/benchmarks/bench_peers.py" --repeats 3 --large 2>&1 \
+            | grep "^|\|medians"
+        echo "--- bench_env"
+        PYTHONPATH=$tmp/$tree $py "$here/benchmarks/bench_env.py" 2>&1
+        echo "--- bench_planners"
+        PYTHONPATH=$tmp/$tree $py "$tmp/$tree/benchmarks/bench_planners.py" --quick 2>&1
+        echo "--- bench_plants"
+        PYTHONPATH=$tmp/$tree $py "$tmp/$tree/benchmarks/bench_plants.py" --quick 2>&1
+        rm -rf "$tmp/evaluate"
+        start=$(date +%s.%N)
+        PYTHONPATH=$tmp/$tree $py -m uav_coop_env.cli evaluate --out "$tmp/evaluate" --no-plots \
+            > /dev/null 2>&1
+        rc=$?
+        echo "--- default uav-coop evaluate: $(echo "$(date +%s.%N) - $start" | bc) s (exit $rc)"
+    done
+done
