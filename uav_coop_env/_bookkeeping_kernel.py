@@ -159,7 +159,8 @@ def bookkeeping(pos0, pos1, psi0, psi1, slots, flying, actions, overload_change,
             collided_ever[b, i] = collided_ever[b, i] or collided[b, i]
             ended = arrived[b, i] or collided[b, i]
             truncated[b, i] = flying[b, i] and not ended and out_of_time
-            # Progress (core._progress): ground velocity, a miss counted once, who flies on.
+            # Progress (CoopCore._bookkeep): ground velocity, a miss counted once, who
+            # flies on.
             if flying[b, i]:
                 for k in range(2):
                     ground_velocity[b, i, k] = (pos1[b, i, k] - pos0[b, i, k]) / dt
@@ -193,6 +194,8 @@ def reward_terms(flying, s, s_prev, lengths, pos0, pos1, cross, eta, team, overl
     for b in range(nb):
         for i in range(nn):
             fly = flying[b, i]
+            # Progress counts up to the path's end only: flying past the slot earns nothing
+            # (else missing the slot and flying on along the extension would pay).
             progress_m = (min(s[b, i], lengths[b, i]) - min(s_prev[b, i], lengths[b, i])
                           if fly else 0.0)
             dx, dz = pos1[b, i, 0] - pos0[b, i, 0], pos1[b, i, 1] - pos0[b, i, 1]

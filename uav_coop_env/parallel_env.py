@@ -54,14 +54,13 @@ from uav_coop_env.core import CoopCore
 from uav_coop_env.env_config import EnvConfig
 from uav_coop_env.rewards import TERMS
 
+_REWARD_KEYS = tuple(f"reward_{name}" for name in TERMS)
 #: The keys of every agent's info with ``info_level="flat"``, at reset and at every step.
 FLAT_INFO_KEYS = ("arrived", "collided", "lost", "arrival_time_s",
                   "terminal_heading_error_deg",
-                  "planned_arrival_s", "overload_bias", "observation_clipped") + tuple(
-                      f"reward_{t}" for t in TERMS)
+                  "planned_arrival_s", "overload_bias", "observation_clipped") + _REWARD_KEYS
 #: What a flat info holds for a value that does not exist yet (no NaN in infos).
 NOT_YET = -1.0
-_REWARD_KEYS = tuple(f"reward_{name}" for name in TERMS)
 
 
 def finite_or_none(metrics: dict[str, Any]) -> dict[str, Any]:

@@ -33,13 +33,6 @@ class Disturbance:
                    np.zeros((batch, n_uavs)))
 
     @classmethod
-    def of_episodes(cls, parts: list[Disturbance]) -> Disturbance:
-        """One disturbance of ``sum(B_k)`` episodes from per-episode ones (in order)."""
-        return cls(np.concatenate([d.wind_mps for d in parts]),
-                   np.concatenate([d.wind_rate_mps2 for d in parts]),
-                   np.concatenate([d.overload_bias for d in parts]))
-
-    @classmethod
     def constant(cls, batch: int, n_uavs: int, wind_xz_mps: ArrayLike = (0.0, 0.0),
                  bias: ArrayLike = 0.0) -> Disturbance:
         """A constant horizontal wind and bias, the same for every UAV (or broadcast)."""
