@@ -287,7 +287,7 @@ def test_residual_scale_sets_the_authority_of_the_residual():
     core = env.unwrapped.core
     nominal = core.nominal_command()
     core._last_nominal[:] = 0.0  # it remembers its last output; trim before the first
-    cmd = core.commands_from_actions(np.full((1, 4, 2), 0.5))
+    _, cmd = core.commands_from_actions(np.full((1, 4, 2), 0.5))
     np.testing.assert_allclose(cmd[..., 0], np.clip(nominal[..., 0] + 0.5 * 0.2, -1, 1))
     np.testing.assert_allclose(cmd[..., 1], 100.0 + 0.5 * 0.5 * 20.0)
     with pytest.raises(ValueError, match="residual_scale"):

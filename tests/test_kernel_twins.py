@@ -272,3 +272,36 @@ def test_bookkeeping_kernel_equals_its_rules_in_numpy_to_the_bit(task, seeds):
     assert seen["arrived"] >= 2 and seen["steps"] > 100
     if task.startswith("crowded"):
         assert seen["collided"] >= 1
+
+
+@pytest.mark.parametrize("mode", ["absolute", "residual"])
+def test_command_kernels_equal_the_numpy_mapping_to_the_bit(mode):
+    """``step_commands`` and ``held_commands`` against ``action_mapping.commands_from_actions``
+    and the ``np.where`` rule they replace: actions outside [-1, 1], commands beyond the
+    limits, agents that left."""
+    from uav_coop_env._env_kernels import held_commands, step_commands
+    from uav_coop_env.action_mapping import commands_from_actions
+    from uav_coop_env.limits import VehicleLimits
+
+    limits, scale = VehicleLimits(), (0.3, 0.7)
+    rng = np.random.default_rng(3)
+    actions = rng.uniform(-1.6, 1.6, (5, 4, 2))
+    nominal = np.stack([rng.uniform(-1.5, 1.5, (5, 4)), rng.uniform(70.0, 130.0, (5, 4))], -1)
+    clipped_ref = actions.clip(-1.0, 1.0)
+    cmd_ref = commands_from_actions(clipped_ref, limits, nominal if mode == "residual" else None,
+                                    scale)
+    v_min, v_max = limits.speed_range_mps
+    clipped, cmd = np.empty_like(actions), np.empty_like(actions)
+    step_commands(actions.reshape(-1, 2),
+                  nominal.reshape(-1, 2) if mode == "residual" else np.zeros((0, 2)), *scale,
+                  limits.max_overload, limits.nominal_speed_mps, v_min, v_max,
+                  clipped.reshape(-1, 2), cmd.reshape(-1, 2))
+    assert np.array_equal(clipped, clipped_ref) and np.array_equal(cmd, cmd_ref)
+    assert (cmd_ref[..., 0] == limits.max_overload).any()  # the limits were reached
+    flying = rng.random((5, 4)) < 0.6
+    last = rng.uniform(-1.0, 1.0, (5, 4, 2))
+    held, change = np.empty_like(cmd), np.empty((5, 4))
+    held_commands(flying, cmd, last, held, change)
+    held_ref = np.where(flying[..., None], cmd, last)
+    assert np.array_equal(held, held_ref)
+    assert np.array_equal(change, np.where(flying, np.abs(held_ref[..., 0] - last[..., 0]), 0.0))

@@ -36,42 +36,51 @@ _LAST, _TIME = BASE_INDEX["last_action"], BASE_INDEX["time"]
 
 
 @njit(cache=True)
-def observations(out, low, high, v0, psi, v, s, cross, path_psi, lengths, slots, pos,
-                 ground_vel, eta, team, last_action, time_frac, n_neighbors, nb_pos, nb_vel,
-                 nb_active, nb_link, clipped, first_bad, clip_counts):
+def observations(out, low, high, v0, state, psi_col, v_col, s, cross, path_psi, lengths, slots,
+                 pos, ground_vel, eta, team, last_action, steps, max_cycles, n_neighbors,
+                 nb_pos, nb_vel, nb_active, nb_link, clipped, clip_counts):
     """Fill ``out`` (B, N, obs) in the order of ``ObservationLayout`` and clip finite values
-    to the bounds. ``team`` (B, N) is each receiver's team mean ETA; the teammates are
-    seen as ``nb_pos``, ``nb_vel`` (B, N, 2) and ``nb_active`` (B, N) say (their messages,
-    ``comms.py``), and only where ``nb_link[b, i, j]`` (B, N, N) when it is not empty (an
-    empty one: every teammate is seen). ``clipped`` (B, N) gets how many features of each
-    agent were clipped, ``clip_counts`` (obs,) adds them up per feature, and ``first_bad``
-    (B, N) gets the index of the first non-finite feature (-1: none). A non-finite value is
-    left as it is, never clipped: ``min(hi, max(lo, nan))`` would turn NaN into the lower
-    bound silently."""
-    nb, nn = psi.shape
+    to the bounds; returns -1, or where the first non-finite feature is, as the flat index
+    ``(b * N + i) * obs + feature``.
+
+    Heading and airspeed are read from the plant ``state`` (B, N, S) at columns ``psi_col``
+    and ``v_col``; the time feature is min(steps / max_cycles, 1) (``steps`` (B,)).
+    ``team`` (B, N) is each receiver's team mean ETA, or (B, 1) where one mean serves the
+    whole team; the teammates are seen as ``nb_pos``, ``nb_vel`` (B, N, 2) and
+    ``nb_active`` (B, N) say (their messages, ``comms.py``), and only where
+    ``nb_link[b, i, j]`` (B, N, N) when it is not empty (an empty one: every teammate is
+    seen). ``clipped`` (B, N) gets how many features of each agent were clipped and
+    ``clip_counts`` (obs,) adds them up per feature. A non-finite value is left as it is,
+    never clipped: ``min(hi, max(lo, nan))`` would turn NaN into the lower bound
+    silently."""
+    nb, nn = s.shape
     use_link = nb_link.shape[0] > 0
+    per_agent_team = team.shape[1] == nn
     taken = np.zeros(nn, dtype=np.bool_)
     dist = np.empty(nn)
+    first_bad = -1
     for b in range(nb):
+        time_frac = min(steps[b] / max_cycles, 1.0)
         for i in range(nn):
             o = out[b, i]
-            h = psi[b, i]
+            h = state[b, i, psi_col]
             ch, sh = math.cos(h), math.sin(h)
             rel = h - path_psi[b, i]
             bx, bz = slots[b, i, 0] - pos[b, i, 0], slots[b, i, 1] - pos[b, i, 1]
             bearing = math.atan2(bz, bx) - h
             slot_err = slots[b, i, 2] - h
-            o[_SPEED] = v[b, i] / v0 - 1.0
+            o[_SPEED] = state[b, i, v_col] / v0 - 1.0
             o[_HEADING], o[_HEADING + 1] = math.sin(rel), math.cos(rel)
             o[_CROSS] = cross[b, i] / CROSS_TRACK_SCALE_M
             o[_PROGRESS] = s[b, i] / lengths[b, i]
             o[_TO_GO] = (lengths[b, i] - s[b, i]) / DISTANCE_SCALE_M
-            o[_TIMING] = (eta[b, i] - team[b, i]) / TIMING_SCALE_S
+            mean = team[b, i] if per_agent_team else team[b, 0]
+            o[_TIMING] = (eta[b, i] - mean) / TIMING_SCALE_S
             o[_BEARING], o[_BEARING + 1] = math.sin(bearing), math.cos(bearing)
             o[_RANGE] = math.sqrt(bx * bx + bz * bz) / DISTANCE_SCALE_M
             o[_SLOT_ERR], o[_SLOT_ERR + 1] = math.sin(slot_err), math.cos(slot_err)
             o[_LAST], o[_LAST + 1] = last_action[b, i, 0], last_action[b, i, 1]
-            o[_TIME] = time_frac[b]
+            o[_TIME] = time_frac
             # K nearest flying teammates, nearest first (stable for ties: lower index first).
             for j in range(nn):
                 seen = nb_active[b, j] and j != i and ((not use_link) or nb_link[b, i, j])
@@ -113,7 +122,9 @@ def observations(out, low, high, v0, psi, v, s, cross, path_psi, lengths, slots,
                     n_clipped += 1
                     clip_counts[q] += 1
             clipped[b, i] = n_clipped
-            first_bad[b, i] = bad
+            if bad >= 0 and first_bad < 0:
+                first_bad = (b * nn + i) * o.shape[0] + bad
+    return first_bad
 
 
 @njit(cache=True, inline="always")
@@ -145,3 +156,61 @@ def step_events(pos0, pos1, slots, flying, slot_tau, slot_dist, pair_tau, pair_d
                     tau, d = 0.0, math.inf
                 pair_tau[b, i, j] = pair_tau[b, j, i] = tau
                 pair_dist[b, i, j] = pair_dist[b, j, i] = d
+
+
+@njit(cache=True)
+def step_commands(actions, nominal, scale_n, scale_v, n_max, v0, v_min, v_max, clipped, cmd):
+    """The step's actions clipped to [-1, 1] (into ``clipped``) and mapped to (n_z, V)
+    commands (into ``cmd``), all ``(M, 2)``: ``action_mapping.commands_from_actions``
+    (its numpy twin) with the same operations in the same order. ``nominal`` ``(M, 2)`` is
+    the residual mode's nominal command; empty ``(0, 2)`` in the absolute mode."""
+    residual = nominal.shape[0] > 0
+    for m in range(actions.shape[0]):
+        a0 = min(1.0, max(-1.0, actions[m, 0]))
+        a1 = min(1.0, max(-1.0, actions[m, 1]))
+        clipped[m, 0], clipped[m, 1] = a0, a1
+        if residual:
+            c0 = nominal[m, 0] + a0 * (scale_n * n_max)
+            c1 = nominal[m, 1] + a1 * (scale_v * (v_max - v0))
+        else:
+            c0 = a0 * n_max
+            c1 = v0 + a1 * (v_max - v0)
+        cmd[m, 0] = min(n_max, max(-n_max, c0))
+        cmd[m, 1] = min(v_max, max(v_min, c1))
+
+
+@njit(cache=True)
+def held_commands(flying, cmd, last_command, held, overload_change):
+    """``held`` ``(B, N, 2)``: ``cmd`` where the UAV flies, else its ``last_command`` (an
+    agent that left keeps its last command); ``overload_change`` ``(B, N)``: |held n_z -
+    last n_z| where it flies, else 0."""
+    for b in range(flying.shape[0]):
+        for i in range(flying.shape[1]):
+            if flying[b, i]:
+                held[b, i, 0], held[b, i, 1] = cmd[b, i, 0], cmd[b, i, 1]
+                overload_change[b, i] = abs(cmd[b, i, 0] - last_command[b, i, 0])
+            else:
+                held[b, i, 0], held[b, i, 1] = last_command[b, i, 0], last_command[b, i, 1]
+                overload_change[b, i] = 0.0
+
+
+@njit(cache=True)
+def settle_states(new_state, state, flying, x_col, z_col, psi_col, settled, pos, psi):
+    """The step's plant states: ``new_state`` where the UAV flies, else its ``state`` (a UAV
+    that left stays where it was), all ``(B, N, S)``, into ``settled``; with its positions
+    ``(B, N, 2)`` (columns ``x_col``, ``z_col``) and headings ``(B, N)`` (``psi_col``).
+    Returns -1, or where the first non-finite value of ``settled`` is, as the flat index
+    ``(b * N + i) * S + column``."""
+    first_bad = -1
+    nb, nn, ns = state.shape
+    for b in range(nb):
+        for i in range(nn):
+            src = new_state if flying[b, i] else state
+            for k in range(ns):
+                value = src[b, i, k]
+                settled[b, i, k] = value
+                if first_bad < 0 and not math.isfinite(value):
+                    first_bad = (b * nn + i) * ns + k
+            pos[b, i, 0], pos[b, i, 1] = settled[b, i, x_col], settled[b, i, z_col]
+            psi[b, i] = settled[b, i, psi_col]
+    return first_bad

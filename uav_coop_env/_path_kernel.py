@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import math
 
+import numpy as np
 from numba import njit
 
 
@@ -41,6 +42,11 @@ def sample_path(starts, bounds, curvatures, s, out_x, out_z, out_psi, out_kappa)
     (4,): the arc lengths there; ``curvatures`` (3,). Before the start and past the end the
     path goes on straight along the nearest end's tangent (curvature 0)."""
     end = bounds[3]
+    # The sine and cosine of each segment's start heading, once: the same values _advance
+    # would compute for every sample.
+    sin0, cos0 = np.empty(4), np.empty(4)
+    for o in range(4):
+        sin0[o], cos0[o] = math.sin(starts[o, 2]), math.cos(starts[o, 2])
     for k in range(s.shape[0]):
         sk = s[k]
         # numpy.searchsorted(bounds, sk, side="right") - 1, clipped to a segment.
@@ -54,8 +60,15 @@ def sample_path(starts, bounds, curvatures, s, out_x, out_z, out_psi, out_kappa)
         else:
             o, local = seg, sk - bounds[seg]
             kappa = 0.0 if sk < 0.0 else curvatures[seg]
-        out_x[k], out_z[k], out_psi[k] = _advance(starts[o, 0], starts[o, 1], starts[o, 2],
-                                                  local, kappa)
+        psi = starts[o, 2]
+        psi_end = psi + kappa * local
+        if kappa == 0.0:  # _advance's two formulas, with the start heading's trigonometry
+            out_x[k] = starts[o, 0] + local * cos0[o]
+            out_z[k] = starts[o, 1] + local * sin0[o]
+        else:
+            out_x[k] = starts[o, 0] + (math.sin(psi_end) - sin0[o]) / kappa
+            out_z[k] = starts[o, 1] - (math.cos(psi_end) - cos0[o]) / kappa
+        out_psi[k] = psi_end
         out_kappa[k] = kappa
 
 

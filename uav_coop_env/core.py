@@ -14,7 +14,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from uav_coop_env._bookkeeping_kernel import bookkeeping, expected_arrivals
-from uav_coop_env.action_mapping import commands_from_actions
+from uav_coop_env._env_kernels import held_commands, settle_states, step_commands
 from uav_coop_env.comms import TeamComms
 from uav_coop_env.core_observations import build_observations, check_finite_state, team_mean
 from uav_coop_env.core_records import EpisodeRecords
@@ -48,6 +48,9 @@ from uav_coop_env.step_types import NewEpisode, StepResult, StepWork
 
 #: The residual mode's nominal followers (``EnvConfig.residual_nominal``): the scripted
 #: baselines' gains (``FollowerGains``), blind to the wind or given the mean wind.
+#: "No nominal command": the absolute action mode (``step_commands`` reads an empty one so).
+_NO_NOMINAL = np.zeros((0, 2))
+
 NOMINAL_FOLLOWERS = {"vector_field": FollowerGains(terminal_wind_compensation=False),
                      "vector_field_wind": FollowerGains()}
 
@@ -276,10 +279,20 @@ class CoopCore(EpisodeRecords):
         cmd[..., 1] = self.limits.nominal_speed_mps
         return cmd
 
-    def commands_from_actions(self, actions: NDArray[np.float64]) -> NDArray[np.float64]:
-        """``(B, N, 2)`` commands from actions in [-1, 1] (``action_mapping``)."""
-        nominal = self.nominal_command() if self.config.action_mode == "residual" else None
-        return commands_from_actions(actions, self.limits, nominal, self.config.residual_scale)
+    def commands_from_actions(self, actions: NDArray[np.float64]
+                              ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        """``(B, N, 2)`` actions clipped to [-1, 1] and the commands they give
+        (``action_mapping.commands_from_actions``, in one compiled pass: ``step_commands``)."""
+        a = np.asarray(actions, dtype=np.float64)
+        nominal = (self.nominal_command().reshape(-1, 2)
+                   if self.config.action_mode == "residual" else _NO_NOMINAL)
+        clipped, cmd = np.empty(a.shape), np.empty(a.shape)
+        v_min, v_max = self.limits.speed_range_mps
+        scale_n, scale_v = self.config.residual_scale
+        step_commands(a.reshape(-1, 2), nominal, scale_n, scale_v, self.limits.max_overload,
+                      self.limits.nominal_speed_mps, v_min, v_max, clipped.reshape(-1, 2),
+                      cmd.reshape(-1, 2))
+        return clipped, cmd
 
     # ----- step ----------------------------------------------------------------------------
     def step(self, actions: NDArray[np.float64]) -> StepResult:
@@ -305,25 +318,32 @@ class CoopCore(EpisodeRecords):
 
     def _advance(self, actions: NDArray[np.float64]) -> StepWork:
         """Actions -> commands (held for agents that left) -> the plant, one decision step."""
-        actions = np.asarray(actions).clip(-1.0, 1.0)  # the method: half np.clip's overhead
-        cmd = self.commands_from_actions(actions)
+        actions, cmd = self.commands_from_actions(actions)
         flying = self.active.copy()
         disturbance, lost_now = self._disturbance, self._nobody
         if self.config.fault != "none":
             flying, cmd, bias, lost_now = self.faults.apply(
                 self.time_s, flying, cmd, disturbance.overload_bias, self.limits.max_overload)
             disturbance = Disturbance(disturbance.wind_mps, disturbance.wind_rate_mps2, bias)
-        cmd = np.where(flying[..., None], cmd, self.last_command)
-        # Against the previous command; on the first step that is the trim command (metrics.py).
-        overload_change = np.where(flying, np.abs(cmd[..., 0] - self.last_command[..., 0]), 0.0)
+        # Agents that left hold their last command; the change is against the previous
+        # command, on the first step the trim command (metrics.py).
+        held, overload_change = np.empty(cmd.shape), np.empty(flying.shape)
+        held_commands(flying, np.ascontiguousarray(cmd), self.last_command, held,
+                      overload_change)
+        cmd = held
         psi0 = self.plant.headings(self.state)  # the state array is replaced, not mutated
         new_state = self.plant.step_trusted(self.state, cmd, disturbance, self._n_sub)
-        self.state = np.where(flying[..., None], new_state, self.state)
-        check_finite_state(self.state, self.plant, self.steps)
+        settled = np.empty(new_state.shape)
+        pos1, psi1 = np.empty(self.pos.shape), np.empty(flying.shape)
+        layout = self.plant.layout
+        bad = settle_states(new_state, self.state, flying, int(layout.X), int(layout.Z),
+                            int(layout.PSI_V), settled, pos1, psi1)
+        self.state = settled
+        if bad >= 0:
+            check_finite_state(self.state, self.plant, self.steps)  # raises, naming it
         return StepWork(actions=actions, cmd=cmd, flying=flying, lost=lost_now,
-                        overload_change=overload_change, psi0=psi0,
-                        psi1=self.plant.headings(self.state), pos0=self.pos,
-                        pos1=self.plant.positions(self.state), t0=self.time_s)
+                        overload_change=overload_change, psi0=psi0, psi1=psi1, pos0=self.pos,
+                        pos1=pos1, t0=self.time_s)
 
     def _bookkeep(self, w: StepWork) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
         """Everything the step changes after the plant, in one compiled pass

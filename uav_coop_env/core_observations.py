@@ -50,36 +50,39 @@ def build_observations(core: CoopCore, sel: slice | NDArray[np.intp], eta: NDArr
     every = isinstance(sel, slice) and sel == slice(None)
 
     def c(a: NDArray) -> NDArray:
-        return np.ascontiguousarray(a if every else a[sel])
+        # The whole batch is passed as it is (the kernel reads any layout): this runs every
+        # step, and each copy costs a microsecond at N = 4.
+        return a if every else np.ascontiguousarray(a[sel])
 
     rows, n = eta.shape[0], core.n
     pos, vel = c(core.pos), c(core.ground_velocity)
     if core.comms is None:  # every teammate as it is now
         nb_pos, nb_vel, nb_active = pos, vel, c(core.active)
-        link, per_agent_team = _EVERYONE, np.repeat(team[:, None], n, axis=1)
+        link, per_agent_team = _EVERYONE, team[:, None]
     else:
         nb_pos, nb_vel, msg_eta, nb_active, msg_known, link = core.comms.received(sel)
         per_agent_team = received_team_mean(eta, msg_eta, msg_known, link)
     out = np.empty((rows, n, core._obs_size), dtype=np.float32)
-    clipped = np.zeros((rows, n), dtype=np.int32)
-    first_bad = np.full((rows, n), -1, dtype=np.int32)
+    clipped = core.obs_clipped if every else np.empty((rows, n), dtype=np.int32)
     low, high = core._obs_bounds
-    observations(out, low, high, core.limits.nominal_speed_mps,
-                 c(core.plant.headings(core.state)), c(core.plant.airspeeds(core.state)),
-                 c(core.proj.s), c(core.proj.cross), c(core.proj.psi),
-                 c(core.table.lengths), c(core.slots), pos, vel,
-                 eta, per_agent_team, c(core.last_action),
-                 c(np.minimum(core.steps / core.max_cycles, 1.0)), core.layout.n_neighbors,
-                 nb_pos, nb_vel, nb_active, link, clipped, first_bad, core.clip_counts)
-    if (first_bad >= 0).any():
-        b, i = (int(v) for v in np.argwhere(first_bad >= 0)[0])
+    layout = core.plant.layout
+    bad = observations(out, low, high, core.limits.nominal_speed_mps, c(core.state),
+                       int(layout.PSI_V), int(layout.V), c(core.proj.s), c(core.proj.cross),
+                       c(core.proj.psi), c(core.table.lengths), c(core.slots), pos, vel, eta,
+                       per_agent_team, c(core.last_action), c(core.steps), core.max_cycles,
+                       core.layout.n_neighbors, nb_pos, nb_vel, nb_active, link, clipped,
+                       core.clip_counts)
+    if bad >= 0:
+        b, i, feature = bad // (n * core._obs_size), bad // core._obs_size % n, \
+            bad % core._obs_size
         episode = int(np.arange(core.batch)[sel][b])
-        name = core.layout.component_names[int(first_bad[b, i])]
+        name = core.layout.component_names[feature]
         raise FloatingPointError(
             f"observation of uav_{i} (episode {episode}, step {int(core.steps[episode])}): "
-            f"feature {name!r} is {float(out[b, i, first_bad[b, i]])}; the simulation "
+            f"feature {name!r} is {float(out[b, i, feature])}; the simulation "
             f"state is no longer finite (observations are never clipped from NaN/inf)")
-    core.obs_clipped[sel] = clipped
+    if not every:
+        core.obs_clipped[sel] = clipped
     return out
 
 

@@ -18,7 +18,8 @@ import itertools
 import math
 
 import numpy as np
-from numba import njit
+from numba import njit, types
+from numba.typed import Dict
 from numpy.typing import NDArray
 
 
@@ -45,11 +46,13 @@ def hungarian(cost: NDArray[np.float64]) -> NDArray[np.int64]:
     v = np.zeros(n + 1)
     owner = np.zeros(n + 1, dtype=np.int64)  # owner[j]: row (1-based) holding column j; 0 free
     came_from = np.zeros(n + 1, dtype=np.int64)
+    min_reduced = np.empty(n + 1)
+    visited = np.empty(n + 1, dtype=np.bool_)
     for row in range(1, n + 1):
         owner[0] = row
         col = 0
-        min_reduced = np.full(n + 1, math.inf)
-        visited = np.zeros(n + 1, dtype=np.bool_)
+        min_reduced[:] = math.inf
+        visited[:] = False
         while True:
             visited[col] = True
             r = owner[col]
@@ -85,27 +88,68 @@ def hungarian(cost: NDArray[np.float64]) -> NDArray[np.int64]:
 
 @njit(cache=True)
 def _iterated_assignment(lengths: NDArray[np.float64], n_starts: int) -> NDArray[np.int64]:
-    """Local minimum of the length variance for one ``(n, n)`` matrix (see module doc)."""
+    """Local minimum of the length variance for one ``(n, n)`` matrix (see module doc).
+
+    After its first pass a start's search is a function of its assignment alone (the next
+    target is the mean length it assigns), so a start that reaches an assignment an earlier
+    start passed through, on the way to a fixed point it reached within the pass limit,
+    would follow that start to the same fixed point: it stops there, with the result it
+    would have given (no better than the best so far). Kept are the assignments of such
+    converged searches, with how many passes each still needed."""
+    max_passes = 50
     n = lengths.shape[0]
     flat = np.sort(lengths.ravel())
     best = np.arange(n)
     best_var = math.inf
+    seen = np.empty((n_starts * max_passes, n), dtype=np.int64)
+    seen_left = np.empty(n_starts * max_passes, dtype=np.int64)
+    index = Dict.empty(key_type=types.int64, value_type=types.int64)  # hash -> row of seen
+    n_seen = 0
+    trail = np.empty((max_passes, n), dtype=np.int64)
     for k in range(n_starts):
         target = flat[(k * (flat.size - 1)) // max(n_starts - 1, 1)]
         perm = np.full(n, -1, dtype=np.int64)
-        for _ in range(50):
+        converged, joined, passes = False, False, 0
+        for p in range(max_passes):
             new = hungarian((lengths - target) ** 2)
             if (new == perm).all():
+                converged = True
                 break
             perm = new
+            trail[p] = perm
+            passes = p + 1
+            h = _perm_hash(perm)
+            row = index[h] if h in index else -1
+            if row >= 0 and (seen[row] == perm).all() and p + seen_left[row] < max_passes:
+                joined = True
+                break
             chosen = np.array([lengths[i, perm[i]] for i in range(n)])
             target = chosen.mean()
+        if joined:
+            continue
+        if converged:  # every assignment on the way leads here within the pass limit
+            for p in range(passes):
+                h = _perm_hash(trail[p])
+                if h not in index:
+                    index[h] = n_seen
+                    seen[n_seen] = trail[p]
+                    seen_left[n_seen] = passes - p  # passes still needed, the last included
+                    n_seen += 1
         chosen = np.array([lengths[i, perm[i]] for i in range(n)])
         var = chosen.var()
         if var < best_var:
             best_var = var
             best = perm.copy()
     return best
+
+
+@njit(cache=True, inline="always")
+def _perm_hash(perm: NDArray[np.int64]) -> int:
+    """An int64 hash of an assignment (a hit is checked against the assignment itself)."""
+    h = 1469598103934665603
+    for v in perm:
+        h = (h ^ (v + 1)) * 1099511628211
+    return h
 
 
 def min_variance_assignments(lengths: NDArray[np.float64], exact_max_n: int = 6,

@@ -261,9 +261,10 @@ def _plan_to_slots(s: NDArray[np.float64], t: NDArray[np.float64], choice: SlotC
         points = [(float(midpoints[i, 0]), float(midpoints[i, 1]), float(headings[i]))
                   for i in range(n)]
         legs = np.array(points)
-        first = shortest_paths(s, legs, radii, cfg.words)
-        second = shortest_paths(legs, goals, radii, cfg.words)
-        paths = [ReferencePath((first[i], second[i])) for i in range(n)]
+        # Both halves in one batch (the batched core is elementwise: the same paths).
+        halves = shortest_paths(np.concatenate([s, legs]), np.concatenate([legs, goals]),
+                                np.concatenate([radii, radii]), cfg.words)
+        paths = [ReferencePath((halves[i], halves[n + i])) for i in range(n)]
         intermediates = [*points]
 
     uavs = tuple(UAVPlan(start=_pose(s[i]), slot=_pose(goals[i]),

@@ -136,12 +136,13 @@ class BatchedPlant:
         """``step`` without input validation, for callers that built the inputs themselves
         (the environment core); ``n_sub`` internal steps of ``config.internal_dt_s``."""
         flat = np.ascontiguousarray(state.reshape(-1, state.shape[2]))
-        out = np.empty_like(flat)
+        out = np.empty(flat.shape)
         d = disturbance
+        # Array methods, not the np.reshape wrapper: this runs every step.
         self._kernel(flat, np.ascontiguousarray(command.reshape(-1, 2)),
-                     np.ascontiguousarray(np.reshape(d.wind_mps, (-1, 3)), dtype=np.float64),
-                     np.ascontiguousarray(np.reshape(d.wind_rate_mps2, (-1, 3)), dtype=np.float64),
-                     np.ascontiguousarray(np.reshape(d.overload_bias, -1), dtype=np.float64),
+                     np.ascontiguousarray(d.wind_mps.reshape(-1, 3), dtype=np.float64),
+                     np.ascontiguousarray(d.wind_rate_mps2.reshape(-1, 3), dtype=np.float64),
+                     np.ascontiguousarray(d.overload_bias.reshape(-1), dtype=np.float64),
                      self._params, n_sub, self.config.internal_dt_s, out)
         return out.reshape(state.shape)
 

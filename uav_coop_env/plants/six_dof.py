@@ -187,7 +187,10 @@ class SixDofPlant(BatchedPlant):
         shape = q.shape[:2]
         h = np.broadcast_to(self.config.limits.altitude_m if altitude_m is None else altitude_m,
                             shape).astype(np.float64)
-        trim = trim_level(self.config.aero, v, h)
+        if (v == v.flat[0]).all() and (h == h.flat[0]).all():  # one trim serves all (usual)
+            trim = trim_level(self.config.aero, v.flat[:1], h.flat[:1])
+        else:
+            trim = trim_level(self.config.aero, v, h)
         s = np.zeros(shape + (len(SixDof),))
         s[..., SixDof.X], s[..., SixDof.Z] = q[..., 0], q[..., 1]
         s[..., SixDof.ALT] = s[..., SixDof.ALT_REF] = h
