@@ -104,6 +104,48 @@ def test_iterated_hungarian_beyond_exact_n_is_near_optimal():
     assert ratios.max() < 1.2
 
 
+def _iterated_without_shortcut(lengths, n_starts, max_passes=50):
+    """The module doc's iteration written out plainly: every start runs to its fixed point
+    (or the pass limit), with no early stop for starts that join an earlier one."""
+    n = lengths.shape[0]
+    flat = np.sort(lengths.ravel())
+    best, best_var = np.arange(n), math.inf
+    for k in range(n_starts):
+        target = flat[(k * (flat.size - 1)) // max(n_starts - 1, 1)]
+        perm = np.full(n, -1)
+        for _ in range(max_passes):
+            new = hungarian((lengths - target) ** 2)
+            if (new == perm).all():
+                break
+            perm = new
+            target = np.array([lengths[i, perm[i]] for i in range(n)]).mean()
+        var = np.array([lengths[i, perm[i]] for i in range(n)]).var()
+        if var < best_var:
+            best, best_var = perm.copy(), var
+    return best
+
+
+def test_iterated_assignment_stops_early_only_where_the_result_is_the_same():
+    """The compiled search stops a start that joins an earlier, converged one; on random,
+    tied and nearly separable matrices (N = 7 to 19) it returns the plain iteration's
+    assignment."""
+    from uav_coop_env.planning.assignment import _iterated_assignment
+
+    rng = np.random.default_rng(5)
+    for trial in range(120):
+        n = int(rng.integers(7, 20))
+        if trial % 3 == 0:
+            lengths = rng.uniform(2e4, 2.6e4, (n, n))
+        elif trial % 3 == 1:
+            lengths = rng.integers(0, 4, (n, n)).astype(float)  # many ties
+        else:
+            a, b = rng.uniform(0, 1, n), rng.uniform(0, 1, n)
+            lengths = 2e4 + 3e3 * np.abs(a[:, None] - b[None, :]) + rng.normal(0, 5, (n, n))
+        for starts in (1, 8):
+            np.testing.assert_array_equal(_iterated_assignment(lengths, starts),
+                                          _iterated_without_shortcut(lengths, starts))
+
+
 # ----- Eq. (4) selection ----------------------------------------------------------------------
 @pytest.mark.parametrize(("n", "k"), [(1, 5), (2, 30), (3, 12), (4, 7)])
 def test_min_variance_selection_is_exact(n, k):
