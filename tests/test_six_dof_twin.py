@@ -12,6 +12,8 @@ twin and of the kernel must agree too.
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 import pytest
 
@@ -131,8 +133,9 @@ def numpy_step(state, command, wind, wind_rate, bias, p, n_sub, h):
     for _ in range(n_sub):
         for m in range(y.shape[0]):  # the control law, sampled at the substep's start
             k.rigid_body(y[m], wind[m] + wind_rate[m] * t, wind_rate[m], rho[m], p, scratch,
-                         flow)
-            k.autopilot(y[m], flow, n_cmd[m], v_cmd[m], p, u[m])
+                         flow, math.cos(y[m, k.TH]), math.sin(y[m, k.TH]))
+            k.autopilot(y[m], flow, n_cmd[m], v_cmd[m], p, u[m],
+                        *k.turn_demand(n_cmd[m], 1.0, p[k.I_BANK]))
         nx = k.NX
         k1 = deriv(y, t)
         yt = y.copy()
@@ -173,7 +176,8 @@ def test_rigid_body_derivative_equals_the_vector_form(level_flight):
     out, flow = np.zeros(k.NX), np.empty(k.N_FLOW)
     for m in range(len(y)):
         out[:] = 0.0
-        k.rigid_body(y[m], wind[m], wind_rate[m], rho[m], p, out, flow)
+        k.rigid_body(y[m], wind[m], wind_rate[m], rho[m], p, out, flow,
+                     math.cos(y[m, k.TH]), math.sin(y[m, k.TH]))
         rigid = [c for c in range(k.NX) if c not in (k.DX, k.DY, k.DZ, k.P)]
         np.testing.assert_allclose(out[rigid], expected[m, rigid], rtol=1e-9, atol=1e-9)
         assert flow[k.F_ALPHA] == pytest.approx(alpha[m], abs=1e-12)

@@ -92,8 +92,7 @@ def bookkeeping(pos0, pos1, psi0, psi1, slots, flying, actions, overload_change,
                 settings, weights, tx, tz, tpsi, rows, back, window, lengths,
                 arrival_time, arrival_pose, collided_ever, ground_velocity, s, cross,
                 path_psi, miss_counted, last_action, min_separation, max_overload_change,
-                time_s, arrived, collided, truncated, missed, active, nearest, eta, team,
-                terms, rewards, pair_tau, pair_dist):
+                time_s, flags, nearest, eta, team, terms, rewards, pair_tau, pair_dist):
     """One step's bookkeeping; every array is (B, N) unless noted, ``_ever``/state arrays
     are updated in place and the rest are outputs.
 
@@ -110,9 +109,15 @@ def bookkeeping(pos0, pos1, psi0, psi1, slots, flying, actions, overload_change,
     ``path_psi`` with them). The heading-error reward term is left at 0: it needs the
     arrival's heading error, which the caller adds where someone arrived (rare).
 
-    Returns ``(pairs closer than the collision distance, arrivals)`` of the step, so the
-    caller looks for either only when there is one.
+    ``flags`` (5, B, N) gets, in this order, who arrived, collided, was truncated, missed
+    (counted once) this step, and who flies on.
+
+    Returns ``(pairs closer than the collision distance, arrivals, UAVs that left by
+    collision or truncation)`` of the step, so the caller looks for any only when there is
+    one.
     """
+    arrived, collided, truncated, missed, active = flags[0], flags[1], flags[2], flags[3], \
+        flags[4]
     nb, nn = flying.shape
     dt, capture, collision_m, safety_m = settings[0], settings[1], settings[2], settings[3]
     max_cycles, ds = settings[4], settings[5]
@@ -121,7 +126,7 @@ def bookkeeping(pos0, pos1, psi0, psi1, slots, flying, actions, overload_change,
     step_events(pos0, pos1, slots, flying, slot_tau, slot_dist, pair_tau, pair_dist)
     s_prev = s.copy()
     project(tx, tz, tpsi, rows, ds, pos1, s_prev, back, window, s, cross, path_psi)
-    n_crash_pairs, n_arrived = 0, 0
+    n_crash_pairs, n_arrived, n_left = 0, 0, 0
     for b in range(nb):
         time_s[b] = t0[b] + dt
         steps[b] += 1
@@ -159,6 +164,7 @@ def bookkeeping(pos0, pos1, psi0, psi1, slots, flying, actions, overload_change,
             collided_ever[b, i] = collided_ever[b, i] or collided[b, i]
             ended = arrived[b, i] or collided[b, i]
             truncated[b, i] = flying[b, i] and not ended and out_of_time
+            n_left += collided[b, i] or truncated[b, i]
             # Progress (CoopCore._bookkeep): ground velocity, a miss counted once, who
             # flies on.
             if flying[b, i]:
@@ -181,7 +187,7 @@ def bookkeeping(pos0, pos1, psi0, psi1, slots, flying, actions, overload_change,
     reward_terms(flying, s, s_prev, lengths, pos0, pos1, cross, eta, team, overload_change,
                  nearest, arrived, collided, missed, arrival_time, safety_m, weights, terms,
                  rewards)
-    return n_crash_pairs, n_arrived
+    return n_crash_pairs, n_arrived, n_left
 
 
 @njit(cache=True)

@@ -311,8 +311,7 @@ class CoopCore(EpisodeRecords):
         self._next_disturbance()
         # Observations take the team mean over agents still flying (or arrived); it equals the
         # step's unless someone left by collision or truncation.
-        same_team = not (w.collided | w.truncated).any()
-        obs = self.observations(w.eta, w.team) if same_team else self.observations()
+        obs = self.observations() if w.n_left else self.observations(w.eta, w.team)
         return StepResult(obs, rewards, terms, w.arrived | w.collided | w.lost, w.truncated,
                           w.arrived, w.collided, w.lost)
 
@@ -357,7 +356,7 @@ class CoopCore(EpisodeRecords):
         It writes the episode state arrays (arrival times and poses, ground velocity, ...) in
         place: what keeps a step's values (the record, the delayed messages) copies them."""
         c, (b, n) = self.config, w.flying.shape
-        pos = w.pos1.copy()
+        pos = w.pos1  # a new array of _advance's, which the kernel reads only
         s = self.proj.s.copy()
         cross, path_psi = np.empty((b, n)), np.empty((b, n))
         time_s = np.empty(b)
@@ -366,16 +365,15 @@ class CoopCore(EpisodeRecords):
         terms, rewards = np.empty((len(TERMS), b, n)), np.empty((b, n))
         pair_tau, pair_dist = np.empty((b, n, n)), np.empty((b, n, n))
         t = self.table
-        self._settings[4:] = self.max_cycles, t.ds  # the ParallelEnv may change max_cycles
-        n_crash_pairs, n_arrived = bookkeeping(
-            np.ascontiguousarray(w.pos0), pos, np.ascontiguousarray(w.psi0),
-            np.ascontiguousarray(w.psi1), self.slots, w.flying, w.actions, w.overload_change,
+        # The ParallelEnv may change max_cycles; items, not a slice: this runs every step.
+        self._settings[4], self._settings[5] = self.max_cycles, t.ds
+        n_crash_pairs, n_arrived, w.n_left = bookkeeping(
+            w.pos0, pos, w.psi0, w.psi1, self.slots, w.flying, w.actions, w.overload_change,
             w.t0, self.steps, self._settings, self._weights, t.x, t.z, t.psi, t.rows, t._back,
             t._window, t.lengths, self.arrival_time, self.arrival_pose, self.collided,
             self.ground_velocity, s, cross, path_psi, self.miss_counted, self.last_action,
-            self.min_separation, self.max_overload_change, time_s, flags[0], flags[1],
-            flags[2], flags[3], flags[4], nearest, eta, team, terms, rewards, pair_tau,
-            pair_dist)
+            self.min_separation, self.max_overload_change, time_s, flags, nearest, eta, team,
+            terms, rewards, pair_tau, pair_dist)
         if n_crash_pairs:  # every pair closer than the collision distance, as events.py logs
             crash = np.triu(pair_dist < c.collision_distance_m)
             for e, i, j in np.argwhere(crash).tolist():

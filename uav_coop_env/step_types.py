@@ -59,3 +59,4 @@ class StepWork:
     missed: NDArray[np.bool_] = field(init=False)
     eta: NDArray[np.float64] = field(init=False)      # expected arrival times after the step
     team: NDArray[np.float64] = field(init=False)     # (B,) their team mean
+    n_left: int = field(init=False)   # UAVs that left this step by collision or truncation

@@ -112,7 +112,7 @@ def aero_coefficients(alpha, beta, p, q_bar_x, q_bar_y, q_bar_z, dx, dy, dz):
 
 
 @njit(cache=True, fastmath=True, inline="always")
-def rigid_body(y, wind, wind_rate, rho, p, out, flow):
+def rigid_body(y, wind, wind_rate, rho, p, out, flow, cth, sth):
     """Rigid-body part of the derivative (columns X .. OMEGA_Z) into ``out``.
 
     Args:
@@ -125,9 +125,10 @@ def rigid_body(y, wind, wind_rate, rho, p, out, flow):
         out: receives the derivative (columns X .. OMEGA_Z).
         flow: receives what the autopilot needs at ``y`` (see the ``F_*`` indices), so it
             does not evaluate the trigonometry again.
+        cth: cos of ``y[TH]`` (``path_angle_trig``).
+        sth: sin of ``y[TH]``.
     """
-    vel, th, pv = y[V], y[TH], y[PV]
-    cth, sth = math.cos(th), math.sin(th)
+    vel, pv = y[V], y[PV]
     cpv, spv = math.cos(pv), math.sin(pv)
     cp, sp = math.cos(y[PITCH]), math.sin(y[PITCH])
     cg, sg = math.cos(y[ROLL]), math.sin(y[ROLL])
@@ -175,6 +176,16 @@ def rigid_body(y, wind, wind_rate, rho, p, out, flow):
 
 
 @njit(cache=True, fastmath=True, inline="always")
+def path_angle_trig(y, level, cth0, sth0):
+    """The cosine and sine of the path angle theta at state row ``y``. In level flight (Eq. (2))
+    theta does not change (d theta/dt = 0), so ``cth0``, ``sth0``, taken once at the step's
+    start, are the values, and two of the derivative's trigonometric functions are saved."""
+    if level:
+        return cth0, sth0
+    return math.cos(y[TH]), math.sin(y[TH])
+
+
+@njit(cache=True, fastmath=True, inline="always")
 def actuator_rates(y, u, p, out):
     """Fin servos (first-order lag with a rate limit) and throttle (first-order lag)."""
     tau, rate = p[I_TAUF], p[I_FRATE]
@@ -184,10 +195,11 @@ def actuator_rates(y, u, p, out):
 
 
 @njit(cache=True, fastmath=True, inline="always")
-def derivatives(y, u, wind, wind_rate, rho, p, out, flow):
+def derivatives(y, u, wind, wind_rate, rho, p, out, flow, cth, sth):
     """Time derivative of the integrated state ``y[:NX]`` into ``out`` (u: the four
-    actuator commands, already limited); ``flow`` as in ``rigid_body``."""
-    rigid_body(y, wind, wind_rate, rho, p, out, flow)
+    actuator commands, already limited); ``flow``, ``cth`` and ``sth`` as in
+    ``rigid_body``."""
+    rigid_body(y, wind, wind_rate, rho, p, out, flow, cth, sth)
     actuator_rates(y, u, p, out)
 
 
@@ -205,7 +217,15 @@ def _loop_gains(z_a, m_a, m_q, m_d, omega, zeta):
 
 
 @njit(cache=True, fastmath=True, inline="always")
-def autopilot(y, flow, n_cmd, v_cmd, p, u):
+def turn_demand(n_cmd, n_v, max_bank):
+    """The velocity bank angle (within +-``max_bank``) and the total load factor that give
+    the horizontal overload ``n_cmd`` with the vertical ``n_v`` (bank-to-turn)."""
+    bank = -math.atan2(n_cmd, n_v)
+    return min(max_bank, max(-max_bank, bank)), math.sqrt(n_cmd * n_cmd + n_v * n_v)
+
+
+@njit(cache=True, fastmath=True, inline="always")
+def autopilot(y, flow, n_cmd, v_cmd, p, u, level_bank, level_n_total):
     """Inner loops: (horizontal overload, airspeed) commands -> fin and thrust commands.
 
     Bank-to-turn: the overload is produced by banking the lift vector to
@@ -218,7 +238,8 @@ def autopilot(y, flow, n_cmd, v_cmd, p, u):
     mode n_v comes from an altitude-hold loop; in level flight n_v = 1.
 
     ``flow`` holds the flow angles, their trigonometry, q S and drag at ``y`` (from
-    ``rigid_body``).
+    ``rigid_body``); ``level_bank``, ``level_n_total`` are ``turn_demand(n_cmd, 1, max
+    bank)``, what level flight always needs (the caller takes them once per step).
     """
     vel = y[V]
     alpha, beta = flow[F_ALPHA], flow[F_BETA]
@@ -229,15 +250,12 @@ def autopilot(y, flow, n_cmd, v_cmd, p, u):
     lv = p[I_L] / vel
     m = p[I_MASS]
     level = p[I_LEVEL] > 0.5
-    if level:
-        n_v = 1.0
+    if level:  # n_v = 1: the caller's once-per-step bank and total load
+        bank, n_total = level_bank, level_n_total
     else:
         climb = vel * flow[F_STH]
         n_v = flow[F_CTH] + (p[I_KH] * (y[ALT_REF] - y[ALT]) - p[I_KHD] * climb) / G
-        n_v = min(2.0, max(0.3, n_v))
-    bank = -math.atan2(n_cmd, n_v)
-    bank = min(p[I_BANK], max(-p[I_BANK], bank))
-    n_total = math.sqrt(n_cmd * n_cmd + n_v * n_v)
+        bank, n_total = turn_demand(n_cmd, min(2.0, max(0.3, n_v)), p[I_BANK])
     # Body rates of the coordinated turn (turn rate about the vertical, commanded).
     turn = G * n_cmd / vel
     cp, sp, cg, sg = flow[F_CP], flow[F_SP], flow[F_CG], flow[F_SG]
@@ -310,6 +328,7 @@ def step_bodies(state, command, wind, wind_rate, bias, p, n_sub, h, out):
     u = np.empty(4)
     w = np.empty(3)
     flow = np.empty(N_FLOW)
+    level = p[I_LEVEL] > 0.5
     for m in range(state.shape[0]):
         for j in range(state.shape[1]):
             y[j] = state[m, j]
@@ -318,28 +337,34 @@ def step_bodies(state, command, wind, wind_rate, bias, p, n_sub, h, out):
         n_cmd = min(p[I_NMAX], max(-p[I_NMAX], command[m, 0])) * (1.0 + bias[m])
         v_cmd = min(p[I_VMAX], max(p[I_VMIN], command[m, 1]))
         rho = isa_density_jit(y[ALT])
+        cth0, sth0 = math.cos(y[TH]), math.sin(y[TH])
+        level_bank, level_n_total = turn_demand(n_cmd, 1.0, p[I_BANK])
         t = 0.0
         for _ in range(n_sub):
             for j in range(3):
                 w[j] = wind[m, j] + wind_rate[m, j] * t
             # The digital autopilot samples the state once per substep and holds its output;
             # it reuses the first RK4 stage's trigonometry (same state).
-            rigid_body(y, w, wind_rate[m], rho, p, k1, flow)
-            autopilot(y, flow, n_cmd, v_cmd, p, u)
+            cth, sth = path_angle_trig(y, level, cth0, sth0)
+            rigid_body(y, w, wind_rate[m], rho, p, k1, flow, cth, sth)
+            autopilot(y, flow, n_cmd, v_cmd, p, u, level_bank, level_n_total)
             actuator_rates(y, u, p, k1)
             for j in range(nx):
                 yt[j] = y[j] + 0.5 * h * k1[j]
             for j in range(3):
                 w[j] = wind[m, j] + wind_rate[m, j] * (t + 0.5 * h)
-            derivatives(yt, u, w, wind_rate[m], rho, p, k2, flow)
+            cth, sth = path_angle_trig(yt, level, cth0, sth0)
+            derivatives(yt, u, w, wind_rate[m], rho, p, k2, flow, cth, sth)
             for j in range(nx):
                 yt[j] = y[j] + 0.5 * h * k2[j]
-            derivatives(yt, u, w, wind_rate[m], rho, p, k3, flow)
+            cth, sth = path_angle_trig(yt, level, cth0, sth0)
+            derivatives(yt, u, w, wind_rate[m], rho, p, k3, flow, cth, sth)
             for j in range(nx):
                 yt[j] = y[j] + h * k3[j]
             for j in range(3):
                 w[j] = wind[m, j] + wind_rate[m, j] * (t + h)
-            derivatives(yt, u, w, wind_rate[m], rho, p, k4, flow)
+            cth, sth = path_angle_trig(yt, level, cth0, sth0)
+            derivatives(yt, u, w, wind_rate[m], rho, p, k4, flow, cth, sth)
             for j in range(nx):
                 y[j] += h / 6.0 * (k1[j] + 2.0 * k2[j] + 2.0 * k3[j] + k4[j])
             t += h
@@ -347,7 +372,8 @@ def step_bodies(state, command, wind, wind_rate, bias, p, n_sub, h, out):
             out[m, j] = y[j]
         out[m, ALT_REF] = state[m, ALT_REF]
         # Outputs: executed overload and flow angles at the end of the step.
-        rigid_body(y, w, wind_rate[m], rho, p, k1, flow)
+        cth, sth = path_angle_trig(y, level, cth0, sth0)
+        rigid_body(y, w, wind_rate[m], rho, p, k1, flow, cth, sth)
         out[m, N_Z] = y[V] * flow[F_CTH] * k1[PV] / G
         out[m, ALPHA] = flow[F_ALPHA]
         out[m, BETA] = flow[F_BETA]
