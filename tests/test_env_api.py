@@ -79,6 +79,22 @@ def test_pettingzoo_max_cycles():
     max_cycles_test(_PointMassModule)
 
 
+def test_max_cycles_set_on_the_env_below_one_is_refused_by_name():
+    """Wrappers may set ``max_cycles`` on the env; the time feature divides by it."""
+    env = uav_coop_v0.parallel_env(scenario="random", **FAST)
+    env.reset(seed=0)
+    env.max_cycles = 0
+    with pytest.raises(ValueError, match="max_cycles must be >= 1"):
+        env.step({a: np.zeros(2) for a in env.agents})
+    with pytest.raises(ValueError, match="max_cycles must be >= 1"):
+        env.reset(seed=0)
+    env.max_cycles = 5  # and a valid value works again
+    env.reset(seed=0)
+    for _ in range(5):
+        *_, truncs, _ = env.step({a: np.zeros(2) for a in env.agents})
+    assert all(truncs.values())
+
+
 def test_pettingzoo_render():
     render_test(lambda render_mode=None: uav_coop_v0.env(render_mode=render_mode, max_cycles=3,
                                                          **FAST))

@@ -48,11 +48,10 @@ from uav_coop_env.step_types import NewEpisode, StepResult, StepWork
 
 #: The residual mode's nominal followers (``EnvConfig.residual_nominal``): the scripted
 #: baselines' gains (``FollowerGains``), blind to the wind or given the mean wind.
-#: "No nominal command": the absolute action mode (``step_commands`` reads an empty one so).
-_NO_NOMINAL = np.zeros((0, 2))
-
 NOMINAL_FOLLOWERS = {"vector_field": FollowerGains(terminal_wind_compensation=False),
                      "vector_field_wind": FollowerGains()}
+#: "No nominal command": the absolute action mode (``step_commands`` reads an empty one so).
+_NO_NOMINAL = np.zeros((0, 2))
 
 
 class CoopCore(EpisodeRecords):

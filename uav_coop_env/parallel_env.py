@@ -220,8 +220,7 @@ class raw_env(ParallelEnv):  # noqa: N801, D101 (PettingZoo naming; its __doc__ 
         if seed is not None or self._np_random is None:
             self._np_random = np.random.default_rng(seed)
         # Unknown option keys are tolerated (pettingzoo's parallel_api_test sends some).
-        self.max_cycles = int(self.max_cycles)
-        self.core.max_cycles = self.max_cycles
+        self.core.max_cycles = self.max_cycles = self._checked_max_cycles()
         obs = self.core.reset([self._np_random.spawn(1)[0]])[0]
         self.agents = list(self.possible_agents)
         self.episode_metrics = None
@@ -258,6 +257,14 @@ class raw_env(ParallelEnv):  # noqa: N801, D101 (PettingZoo naming; its __doc__ 
                     info["arrival_pose"] = tuple(float(v) for v in core.arrival_pose[0, i])
             infos[agent] = info
         return infos
+
+    def _checked_max_cycles(self) -> int:
+        """``max_cycles`` (wrappers may set the attribute) as an int, or the ValueError that
+        says it must be at least 1 (the time feature is steps / max_cycles)."""
+        cycles = int(self.max_cycles)
+        if cycles < 1:
+            raise ValueError(f"max_cycles must be >= 1; got {self.max_cycles!r}")
+        return cycles
 
     def check_action(self, agent: str, action: object) -> np.ndarray:
         """``action`` of live ``agent`` as a float64 (2,) array, or the ``TypeError`` /
@@ -318,7 +325,7 @@ class raw_env(ParallelEnv):  # noqa: N801, D101 (PettingZoo naming; its __doc__ 
             # SuperSuit's black_death calls step({}) once more after the last agent ended.
             return {}, {}, {}, {}, {}
         arr = self._action_array(actions)
-        self.core.max_cycles = int(self.max_cycles)
+        self.core.max_cycles = self._checked_max_cycles()
         res = self.core.step(arr)
         obs = res.observations[0]
         self._obs = obs
