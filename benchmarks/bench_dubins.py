@@ -33,7 +33,8 @@ def _best_time(fn, repeats: int) -> float:
     return best
 
 
-def _pairs(m: int, rng: np.random.Generator):
+def _pairs(m: int, rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray]:
+    """``m`` random pose pairs ``(m, 3)`` within 30 km, any heading."""
     q0 = np.column_stack([rng.uniform(-3e4, 3e4, (m, 2)), rng.uniform(-np.pi, np.pi, m)])
     q1 = np.column_stack([rng.uniform(-3e4, 3e4, (m, 2)), rng.uniform(-np.pi, np.pi, m)])
     return q0, q1

@@ -17,6 +17,8 @@ from __future__ import annotations
 import argparse
 import time
 import warnings
+from collections.abc import Callable
+from typing import Any
 
 import numpy as np
 
@@ -81,6 +83,7 @@ def main() -> None:
     args = parser.parse_args()
     seconds = 0.5 if args.quick else 3.0
     sizes = (4, 256) if args.quick else (4, 256, 4096)
+    make_supersuit_vec_env: Callable[..., Any] | None
     try:
         from training.supersuit_route import make_supersuit_vec_env
     except ImportError:
