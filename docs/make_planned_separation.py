@@ -21,6 +21,7 @@ import sys
 import time
 from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -48,6 +49,22 @@ FIRST_SEED = 5_000_000
 LATER_S = 20.0
 
 
+def start_bound_m(starts: np.ndarray, vehicle: Any) -> np.ndarray:
+    """``(N, N)`` what the starts allow each pair: min(500 m, the largest closest approach
+    over the first 30 s that constant turns out of the start at the vehicle's tightest
+    radius, V0^2 / (g n_max), give; ``separation.start_escape_m``)."""
+    tightest = vehicle.nominal_speed_mps ** 2 / (GRAVITY_MPS2 * vehicle.max_overload)
+    return np.minimum(start_escape_m(starts, vehicle.nominal_speed_mps, tightest), SAFETY_M)
+
+
+def write_results(stem: str, data: Any, lines: list[str]) -> None:
+    """``docs/results/STEM.json`` and ``.md`` (atomically); the table printed too."""
+    out = ROOT / "docs" / "results" / stem
+    atomic_write_text(out.with_suffix(".json"), json.dumps(data, indent=2) + "\n")
+    atomic_write_text(out.with_suffix(".md"), "\n".join(lines) + "\n")
+    print("\n".join(lines))
+
+
 def _one(job: tuple[str, int]) -> tuple[float, ...]:
     """Of one scenario: (separation off, on, plan time off, on, separation after ``LATER_S``
     off, on, whether its starts allow 500 m: 1.0 or 0.0)."""
@@ -63,9 +80,7 @@ def _one(job: tuple[str, int]) -> tuple[float, ...]:
         out.append((planned_separation(plan).distance_m, time.perf_counter() - t0,
                     planned_separation(plan, after_s=LATER_S).distance_m))
     starts = np.array([u.start for u in plan.uavs])
-    vehicle = off.vehicle
-    tightest = vehicle.nominal_speed_mps ** 2 / (GRAVITY_MPS2 * vehicle.max_overload)
-    bound = np.minimum(start_escape_m(starts, vehicle.nominal_speed_mps, tightest), SAFETY_M)
+    bound = start_bound_m(starts, off.vehicle)
     allowed = bool((bound >= SAFETY_M).all())
     # How far the deconflicted plan's worst pair falls short of what its starts allow.
     closest, _ = pairwise_closest_m(plan)
@@ -148,10 +163,7 @@ def main() -> int:
                          + (f"{100 * s['share_within_50_m_of_what_starts_allow']:.1f} % | "
                             if mode == "on" else "– | ")
                          + f"{s['median_plan_ms']:.0f} |")
-    out = ROOT / "docs" / "results" / "planned_separation"
-    atomic_write_text(out.with_suffix(".json"), json.dumps(results, indent=2) + "\n")
-    atomic_write_text(out.with_suffix(".md"), "\n".join(lines) + "\n")
-    print("\n".join(lines))
+    write_results("planned_separation", results, lines)
     return 0
 
 

@@ -15,7 +15,7 @@ deconfliction (``PlannerConfig.deconflict``):
 - budget "large": 400 swaps, 64 slot choices, legs of 10, 20, 30, 45 and 60 s.
 
 For each scenario: whether its starts allow 500 m (``separation.start_escape_m`` at the
-vehicle's tightest turn, as in ``make_planned_separation.py``), and the plan's closest
+vehicle's tightest turn: ``make_planned_separation.start_bound_m``), and the plan's closest
 planned approach. Run from the repository root:
 
     python docs/make_start_heading_separation.py                 # 200 plans at N = 8, 50 at N = 16
@@ -28,7 +28,6 @@ from __future__ import annotations
 
 import argparse
 import dataclasses
-import json
 import sys
 import time
 from concurrent.futures import ProcessPoolExecutor
@@ -39,14 +38,14 @@ import numpy as np
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
 
-from uav_coop_env.atmosphere import GRAVITY_MPS2  # noqa: E402
-from uav_coop_env.atomic_io import atomic_write_text  # noqa: E402
+sys.path.insert(0, str(ROOT / "docs"))
+
+from make_planned_separation import SAFETY_M, start_bound_m, write_results  # noqa: E402
+
 from uav_coop_env.env_config import EnvConfig  # noqa: E402
 from uav_coop_env.plan_pool import draw_scenario, plan_for  # noqa: E402
-from uav_coop_env.planning.separation import planned_separation, start_escape_m  # noqa: E402
+from uav_coop_env.planning.separation import planned_separation  # noqa: E402
 
-#: Table 2's safety distance, m.
-SAFETY_M = 500.0
 #: Scenario seeds: away from every task's evaluation seeds (2,000,000 - 3,000,000) and from
 #: ``make_planned_separation.py``'s (5,000,000 on).
 FIRST_SEED = 6_000_000
@@ -77,10 +76,7 @@ def _one(job: tuple[str, int, str, str]) -> tuple[float, float, float]:
         starts[:, 2] = (np.arctan2(target[1] - starts[:, 1], target[0] - starts[:, 0])
                         + np.deg2rad(offsets))
         scenario = dataclasses.replace(scenario, starts=starts)
-    vehicle = config.vehicle
-    tightest = vehicle.nominal_speed_mps ** 2 / (GRAVITY_MPS2 * vehicle.max_overload)
-    allowed = bool((start_escape_m(starts, vehicle.nominal_speed_mps, tightest)
-                    >= SAFETY_M).all())
+    allowed = bool((start_bound_m(starts, config.vehicle) >= SAFETY_M).all())
     t0 = time.perf_counter()
     plan = plan_for(config, scenario)
     elapsed = time.perf_counter() - t0
@@ -131,10 +127,7 @@ def main() -> int:
         lines.append(f"| `{r['task']}` | {r['n_uavs']} | {heading} | {r['budget']} | "
                      f"{r['plans']} | {r['starts_allow']} | {share} | {r['clear']} | "
                      f"{r['median_closest_m']:.0f} | {r['median_plan_ms']:.0f} |")
-    out = ROOT / "docs" / "results" / "start_heading_separation"
-    atomic_write_text(out.with_suffix(".json"), json.dumps(rows, indent=2) + "\n")
-    atomic_write_text(out.with_suffix(".md"), "\n".join(lines) + "\n")
-    print("\n".join(lines))
+    write_results("start_heading_separation", rows, lines)
     return 0
 
 

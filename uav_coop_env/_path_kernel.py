@@ -18,13 +18,20 @@ from numba import njit
 
 
 @njit(cache=True, inline="always")
-def _advance(x, z, psi, length, curvature):
-    """Pose after ``length`` m at signed ``curvature`` 1/m from (x, z, psi)."""
+def _advance_from(x, z, psi, sin_psi, cos_psi, length, curvature):
+    """Pose after ``length`` m at signed ``curvature`` 1/m from (x, z, psi), given the sine
+    and cosine of psi (a caller advancing many times from one pose takes them once)."""
     psi_end = psi + curvature * length
     if curvature == 0.0:
-        return x + length * math.cos(psi), z + length * math.sin(psi), psi_end
-    return (x + (math.sin(psi_end) - math.sin(psi)) / curvature,
-            z - (math.cos(psi_end) - math.cos(psi)) / curvature, psi_end)
+        return x + length * cos_psi, z + length * sin_psi, psi_end
+    return (x + (math.sin(psi_end) - sin_psi) / curvature,
+            z - (math.cos(psi_end) - cos_psi) / curvature, psi_end)
+
+
+@njit(cache=True, inline="always")
+def _advance(x, z, psi, length, curvature):
+    """Pose after ``length`` m at signed ``curvature`` 1/m from (x, z, psi)."""
+    return _advance_from(x, z, psi, math.sin(psi), math.cos(psi), length, curvature)
 
 
 @njit(cache=True)
@@ -42,8 +49,7 @@ def sample_path(starts, bounds, curvatures, s, out_x, out_z, out_psi, out_kappa)
     (4,): the arc lengths there; ``curvatures`` (3,). Before the start and past the end the
     path goes on straight along the nearest end's tangent (curvature 0)."""
     end = bounds[3]
-    # The sine and cosine of each segment's start heading, once: the same values _advance
-    # would compute for every sample.
+    # The sine and cosine of each segment's start heading, once (not once per sample).
     sin0, cos0 = np.empty(4), np.empty(4)
     for o in range(4):
         sin0[o], cos0[o] = math.sin(starts[o, 2]), math.cos(starts[o, 2])
@@ -60,15 +66,8 @@ def sample_path(starts, bounds, curvatures, s, out_x, out_z, out_psi, out_kappa)
         else:
             o, local = seg, sk - bounds[seg]
             kappa = 0.0 if sk < 0.0 else curvatures[seg]
-        psi = starts[o, 2]
-        psi_end = psi + kappa * local
-        if kappa == 0.0:  # _advance's two formulas, with the start heading's trigonometry
-            out_x[k] = starts[o, 0] + local * cos0[o]
-            out_z[k] = starts[o, 1] + local * sin0[o]
-        else:
-            out_x[k] = starts[o, 0] + (math.sin(psi_end) - sin0[o]) / kappa
-            out_z[k] = starts[o, 1] - (math.cos(psi_end) - cos0[o]) / kappa
-        out_psi[k] = psi_end
+        out_x[k], out_z[k], out_psi[k] = _advance_from(starts[o, 0], starts[o, 1], starts[o, 2],
+                                                       sin0[o], cos0[o], local, kappa)
         out_kappa[k] = kappa
 
 
