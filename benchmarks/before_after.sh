@@ -18,7 +18,7 @@ git worktree add -f --detach "$tmp/old" "$1" >/dev/null 2>&1
 git worktree add -f --detach "$tmp/new" "$2" >/dev/null 2>&1
 echo "before: $(git log -1 --format='%h %s' "$1" | cut -c1-80)"
 echo "after:  $(git log -1 --format='%h %s' "$2" | cut -c1-80)"
-echo "machine: $(nproc) cores, $($py --version 2>&1)"
+echo "machine: $(nproc) cores,$(grep -m1 'model name' /proc/cpuinfo | cut -d: -f2), $($py --version 2>&1)"
 cd "$tmp"
 for tree in old new; do  # warm-up: each tree's numba cache
     PYTHONPATH=$tmp/$tree $py "$here/benchmarks/bench_env.py" --quick > /dev/null 2>&1

@@ -2,10 +2,10 @@
 
 Run: python benchmarks/bench_env.py [--quick]
 
-Targets: point-mass >= 10,000 env-steps/s, 6-DOF >= 2,500 env-steps/s (N = 4),
-reset including planning <= 5 ms at N = 4 and <= 20 ms at N = 16. PettingZoo's
-``performance_benchmark`` runs too, and MPE2's ``simple_spread`` (N = 4, continuous) beside
-it when ``mpe2`` is installed.
+Targets: point-mass >= 10,000 env-steps/s, 6-DOF (RK4, and Heun's method: ``six_dof_heun``)
+>= 2,500 env-steps/s (N = 4), reset including planning <= 5 ms at N = 4 and <= 20 ms at
+N = 16. PettingZoo's ``performance_benchmark`` runs too, and MPE2's ``simple_spread``
+(N = 4, continuous) beside it when ``mpe2`` is installed.
 """
 
 from __future__ import annotations
@@ -17,6 +17,7 @@ import statistics
 import time
 
 from uav_coop_env import uav_coop_v0
+from uav_coop_env.plants import PLANTS
 
 
 def steps_per_second(env, seconds: float) -> float:
@@ -56,11 +57,11 @@ def main() -> None:
     parser.add_argument("--quick", action="store_true")
     args = parser.parse_args()
     seconds = 1.0 if args.quick else 5.0
-    targets = {"point_mass": 10_000, "six_dof": 2_500}
-    for plant in ("point_mass", "six_dof"):
+    targets = {"point_mass": 10_000, "six_dof": 2_500, "six_dof_heun": 2_500}
+    for plant in (p for p in targets if p in PLANTS):  # the package measured may predate one
         env = uav_coop_v0.parallel_env(plant=plant)
         rate = steps_per_second(env, seconds)
-        print(f"uav_coop_v0 {plant:10s} N=4: {rate:8,.0f} env-steps/s "
+        print(f"uav_coop_v0 {plant:12s} N=4: {rate:8,.0f} env-steps/s "
               f"(target {targets[plant]:,}: {rate / targets[plant]:.2f}x); "
               f"reset {reset_ms(env):.1f} ms (target 20 ms)")
         from pettingzoo.test import performance_benchmark

@@ -11,6 +11,7 @@ Random actions; one torch thread for VMAS; our point mass unless the row says 6-
 |---|---|---|---|
 | ParallelEnv, point mass | env-steps/s, N = 4 | MPE2 ``simple_spread`` N = 4, continuous | >= 4x |
 | ParallelEnv, 6-DOF | env-steps/s, N = 4 | the same | >= 2x |
+| ParallelEnv, 6-DOF, Heun (``six_dof_heun``) | env-steps/s, N = 4 | the same | >= 2x |
 | CoopVecEnv, 256 agents | agent-steps/s | VMAS ``simple_spread``, 4 agents x 64 envs | >= 2x |
 | CoopVecEnv, 4096 agents | agent-steps/s | VMAS, 1024 envs | >= 1x |
 | CoopVecEnv, 16,384 agents (``--large``) | agent-steps/s | VMAS, 4096 envs | >= 1x |
@@ -38,6 +39,7 @@ from bench_vecenv import rate_vec  # noqa: E402
 from uav_coop_env import uav_coop_v0  # noqa: E402
 from uav_coop_env.env_config import EnvConfig  # noqa: E402
 from uav_coop_env.plan_pool import PlanPool  # noqa: E402
+from uav_coop_env.plants import PLANTS  # noqa: E402
 from uav_coop_env.vector import CoopVecEnv  # noqa: E402
 
 KWARGS = {"scenario": "random", "plant": "point_mass"}
@@ -110,6 +112,10 @@ def main() -> None:
              "VMAS 1024 envs", 1.0),
             ("CoopVecEnv 4096 agents, turbulence + gusts (agent-steps/s)",
              ours_vec(4096, **DISTURBED), ours_vec(4096), "ours without them", 0.5)]
+    if "six_dof_heun" in PLANTS:  # the package measured may predate it (before_after.sh)
+        rows.insert(2, ("ParallelEnv N=4, 6-DOF with Heun's integrator (env-steps/s)",
+                        ours_parallel("six_dof_heun"), mpe2_parallel(),
+                        "MPE2 simple_spread N=4", 2.0))
     if args.large:
         rows.append(("CoopVecEnv 16384 agents (agent-steps/s)", ours_vec(16384),
                      vmas_vec(4096), "VMAS 4096 envs", 1.0))

@@ -4,11 +4,12 @@ Run: python benchmarks/bench_plants.py [--quick]
 
 Targets: point-mass >= 5,000,000/s at B*N = 4096; 6-DOF >= 100,000/s at 4096 and
 >= 10,000/s at 4 (the ParallelEnv case). Random commands within the limits, calm air; the
-figures include the Python-side validation of every call.
+figures include the Python-side validation of every call. "six_dof_heun" is the 6-DOF with
+Heun's integrator instead of RK4.
 
-Then the 6-DOF's accuracy at each internal step: the largest position difference over 12 km
-of flight (turns both ways at up to the overload limit, speed changes, in moderate
-turbulence) from the same flight integrated at 0.0025 s.
+Then the 6-DOF's accuracy for each integrator and internal step: the largest position
+difference over 12 km of flight (turns both ways at up to the overload limit, speed changes,
+in moderate turbulence) from the same flight integrated by RK4 at 0.0025 s.
 """
 
 from __future__ import annotations
@@ -25,7 +26,8 @@ from uav_coop_env.plants import (
     SixDofPlant,
 )
 
-TARGETS = {("point_mass", 4096): 5e6, ("six_dof", 4096): 1e5, ("six_dof", 4): 1e4}
+TARGETS = {("point_mass", 4096): 5e6, ("six_dof", 4096): 1e5, ("six_dof", 4): 1e4,
+           ("six_dof_heun", 4096): 1e5, ("six_dof_heun", 4): 1e4}
 
 
 def rate(plant, bodies: int, seconds: float) -> float:
@@ -43,14 +45,15 @@ def rate(plant, bodies: int, seconds: float) -> float:
     return bodies * steps / (time.perf_counter() - t0)
 
 
-def position_error_m(internal_dt_s: float, reference_dt_s: float = 0.0025,
-                     distance_m: float = 12_000.0) -> float:
-    """Largest distance, over ``distance_m`` of flight of 4 UAVs, between the 6-DOF flown at
-    ``internal_dt_s`` and at ``reference_dt_s`` (the same commands and air), m."""
+def position_error_m(internal_dt_s: float, integrator: str = "rk4",
+                     reference_dt_s: float = 0.0025, distance_m: float = 12_000.0) -> float:
+    """Largest distance, over ``distance_m`` of flight of 4 UAVs, between the 6-DOF flown
+    by ``integrator`` at ``internal_dt_s`` and by RK4 at ``reference_dt_s`` (the same
+    commands and air), m."""
     from uav_coop_env.disturbances import DisturbanceConfig, DisturbanceModel
 
-    plants = [SixDofPlant(SixDofConfig(internal_dt_s=h)) for h in (internal_dt_s,
-                                                                    reference_dt_s)]
+    plants = [SixDofPlant(SixDofConfig(internal_dt_s=internal_dt_s, integrator=integrator)),
+              SixDofPlant(SixDofConfig(internal_dt_s=reference_dt_s))]
     v0, n_max = plants[0].limits.nominal_speed_mps, plants[0].limits.max_overload
     steps = int(distance_m / (v0 * 0.5))
     rng = np.random.default_rng(1)
@@ -80,6 +83,7 @@ def main() -> None:
     plants = {
         "point_mass": PointMassPlant(),
         "six_dof": SixDofPlant(),
+        "six_dof_heun": SixDofPlant(SixDofConfig(integrator="heun")),
         "six_dof (internal step 0.02 s)": SixDofPlant(SixDofConfig(internal_dt_s=0.02)),
         "point_mass (internal step 0.1 s)": PointMassPlant(PointMassConfig(internal_dt_s=0.1)),
     }
@@ -90,9 +94,9 @@ def main() -> None:
             target = TARGETS.get((name, bodies))
             note = "" if target is None else f"{target:,.0f} ({r / target:.2f}x)"
             print(f"{name:34s} {bodies:>6d} {r:>15,.0f}  {note}")
-    for h in (0.01, 0.02):
-        print(f"six_dof internal step {h:g} s: largest position error over 12 km against "
-              f"the 0.0025 s RK4: {position_error_m(h):.3g} m")
+    for integrator, h in (("rk4", 0.01), ("rk4", 0.02), ("heun", 0.01), ("heun", 0.02)):
+        print(f"six_dof, {integrator} at {h:g} s: largest position error over 12 km against "
+              f"RK4 at 0.0025 s: {position_error_m(h, integrator):.3g} m")
 
 
 if __name__ == "__main__":

@@ -22,6 +22,7 @@ from uav_coop_env.plants._six_dof_kernel import flow_angles
 
 LEVEL = SixDofPlant(SixDofConfig(level_flight=True))
 FULL = SixDofPlant(SixDofConfig(level_flight=False))
+HEUN = make_plant("six_dof_heun")  # level flight, Heun's integrator
 POINT = PointMassPlant()
 
 
@@ -81,7 +82,8 @@ def test_recovers_from_an_upset_to_straight_and_level():
 
 
 # ----- steady turns -------------------------------------------------------------------------
-@pytest.mark.parametrize("plant", [LEVEL, FULL, POINT], ids=["level", "full", "point_mass"])
+@pytest.mark.parametrize("plant", [LEVEL, FULL, HEUN, POINT],
+                         ids=["level", "full", "heun", "point_mass"])
 @pytest.mark.parametrize("speed", [80.0, 100.0, 120.0])
 @pytest.mark.parametrize("n_z", [0.5, 1.0, -1.0])
 def test_steady_turn_rate_and_radius_match_closed_form(plant, speed, n_z):
@@ -104,7 +106,7 @@ def test_steady_turn_rate_and_radius_match_closed_form(plant, speed, n_z):
 
 
 # ----- step responses -----------------------------------------------------------------------
-@pytest.mark.parametrize("plant", [LEVEL, FULL], ids=["level", "full"])
+@pytest.mark.parametrize("plant", [LEVEL, FULL, HEUN], ids=["level", "full", "heun"])
 @pytest.mark.parametrize("n_z", [0.5, 1.0, -1.0])
 def test_overload_step_response(plant, n_z):
     dt = 0.01
@@ -120,7 +122,7 @@ def test_overload_step_response(plant, n_z):
     assert tail.mean() == pytest.approx(1.0, abs=0.01)
 
 
-@pytest.mark.parametrize("plant", [LEVEL, POINT], ids=["six_dof", "point_mass"])
+@pytest.mark.parametrize("plant", [LEVEL, HEUN, POINT], ids=["six_dof", "heun", "point_mass"])
 @pytest.mark.parametrize("target", [80.0, 120.0])
 def test_speed_steps_settle_within_60_s(plant, target):
     s0 = plant.initial_state(np.array([[0.0, 0.0, 0.0]]))
@@ -141,7 +143,7 @@ def test_point_mass_speed_response_is_first_order():
 
 
 # ----- disturbances -------------------------------------------------------------------------
-@pytest.mark.parametrize("plant", [LEVEL, POINT], ids=["six_dof", "point_mass"])
+@pytest.mark.parametrize("plant", [LEVEL, HEUN, POINT], ids=["six_dof", "heun", "point_mass"])
 def test_constant_wind_displaces_the_track_by_wind_times_time(plant):
     wind = np.array([3.0, -4.0])
     s0 = plant.initial_state(np.array([[0.0, 0.0, 1.0]]))
@@ -154,7 +156,7 @@ def test_constant_wind_displaces_the_track_by_wind_times_time(plant):
     assert windy[lay.V] == pytest.approx(calm[lay.V], abs=1e-6)  # airspeed unaffected
 
 
-@pytest.mark.parametrize("plant", [LEVEL, POINT], ids=["six_dof", "point_mass"])
+@pytest.mark.parametrize("plant", [LEVEL, HEUN, POINT], ids=["six_dof", "heun", "point_mass"])
 @pytest.mark.parametrize("bias", [0.02, 0.05])
 def test_actuator_bias_scales_the_turn_rate(plant, bias):
     s0 = plant.initial_state(np.array([[0.0, 0.0, 0.0]]))
@@ -205,8 +207,41 @@ def test_batch_of_8_equals_each_alone(plant):
         np.testing.assert_allclose(alone[:, 0], together[:, b], atol=1e-9, rtol=0)
 
 
+@pytest.mark.parametrize("level_flight", [True, False])
+def test_heun_is_as_close_to_a_fine_rk4_flight_as_rk4_is(level_flight):
+    """Heun's method at 0.01 s against RK4 at 0.0025 s over 60 s of turns both ways and
+    speed changes in a ramping wind: within a quarter more than RK4 at 0.01 s is (both errors
+    come mostly from sampling the autopilot at 100 Hz), and its own error shrinks with its
+    step (it converges)."""
+    rng = np.random.default_rng(11)
+    commands = []
+    for _ in range(6):  # 6 legs of 10 s
+        cmd = np.empty((1, 4, 2))
+        cmd[..., 0], cmd[..., 1] = rng.uniform(-1.5, 1.5, 4), rng.uniform(85, 115, 4)
+        commands += [cmd] * 20
+    wind = Disturbance(rng.normal(0, 4, (1, 4, 3)), rng.normal(0, 0.2, (1, 4, 3)),
+                       np.zeros((1, 4)))
+    poses = np.column_stack([np.arange(4) * 3000.0, np.zeros(4), rng.uniform(0, 6, 4)])[None]
+
+    def flown(integrator, h):
+        plant = SixDofPlant(SixDofConfig(level_flight=level_flight, integrator=integrator,
+                                         internal_dt_s=h))
+        hist = _fly(plant, plant.initial_state(poses), commands, wind)
+        return hist[..., [SixDof.X, SixDof.Z]]
+
+    fine = flown("rk4", 0.0025)
+
+    def error(integrator, h):
+        return float(np.hypot(*np.moveaxis(flown(integrator, h) - fine, -1, 0)).max())
+
+    rk4, heun, heun_coarse = error("rk4", 0.01), error("heun", 0.01), error("heun", 0.02)
+    assert 0.0 < heun <= 1.25 * rk4
+    assert heun_coarse > 1.5 * heun
+
+
 # ----- robustness -----------------------------------------------------------------------------
-@pytest.mark.parametrize("plant", [LEVEL, FULL, POINT], ids=["level", "full", "point_mass"])
+@pytest.mark.parametrize("plant", [LEVEL, FULL, HEUN, POINT],
+                         ids=["level", "full", "heun", "point_mass"])
 def test_random_commands_beyond_limits_stay_finite_and_in_envelope(plant):
     rng = np.random.default_rng(2)
     m = 1000
@@ -247,6 +282,15 @@ def test_non_finite_command_names_the_entry(name, index, value, field):
     entry = rf"command\[{index[0]}, {index[1]}, {index[2]}\].*{field}"
     with pytest.raises(ValueError, match=entry):
         plant.step(s, cmd)
+
+
+def test_the_heun_plant_is_the_six_dof_with_heun_and_integrators_are_checked():
+    plant = make_plant("six_dof_heun")
+    assert isinstance(plant, SixDofPlant)
+    assert plant.config == SixDofConfig(integrator="heun")
+    assert make_plant("six_dof").config.integrator == "rk4"
+    with pytest.raises(ValueError, match=r"integrator must be one of \('rk4', 'heun'\)"):
+        SixDofConfig(integrator="euler")
 
 
 def test_bad_inputs_raise():

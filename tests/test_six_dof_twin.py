@@ -5,9 +5,9 @@ attitude's direction-cosine matrix, alpha and beta from the air velocity seen in
 the lift direction as the normal to the velocity in the body's symmetry plane, and every force
 projected on the trajectory axes by dot products. The kernel instead uses the closed-form
 angle relations and force components of Eq. (1); the two meet only in the physics. The
-integrator (RK4 with the autopilot sampled once per substep and held, the wind ramped over
-the step) is written again in numpy around the kernel's own autopilot law, so a step of the
-twin and of the kernel must agree too.
+integrator (RK4 or Heun's method, with the autopilot sampled once per substep and held, the
+wind ramped over the step) is written again in numpy around the kernel's own autopilot law,
+so a step of the twin and of the kernel must agree too.
 """
 
 from __future__ import annotations
@@ -115,8 +115,9 @@ def numpy_actuator_rates(y, u, p):
     return out
 
 
-def numpy_step(state, command, wind, wind_rate, bias, p, n_sub, h):
-    """One decision step of every body: RK4, autopilot sampled per substep and held."""
+def numpy_step(state, command, wind, wind_rate, bias, p, n_sub, h, integrator="rk4"):
+    """One decision step of every body: RK4 (or Heun's method), the autopilot sampled per
+    substep and held."""
     y = state.copy()
     n_cmd = np.clip(command[:, 0], -p[k.I_NMAX], p[k.I_NMAX]) * (1.0 + bias)
     v_cmd = np.clip(command[:, 1], p[k.I_VMIN], p[k.I_VMAX])
@@ -139,6 +140,11 @@ def numpy_step(state, command, wind, wind_rate, bias, p, n_sub, h):
         nx = k.NX
         k1 = deriv(y, t)
         yt = y.copy()
+        if integrator == "heun":  # the explicit trapezoid
+            yt[:, :nx] = y[:, :nx] + h * k1
+            y[:, :nx] += 0.5 * h * (k1 + deriv(yt, t + h))
+            t += h
+            continue
         yt[:, :nx] = y[:, :nx] + 0.5 * h * k1
         k2 = deriv(yt, t + 0.5 * h)
         yt[:, :nx] = y[:, :nx] + 0.5 * h * k2
@@ -150,9 +156,9 @@ def numpy_step(state, command, wind, wind_rate, bias, p, n_sub, h):
     return y
 
 
-def _flown_states(level_flight: bool, rng):
+def _flown_states(level_flight: bool, rng, integrator: str = "rk4"):
     """A batch of states that have manoeuvred: turning, banked, off trim, actuators moving."""
-    plant = SixDofPlant(SixDofConfig(level_flight=level_flight))
+    plant = SixDofPlant(SixDofConfig(level_flight=level_flight, integrator=integrator))
     n = 12
     poses = np.column_stack([rng.uniform(-5e3, 5e3, (n, 2)), rng.uniform(-np.pi, np.pi, n)])
     state = plant.initial_state(poses[None], speed_mps=rng.uniform(85.0, 115.0, n)[None],
@@ -184,10 +190,11 @@ def test_rigid_body_derivative_equals_the_vector_form(level_flight):
         assert flow[k.F_BETA] == pytest.approx(beta[m], abs=1e-12)
 
 
+@pytest.mark.parametrize("integrator", ["rk4", "heun"])
 @pytest.mark.parametrize("level_flight", [True, False])
-def test_compiled_step_equals_the_numpy_integrator(level_flight):
+def test_compiled_step_equals_the_numpy_integrator(level_flight, integrator):
     rng = np.random.default_rng(7 + level_flight)
-    plant, state = _flown_states(level_flight, rng)
+    plant, state = _flown_states(level_flight, rng, integrator)
     p = plant._params
     n = len(state)
     command = np.column_stack([rng.uniform(-1.2, 1.2, n), rng.uniform(75.0, 125.0, n)])
@@ -197,7 +204,7 @@ def test_compiled_step_equals_the_numpy_integrator(level_flight):
     h = plant.config.internal_dt_s
     out = np.empty_like(state)
     k.step_bodies(state, command, wind, wind_rate, bias, p, 50, h, out)
-    twin = numpy_step(state, command, wind, wind_rate, bias, p, 50, h)
+    twin = numpy_step(state, command, wind, wind_rate, bias, p, 50, h, integrator)
     # Over 0.5 s of flight: positions to a millimetre, angles to micro-radians.
     np.testing.assert_allclose(out[:, [k.X, k.Z, k.ALT]], twin[:, [k.X, k.Z, k.ALT]],
                                atol=1e-3, rtol=0)

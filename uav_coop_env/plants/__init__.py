@@ -2,11 +2,13 @@
 point-mass model for fast training.
 
 Both take states ``(B, N, columns)`` and ``step(state, command, disturbance, dt)`` with
-``command[..., :] = (n_z, airspeed_mps)``; ``make_plant("six_dof" | "point_mass")`` picks one.
+``command[..., :] = (n_z, airspeed_mps)``; ``make_plant(name)`` picks one of ``PLANTS``:
+"six_dof", "six_dof_heun" (the same aircraft, a cheaper integrator) or "point_mass".
 """
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from typing import Any
 
 from uav_coop_env.disturbances.sample import Disturbance  # the plants' input, re-exported
@@ -20,18 +22,20 @@ from uav_coop_env.plants.six_dof import (
     SixDofConfig,
     SixDofPlant,
     TrimPoint,
+    heun_config,
     trim_level,
 )
 
-#: The one list of plants: name -> (plant class, config class). Every choice of a plant by
+#: The one list of plants: name -> (plant class, config class or maker). Every choice of a plant by
 #: name (``EnvConfig.plant``, the CLI, the training config) reads it. A new plant is its own
 #: module plus one ``register_plant`` line (``CONTRIBUTING.md``).
-PLANTS: dict[str, tuple[type, type]] = {}
+PLANTS: dict[str, tuple[type, Callable[..., Any]]] = {}
 
 
-def register_plant(name: str, plant_class: type, config_class: type) -> None:
+def register_plant(name: str, plant_class: type, config_class: Callable[..., Any]) -> None:
     """Add a plant: ``plant_class(config)`` must be a ``BatchedPlant`` and ``config_class``
-    take a ``limits=`` keyword (``CommandLimits``)."""
+    (a config class, or a function that makes one) take a ``limits=`` keyword
+    (``CommandLimits``)."""
     if not isinstance(name, str) or not name:
         raise ValueError(f"plant name must be a non-empty string; got {name!r}")
     if name in PLANTS:
@@ -41,6 +45,9 @@ def register_plant(name: str, plant_class: type, config_class: type) -> None:
 
 register_plant("six_dof", SixDofPlant, SixDofConfig)
 register_plant("point_mass", PointMassPlant, PointMassConfig)
+#: The 6-DOF with Heun's integrator: about twice as fast at the same accuracy against a fine
+#: RK4 flight; not the tasks' default (their published results use RK4).
+register_plant("six_dof_heun", SixDofPlant, heun_config)
 
 
 def make_plant(name: str, config: Any = None, limits: CommandLimits | None = None) -> Any:
@@ -49,8 +56,8 @@ def make_plant(name: str, config: Any = None, limits: CommandLimits | None = Non
     if name not in PLANTS:
         raise ValueError(f"plant must be one of {tuple(PLANTS)}; got {name!r}")
     cls, config_cls = PLANTS[name]
-    if config is None and limits is not None:
-        config = config_cls(limits=limits)
+    if config is None:
+        config = config_cls() if limits is None else config_cls(limits=limits)
     return cls(config)
 
 

@@ -1,4 +1,5 @@
-"""Compiled 6-DOF step: Eq. (1) (and Eq. (2) in level flight), actuators, autopilot, RK4.
+"""Compiled 6-DOF step: Eq. (1) (and Eq. (2) in level flight), actuators, autopilot, and the
+integrator (RK4, or Heun's second-order method: ``SixDofConfig.integrator``).
 
 Everything here works on one body at a time inside a loop over all B*N bodies, so numba
 keeps the state in registers; the parameter vector is built from the frozen dataclasses by
@@ -49,12 +50,13 @@ PARAM_NAMES = (
     "tau_fin", "fin_rate", "max_aileron", "max_rudder", "max_elevator", "tau_thrust",
     "roll_w", "roll_z", "pitch_w", "pitch_z", "yaw_w", "yaw_z", "speed_gain",
     "alt_gain", "alt_rate_gain", "max_bank", "max_alpha", "n_max", "v_min", "v_max",
-    "level",
+    "level", "heun",
 )
 (I_MASS, I_S, I_L, I_JX, I_JY, I_JZ, I_PMAX, I_CL0, I_CLA, I_CLD, I_ALIN, I_ASTALL, I_CD0,
  I_K, I_CZB, I_CZD, I_MXB, I_MXD, I_MXP, I_MYB, I_MYD, I_MYR, I_MZ0, I_MZA, I_MZD, I_MZQ,
  I_TAUF, I_FRATE, I_DXMAX, I_DYMAX, I_DZMAX, I_TAUP, I_RW, I_RZ, I_PW, I_PZ, I_YW, I_YZ,
- I_KV, I_KH, I_KHD, I_BANK, I_AMAX, I_NMAX, I_VMIN, I_VMAX, I_LEVEL) = range(len(PARAM_NAMES))
+ I_KV, I_KH, I_KHD, I_BANK, I_AMAX, I_NMAX, I_VMIN, I_VMAX, I_LEVEL, I_HEUN) = range(
+    len(PARAM_NAMES))
 # What rigid_body hands the autopilot (state-dependent quantities it would otherwise recompute).
 (F_ALPHA, F_BETA, F_SA, F_CA, F_CB, F_SGV, F_CGV, F_CTH, F_STH, F_CP, F_SP, F_CG, F_SG, F_QS,
  F_DRAG) = range(15)
@@ -303,9 +305,30 @@ def autopilot(y, flow, n_cmd, v_cmd, p, u, level_bank, level_n_total):
     u[3] = min(p[I_PMAX], max(0.0, thrust_cmd))
 
 
+@njit(cache=True, fastmath=True, inline="always")
+def heun_stage(y, yt, u, w, wind, wind_rate, m, t, h, rho, p, k1, k2, flow, level, cth0,
+               sth0):
+    """Complete a Heun substep of body ``m`` from ``y`` with the first slope ``k1`` (taken
+    at ``y``, time ``t``): the slope ``k2`` at the Euler predictor ``y + h k1``, then
+    ``y += h (k1 + k2) / 2`` in place. Second order, so per substep its error is larger than
+    RK4's; over a flight both stay within the error of sampling the autopilot once per
+    substep (``benchmarks/bench_plants.py`` measures both against a finer RK4)."""
+    for j in range(NX):
+        yt[j] = y[j] + h * k1[j]
+    for j in range(3):
+        w[j] = wind[m, j] + wind_rate[m, j] * (t + h)
+    cth, sth = path_angle_trig(yt, level, cth0, sth0)
+    derivatives(yt, u, w, wind_rate[m], rho, p, k2, flow, cth, sth)
+    for j in range(NX):
+        y[j] += 0.5 * h * (k1[j] + k2[j])
+
+
 @njit(cache=True, fastmath=True)
 def step_bodies(state, command, wind, wind_rate, bias, p, n_sub, h, out):
-    """Advance every body one decision step of ``n_sub`` RK4 substeps of ``h`` seconds.
+    """Advance every body one decision step of ``n_sub`` substeps of ``h`` seconds, each an
+    RK4 step or, where ``p[I_HEUN]`` is set, a step of Heun's method (the explicit trapezoid:
+    two derivative evaluations instead of four). The digital autopilot samples the state at
+    the start of each substep and holds its output over it either way.
 
     Args:
         state: ``(M, NS)`` states (SixDof layout).
@@ -314,7 +337,7 @@ def step_bodies(state, command, wind, wind_rate, bias, p, n_sub, h, out):
         wind_rate: ``(M, 3)`` its (constant) rate over the step, m/s^2.
         bias: ``(M,)`` actuator overload bias b.
         p: parameter vector.
-        n_sub: RK4 substeps per decision step.
+        n_sub: substeps per decision step.
         h: substep, s.
         out: ``(M, NS)`` receives the new states.
     """
@@ -329,6 +352,7 @@ def step_bodies(state, command, wind, wind_rate, bias, p, n_sub, h, out):
     w = np.empty(3)
     flow = np.empty(N_FLOW)
     level = p[I_LEVEL] > 0.5
+    heun = p[I_HEUN] > 0.5
     for m in range(state.shape[0]):
         for j in range(state.shape[1]):
             y[j] = state[m, j]
@@ -349,6 +373,11 @@ def step_bodies(state, command, wind, wind_rate, bias, p, n_sub, h, out):
             rigid_body(y, w, wind_rate[m], rho, p, k1, flow, cth, sth)
             autopilot(y, flow, n_cmd, v_cmd, p, u, level_bank, level_n_total)
             actuator_rates(y, u, p, k1)
+            if heun:
+                heun_stage(y, yt, u, w, wind, wind_rate, m, t, h, rho, p, k1, k2, flow,
+                           level, cth0, sth0)
+                t += h
+                continue
             for j in range(nx):
                 yt[j] = y[j] + 0.5 * h * k1[j]
             for j in range(3):

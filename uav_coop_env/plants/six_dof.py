@@ -7,6 +7,7 @@ dataclasses (one source for every number), trims the initial state and validates
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -71,6 +72,10 @@ class AutopilotGains:
         require_positive(self)
 
 
+#: The 6-DOF plant's integrators (``SixDofConfig.integrator``).
+INTEGRATORS = ("rk4", "heun")
+
+
 @dataclass(frozen=True)
 class SixDofConfig:
     """Everything the 6-DOF plant needs."""
@@ -83,11 +88,21 @@ class SixDofConfig:
     """Eq. (2), the paper's simulated mode: theta = 0 and altitude constant. False: the full
     Eq. (1) with altitude held by the autopilot."""
     internal_dt_s: float = 0.01
-    """RK4 step, s; a decision step must be a whole multiple of it."""
+    """Integrator substep, s, which is also the autopilot's sample period (it samples the
+    state once per substep and holds its output); a decision step must be a whole multiple
+    of it."""
+    integrator: str = "rk4"
+    """"rk4" (classical Runge-Kutta, four derivative evaluations a substep; what every
+    published 6-DOF result used) or "heun" (Heun's second-order method, two evaluations:
+    about twice as fast, and at 0.01 s as close to a 0.0025 s RK4 flight as RK4 at 0.01 s is,
+    because sampling the autopilot at 100 Hz, not the integrator, sets that error;
+    ``docs/speed.md``). The plant ``"six_dof_heun"`` is this plant with "heun"."""
 
     def __post_init__(self) -> None:
         if not 1e-4 <= self.internal_dt_s <= 0.05:
             raise ValueError(f"internal_dt_s must be in [1e-4, 0.05] s; got {self.internal_dt_s}")
+        if self.integrator not in INTEGRATORS:
+            raise ValueError(f"integrator must be one of {INTEGRATORS}; got {self.integrator!r}")
 
 
 def pack_parameters(config: SixDofConfig) -> NDArray[np.float64]:
@@ -116,6 +131,7 @@ def pack_parameters(config: SixDofConfig) -> NDArray[np.float64]:
         "alt_rate_gain": ap.altitude_rate_gain_per_s, "max_bank": np.deg2rad(ap.max_bank_deg),
         "max_alpha": np.deg2rad(ap.max_alpha_deg), "n_max": lim.max_overload,
         "v_min": v_min, "v_max": v_max, "level": 1.0 if config.level_flight else 0.0,
+        "heun": 1.0 if config.integrator == "heun" else 0.0,
     }
     return np.array([float(values[name]) for name in kernel.PARAM_NAMES])
 
@@ -156,6 +172,12 @@ def trim_level(aero: AeroModel, speed_mps: ArrayLike, altitude_m: ArrayLike) -> 
     elevator = -(aero.mz0 + aero.mz_alpha * alpha) / aero.mz_delta_z
     return TrimPoint(speed_mps=v, altitude_m=np.asarray(altitude_m), alpha_rad=alpha,
                      thrust_n=thrust, elevator_rad=elevator)
+
+
+def heun_config(**fields: Any) -> SixDofConfig:
+    """A ``SixDofConfig`` with Heun's integrator (the config of the ``"six_dof_heun"``
+    plant); ``fields`` as for ``SixDofConfig``."""
+    return SixDofConfig(**{"integrator": "heun", **fields})
 
 
 class SixDofPlant(BatchedPlant):
