@@ -83,7 +83,7 @@ class EnvConfig:
     literal turning radii; "random": the Sec. 4.1 Monte Carlo) or a ``Scenario``."""
     plant: str = "six_dof"
     """A name in ``plants.PLANTS``: "six_dof" (paper Eq. (1)/(2)), "six_dof_heun" (the same,
-    a cheaper integrator, ~2x faster) or "point_mass" (fast)."""
+    a cheaper integrator, ~1.5-1.8x the plant's speed) or "point_mass" (fast)."""
     n_uavs: int = bounded(4, 1, 64, integer=True)
     """Team size N (the paper scenario has exactly 4)."""
     max_cycles: int = bounded(1200, 1, 100000, integer=True)

@@ -45,7 +45,7 @@ def register_plant(name: str, plant_class: type, config_class: Callable[..., Any
 
 register_plant("six_dof", SixDofPlant, SixDofConfig)
 register_plant("point_mass", PointMassPlant, PointMassConfig)
-#: The 6-DOF with Heun's integrator: about twice as fast at the same accuracy against a fine
+#: The 6-DOF with Heun's integrator: ~1.5-1.8x the speed at the same accuracy against a fine
 #: RK4 flight; not the tasks' default (their published results use RK4).
 register_plant("six_dof_heun", SixDofPlant, heun_config)
 

@@ -94,9 +94,9 @@ class SixDofConfig:
     integrator: str = "rk4"
     """"rk4" (classical Runge-Kutta, four derivative evaluations a substep; what every
     published 6-DOF result used) or "heun" (Heun's second-order method, two evaluations:
-    about twice as fast, and at 0.01 s as close to a 0.0025 s RK4 flight as RK4 at 0.01 s is,
-    because sampling the autopilot at 100 Hz, not the integrator, sets that error;
-    ``docs/speed.md``). The plant ``"six_dof_heun"`` is this plant with "heun"."""
+    ~1.5-1.8x the plant's speed, and at 0.01 s as close to a 0.0025 s RK4 flight as RK4 at
+    0.01 s is, because sampling the autopilot at 100 Hz, not the integrator, sets that
+    error; ``docs/speed.md``). The plant ``"six_dof_heun"`` is this plant with "heun"."""
 
     def __post_init__(self) -> None:
         if not 1e-4 <= self.internal_dt_s <= 0.05:
