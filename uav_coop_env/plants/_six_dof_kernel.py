@@ -306,21 +306,17 @@ def autopilot(y, flow, n_cmd, v_cmd, p, u, level_bank, level_n_total):
 
 
 @njit(cache=True, fastmath=True, inline="always")
-def heun_stage(y, yt, u, w, wind, wind_rate, m, t, h, rho, p, k1, k2, flow, level, cth0,
-               sth0):
-    """Complete a Heun substep of body ``m`` from ``y`` with the first slope ``k1`` (taken
-    at ``y``, time ``t``): the slope ``k2`` at the Euler predictor ``y + h k1``, then
-    ``y += h (k1 + k2) / 2`` in place. Second order, so per substep its error is larger than
-    RK4's; over a flight both stay within the error of sampling the autopilot once per
-    substep (``benchmarks/bench_plants.py`` measures both against a finer RK4)."""
+def slope_at(y, yt, k_from, step, t_at, m, wind, wind_rate, u, rho, p, k_out, flow, w, level,
+             cth0, sth0):
+    """One stage of the integrator for body ``m``: ``k_out`` = the derivative at
+    ``yt = y + step * k_from`` and time ``t_at`` s into the decision step (the wind ``w``
+    ramped to then), the autopilot's output ``u`` held."""
     for j in range(NX):
-        yt[j] = y[j] + h * k1[j]
+        yt[j] = y[j] + step * k_from[j]
     for j in range(3):
-        w[j] = wind[m, j] + wind_rate[m, j] * (t + h)
+        w[j] = wind[m, j] + wind_rate[m, j] * t_at
     cth, sth = path_angle_trig(yt, level, cth0, sth0)
-    derivatives(yt, u, w, wind_rate[m], rho, p, k2, flow, cth, sth)
-    for j in range(NX):
-        y[j] += 0.5 * h * (k1[j] + k2[j])
+    derivatives(yt, u, w, wind_rate[m], rho, p, k_out, flow, cth, sth)
 
 
 @njit(cache=True, fastmath=True)
@@ -373,29 +369,20 @@ def step_bodies(state, command, wind, wind_rate, bias, p, n_sub, h, out):
             rigid_body(y, w, wind_rate[m], rho, p, k1, flow, cth, sth)
             autopilot(y, flow, n_cmd, v_cmd, p, u, level_bank, level_n_total)
             actuator_rates(y, u, p, k1)
-            if heun:
-                heun_stage(y, yt, u, w, wind, wind_rate, m, t, h, rho, p, k1, k2, flow,
-                           level, cth0, sth0)
-                t += h
-                continue
-            for j in range(nx):
-                yt[j] = y[j] + 0.5 * h * k1[j]
-            for j in range(3):
-                w[j] = wind[m, j] + wind_rate[m, j] * (t + 0.5 * h)
-            cth, sth = path_angle_trig(yt, level, cth0, sth0)
-            derivatives(yt, u, w, wind_rate[m], rho, p, k2, flow, cth, sth)
-            for j in range(nx):
-                yt[j] = y[j] + 0.5 * h * k2[j]
-            cth, sth = path_angle_trig(yt, level, cth0, sth0)
-            derivatives(yt, u, w, wind_rate[m], rho, p, k3, flow, cth, sth)
-            for j in range(nx):
-                yt[j] = y[j] + h * k3[j]
-            for j in range(3):
-                w[j] = wind[m, j] + wind_rate[m, j] * (t + h)
-            cth, sth = path_angle_trig(yt, level, cth0, sth0)
-            derivatives(yt, u, w, wind_rate[m], rho, p, k4, flow, cth, sth)
-            for j in range(nx):
-                y[j] += h / 6.0 * (k1[j] + 2.0 * k2[j] + 2.0 * k3[j] + k4[j])
+            if heun:  # the explicit trapezoid: the slope at the Euler predictor, averaged
+                slope_at(y, yt, k1, h, t + h, m, wind, wind_rate, u, rho, p, k2, flow, w,
+                         level, cth0, sth0)
+                for j in range(nx):
+                    y[j] += 0.5 * h * (k1[j] + k2[j])
+            else:  # RK4
+                slope_at(y, yt, k1, 0.5 * h, t + 0.5 * h, m, wind, wind_rate, u, rho, p, k2,
+                         flow, w, level, cth0, sth0)
+                slope_at(y, yt, k2, 0.5 * h, t + 0.5 * h, m, wind, wind_rate, u, rho, p, k3,
+                         flow, w, level, cth0, sth0)
+                slope_at(y, yt, k3, h, t + h, m, wind, wind_rate, u, rho, p, k4, flow, w,
+                         level, cth0, sth0)
+                for j in range(nx):
+                    y[j] += h / 6.0 * (k1[j] + 2.0 * k2[j] + 2.0 * k3[j] + k4[j])
             t += h
         for j in range(nx):
             out[m, j] = y[j]
