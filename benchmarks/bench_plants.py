@@ -24,6 +24,7 @@ from uav_coop_env.plants import (
     PointMassPlant,
     SixDofConfig,
     SixDofPlant,
+    make_plant,
 )
 
 TARGETS = {("point_mass", 4096): 5e6, ("six_dof", 4096): 1e5, ("six_dof", 4): 1e4,
@@ -83,7 +84,7 @@ def main() -> None:
     plants = {
         "point_mass": PointMassPlant(),
         "six_dof": SixDofPlant(),
-        "six_dof_heun": SixDofPlant(SixDofConfig(integrator="heun")),
+        "six_dof_heun": make_plant("six_dof_heun"),
         "six_dof (internal step 0.02 s)": SixDofPlant(SixDofConfig(internal_dt_s=0.02)),
         "point_mass (internal step 0.1 s)": PointMassPlant(PointMassConfig(internal_dt_s=0.1)),
     }

@@ -364,7 +364,7 @@ def step_bodies(state, command, wind, wind_rate, bias, p, n_sub, h, out):
             for j in range(3):
                 w[j] = wind[m, j] + wind_rate[m, j] * t
             # The digital autopilot samples the state once per substep and holds its output;
-            # it reuses the first RK4 stage's trigonometry (same state).
+            # it reuses the first stage's trigonometry (same state).
             cth, sth = path_angle_trig(y, level, cth0, sth0)
             rigid_body(y, w, wind_rate[m], rho, p, k1, flow, cth, sth)
             autopilot(y, flow, n_cmd, v_cmd, p, u, level_bank, level_n_total)
