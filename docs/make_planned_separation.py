@@ -2,9 +2,11 @@
 deconfliction (``PlannerConfig.deconflict``).
 
 For each team size (the tasks ``random`` for N = 4, ``crowded-n8`` and ``crowded-n16``), plan
-the scenarios of ``--plans`` seeds both ways and record the closest planned approach of two
-UAVs flown at the plan's common pace (``planning.separation.planned_separation``). Run from
-the repository root:
+the scenarios of ``--plans`` seeds three ways (``MODES``: the paper's planner, the v1 tasks'
+deconfliction, and the deconfliction with the exhaustive departure search) and record the
+closest planned approach of two UAVs flown at the plan's common pace
+(``planning.separation.planned_separation``), beside three estimates of what the starts
+allow. Run from the repository root:
 
     python docs/make_planned_separation.py            # 1,000 plans per team size
     python docs/make_planned_separation.py --plans 100
@@ -36,6 +38,7 @@ from uav_coop_env.planning.separation import (  # noqa: E402
     pairwise_closest_m,
     planned_separation,
     start_escape_m,
+    starts_jointly_allow,
 )
 
 TASKS = ("random-v0", "crowded-n8-v0", "crowded-n16-v0")
@@ -47,6 +50,21 @@ FIRST_SEED = 5_000_000
 
 #: The later window's start, s: after the first turns out of the start geometry.
 LATER_S = 20.0
+#: The planners compared: ``PlannerConfig`` fields over each task's own.
+MODES = {"off": {},
+         "on": {"deconflict": True},
+         "on_exhaustive": {"deconflict": True, "deconflict_departure_search": "exhaustive",
+                           "deconflict_clear_m": 0.0}}
+#: How each mode reads in the table.
+MODE_LABELS = {"off": "off", "on": "on (v1)", "on_exhaustive": "on, exhaustive legs"}
+#: The estimates of what the starts allow (``starts_allow``): key -> (its name in the JSON,
+#: its column, the column of the plans that keep 500 m where it allows it).
+ESTIMATES = {
+    "starts": ("starts", "starts allow 500 m", "≥ 500 m where the starts allow"),
+    "flyable": ("flyable_turns", "flyable turns allow 500 m",
+                "≥ 500 m where flyable turns allow"),
+    "joint": ("flyable_turns_jointly", "flyable turns allow 500 m jointly",
+              "≥ 500 m where flyable turns allow jointly")}
 
 
 def start_bound_m(starts: np.ndarray, vehicle: Any) -> np.ndarray:
@@ -57,6 +75,22 @@ def start_bound_m(starts: np.ndarray, vehicle: Any) -> np.ndarray:
     return np.minimum(start_escape_m(starts, vehicle.nominal_speed_mps, tightest), SAFETY_M)
 
 
+def starts_allow(starts: np.ndarray, vehicle: Any, planner: Any) -> dict[str, bool]:
+    """Whether the starts allow 500 m for every pair, three ways (``ESTIMATES``).
+
+    - "starts": some pair of constant turns (7 curvatures each) up to the vehicle's tightest
+      (``start_bound_m``), for each pair alone;
+    - "flyable": the same with turns no tighter than the planner's ``min_turn_radius_m``,
+      the turns a follower can hold in the tasks' wind;
+    - "joint": one choice of left, straight or right at that radius for every UAV at once
+      (``separation.starts_jointly_allow``), what the planner's departure legs can fly.
+    """
+    speed, radius = vehicle.nominal_speed_mps, planner.min_turn_radius_m
+    return {"starts": bool((start_bound_m(starts, vehicle) >= SAFETY_M).all()),
+            "flyable": bool((start_escape_m(starts, speed, radius) >= SAFETY_M).all()),
+            "joint": starts_jointly_allow(starts, speed, radius, SAFETY_M)}
+
+
 def write_results(stem: str, data: Any, lines: list[str]) -> None:
     """``docs/results/STEM.json`` and ``.md`` (atomically); the table printed too."""
     out = ROOT / "docs" / "results" / stem
@@ -65,44 +99,52 @@ def write_results(stem: str, data: Any, lines: list[str]) -> None:
     print("\n".join(lines))
 
 
-def _one(job: tuple[str, int]) -> tuple[float, ...]:
-    """Of one scenario: (separation off, on, plan time off, on, separation after ``LATER_S``
-    off, on, whether its starts allow 500 m: 1.0 or 0.0)."""
+def _one(job: tuple[str, int]) -> dict[str, Any]:
+    """Of one scenario: per mode of ``MODES`` its closest planned approach, that after
+    ``LATER_S``, the plan time and the worst shortfall below what the starts allow (m); and
+    whether the starts allow 500 m by each estimate (``starts_allow``)."""
     task, seed = job
-    off = EnvConfig.from_kwargs(task=task, plant="point_mass")
-    on = EnvConfig.from_kwargs(task=task, plant="point_mass",
-                               planner=dataclasses.replace(off.planner, deconflict=True))
-    scenario = draw_scenario(off, np.random.default_rng(seed).spawn(3)[0])
-    out = []
-    for config in (off, on):
+    base = EnvConfig.from_kwargs(task=task, plant="point_mass")
+    scenario = draw_scenario(base, np.random.default_rng(seed).spawn(3)[0])
+    starts = np.asarray(scenario.starts)
+    bound = start_bound_m(starts, base.vehicle)
+    row: dict[str, Any] = {"allow": starts_allow(starts, base.vehicle, base.planner)}
+    for mode, fields in MODES.items():
+        config = EnvConfig.from_kwargs(task=task, plant="point_mass",
+                                       planner=dataclasses.replace(base.planner, **fields))
         t0 = time.perf_counter()
         plan = plan_for(config, scenario)
-        out.append((planned_separation(plan).distance_m, time.perf_counter() - t0,
-                    planned_separation(plan, after_s=LATER_S).distance_m))
-    starts = np.array([u.start for u in plan.uavs])
-    bound = start_bound_m(starts, off.vehicle)
-    allowed = bool((bound >= SAFETY_M).all())
-    # How far the deconflicted plan's worst pair falls short of what its starts allow.
-    closest, _ = pairwise_closest_m(plan)
-    shortfall = float(np.max(bound - closest))
-    return (out[0][0], out[1][0], out[0][1], out[1][1], out[0][2], out[1][2], float(allowed),
-            shortfall)
+        elapsed = time.perf_counter() - t0
+        closest, _ = pairwise_closest_m(plan)
+        row[mode] = (planned_separation(plan).distance_m, elapsed,
+                     planned_separation(plan, after_s=LATER_S).distance_m,
+                     float(np.max(bound - closest)))
+    return row
 
 
-def _stats(sep: np.ndarray, times: np.ndarray, later: np.ndarray,
-           allowed: np.ndarray, shortfall: np.ndarray | None) -> dict[str, float]:
-    within = {} if shortfall is None else {
+def _share_where(sep: np.ndarray, where: np.ndarray) -> float:
+    """The share of ``sep`` >= 500 m among the scenarios ``where`` (nan where there are none)."""
+    return float((sep[where] >= SAFETY_M).mean()) if where.any() else float("nan")
+
+
+def _stats(rows: np.ndarray, allow: dict[str, np.ndarray], deconflicted: bool
+           ) -> dict[str, float]:
+    """The figures of one task and mode; ``rows``: ``(plans, 4)`` of ``_one``'s tuples."""
+    sep, times, later, shortfall = rows.T
+    within = {} if not deconflicted else {
         "share_within_50_m_of_what_starts_allow": float((shortfall <= 50.0).mean()),
         "worst_shortfall_below_what_starts_allow_m": float(shortfall.max())}
+    estimates = {}
+    for key, where in allow.items():
+        name = ESTIMATES[key][0]
+        estimates[f"share_{name}_allow_500_m"] = float(where.mean())
+        estimates[f"share_at_least_500_m_where_{name}_allow"] = _share_where(sep, where)
     return {**within, "plans": int(sep.size), "min_m": float(sep.min()),
             "share_at_least_500_m_after_20_s": float((later >= SAFETY_M).mean()),
             "p5_m": float(np.percentile(sep, 5)), "median_m": float(np.median(sep)),
             "share_at_least_500_m": float((sep >= SAFETY_M).mean()),
             "share_at_least_50_m": float((sep >= 50.0).mean()),
-            "share_starts_allow_500_m": float(allowed.mean()),
-            "share_at_least_500_m_where_starts_allow":
-                float((sep[allowed] >= SAFETY_M).mean()) if allowed.any() else float("nan"),
-            "median_plan_ms": float(1e3 * np.median(times))}
+            **estimates, "median_plan_ms": float(1e3 * np.median(times))}
 
 
 def _percent(share: float) -> str:
@@ -121,19 +163,25 @@ def main() -> int:
     with ProcessPoolExecutor(max_workers=args.workers) as pool:
         for task in TASKS:
             jobs = [(task, FIRST_SEED + k) for k in range(args.plans)]
-            rows = np.array(list(tqdm(pool.map(_one, jobs, chunksize=4), total=len(jobs),
-                                      desc=task)))
-            allowed = rows[:, 6] > 0.5
-            results[task] = {"n_uavs": EnvConfig.from_kwargs(task=task).n_uavs,
-                             "off": _stats(rows[:, 0], rows[:, 2], rows[:, 4], allowed, None),
-                             "on": _stats(rows[:, 1], rows[:, 3], rows[:, 5], allowed,
-                                          rows[:, 7])}
+            rows = list(tqdm(pool.map(_one, jobs, chunksize=4), total=len(jobs), desc=task))
+            allow = {key: np.array([r["allow"][key] for r in rows]) for key in ESTIMATES}
+            results[task] = {"n_uavs": EnvConfig.from_kwargs(task=task).n_uavs} | {
+                mode: _stats(np.array([r[mode] for r in rows]), allow, mode != "off")
+                for mode in MODES}
+    columns = ["task", "N", "deconflict", "≥ 500 m", "≥ 500 m after 20 s", "≥ 50 m",
+               "min (m)", "5th pct (m)", "median (m)"]
+    for _, heading, where_heading in ESTIMATES.values():
+        columns += [heading, where_heading]
+    columns += ["within 50 m of what the starts allow", "median plan time (ms)"]
     lines = ["# Planned separation of the static planner", "",
              f"Closest planned approach of two UAVs, each flying its reference path at the "
              f"plan's common pace, over {args.plans} random scenarios per team size (seeds "
-             f"from {FIRST_SEED:,}); without and with `PlannerConfig(deconflict=True)` (the "
-             "planner of `crowded-n8-v1` and `crowded-n16-v1`). Regenerate: "
-             "`python docs/make_planned_separation.py`.", "",
+             f"from {FIRST_SEED:,}), planned three ways: the paper's planner (off), the "
+             "deconfliction of `crowded-n8-v1` and `crowded-n16-v1` (`PlannerConfig("
+             "deconflict=True)`), and the same with `deconflict_departure_search="
+             "\"exhaustive\"` and `deconflict_clear_m=0` (every combination of departure "
+             "turns, and no pair let stop the search short of what its starts allow). "
+             "Regenerate: `python docs/make_planned_separation.py`.", "",
              "- \"≥ 500 m after 20 s\" leaves out the first 20 s, in which starts 500 m "
              "apart with arbitrary headings decide most of the separation.",
              "- \"starts allow 500 m\": scenarios in which, for every pair, some pair of "
@@ -144,25 +192,32 @@ def main() -> int:
              "them 500 m apart (an estimate: a plan that changes its turn within those 30 s "
              "is not covered); \"≥ 500 m where the starts allow\" is the share of the "
              "first kind.",
+             "- \"flyable turns allow 500 m\": the same with turns no tighter than the "
+             "planner's `min_turn_radius_m` (1200 m: n = 0.95 at V0 in the 5.7 m/s wind of "
+             "Table 2, where the tightest turn above needs n_max in calm air), the turns a "
+             "follower can hold in the tasks' wind.",
+             "- \"flyable turns allow 500 m jointly\": one choice of left, straight or "
+             "right at that radius for every UAV at once keeps every pair 500 m apart over "
+             "the first 30 s (`separation.starts_jointly_allow`). The two estimates above "
+             "ask each pair alone, so a UAV may need one turn for one neighbour and another "
+             "for the next; the planner's departure legs fly one turn each.",
              "- \"within 50 m of what the starts allow\" (deconflicted plans): every pair "
              "keeps at least min(500 m, the separation its starts allow) less 50 m.", "",
-             "| task | N | deconflict | ≥ 500 m | ≥ 500 m after 20 s | ≥ 50 m | min (m) | "
-             "5th pct (m) | median (m) | starts allow 500 m | ≥ 500 m where the starts "
-             "allow | within 50 m of what the starts allow | median plan time (ms) |",
-             "|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
+             "| " + " | ".join(columns) + " |", "|" + "---|" * len(columns)]
     for task, r in results.items():
-        for mode in ("off", "on"):
+        for mode in MODES:
             s = r[mode]
-            lines.append(f"| `{task}` | {r['n_uavs']} | {mode} | "
-                         f"{100 * s['share_at_least_500_m']:.1f} % | "
-                         f"{100 * s['share_at_least_500_m_after_20_s']:.1f} % | "
-                         f"{100 * s['share_at_least_50_m']:.1f} % | {s['min_m']:.0f} | "
-                         f"{s['p5_m']:.0f} | {s['median_m']:.0f} | "
-                         f"{100 * s['share_starts_allow_500_m']:.1f} % | "
-                         f"{_percent(s['share_at_least_500_m_where_starts_allow'])} | "
-                         + (f"{100 * s['share_within_50_m_of_what_starts_allow']:.1f} % | "
-                            if mode == "on" else "– | ")
-                         + f"{s['median_plan_ms']:.0f} |")
+            cells = [f"`{task}`", str(r["n_uavs"]), MODE_LABELS[mode],
+                     _percent(s["share_at_least_500_m"]),
+                     _percent(s["share_at_least_500_m_after_20_s"]),
+                     _percent(s["share_at_least_50_m"]), f"{s['min_m']:.0f}",
+                     f"{s['p5_m']:.0f}", f"{s['median_m']:.0f}"]
+            for name, _, _ in ESTIMATES.values():
+                cells += [_percent(s[f"share_{name}_allow_500_m"]),
+                          _percent(s[f"share_at_least_500_m_where_{name}_allow"])]
+            cells += [_percent(s.get("share_within_50_m_of_what_starts_allow", np.nan)),
+                      f"{s['median_plan_ms']:.0f}"]
+            lines.append("| " + " | ".join(cells) + " |")
     write_results("planned_separation", results, lines)
     return 0
 

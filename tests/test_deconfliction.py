@@ -134,6 +134,18 @@ def test_start_escape_against_closed_form_and_brute_force():
         assert got == pytest.approx(_escape_brute_force(p, q, v, r), abs=50.0)
 
 
+def test_start_escape_flies_its_straight_option_at_any_radius():
+    # At 1200 m with 7 levels, linspace's middle curvature is -1e-19, not 0: an arc of that
+    # curvature does not move, so a UAV "flying straight" stayed at its start and this pair
+    # (from crowded-n8-v0) seemed to keep 1,082 m instead of the 451 m its turns give.
+    from uav_coop_env.planning.separation import start_escape_m
+
+    p, q = (21003.68, 2433.05, 4.0626), (20480.20, 1332.37, 1.6084)
+    got = start_escape_m(np.array([p, q]), 100.0, 1200.0)[0, 1]
+    assert got == pytest.approx(_escape_brute_force(p, q, 100.0, 1200.0), abs=50.0)
+    assert got < 500.0
+
+
 def test_deconflicted_crowded_plans_keep_equal_lengths_and_well_formed_legs():
     off, on, scenarios = _crowded(10)
     cfg = on.planner
@@ -175,3 +187,73 @@ def test_deconfliction_clears_most_crowded_conflicts_the_starts_allow():
             clear_allowed += closest.min() >= 500.0
     assert clear_on >= clear_off + 3
     assert allowed >= 4 and clear_allowed >= 0.7 * allowed
+
+
+def _jointly_brute_force(starts, speed, radius, distance, levels=3, horizon=30.0):
+    """Every combination of constant turns, each pair's distance stepped finely."""
+    import itertools
+
+    from uav_coop_env.dubins_path import advance_pose
+
+    t = np.arange(0.0, horizon + 0.1, 0.1)
+    kappa = np.linspace(-1, 1, levels) / radius
+    x, z, _ = advance_pose(starts[:, 0, None, None], starts[:, 1, None, None],
+                           starts[:, 2, None, None], speed * t[None, None, :],
+                           kappa[None, :, None])
+    n = len(starts)
+    for combo in itertools.product(range(levels), repeat=n):
+        px, pz = x[np.arange(n), combo], z[np.arange(n), combo]
+        d = np.hypot(px[:, None] - px[None], pz[:, None] - pz[None]).min(axis=-1)
+        if (d[np.triu_indices(n, 1)] >= distance).all():
+            return True
+    return False
+
+
+def test_starts_jointly_allow_against_every_combination():
+    from uav_coop_env.planning.separation import start_escape_m, starts_jointly_allow
+
+    rng = np.random.default_rng(11)
+    seen = {True: 0, False: 0}
+    for _ in range(40):
+        n = int(rng.integers(3, 6))
+        starts = np.column_stack([rng.uniform(0, 2500, n), rng.uniform(0, 1500, n),
+                                  rng.uniform(0, 2 * np.pi, n)])
+        got = starts_jointly_allow(starts, 100.0, 1200.0, 500.0)
+        # Sampled at 0.5 s against 0.1 s: a verdict may differ only at the boundary.
+        if got != _jointly_brute_force(starts, 100.0, 1200.0, 500.0):
+            assert (starts_jointly_allow(starts, 100.0, 1200.0, 470.0)
+                    and not starts_jointly_allow(starts, 100.0, 1200.0, 530.0))
+        seen[got] += 1
+        if got:  # one turn each keeps every pair apart, so each pair alone can be kept apart
+            assert (start_escape_m(starts, 100.0, 1200.0, levels=3) >= 500.0).all()
+    assert min(seen.values()) >= 5  # both verdicts covered
+
+
+def test_exhaustive_departures_keep_500_m_wherever_one_turn_each_allows_it():
+    # docs/results/planned_separation.md, N = 8: with deconflict_departure_search=
+    # "exhaustive" and deconflict_clear_m=0, every plan whose starts allow 500 m jointly (one
+    # left, straight or right at R_min per UAV) keeps 500 m; the greedy legs of v1 do not.
+    # A reduced version on scenarios of crowded-n8 where the v1 legs fall short.
+    from uav_coop_env.planning.separation import pairwise_closest_m, starts_jointly_allow
+
+    off = EnvConfig.from_kwargs(task="crowded-n8-v0", plant="point_mass")
+    v1 = EnvConfig.from_kwargs(task="crowded-n8-v1", plant="point_mass")
+    exhaustive = EnvConfig.from_kwargs(task="crowded-n8-v1", plant="point_mass", planner={
+        "deconflict": True, "deconflict_departure_search": "exhaustive",
+        "deconflict_clear_m": 0.0})
+    r_min = v1.planner.min_turn_radius_m
+    better = 0
+    for seed in (5_000_051, 5_000_261, 5_000_188, 5_000_042, 5_000_007):
+        scenario = draw_scenario(off, np.random.default_rng(seed).spawn(3)[0])
+        closest_v1 = pairwise_closest_m(plan_for(v1, scenario))[0].min()
+        plan = plan_for(exhaustive, scenario)
+        closest = pairwise_closest_m(plan)[0].min()
+        if starts_jointly_allow(scenario.starts, v1.vehicle.nominal_speed_mps, r_min, 500.0):
+            assert closest >= 500.0, seed
+        better += closest > closest_v1 + 1.0
+        for u in plan.uavs:  # still a plan to the slots from the starts, lengths equal
+            np.testing.assert_allclose(u.path.start, u.start)
+            assert u.path.end[:2] == pytest.approx(u.slot[:2], abs=1e-6)
+        assert plan.length_spread_m <= max(v1.planner.length_tolerance_m,
+                                           plan_for(off, scenario).length_spread_m)
+    assert better >= 2

@@ -37,6 +37,7 @@ PINNED = {
     "crowded-n16-v0": "e3237ca8751b",
     "crowded-n8-v1": "cb720b11f012",
     "crowded-n16-v1": "7008ee270ff1",
+    "crowded-n8-v2": "50865375952a",
     "faults-v0": "7658260b8da8",
     "faults-lost-v0": "d35224100e27",
     "comms-v0": "518618e77732",
@@ -104,7 +105,7 @@ def test_task_names_resolve_to_the_newest_version_and_errors_name_the_choices():
     for name in PINNED:  # PINNED lists the ladder in order, later versions after earlier
         newest[TASKS[name].name] = name
     assert task_names() == tuple(newest.values())
-    assert get_task("crowded-n8").full_name == "crowded-n8-v1"
+    assert get_task("crowded-n8").full_name == "crowded-n8-v2"
     with pytest.raises(ValueError, match="windy-v0"):
         get_task("gale")
     with pytest.raises(ValueError, match="task"):

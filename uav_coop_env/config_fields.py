@@ -50,23 +50,35 @@ def check_range(name: str, value: float, low: float, high: float,
 #: not change the tasks that leave it off.
 ACTS_ONLY_WITH = "acts_only_with"
 
+#: Field metadata key (True): a field added after tasks were frozen, whose default keeps
+#: what those tasks did. A task's digest leaves it out while it holds its default
+#: (``tasks.task_fields``), so the tasks keep their digests; a task that sets it sees it.
+OMIT_AT_DEFAULT = "omit_at_default"
+
 
 def bounded(default: Any, low: float, high: float, *, integer: bool = False,
-            low_open: bool = False, acts_only_with: str | None = None) -> Any:
+            low_open: bool = False, acts_only_with: str | None = None,
+            omit_at_default: bool = False) -> Any:
     """A dataclass field whose allowed range is declared with it: ``[low, high]`` (or
     ``(low, high]``), an int when ``integer``; ``check_declared`` enforces it.
-    ``acts_only_with``: see ``ACTS_ONLY_WITH``."""
+    ``acts_only_with``: see ``ACTS_ONLY_WITH``; ``omit_at_default``: ``OMIT_AT_DEFAULT``."""
     metadata: dict[str, Any] = {"range": (low, high), "integer": integer, "low_open": low_open}
     if acts_only_with is not None:
         metadata[ACTS_ONLY_WITH] = acts_only_with
+    if omit_at_default:
+        metadata[OMIT_AT_DEFAULT] = True
     return dataclasses.field(default=default, metadata=metadata)
 
 
-def one_of(default: Any, choices: tuple[Any, ...], *, optional: bool = False) -> Any:
+def one_of(default: Any, choices: tuple[Any, ...], *, optional: bool = False,
+           omit_at_default: bool = False) -> Any:
     """A dataclass field whose allowed values are declared with it (None too if
-    ``optional``); ``check_declared`` enforces it."""
-    return dataclasses.field(default=default, metadata={"choices": choices,
-                                                        "optional": optional})
+    ``optional``); ``check_declared`` enforces it. ``omit_at_default``: see
+    ``OMIT_AT_DEFAULT``."""
+    metadata: dict[str, Any] = {"choices": choices, "optional": optional}
+    if omit_at_default:
+        metadata[OMIT_AT_DEFAULT] = True
+    return dataclasses.field(default=default, metadata=metadata)
 
 
 def check_declared(config: Any) -> None:

@@ -27,7 +27,7 @@ from dataclasses import dataclass
 from types import MappingProxyType
 from typing import Any
 
-from uav_coop_env.config_fields import ACTS_ONLY_WITH
+from uav_coop_env.config_fields import ACTS_ONLY_WITH, OMIT_AT_DEFAULT
 
 #: A versioned task name: letters, digits, hyphens, then "-v" and the version number.
 _VERSIONED = re.compile(r"^(?P<base>[a-z][a-z0-9-]*?)-v(?P<version>\d+)$")
@@ -135,10 +135,13 @@ def task_kwargs(name: str, **overrides: Any) -> dict[str, Any]:
 
 def _plain(value: Any) -> Any:
     """A JSON-able form of a config value (dataclasses as dicts, tuples as lists; fields
-    whose switch is off left out, ``config_fields.ACTS_ONLY_WITH``)."""
+    whose switch is off left out, ``config_fields.ACTS_ONLY_WITH``, and later fields at
+    their default, ``config_fields.OMIT_AT_DEFAULT``)."""
     if dataclasses.is_dataclass(value) and not isinstance(value, type):
         return {f.name: _plain(getattr(value, f.name)) for f in dataclasses.fields(value)
-                if getattr(value, f.metadata.get(ACTS_ONLY_WITH, ""), True)}
+                if getattr(value, f.metadata.get(ACTS_ONLY_WITH, ""), True)
+                and not (f.metadata.get(OMIT_AT_DEFAULT)
+                         and getattr(value, f.name) == f.default)}
     if isinstance(value, tuple | list):
         return [_plain(v) for v in value]
     if isinstance(value, Mapping):
@@ -215,6 +218,22 @@ for _n, _seed, _seed_v1 in ((8, 2_300_000, 2_800_000), (16, 2_400_000, 2_900_000
                  f"{360 / _n:g} deg apart on the ring; the plan turns them apart out of "
                  f"the start and uncrosses their paths, but some starts force a pair "
                  f"closer than 500 m whatever the plan"))
+# v2 (N = 8): the planner's departure turns chosen among every combination, and no pair let
+# stop the search short of what its starts allow; at N = 16 that changes too few plans
+# (docs/results/planned_separation.md), so crowded-n16 stays at v1.
+register_task(TaskSpec(
+    name="crowded-n8", version=2, eval_seed=2_850_000,
+    env={**_RANDOM, "n_uavs": 8, "random_bearing_range_deg": (-10.0, 10.0),
+         "planner": {"deconflict": True, "deconflict_departure_search": "exhaustive",
+                     "deconflict_clear_m": 0.0}},
+    description="N = 8 from a 20 deg start sector, deconflicted plan (every departure "
+                "combination)",
+    tests="separation: flying a plan that keeps 500 m wherever one departure turn per UAV "
+          "allows it",
+    why_hard="8 UAVs start in a 20 deg sector (500 m apart) and must reach slots 45 deg apart "
+             "on the ring; the plan keeps its paths 500 m apart wherever one constant turn "
+             "per UAV out of the start can, but some starts force a pair closer whatever "
+             "the plan"))
 register_task(TaskSpec(
     name="faults", version=0, eval_seed=2_500_000,
     env={**_RANDOM, "fault": "degraded", "fault_time_range_s": (60.0, 180.0),

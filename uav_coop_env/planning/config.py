@@ -10,6 +10,7 @@ from uav_coop_env.config_fields import (
     bounded,
     check_declared,
     check_range,
+    one_of,
     reject_unknown,
 )
 from uav_coop_env.dubins import WORDS
@@ -90,6 +91,19 @@ class PlannerConfig:
     """Departure-leg durations tried, s, shortest first, when slot choices and swaps leave a
     conflict (``deconflict`` stage 3): every UAV first flies this long on a constant turn
     that turns the pairs in conflict out of the start apart. Empty: no departure legs."""
+
+    deconflict_departure_search: str = one_of("greedy", ("greedy", "exhaustive"),
+                                              omit_at_default=True)
+    """How stage 3 picks each UAV's departure turn (left, straight, right): "greedy", two
+    passes of coordinate descent over the UAVs (the v1 tasks); "exhaustive", the combination
+    of least conflict depth over the legs among all 3^N (up to ``EXHAUSTIVE_LEGS_MAX_N``
+    UAVs; beyond, coordinate descent until no single change helps)."""
+
+    deconflict_clear_m: float = bounded(1.0, 0.0, 100.0, acts_only_with="deconflict",
+                                        omit_at_default=True)
+    """A plan counts as clear, and the search stops, when its pairs fall short of what their
+    starts allow by at most this much in all, m (1 m in the v1 tasks: a pair at 499.5 m
+    stops the search there)."""
 
     use_intermediate_point: bool = True
     """Apply the virtual intermediate point of Eq. (4) after the radius step."""

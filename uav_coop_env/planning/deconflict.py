@@ -13,8 +13,9 @@ each only while such a shortfall is left:
    uncross when their ends are exchanged (the 2-opt move of tour planning);
 3. departure legs: every UAV first flies the same time on a constant turn (left, straight or
    right at the planner's tightest radius), chosen so that the pairs in conflict out of the
-   start turn apart, then the plan (stages 1-2) from where the legs end. The legs are
-   equally long, so the lengths stay equal.
+   start turn apart (by coordinate descent, or among every combination:
+   ``PlannerConfig.deconflict_departure_search``), then the plan (stages 1-2) from where
+   the legs end. The legs are equally long, so the lengths stay equal.
 
 Conflicts that no stage clears are often forced by the starts themselves: UAVs a few
 hundred metres apart heading at each other cannot turn apart in time
@@ -48,6 +49,10 @@ if TYPE_CHECKING:
 #: A plan's score: (conflict depth m, minus the closest approach m); lower is better.
 Score = tuple[float, float]
 
+#: Up to this many UAVs the "exhaustive" departure search scores all 3^N turn combinations
+#: (3^10 = 59,049, a few milliseconds); beyond, coordinate descent.
+EXHAUSTIVE_LEGS_MAX_N = 10
+
 
 class _Best:
     """The best plan found so far, its score and the pair that falls shortest.
@@ -63,6 +68,7 @@ class _Best:
                  cfg: PlannerConfig) -> None:
         escape = start_escape_m(s, plan.nominal_speed_mps, cfg.min_turn_radius_m, levels=3)
         self.floor_m = np.minimum(cfg.separation_m, escape)
+        self.clear_m = cfg.deconflict_clear_m
         self.upper = np.triu_indices(s.shape[0], 1)
         self.plan = plan
         self.score, self.pair = self._score(plan)
@@ -77,8 +83,9 @@ class _Best:
 
     @property
     def clear(self) -> bool:
-        """No pair falls short of what its starts allow (by more than a metre)."""
-        return self.score[0] <= 1.0
+        """No pair falls short of what its starts allow (by more than
+        ``PlannerConfig.deconflict_clear_m`` in all)."""
+        return self.score[0] <= self.clear_m
 
     def offer(self, candidate: CooperativePlan | None) -> bool:
         """Keep ``candidate`` if it scores better; whether it was kept."""
@@ -162,9 +169,12 @@ def _departure_legs(plan: CooperativePlan, s: NDArray[np.float64], cfg: PlannerC
     that conflict during the legs apart.
 
     Each UAV starts from its own path's first turn (so that a UAV in no conflict departs as
-    it would have); then, UAV by UAV, the turn (left, straight, right) that leaves the least
-    conflict depth over the legs is kept, in two passes (a coordinate descent over the
-    3^N choices).
+    it would have). "greedy" (``PlannerConfig.deconflict_departure_search``): UAV by UAV,
+    the turn (left, straight, right) that leaves the least conflict depth over the legs is
+    kept, in two passes (a coordinate descent over the 3^N choices). "exhaustive": the
+    combination of least depth among all 3^N (ties: the fewest UAVs off their own turn),
+    up to ``EXHAUSTIVE_LEGS_MAX_N`` UAVs; beyond, the coordinate descent until no single
+    change helps.
     """
     n = s.shape[0]
     radius = cfg.min_turn_radius_m
@@ -184,14 +194,12 @@ def _departure_legs(plan: CooperativePlan, s: NDArray[np.float64], cfg: PlannerC
         d[np.arange(n), np.arange(n)] = np.inf
         return conflict_depth_m(d, cfg.separation_m)
 
-    current = depth(pick)
-    for _ in range(2):
-        for i in range(n):
-            for option in range(3):
-                trial = pick.copy()
-                trial[i] = option
-                if (value := depth(trial)) < current:
-                    pick, current = trial, value
+    if cfg.deconflict_departure_search == "greedy":
+        pick = _descent(pick, depth, passes=2)
+    elif n <= EXHAUSTIVE_LEGS_MAX_N:
+        pick = _least_depth_combination(pick, x, z, cfg.separation_m)
+    else:
+        pick = _descent(pick, depth, passes=None)
     length = plan.nominal_speed_mps * duration_s
     legs = []
     for i in range(n):
@@ -200,6 +208,46 @@ def _departure_legs(plan: CooperativePlan, s: NDArray[np.float64], cfg: PlannerC
         legs.append(DubinsPath(word=word, segment_lengths=segments, radius=radius,
                                start=(float(s[i, 0]), float(s[i, 1]), float(s[i, 2]))))
     return legs
+
+
+def _descent(pick: NDArray[np.intp], depth: Callable[[NDArray[np.intp]], float],
+             passes: int | None) -> NDArray[np.intp]:
+    """Coordinate descent over the UAVs' turn options from ``pick``: each UAV in turn takes
+    the option that lowers ``depth`` most, for ``passes`` passes (None: until a pass changes
+    nothing)."""
+    current = depth(pick)
+    done = 0
+    while passes is None or done < passes:
+        before = current
+        for i in range(pick.size):
+            for option in range(3):
+                trial = pick.copy()
+                trial[i] = option
+                if (value := depth(trial)) < current:
+                    pick, current = trial, value
+        done += 1
+        if passes is None and current >= before:
+            break
+    return pick
+
+
+def _least_depth_combination(pick: NDArray[np.intp], x: NDArray[np.float64],
+                             z: NDArray[np.float64], separation_m: float) -> NDArray[np.intp]:
+    """Of all 3^N turn combinations, the one of least conflict depth over the legs (ties:
+    the fewest UAVs off ``pick``, then the first in lexicographic order). ``x``, ``z``:
+    ``(N, 3 options, T)`` positions on the legs."""
+    n = pick.size
+    # short[i, j, a, b]: how far pair (i, j) falls short on options (a, b), m.
+    closest = np.hypot(x[:, None, :, None, :] - x[None, :, None, :, :],
+                       z[:, None, :, None, :] - z[None, :, None, :, :]).min(axis=-1)
+    short = np.clip(separation_m - closest, 0.0, None)
+    combos = np.stack(np.meshgrid(*[np.arange(3)] * n, indexing="ij"), -1).reshape(-1, n)
+    total = np.zeros(combos.shape[0])
+    for i in range(n):
+        for j in range(i + 1, n):
+            total += short[i, j][combos[:, i], combos[:, j]]
+    changes = (combos != pick[None, :]).sum(axis=1)
+    return combos[int(np.lexsort((changes, total))[0])]
 
 
 def _with_departures(plan: CooperativePlan, legs: list[DubinsPath],

@@ -134,14 +134,66 @@ def start_escape_m(starts: NDArray[np.float64], speed_mps: float, min_radius_m: 
     Returns:
         ``(N, N)`` distances, m (inf on the diagonal).
     """
+    closest = _closest_on_turns(starts, speed_mps, min_radius_m, horizon_s, levels, dt_s)
+    best = closest.max(axis=(2, 3))
+    best[np.arange(best.shape[0]), np.arange(best.shape[0])] = np.inf
+    return best
+
+
+def starts_jointly_allow(starts: NDArray[np.float64], speed_mps: float, min_radius_m: float,
+                         distance_m: float, horizon_s: float = START_ESCAPE_HORIZON_S,
+                         levels: int = 3, dt_s: float = PLANNED_SEPARATION_DT_S) -> bool:
+    """Whether one choice of constant turns for all UAVs at once (each one of ``levels``
+    curvatures, as in ``start_escape_m``) keeps every pair at least ``distance_m`` apart over
+    the first ``horizon_s`` seconds.
+
+    ``start_escape_m`` asks each pair alone, so a UAV may need one turn for one neighbour and
+    another for the next; here it flies one. A backtracking search over the UAVs (fewest
+    options left first, pruning the options of the others at each choice), exact.
+
+    Args:
+        starts: ``(N, 3)`` start poses ``(x_m, z_m, psi_rad)``.
+        speed_mps: speed, m/s.
+        min_radius_m: tightest turn radius, m.
+        distance_m: the separation to keep, m.
+        horizon_s: how long the turns are flown, s.
+        levels: curvatures per UAV, evenly spaced over [-1, 1] / ``min_radius_m``.
+        dt_s: time step of the check, s.
+    """
+    keeps = _closest_on_turns(starts, speed_mps, min_radius_m, horizon_s, levels,
+                              dt_s) >= distance_m  # (N, N, L, L)
+    n = keeps.shape[0]
+
+    def search(options: list[NDArray[np.bool_]], open_: list[int]) -> bool:
+        if not open_:
+            return True
+        i = min(open_, key=lambda k: int(options[k].sum()))
+        rest = [k for k in open_ if k != i]
+        for a in np.flatnonzero(options[i]):
+            pruned = list(options)
+            for k in rest:
+                pruned[k] = options[k] & keeps[i, k, a]
+            if all(pruned[k].any() for k in rest) and search(pruned, rest):
+                return True
+        return False
+
+    return search([np.ones(levels, dtype=bool) for _ in range(n)], list(range(n)))
+
+
+def _closest_on_turns(starts: NDArray[np.float64], speed_mps: float, min_radius_m: float,
+                      horizon_s: float, levels: int, dt_s: float) -> NDArray[np.float64]:
+    """``(N, N, L, L)``: the closest approach of UAVs i and j over the first ``horizon_s``
+    seconds when i holds curvature a and j curvature b (``levels`` curvatures evenly spaced
+    over [-1, 1] / ``min_radius_m``)."""
     s = np.asarray(starts, dtype=np.float64)
-    n = s.shape[0]
     curvature = np.linspace(-1.0 / min_radius_m, 1.0 / min_radius_m, levels)
+    # linspace's middle value can come out as -1e-19 instead of 0 (at 1200 m with 7 levels),
+    # and an arc of such a curvature does not move in floating point (the UAV would stay at
+    # its start): snap it to the line it stands for.
+    curvature[np.abs(curvature) < 1e-9 / min_radius_m] = 0.0
     arc = speed_mps * np.arange(0.0, horizon_s + dt_s, dt_s)
     x, z, _ = advance_pose(s[:, 0, None, None], s[:, 1, None, None], s[:, 2, None, None],
                            arc[None, None, :], curvature[None, :, None])  # (N, L, T)
     dx = x[:, None, :, None, :] - x[None, :, None, :, :]  # (N, N, L, L, T)
     dz = z[:, None, :, None, :] - z[None, :, None, :, :]
-    best = np.hypot(dx, dz).min(axis=-1).max(axis=(2, 3))
-    best[np.arange(n), np.arange(n)] = np.inf
-    return best
+    return np.hypot(dx, dz).min(axis=-1)
