@@ -179,8 +179,9 @@ def main() -> int:
              f"from {FIRST_SEED:,}), planned three ways: the paper's planner (off), the "
              "deconfliction of `crowded-n8-v1` and `crowded-n16-v1` (`PlannerConfig("
              "deconflict=True)`), and the same with `deconflict_departure_search="
-             "\"exhaustive\"` and `deconflict_clear_m=0` (every combination of departure "
-             "turns, and no pair let stop the search short of what its starts allow). "
+             "\"exhaustive\"` and `deconflict_clear_m=0` (the planner of `crowded-n8-v2`: "
+             "every combination of departure turns tried, and the search stopped only "
+             "where no pair falls short of what its starts allow). "
              "Regenerate: `python docs/make_planned_separation.py`.", "",
              "- \"≥ 500 m after 20 s\" leaves out the first 20 s, in which starts 500 m "
              "apart with arbitrary headings decide most of the separation.",
