@@ -218,9 +218,10 @@ for _n, _seed, _seed_v1 in ((8, 2_300_000, 2_800_000), (16, 2_400_000, 2_900_000
                  f"{360 / _n:g} deg apart on the ring; the plan turns them apart out of "
                  f"the start and uncrosses their paths, but some starts force a pair "
                  f"closer than 500 m whatever the plan"))
-# v2 (N = 8): the planner's departure turns chosen among every combination, and no pair let
-# stop the search short of what its starts allow; at N = 16 that changes too few plans
-# (docs/results/planned_separation.md), so crowded-n16 stays at v1.
+# v2 (N = 8): the planner's departure turns chosen among every combination, and the search
+# stopped only where no pair falls short of what its starts allow. At N = 16 that changes
+# none of the planned-separation study's shares (docs/results/planned_separation.md), so
+# crowded-n16 stays at v1.
 register_task(TaskSpec(
     name="crowded-n8", version=2, eval_seed=2_850_000,
     env={**_RANDOM, "n_uavs": 8, "random_bearing_range_deg": (-10.0, 10.0),

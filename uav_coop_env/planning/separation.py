@@ -149,7 +149,9 @@ def starts_jointly_allow(starts: NDArray[np.float64], speed_mps: float, min_radi
 
     ``start_escape_m`` asks each pair alone, so a UAV may need one turn for one neighbour and
     another for the next; here it flies one. A backtracking search over the UAVs (fewest
-    options left first, pruning the options of the others at each choice), exact.
+    options left first, pruning the options of the others at each choice), exact; its time
+    can grow exponentially with N (on the ``crowded`` tasks' starts: milliseconds at N = 8,
+    at most ~0.6 s at N = 16).
 
     Args:
         starts: ``(N, 3)`` start poses ``(x_m, z_m, psi_rad)``.
