@@ -75,8 +75,10 @@ def start_bound_m(starts: np.ndarray, vehicle: Any) -> np.ndarray:
     return np.minimum(start_escape_m(starts, vehicle.nominal_speed_mps, tightest), SAFETY_M)
 
 
-def starts_allow(starts: np.ndarray, vehicle: Any, planner: Any) -> dict[str, bool]:
-    """Whether the starts allow 500 m for every pair, three ways (``ESTIMATES``).
+def starts_allow(starts: np.ndarray, bound: np.ndarray, vehicle: Any, planner: Any
+                 ) -> dict[str, bool]:
+    """Whether the starts allow 500 m for every pair, three ways (``ESTIMATES``);
+    ``bound``: ``start_bound_m`` of ``starts``.
 
     - "starts": some pair of constant turns (7 curvatures each) up to the vehicle's tightest
       (``start_bound_m``), for each pair alone;
@@ -86,7 +88,7 @@ def starts_allow(starts: np.ndarray, vehicle: Any, planner: Any) -> dict[str, bo
       (``separation.starts_jointly_allow``), what the planner's departure legs can fly.
     """
     speed, radius = vehicle.nominal_speed_mps, planner.min_turn_radius_m
-    return {"starts": bool((start_bound_m(starts, vehicle) >= SAFETY_M).all()),
+    return {"starts": bool((bound >= SAFETY_M).all()),
             "flyable": bool((start_escape_m(starts, speed, radius) >= SAFETY_M).all()),
             "joint": starts_jointly_allow(starts, speed, radius, SAFETY_M)}
 
@@ -108,7 +110,7 @@ def _one(job: tuple[str, int]) -> dict[str, Any]:
     scenario = draw_scenario(base, np.random.default_rng(seed).spawn(3)[0])
     starts = np.asarray(scenario.starts)
     bound = start_bound_m(starts, base.vehicle)
-    row: dict[str, Any] = {"allow": starts_allow(starts, base.vehicle, base.planner)}
+    row: dict[str, Any] = {"allow": starts_allow(starts, bound, base.vehicle, base.planner)}
     for mode, fields in MODES.items():
         config = EnvConfig.from_kwargs(task=task, plant="point_mass",
                                        planner=dataclasses.replace(base.planner, **fields))
