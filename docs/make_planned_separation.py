@@ -2,11 +2,11 @@
 deconfliction (``PlannerConfig.deconflict``).
 
 For each team size (the tasks ``random`` for N = 4, ``crowded-n8`` and ``crowded-n16``), plan
-the scenarios of ``--plans`` seeds three ways (``MODES``: the paper's planner, the v1 tasks'
-deconfliction, and the deconfliction with the exhaustive departure search) and record the
-closest planned approach of two UAVs flown at the plan's common pace
+the scenarios of ``--plans`` seeds four ways (``MODES``: the paper's planner, the v1 tasks'
+deconfliction, and the deconfliction with the exhaustive and with the joint departure
+search) and record the closest planned approach of two UAVs flown at the plan's common pace
 (``planning.separation.planned_separation``), beside three estimates of what the starts
-allow. Run from the repository root:
+allow and two proofs of what they rule out. Run from the repository root:
 
     python docs/make_planned_separation.py            # 1,000 plans per team size
     python docs/make_planned_separation.py --plans 100
@@ -38,6 +38,7 @@ from uav_coop_env.planning.separation import (  # noqa: E402
     pairwise_closest_m,
     planned_separation,
     start_escape_m,
+    start_separation_bound_m,
     starts_jointly_allow,
 )
 
@@ -54,9 +55,12 @@ LATER_S = 20.0
 MODES = {"off": {},
          "on": {"deconflict": True},
          "on_exhaustive": {"deconflict": True, "deconflict_departure_search": "exhaustive",
-                           "deconflict_clear_m": 0.0}}
+                           "deconflict_clear_m": 0.0},
+         "on_joint": {"deconflict": True, "deconflict_departure_search": "joint",
+                      "deconflict_clear_m": 0.0}}
 #: How each mode reads in the table.
-MODE_LABELS = {"off": "off", "on": "on (v1)", "on_exhaustive": "on, exhaustive legs"}
+MODE_LABELS = {"off": "off", "on": "on (v1)", "on_exhaustive": "on, exhaustive legs",
+               "on_joint": "on, joint legs"}
 #: The estimates of what the starts allow (``starts_allow``): key -> (its name in the JSON,
 #: its column, the column of the plans that keep 500 m where it allows it).
 ESTIMATES = {
@@ -93,6 +97,22 @@ def starts_allow(starts: np.ndarray, bound: np.ndarray, vehicle: Any, planner: A
             "joint": starts_jointly_allow(starts, speed, radius, SAFETY_M)}
 
 
+#: What the starts rule out (``starts_rule_out``): key -> its name in the JSON, its column.
+RULED_OUT = {"flight": ("any_flight", "no flight at V0 keeps 500 m"),
+             "plan": ("any_plan", "no plan keeps 500 m")}
+
+
+def starts_rule_out(starts: np.ndarray, vehicle: Any, planner: Any) -> dict[str, bool]:
+    """Whether the starts rule 500 m out for some pair, proven
+    (``separation.start_separation_bound_m``): "flight", for any flight at V0 with turns up
+    to the vehicle's tightest, V0^2 / (g n_max); "plan", for any path of the planner's kind
+    (no tighter than its ``min_turn_radius_m``) flown at V0."""
+    speed = vehicle.nominal_speed_mps
+    tightest = speed ** 2 / (GRAVITY_MPS2 * vehicle.max_overload)
+    return {key: bool((start_separation_bound_m(starts, speed, radius) < SAFETY_M).any())
+            for key, radius in (("flight", tightest), ("plan", planner.min_turn_radius_m))}
+
+
 def write_results(stem: str, data: Any, lines: list[str]) -> None:
     """``docs/results/STEM.json`` and ``.md`` (atomically); the table printed too."""
     out = ROOT / "docs" / "results" / stem
@@ -110,7 +130,8 @@ def _one(job: tuple[str, int]) -> dict[str, Any]:
     scenario = draw_scenario(base, np.random.default_rng(seed).spawn(3)[0])
     starts = np.asarray(scenario.starts)
     bound = start_bound_m(starts, base.vehicle)
-    row: dict[str, Any] = {"allow": starts_allow(starts, bound, base.vehicle, base.planner)}
+    row: dict[str, Any] = {"allow": starts_allow(starts, bound, base.vehicle, base.planner),
+                           "ruled_out": starts_rule_out(starts, base.vehicle, base.planner)}
     for mode, fields in MODES.items():
         config = EnvConfig.from_kwargs(task=task, plant="point_mass",
                                        planner=dataclasses.replace(base.planner, **fields))
@@ -129,9 +150,10 @@ def _share_where(sep: np.ndarray, where: np.ndarray) -> float:
     return float((sep[where] >= SAFETY_M).mean()) if where.any() else float("nan")
 
 
-def _stats(rows: np.ndarray, allow: dict[str, np.ndarray], deconflicted: bool
-           ) -> dict[str, float]:
-    """The figures of one task and mode; ``rows``: ``(plans, 4)`` of ``_one``'s tuples."""
+def _stats(rows: np.ndarray, allow: dict[str, np.ndarray], ruled_out: dict[str, np.ndarray],
+           deconflicted: bool) -> dict[str, float]:
+    """The figures of one task and mode; ``rows``: ``(plans, 4)`` of ``_one``'s tuples;
+    ``allow``, ``ruled_out``: per estimate, ``(plans,)`` verdicts of the starts."""
     sep, times, later, shortfall = rows.T
     within = {} if not deconflicted else {
         "share_within_50_m_of_what_starts_allow": float((shortfall <= 50.0).mean()),
@@ -141,6 +163,13 @@ def _stats(rows: np.ndarray, allow: dict[str, np.ndarray], deconflicted: bool
         name = ESTIMATES[key][0]
         estimates[f"share_{name}_allow_500_m"] = float(where.mean())
         estimates[f"share_at_least_500_m_where_{name}_allow"] = _share_where(sep, where)
+    for key, where in ruled_out.items():
+        name = RULED_OUT[key][0]
+        estimates[f"share_starts_rule_out_500_m_for_{name}"] = float(where.mean())
+        estimates[f"share_at_least_500_m_where_not_ruled_out_for_{name}"] = _share_where(
+            sep, ~where)
+    undecided = ~allow["joint"] & ~ruled_out["plan"]
+    estimates["share_undecided"] = float(undecided.mean())
     return {**within, "plans": int(sep.size), "min_m": float(sep.min()),
             "share_at_least_500_m_after_20_s": float((later >= SAFETY_M).mean()),
             "p5_m": float(np.percentile(sep, 5)), "median_m": float(np.median(sep)),
@@ -152,6 +181,37 @@ def _stats(rows: np.ndarray, allow: dict[str, np.ndarray], deconflicted: bool
 def _percent(share: float) -> str:
     """A share as a percentage, "–" where there was nothing to count."""
     return "–" if np.isnan(share) else f"{100 * share:.1f} %"
+
+
+def _decided_table(results: dict[str, Any]) -> list[str]:
+    """The second table: what the starts decide, proven either way, and the plans where 500 m
+    is not ruled out."""
+    lines = ["", "## What the starts decide", "",
+             "Proven either way: \"no flight at V0 keeps 500 m\" and \"no plan keeps 500 m\" "
+             "are the scenarios with a pair that no two paths flown at V0 keep 500 m apart "
+             "over the first 30 s, whatever their turns and whenever they change (any turn "
+             "up to the vehicle's tightest, V0^2 / (g n_max); any path no tighter than the "
+             "planner's 1200 m: `separation.start_separation_bound_m`, an upper bound on "
+             "what any such flight keeps); \"one turn each allows it\" is the joint estimate "
+             "above (enough for 500 m: one such turn per UAV keeps every pair that far "
+             "apart over the first 30 s); \"undecided\" is neither (no plan of one turn "
+             "each keeps 500 m, and the bound does not rule it out). The last columns: the "
+             "share of plans >= 500 m among the scenarios where no proof rules it out.", ""]
+    columns = ["task", "N", *(heading for _, heading in RULED_OUT.values()),
+               "one turn each allows it", "undecided",
+               *(f"≥ 500 m where not ruled out, {MODE_LABELS[m]}" for m in MODES)]
+    lines += ["| " + " | ".join(columns) + " |", "|" + "---|" * len(columns)]
+    for task, r in results.items():
+        s = r["off"]  # the starts' verdicts are the same in every mode
+        cells = [f"`{task}`", str(r["n_uavs"]),
+                 *(_percent(s[f"share_starts_rule_out_500_m_for_{name}"])
+                   for name, _ in RULED_OUT.values()),
+                 _percent(s["share_flyable_turns_jointly_allow_500_m"]),
+                 _percent(s["share_undecided"]),
+                 *(_percent(r[m]["share_at_least_500_m_where_not_ruled_out_for_any_plan"])
+                   for m in MODES)]
+        lines.append("| " + " | ".join(cells) + " |")
+    return lines
 
 
 def main() -> int:
@@ -167,8 +227,11 @@ def main() -> int:
             jobs = [(task, FIRST_SEED + k) for k in range(args.plans)]
             rows = list(tqdm(pool.map(_one, jobs, chunksize=4), total=len(jobs), desc=task))
             allow = {key: np.array([r["allow"][key] for r in rows]) for key in ESTIMATES}
+            ruled_out = {key: np.array([r["ruled_out"][key] for r in rows])
+                         for key in RULED_OUT}
             results[task] = {"n_uavs": EnvConfig.from_kwargs(task=task).n_uavs} | {
-                mode: _stats(np.array([r[mode] for r in rows]), allow, mode != "off")
+                mode: _stats(np.array([r[mode] for r in rows]), allow, ruled_out,
+                             mode != "off")
                 for mode in MODES}
     columns = ["task", "N", "deconflict", "≥ 500 m", "≥ 500 m after 20 s", "≥ 50 m",
                "min (m)", "5th pct (m)", "median (m)"]
@@ -178,12 +241,16 @@ def main() -> int:
     lines = ["# Planned separation of the static planner", "",
              f"Closest planned approach of two UAVs, each flying its reference path at the "
              f"plan's common pace, over {args.plans} random scenarios per team size (seeds "
-             f"from {FIRST_SEED:,}), planned three ways: the paper's planner (off), the "
+             f"from {FIRST_SEED:,}), planned four ways: the paper's planner (off), the "
              "deconfliction of `crowded-n8-v1` and `crowded-n16-v1` (`PlannerConfig("
-             "deconflict=True)`), and the same with `deconflict_departure_search="
+             "deconflict=True)`), the same with `deconflict_departure_search="
              "\"exhaustive\"` and `deconflict_clear_m=0` (the planner of `crowded-n8-v2`: "
              "every combination of departure turns tried, and the search stopped only "
-             "where no pair falls short of what its starts allow). "
+             "where no pair falls short of what its starts allow), and with "
+             "`deconflict_departure_search=\"joint\"` (the planner of `crowded-n16-v2`: "
+             "beyond that, combinations of turns that keep every pair apart over the legs, "
+             "each planned on from the legs' ends, a pair's turns ruled out together where "
+             "it still meets after them). "
              "Regenerate: `python docs/make_planned_separation.py`.", "",
              "- \"≥ 500 m after 20 s\" leaves out the first 20 s, in which starts 500 m "
              "apart with arbitrary headings decide most of the separation.",
@@ -221,6 +288,7 @@ def main() -> int:
             cells += [_percent(s.get("share_within_50_m_of_what_starts_allow", np.nan)),
                       f"{s['median_plan_ms']:.0f}"]
             lines.append("| " + " | ".join(cells) + " |")
+    lines += _decided_table(results)
     write_results("planned_separation", results, lines)
     return 0
 

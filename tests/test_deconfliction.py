@@ -115,16 +115,22 @@ def _escape_brute_force(p, q, speed, radius, horizon=30.0, dt=0.05):
     return best
 
 
+def _check_head_on_and_side_by_side(pair_separation, v, r):
+    """Closed forms for a function of (starts, speed, radius) -> (N, N) separations: two
+    UAVs head-on 600 m apart meet in 3 s, far too soon for any turn to open the gap (nothing
+    flown at 100 m/s keeps them 500 m apart); side by side on parallel tracks, flying
+    straight keeps the 600 m, and nothing keeps more at t = 0."""
+    head_on = pair_separation(np.array([[0.0, 0.0, 0.0], [600.0, 0.0, np.pi]]), v, r)
+    assert head_on[0, 1] < 500.0 and head_on[0, 0] == np.inf
+    parallel = pair_separation(np.array([[0.0, 0.0, 0.0], [0.0, 600.0, 0.0]]), v, r)
+    assert parallel[0, 1] == pytest.approx(600.0)
+
+
 def test_start_escape_against_closed_form_and_brute_force():
     from uav_coop_env.planning.separation import start_escape_m
 
     v, r = 100.0, 1000.0
-    # Head-on 600 m apart: they meet in 3 s, far too soon for any turn to open the gap.
-    head_on = start_escape_m(np.array([[0.0, 0.0, 0.0], [600.0, 0.0, np.pi]]), v, r)
-    assert head_on[0, 1] < 500.0 and head_on[0, 0] == np.inf
-    # Side by side on parallel tracks: flying straight keeps the 600 m.
-    parallel = start_escape_m(np.array([[0.0, 0.0, 0.0], [0.0, 600.0, 0.0]]), v, r)
-    assert parallel[0, 1] == pytest.approx(600.0)
+    _check_head_on_and_side_by_side(start_escape_m, v, r)
     rng = np.random.default_rng(5)
     for _ in range(3):
         p = (0.0, 0.0, rng.uniform(0, 2 * np.pi))
@@ -144,6 +150,43 @@ def test_start_escape_flies_its_straight_option_at_any_radius():
     got = start_escape_m(np.array([p, q]), 100.0, 1200.0)[0, 1]
     assert got == pytest.approx(_escape_brute_force(p, q, 100.0, 1200.0), abs=50.0)
     assert got < 500.0
+
+
+def _fly_controls(start, speed, curvature, dt):
+    """Poses ``(T + 1, 3)`` of a UAV holding curvature ``curvature[k]`` over step k (exact
+    arcs, so any piecewise-constant turn schedule is flown without integration error)."""
+    from uav_coop_env.dubins_path import advance_pose
+
+    poses = [np.asarray(start, dtype=float)]
+    for k in curvature:
+        x, z, psi = advance_pose(*poses[-1], speed * dt, k)
+        poses.append(np.array([float(x), float(z), float(psi)]))
+    return np.array(poses)
+
+
+def test_start_separation_bound_holds_for_any_turns_and_rules_out_closing_pairs():
+    from uav_coop_env.planning.separation import start_escape_m, start_separation_bound_m
+
+    v, r, dt = 100.0, 1000.0, 0.5
+    steps = 60  # the bound's 30 s window in its own 0.5 s samples
+    _check_head_on_and_side_by_side(start_separation_bound_m, v, r)  # exact side by side
+    rng = np.random.default_rng(17)
+    for _ in range(12):
+        p = (0.0, 0.0, rng.uniform(0, 2 * np.pi))
+        q = (*(rng.uniform(400, 1500) * np.array([1.0, 0.0])), rng.uniform(0, 2 * np.pi))
+        bound = start_separation_bound_m(np.array([p, q]), v, r)[0, 1]
+        # It is an upper bound on what constant turns keep (the same samples) ...
+        assert start_escape_m(np.array([p, q]), v, r)[0, 1] <= bound + 1e-9
+        # ... and on what any turn schedule keeps: random switching, bang-bang and holds.
+        for trial in range(40):
+            if trial % 2:
+                sched = rng.uniform(-1, 1, (2, steps)) / r
+            else:
+                hold = rng.integers(1, 20)
+                sched = np.repeat(rng.choice([-1.0, 0.0, 1.0], (2, steps // hold + 1)) / r,
+                                  hold, axis=1)[:, :steps]
+            a, b = _fly_controls(p, v, sched[0], dt), _fly_controls(q, v, sched[1], dt)
+            assert np.hypot(*(a[:, :2] - b[:, :2]).T).min() <= bound + 1e-6
 
 
 def test_deconflicted_crowded_plans_keep_equal_lengths_and_well_formed_legs():
@@ -257,3 +300,74 @@ def test_exhaustive_departures_keep_500_m_wherever_one_turn_each_allows_it():
         assert plan.length_spread_m <= max(v1.planner.length_tolerance_m,
                                            plan_for(off, scenario).length_spread_m)
     assert better >= 2
+
+
+def test_joint_choice_finds_a_combination_wherever_one_exists():
+    import itertools
+
+    from uav_coop_env.planning.separation import joint_choice
+
+    rng = np.random.default_rng(23)
+    seen = {True: 0, False: 0}
+    for _ in range(60):
+        n, levels = int(rng.integers(2, 7)), 3
+        keeps = rng.random((n, n, levels, levels)) < rng.uniform(0.5, 0.9)
+        keeps = keeps & keeps.transpose(1, 0, 3, 2)  # a pair's verdict, either way round
+        preferred = rng.integers(0, levels, n)
+        got = joint_choice(keeps, preferred=preferred)
+        valid = [c for c in itertools.product(range(levels), repeat=n)
+                 if all(keeps[i, j, c[i], c[j]] for i in range(n) for j in range(i + 1, n))]
+        assert (got is not None) == bool(valid)
+        if got is not None:
+            assert tuple(int(v) for v in got) in valid
+            if tuple(int(v) for v in preferred) in valid:  # tried first, so kept
+                assert tuple(int(v) for v in got) == tuple(int(v) for v in preferred)
+        seen[got is not None] += 1
+    assert min(seen.values()) >= 10  # both verdicts covered
+
+
+def test_joint_departures_clear_n16_plans_the_v1_search_leaves_in_conflict():
+    # docs/results/planned_separation.md, N = 16: of the scenarios whose starts allow 500 m
+    # with one departure turn per UAV, the "joint" search (crowded-n16-v2) clears far more
+    # than v1. A reduced version: three such scenarios, each in conflict under v1.
+    from uav_coop_env.planning.separation import pairwise_closest_m, starts_jointly_allow
+
+    v1 = EnvConfig.from_kwargs(task="crowded-n16-v1", plant="point_mass")
+    v2 = EnvConfig.from_kwargs(task="crowded-n16-v2", plant="point_mass")
+    assert v2.planner.deconflict_departure_search == "joint"
+    for seed in (5_000_309, 5_000_627, 5_000_665):
+        scenario = draw_scenario(v1, np.random.default_rng(seed).spawn(3)[0])
+        assert starts_jointly_allow(scenario.starts, v1.vehicle.nominal_speed_mps,
+                                    v1.planner.min_turn_radius_m, 500.0)
+        assert pairwise_closest_m(plan_for(v1, scenario))[0].min() < 500.0
+        plan = plan_for(v2, scenario)
+        assert pairwise_closest_m(plan)[0].min() >= 500.0, seed
+        for u in plan.uavs:  # still a plan to the slots from the starts, lengths equal
+            np.testing.assert_allclose(u.path.start, u.start)
+            assert u.path.end[:2] == pytest.approx(u.slot[:2], abs=1e-6)
+        assert plan.length_spread_m <= v1.planner.length_tolerance_m
+
+
+def test_what_the_crowded_tasks_trials_starts_rule_out():
+    # docs/tasks.md's cards of crowded-n8-v2 and crowded-n16-v2: of each task's 100
+    # evaluation trials, how many the bound proves out for any flight at V0 (turns up to
+    # the vehicle's tightest) and for any plan (no tighter than R_min), and how many one
+    # constant turn per UAV allows. Trial k's scenario is drawn as the env's reset draws it.
+    from uav_coop_env.planning.separation import start_separation_bound_m, starts_jointly_allow
+    from uav_coop_env.tasks import get_task
+
+    published = {"crowded-n8-v2": (41, 44, 46), "crowded-n16-v2": (85, 90, 5)}
+    for task, expected in published.items():
+        config = EnvConfig.from_kwargs(task=task, plant="point_mass")
+        speed, r_min = config.vehicle.nominal_speed_mps, config.planner.min_turn_radius_m
+        tightest = speed ** 2 / (GRAVITY_MPS2 * config.vehicle.max_overload)
+        flight = plan = joint = 0
+        for seed in get_task(task).eval_seeds:
+            episode_rng = np.random.default_rng(seed).spawn(1)[0]  # as ParallelEnv.reset
+            starts = draw_scenario(config, episode_rng.spawn(3)[0]).starts
+            flight += (start_separation_bound_m(starts, speed, tightest) < 500.0).any()
+            ruled_out = (start_separation_bound_m(starts, speed, r_min) < 500.0).any()
+            plan += ruled_out
+            # Ruled out for any plan means ruled out for one turn each: no search needed.
+            joint += not ruled_out and starts_jointly_allow(starts, speed, r_min, 500.0)
+        assert (flight, plan, joint) == expected, task

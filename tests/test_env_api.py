@@ -286,7 +286,7 @@ def test_action_for_an_agent_that_has_left_is_ignored():
     ({"reward_weights": {"progres": 1.0}}, "unknown reward weight"),
     ({"max_cyles": 10}, r"unknown keyword\(s\) \['max_cyles'\]"),
     ({"planner": {"deconflict_departure_search": "random"}},
-     r"deconflict_departure_search must be one of \('greedy', 'exhaustive'\)"),
+     r"deconflict_departure_search must be one of \('greedy', 'exhaustive', 'joint'\)"),
     ({"planner": {"deconflict_clear_m": -1.0}}, r"deconflict_clear_m must be in \[0.0, 100.0\]"),
 ])
 def test_invalid_config_raises(kwargs, match):

@@ -38,6 +38,7 @@ PINNED = {
     "crowded-n8-v1": "cb720b11f012",
     "crowded-n16-v1": "7008ee270ff1",
     "crowded-n8-v2": "50865375952a",
+    "crowded-n16-v2": "6aff6cd7db14",
     "faults-v0": "7658260b8da8",
     "faults-lost-v0": "d35224100e27",
     "comms-v0": "518618e77732",
@@ -106,6 +107,7 @@ def test_task_names_resolve_to_the_newest_version_and_errors_name_the_choices():
         newest[TASKS[name].name] = name
     assert task_names() == tuple(newest.values())
     assert get_task("crowded-n8").full_name == "crowded-n8-v2"
+    assert get_task("crowded-n16").full_name == "crowded-n16-v2"
     with pytest.raises(ValueError, match="windy-v0"):
         get_task("gale")
     with pytest.raises(ValueError, match="task"):
@@ -131,7 +133,7 @@ def test_keywords_beside_a_task_override_it_and_are_reported():
 
 
 def test_crowded_starts_come_from_a_narrow_sector():
-    env = uav_coop_v0.parallel_env(task="crowded-n16", plant="point_mass")
+    env = uav_coop_v0.parallel_env(task="crowded-n16-v0", plant="point_mass")
     for seed in range(3):
         env.reset(seed=seed)
         starts = env.unwrapped.scenario.starts

@@ -220,8 +220,8 @@ for _n, _seed, _seed_v1 in ((8, 2_300_000, 2_800_000), (16, 2_400_000, 2_900_000
                  f"closer than 500 m whatever the plan"))
 # v2 (N = 8): the planner's departure turns chosen among every combination, and the search
 # stopped only where no pair falls short of what its starts allow. At N = 16 that changes
-# none of the planned-separation study's shares (docs/results/planned_separation.md), so
-# crowded-n16 stays at v1.
+# none of the planned-separation study's shares (docs/results/planned_separation.md);
+# crowded-n16-v2 below takes the "joint" search instead.
 register_task(TaskSpec(
     name="crowded-n8", version=2, eval_seed=2_850_000,
     env={**_RANDOM, "n_uavs": 8, "random_bearing_range_deg": (-10.0, 10.0),
@@ -235,6 +235,20 @@ register_task(TaskSpec(
              "on the ring; the plan keeps its paths 500 m apart wherever one constant turn "
              "per UAV out of the start can, but some starts force a pair closer whatever "
              "the plan"))
+# v2 (N = 16): the "joint" departure search, which at N = 16 clears 27 of the 32 scenarios
+# of the planned-separation study whose starts allow 500 m with one turn per UAV (v1: 11).
+register_task(TaskSpec(
+    name="crowded-n16", version=2, eval_seed=2_950_000,
+    env={**_RANDOM, "n_uavs": 16, "random_bearing_range_deg": (-10.0, 10.0),
+         "planner": {"deconflict": True, "deconflict_departure_search": "joint",
+                     "deconflict_clear_m": 0.0}},
+    description="N = 16 from a 20 deg start sector, deconflicted plan (joint departures)",
+    tests="separation: flying a plan whose departure turns keep every pair 500 m apart "
+          "where one turn per UAV can, and the paths after them too where the search finds "
+          "such turns",
+    why_hard="16 UAVs start in a 20 deg sector (500 m apart) and must reach slots 22.5 deg "
+             "apart on the ring; in most trials the starts alone force a pair closer than "
+             "500 m whatever the plan (separation.start_separation_bound_m proves it)"))
 register_task(TaskSpec(
     name="faults", version=0, eval_seed=2_500_000,
     env={**_RANDOM, "fault": "degraded", "fault_time_range_s": (60.0, 180.0),

@@ -92,12 +92,15 @@ class PlannerConfig:
     conflict (``deconflict`` stage 3): every UAV first flies this long on a constant turn
     that turns the pairs in conflict out of the start apart. Empty: no departure legs."""
 
-    deconflict_departure_search: str = one_of("greedy", ("greedy", "exhaustive"),
+    deconflict_departure_search: str = one_of("greedy", ("greedy", "exhaustive", "joint"),
                                               omit_at_default=True)
     """How stage 3 picks each UAV's departure turn (left, straight, right): "greedy", two
     passes of coordinate descent over the UAVs (the v1 tasks); "exhaustive", the combination
     of least conflict depth over the legs among all 3^N (up to ``EXHAUSTIVE_LEGS_MAX_N``
-    UAVs; beyond, coordinate descent until no single change helps)."""
+    UAVs; beyond, coordinate descent until no single change helps); "joint", the same and
+    then combinations that keep every pair apart over the legs, each planned on from the
+    legs' ends, the turns of a pair that still meets later ruled out together for the next
+    (``deconflict._joint_departures``)."""
 
     deconflict_clear_m: float = bounded(1.0, 0.0, 100.0, acts_only_with="deconflict",
                                         omit_at_default=True)

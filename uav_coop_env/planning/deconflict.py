@@ -13,13 +13,15 @@ each only while such a shortfall is left:
    uncross when their ends are exchanged (the 2-opt move of tour planning);
 3. departure legs: every UAV first flies the same time on a constant turn (left, straight or
    right at the planner's tightest radius), chosen so that the pairs in conflict out of the
-   start turn apart (by coordinate descent, or among every combination:
-   ``PlannerConfig.deconflict_departure_search``), then the plan (stages 1-2) from where
-   the legs end. The legs are equally long, so the lengths stay equal.
+   start turn apart (by coordinate descent, or among every combination, or jointly with
+   what follows the legs: ``PlannerConfig.deconflict_departure_search``), then the plan
+   (stages 1-2) from where the legs end. The legs are equally long, so the lengths stay
+   equal.
 
 Conflicts that no stage clears are often forced by the starts themselves: UAVs a few
 hundred metres apart heading at each other cannot turn apart in time
-(``separation.start_escape_m`` says which pairs).
+(``separation.start_escape_m`` estimates which pairs; ``separation.start_separation_bound_m``
+proves it for those no flight can keep apart).
 """
 
 from __future__ import annotations
@@ -37,6 +39,7 @@ from uav_coop_env.planning.config import PlannerConfig
 from uav_coop_env.planning.separation import (
     PLANNED_SEPARATION_DT_S,
     conflict_depth_m,
+    joint_choice,
     pairwise_closest_m,
     start_escape_m,
 )
@@ -139,11 +142,60 @@ def deconflicted(plan: CooperativePlan, s: NDArray[np.float64], cfg: PlannerConf
     for duration in cfg.deconflict_departure_s:  # stage 3
         if best.clear:
             break
-        legs = _departure_legs(best.plan, s, cfg, duration)
-        virtual = np.array([leg.end for leg in legs])
-        after = equal_length(partial(plan_from, virtual))
-        best.offer(None if after is None else _with_departures(after, legs, s))
+        legs = _DepartureLegs(best.plan, s, cfg, duration)
+        _offer_departures(best, legs.legs(legs.searched()), s, plan_from, equal_length)
+        if cfg.deconflict_departure_search == "joint" and not best.clear:
+            _joint_departures(best, legs, s, cfg, plan_from, equal_length)
     return best.plan
+
+
+def _offer_departures(best: _Best, legs: list[DubinsPath], s: NDArray[np.float64],
+                      plan_from: Callable[[NDArray[np.float64]], CooperativePlan],
+                      equal_length: Callable[[Callable[[], CooperativePlan]],
+                                             CooperativePlan | None]
+                      ) -> CooperativePlan | None:
+    """Offer ``best`` the plan that flies ``legs`` first and then plans the team from their
+    ends; that plan (None where it is not an equal-length plan)."""
+    virtual = np.array([leg.end for leg in legs])
+    after = equal_length(partial(plan_from, virtual))
+    candidate = None if after is None else _with_departures(after, legs, s)
+    best.offer(candidate)
+    return candidate
+
+
+#: How many departure combinations the "joint" search tries after the first (each one plan
+#: of the team from the legs' ends).
+JOINT_DEPARTURE_TRIES = 8
+
+
+def _joint_departures(best: _Best, legs: _DepartureLegs, s: NDArray[np.float64],
+                      cfg: PlannerConfig,
+                      plan_from: Callable[[NDArray[np.float64]], CooperativePlan],
+                      equal_length: Callable[[Callable[[], CooperativePlan]],
+                                             CooperativePlan | None]) -> None:
+    """The "joint" departure search (``PlannerConfig.deconflict_departure_search``): a
+    combination of turns that keeps every pair apart over the legs
+    (``separation.joint_choice``), planned on from the legs' ends; where that plan still
+    brings a pair closer than its floor after the legs, that pair's two turns are ruled out
+    together and another combination is sought, up to ``JOINT_DEPARTURE_TRIES`` times.
+
+    What follows the legs depends on where they end: a pair that meets later on one pair of
+    turns may not on another.
+    """
+    keeps = legs.closest >= cfg.separation_m  # (N, N, 3, 3), ruled out as tries fail
+    for _ in range(JOINT_DEPARTURE_TRIES + 1):
+        choice = joint_choice(keeps, preferred=legs.own)
+        if choice is None:
+            return
+        candidate = _offer_departures(best, legs.legs(choice), s, plan_from, equal_length)
+        if best.clear or candidate is None:
+            return
+        closest, when = pairwise_closest_m(candidate)
+        later = (closest < best.floor_m - 1e-6) & (when > legs.duration_s)
+        if not later.any():
+            return  # no pair falls short after the legs: nothing to rule out
+        for i, j in zip(*np.nonzero(later), strict=True):
+            keeps[i, j, choice[i], choice[j]] = keeps[j, i, choice[j], choice[i]] = False
 
 
 def _swap_search(best: _Best, choice: SlotChoice, s: NDArray[np.float64], cfg: PlannerConfig,
@@ -163,51 +215,75 @@ def _swap_search(best: _Best, choice: SlotChoice, s: NDArray[np.float64], cfg: P
             return  # no swap of the closest pair's slots helps
 
 
-def _departure_legs(plan: CooperativePlan, s: NDArray[np.float64], cfg: PlannerConfig,
-                    duration_s: float) -> list[DubinsPath]:
-    """One constant-turn leg of ``duration_s`` at the plan's pace per UAV, turning the pairs
-    that conflict during the legs apart.
+class _DepartureLegs:
+    """The departure legs of one duration (stage 3): every UAV's three options (left,
+    straight, right at the planner's tightest radius) flown for ``duration_s`` at the plan's
+    pace from its start, and the combination the search picks (``searched``).
 
-    Each UAV starts from its own path's first turn (so that a UAV in no conflict departs as
-    it would have). "greedy" (``PlannerConfig.deconflict_departure_search``): UAV by UAV,
-    the turn (left, straight, right) that leaves the least conflict depth over the legs is
-    kept, in two passes (a coordinate descent over the 3^N choices). "exhaustive": the
-    combination of least depth among all 3^N (ties: the fewest UAVs off their own turn),
-    up to ``EXHAUSTIVE_LEGS_MAX_N`` UAVs; beyond, the coordinate descent until no single
-    change helps.
+    Each UAV starts from its own path's first turn (``own``: so that a UAV in no conflict
+    departs as it would have). "greedy" (``PlannerConfig.deconflict_departure_search``): UAV
+    by UAV, the turn that leaves the least conflict depth over the legs is kept, in two
+    passes (a coordinate descent over the 3^N choices). "exhaustive" and "joint": the
+    combination of least depth among all 3^N (ties: the fewest UAVs off their own turn), up
+    to ``EXHAUSTIVE_LEGS_MAX_N`` UAVs; beyond, the coordinate descent until no single change
+    helps ("joint" then searches on: ``_joint_departures``).
     """
-    n = s.shape[0]
-    radius = cfg.min_turn_radius_m
-    options = np.array([1.0, 0.0, -1.0]) / radius
-    own = np.array([u.path.segments[0].curvatures[0] for u in plan.uavs])
-    pick = np.array([int(np.argmin(np.abs(options - k))) for k in own])
-    arc = plan.nominal_speed_mps * np.arange(0.0, duration_s + PLANNED_SEPARATION_DT_S,
-                                             PLANNED_SEPARATION_DT_S)
-    # (N, 3 options, T) positions of every UAV on every leg option.
-    x, z, _ = advance_pose(s[:, 0, None, None], s[:, 1, None, None], s[:, 2, None, None],
-                           np.minimum(arc, plan.nominal_speed_mps * duration_s)[None, None, :],
-                           options[None, :, None])
 
-    def depth(choice: NDArray[np.intp]) -> float:
-        px, pz = x[np.arange(n), choice], z[np.arange(n), choice]  # (N, T)
+    OPTIONS = np.array([1.0, 0.0, -1.0])  #: curvatures of the options, times R_min
+
+    def __init__(self, plan: CooperativePlan, s: NDArray[np.float64], cfg: PlannerConfig,
+                 duration_s: float) -> None:
+        self.s, self.cfg, self.duration_s = s, cfg, duration_s
+        self.radius = cfg.min_turn_radius_m
+        options = self.OPTIONS / self.radius
+        first = np.array([u.path.segments[0].curvatures[0] for u in plan.uavs])
+        self.own = np.array([int(np.argmin(np.abs(options - k))) for k in first])
+        self.length = plan.nominal_speed_mps * duration_s
+        arc = plan.nominal_speed_mps * np.arange(0.0, duration_s + PLANNED_SEPARATION_DT_S,
+                                                 PLANNED_SEPARATION_DT_S)
+        # (N, 3 options, T) positions of every UAV on every option.
+        self.x, self.z, _ = advance_pose(s[:, 0, None, None], s[:, 1, None, None],
+                                         s[:, 2, None, None],
+                                         np.minimum(arc, self.length)[None, None, :],
+                                         options[None, :, None])
+        self._closest: NDArray[np.float64] | None = None
+
+    @property
+    def closest(self) -> NDArray[np.float64]:
+        """``(N, N, 3, 3)``: the closest approach of UAVs i and j over the legs when i flies
+        option a and j option b, m."""
+        if self._closest is None:
+            x, z = self.x, self.z
+            self._closest = np.hypot(x[:, None, :, None, :] - x[None, :, None, :, :],
+                                     z[:, None, :, None, :] - z[None, :, None, :, :]
+                                     ).min(axis=-1)
+        return self._closest
+
+    def depth(self, choice: NDArray[np.intp]) -> float:
+        """Conflict depth over the legs of one combination ``choice`` (``(N,)`` options)."""
+        n = choice.size
+        px, pz = self.x[np.arange(n), choice], self.z[np.arange(n), choice]  # (N, T)
         d = np.hypot(px[:, None] - px[None, :], pz[:, None] - pz[None, :]).min(axis=-1)
         d[np.arange(n), np.arange(n)] = np.inf
-        return conflict_depth_m(d, cfg.separation_m)
+        return conflict_depth_m(d, self.cfg.separation_m)
 
-    if cfg.deconflict_departure_search == "greedy":
-        pick = _descent(pick, depth, passes=2)
-    elif n <= EXHAUSTIVE_LEGS_MAX_N:
-        pick = _least_depth_combination(pick, x, z, cfg.separation_m)
-    else:
-        pick = _descent(pick, depth, passes=None)
-    length = plan.nominal_speed_mps * duration_s
-    legs = []
-    for i in range(n):
-        word, segments = {0: ("LSL", (length, 0.0, 0.0)), 1: ("LSL", (0.0, length, 0.0)),
-                          2: ("RSR", (length, 0.0, 0.0))}[int(pick[i])]
-        legs.append(DubinsPath(word=word, segment_lengths=segments, radius=radius,
-                               start=(float(s[i, 0]), float(s[i, 1]), float(s[i, 2]))))
-    return legs
+    def searched(self) -> NDArray[np.intp]:
+        """``(N,)`` the options of the combination ``deconflict_departure_search`` picks."""
+        if self.cfg.deconflict_departure_search == "greedy":
+            return _descent(self.own, self.depth, passes=2)
+        if self.own.size <= EXHAUSTIVE_LEGS_MAX_N:
+            return _least_depth_combination(self.own, self.closest, self.cfg.separation_m)
+        return _descent(self.own, self.depth, passes=None)
+
+    def legs(self, choice: NDArray[np.intp]) -> list[DubinsPath]:
+        """The legs of one combination ``choice`` (``(N,)`` option indices)."""
+        words = {0: ("LSL", (self.length, 0.0, 0.0)), 1: ("LSL", (0.0, self.length, 0.0)),
+                 2: ("RSR", (self.length, 0.0, 0.0))}
+        s = self.s
+        return [DubinsPath(word=words[int(k)][0], segment_lengths=words[int(k)][1],
+                           radius=self.radius,
+                           start=(float(s[i, 0]), float(s[i, 1]), float(s[i, 2])))
+                for i, k in enumerate(choice)]
 
 
 def _descent(pick: NDArray[np.intp], depth: Callable[[NDArray[np.intp]], float],
@@ -231,15 +307,13 @@ def _descent(pick: NDArray[np.intp], depth: Callable[[NDArray[np.intp]], float],
     return pick
 
 
-def _least_depth_combination(pick: NDArray[np.intp], x: NDArray[np.float64],
-                             z: NDArray[np.float64], separation_m: float) -> NDArray[np.intp]:
+def _least_depth_combination(pick: NDArray[np.intp], closest: NDArray[np.float64],
+                             separation_m: float) -> NDArray[np.intp]:
     """Of all 3^N turn combinations, the one of least conflict depth over the legs (ties:
-    the fewest UAVs off ``pick``, then the first in lexicographic order). ``x``, ``z``:
-    ``(N, 3 options, T)`` positions on the legs."""
+    the fewest UAVs off ``pick``, then the first in lexicographic order). ``closest``:
+    ``_DepartureLegs.closest``."""
     n = pick.size
     # short[i, j, a, b]: how far pair (i, j) falls short on options (a, b), m.
-    closest = np.hypot(x[:, None, :, None, :] - x[None, :, None, :, :],
-                       z[:, None, :, None, :] - z[None, :, None, :, :]).min(axis=-1)
     short = np.clip(separation_m - closest, 0.0, None)
     combos = np.stack(np.meshgrid(*[np.arange(3)] * n, indexing="ij"), -1).reshape(-1, n)
     total = np.zeros(combos.shape[0])

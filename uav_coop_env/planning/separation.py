@@ -148,10 +148,9 @@ def starts_jointly_allow(starts: NDArray[np.float64], speed_mps: float, min_radi
     the first ``horizon_s`` seconds.
 
     ``start_escape_m`` asks each pair alone, so a UAV may need one turn for one neighbour and
-    another for the next; here it flies one. A backtracking search over the UAVs (fewest
-    options left first, pruning the options of the others at each choice), exact; its time
-    can grow exponentially with N (on the ``crowded`` tasks' starts: milliseconds at N = 8,
-    at most ~0.6 s at N = 16).
+    another for the next; here it flies one. Exact (``joint_choice``); its time can grow
+    exponentially with N (on the ``crowded`` tasks' starts: milliseconds at N = 8, at most
+    ~0.6 s at N = 16).
 
     Args:
         starts: ``(N, 3)`` start poses ``(x_m, z_m, psi_rad)``.
@@ -164,22 +163,96 @@ def starts_jointly_allow(starts: NDArray[np.float64], speed_mps: float, min_radi
     """
     keeps = _closest_on_turns(starts, speed_mps, min_radius_m, horizon_s, levels,
                               dt_s) >= distance_m  # (N, N, L, L)
-    n = keeps.shape[0]
+    return joint_choice(keeps) is not None
+
+
+def joint_choice(keeps: NDArray[np.bool_], preferred: NDArray[np.intp] | None = None
+                 ) -> NDArray[np.intp] | None:
+    """One option per UAV such that every pair keeps apart, or None where there is none.
+
+    A backtracking search over the UAVs (the one with the fewest options left first; each
+    choice prunes the options of the others, and a branch ends as soon as some UAV has none
+    left), exact; its time can grow exponentially with N.
+
+    Args:
+        keeps: ``(N, N, L, L)``, ``keeps[i, j, a, b]``: UAVs i and j keep apart when i takes
+            option a and j option b (symmetric: ``keeps[j, i, b, a]`` the same).
+        preferred: ``(N,)`` the option to try first for each UAV (None: in index order).
+
+    Returns:
+        ``(N,)`` option indices, or None.
+    """
+    n, levels = keeps.shape[0], keeps.shape[2]
+    chosen = np.full(n, -1, dtype=np.intp)
+
+    def order(i: int, allowed: NDArray[np.bool_]) -> list[int]:
+        options = [int(a) for a in np.flatnonzero(allowed)]
+        if preferred is not None and int(preferred[i]) in options:
+            options.remove(int(preferred[i]))
+            options.insert(0, int(preferred[i]))
+        return options
 
     def search(options: list[NDArray[np.bool_]], open_: list[int]) -> bool:
         if not open_:
             return True
         i = min(open_, key=lambda k: int(options[k].sum()))
         rest = [k for k in open_ if k != i]
-        for a in np.flatnonzero(options[i]):
+        for a in order(i, options[i]):
             pruned = list(options)
             for k in rest:
                 pruned[k] = options[k] & keeps[i, k, a]
             if all(pruned[k].any() for k in rest) and search(pruned, rest):
+                chosen[i] = a
                 return True
         return False
 
-    return search([np.ones(levels, dtype=bool) for _ in range(n)], list(range(n)))
+    found = search([np.ones(levels, dtype=bool) for _ in range(n)], list(range(n)))
+    return chosen if found else None
+
+
+def start_separation_bound_m(starts: NDArray[np.float64], speed_mps: float,
+                             min_radius_m: float, horizon_s: float = START_ESCAPE_HORIZON_S,
+                             dt_s: float = PLANNED_SEPARATION_DT_S) -> NDArray[np.float64]:
+    """What the start geometry rules out, whatever the flight: for every pair, an upper bound
+    on the closest approach over the first ``horizon_s`` seconds of any two paths flown at
+    ``speed_mps`` with turns no tighter than ``min_radius_m`` (any turns, changed at any
+    time). Where it is below the safety distance, no plan flown at that speed keeps the pair
+    that far apart: a proof, where ``start_escape_m`` (constant turns) is an estimate.
+
+    Why it holds: a UAV whose heading starts at psi_0 and turns at most omega = V / R has
+    heading within omega s of psi_0 at time s, so its velocity differs from the straight
+    line's by at most 2 V sin(min(omega s, pi) / 2); integrated, it is at most
+    D(t) = 4 R (1 - cos(omega t / 2)) from where flying straight would put it (for
+    t <= pi / omega; 4 R + 2 V (t - pi / omega) after). By the triangle inequality the pair's
+    distance at time t is at most that of their straight lines plus 2 D(t); the bound is the
+    least of that over the sampled instants (each sample is a true upper bound at its
+    instant, so sampling keeps it one).
+
+    Args:
+        starts: ``(N, 3)`` start poses ``(x_m, z_m, psi_rad)``.
+        speed_mps: speed along the path, m/s (the plan's common pace, V0).
+        min_radius_m: tightest turn radius, m (the planner's for what a plan can do, the
+            vehicle's V0^2 / (g n_max) for what any flight at V0 can do).
+        horizon_s: the window, s (later instants only loosen the bound).
+        dt_s: time step of the samples, s.
+
+    Returns:
+        ``(N, N)`` distances, m (inf on the diagonal).
+    """
+    s = np.asarray(starts, dtype=np.float64)
+    t = np.arange(0.0, horizon_s + dt_s, dt_s)
+    omega = speed_mps / min_radius_m
+    half_turn_s = np.pi / omega
+    drift = np.where(t <= half_turn_s,
+                     4.0 * min_radius_m * (1.0 - np.cos(0.5 * omega * np.minimum(t, half_turn_s))),
+                     4.0 * min_radius_m + 2.0 * speed_mps * (t - half_turn_s))  # D(t), (T,)
+    heading = np.column_stack([np.cos(s[:, 2]), np.sin(s[:, 2])])  # (N, 2)
+    gap = s[None, :, :2] - s[:, None, :2]  # (N, N, 2): from i to j
+    closing = speed_mps * (heading[None, :, :] - heading[:, None, :])  # (N, N, 2)
+    straight = gap[:, :, None, :] + closing[:, :, None, :] * t[None, None, :, None]
+    bound = (np.hypot(straight[..., 0], straight[..., 1]) + 2.0 * drift).min(axis=-1)
+    bound[np.arange(s.shape[0]), np.arange(s.shape[0])] = np.inf
+    return bound
 
 
 def _closest_on_turns(starts: NDArray[np.float64], speed_mps: float, min_radius_m: float,
