@@ -164,7 +164,8 @@ def _offer_departures(best: _Best, legs: list[DubinsPath], s: NDArray[np.float64
 
 
 #: How many departure combinations the "joint" search tries after the first (each one plan
-#: of the team from the legs' ends).
+#: of the team from the legs' ends). The plans of ``crowded-n16-v2`` depend on it, and a
+#: task's digest covers its fields, not this: changing it means a new task version.
 JOINT_DEPARTURE_TRIES = 8
 
 
