@@ -356,18 +356,23 @@ def test_what_the_crowded_tasks_trials_starts_rule_out():
     from uav_coop_env.planning.separation import start_separation_bound_m, starts_jointly_allow
     from uav_coop_env.tasks import get_task
 
-    published = {"crowded-n8-v2": (41, 44, 46), "crowded-n16-v2": (85, 90, 5)}
+    # (proven out for any flight, for any plan, one turn each allows, the bound rules out
+    # 100 m, 50 m): docs/results/crowded_trials.md.
+    published = {"crowded-n8-v2": (41, 44, 46, 0, 0), "crowded-n16-v2": (85, 90, 5, 4, 0)}
     for task, expected in published.items():
         config = EnvConfig.from_kwargs(task=task, plant="point_mass")
         speed, r_min = config.vehicle.nominal_speed_mps, config.planner.min_turn_radius_m
         tightest = speed ** 2 / (GRAVITY_MPS2 * config.vehicle.max_overload)
-        flight = plan = joint = 0
+        flight = plan = joint = out_100 = out_50 = 0
         for seed in get_task(task).eval_seeds:
             episode_rng = np.random.default_rng(seed).spawn(1)[0]  # as ParallelEnv.reset
             starts = draw_scenario(config, episode_rng.spawn(3)[0]).starts
             flight += (start_separation_bound_m(starts, speed, tightest) < 500.0).any()
-            ruled_out = (start_separation_bound_m(starts, speed, r_min) < 500.0).any()
+            bound = start_separation_bound_m(starts, speed, r_min)
+            ruled_out = (bound < 500.0).any()
             plan += ruled_out
+            out_100 += (bound < 100.0).any()
+            out_50 += (bound < 50.0).any()
             # Ruled out for any plan means ruled out for one turn each: no search needed.
             joint += not ruled_out and starts_jointly_allow(starts, speed, r_min, 500.0)
-        assert (flight, plan, joint) == expected, task
+        assert (flight, plan, joint, out_100, out_50) == expected, task
