@@ -1,16 +1,21 @@
 """What the starts of the crowded tasks' evaluation trials allow, what their plans keep, and
 where the leaderboard's collisions lie.
 
-For every evaluation trial of ``crowded-n8-v2`` and ``crowded-n16-v2`` (the scenario the
-environment's reset draws for its seed): whether the starts rule 500 m out, proven
-(``separation.start_separation_bound_m``, for any flight at V0 within n_max and for any plan
-no tighter than R_min), whether one constant turn per UAV allows it
-(``separation.starts_jointly_allow``), and the plan's closest planned approach. Where the
-leaderboard's runs are on disk (``leaderboard_runs/``, from ``uav-coop leaderboard``), each
-policy's collisions beside the planned closest approach of their trials. Run from the
-repository root (about 3 minutes):
+For every evaluation trial of ``crowded-n8`` and ``crowded-n16``, versions 2 and 3 (the
+scenario the environment's reset draws for its seed): whether the starts rule 500 m out,
+proven, and whether one constant turn per UAV allows it (``separation.start_verdict``), and
+the plan's closest planned approach; for the v3 tasks also that of the same planner with
+v2's summed objective on the same trials (``PlannerConfig.deconflict_objective="sum"``), so
+that the objectives compare on the same starts. Where the leaderboard's runs are on disk
+(``leaderboard_runs/``, from ``uav-coop leaderboard``), each policy's collisions beside the
+planned closest approach of their trials. Run from the repository root (about 15 minutes on
+one core):
 
     python docs/make_crowded_trials.py
+    python docs/make_crowded_trials.py --collisions-only   # after a new leaderboard run
+
+``--collisions-only`` keeps the trials of the JSON already written (plans take the time) and
+reads the collisions again.
 
 Writes ``docs/results/crowded_trials.md`` and ``.json`` (atomically).
 """
@@ -18,8 +23,10 @@ Writes ``docs/results/crowded_trials.md`` and ``.json`` (atomically).
 from __future__ import annotations
 
 import csv
+import dataclasses
 import json
 import sys
+import time
 from pathlib import Path
 from typing import Any
 
@@ -28,45 +35,43 @@ import numpy as np
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
 
-from uav_coop_env.atmosphere import GRAVITY_MPS2  # noqa: E402
 from uav_coop_env.atomic_io import atomic_write_text  # noqa: E402
 from uav_coop_env.env_config import EnvConfig  # noqa: E402
 from uav_coop_env.plan_pool import draw_scenario, plan_for  # noqa: E402
-from uav_coop_env.planning.separation import (  # noqa: E402
-    planned_separation,
-    start_separation_bound_m,
-    starts_jointly_allow,
-)
+from uav_coop_env.planning.separation import planned_separation, start_verdict  # noqa: E402
 from uav_coop_env.tasks import get_task  # noqa: E402
 
-TASKS = ("crowded-n8-v2", "crowded-n16-v2")
+TASKS = ("crowded-n8-v2", "crowded-n16-v2", "crowded-n8-v3", "crowded-n16-v3")
 #: Table 2's safety distance and the environment's collision distance, m.
 SAFETY_M, COLLISION_M = 500.0, 50.0
 #: A plan this close counts as bringing a pair near collision, m.
 NEAR_M = 75.0
 
 
+def summed(config: EnvConfig) -> EnvConfig | None:
+    """``config`` with the planner's summed objective, where its own is another (else None)."""
+    if config.planner.deconflict_objective == "sum":
+        return None
+    return dataclasses.replace(
+        config, planner=dataclasses.replace(config.planner, deconflict_objective="sum"))
+
+
 def trial_row(config: EnvConfig, seed: int) -> dict[str, Any]:
-    """One evaluation trial: the starts' verdicts and the plan's closest approach."""
+    """One evaluation trial: the starts' verdicts and the plan's closest approach (and, for a
+    planner whose objective is not the sum, that of the summed objective's plan)."""
     episode_rng = np.random.default_rng(seed).spawn(1)[0]  # as ParallelEnv.reset draws it
     scenario = draw_scenario(config, episode_rng.spawn(3)[0])
-    starts = np.asarray(scenario.starts)
-    speed, r_min = config.vehicle.nominal_speed_mps, config.planner.min_turn_radius_m
-    tightest = speed ** 2 / (GRAVITY_MPS2 * config.vehicle.max_overload)
-    upper = np.triu_indices(starts.shape[0], 1)
-    bound_plan = float(start_separation_bound_m(starts, speed, r_min)[upper].min())
-    ruled_out = bound_plan < SAFETY_M
-    return {
-        "seed": seed,
-        "ruled_out_for_any_flight": bool(
-            start_separation_bound_m(starts, speed, tightest)[upper].min() < SAFETY_M),
-        "ruled_out_for_any_plan": bool(ruled_out),
-        "bound_for_any_plan_m": bound_plan,
-        # Ruled out for any plan means ruled out for one turn each: no search needed.
-        "one_turn_each_allows": bool(not ruled_out
-                                     and starts_jointly_allow(starts, speed, r_min, SAFETY_M)),
-        "planned_closest_m": planned_separation(plan_for(config, scenario)).distance_m,
-    }
+    verdict = start_verdict(np.asarray(scenario.starts), config.vehicle,
+                            config.planner.min_turn_radius_m, SAFETY_M)
+    start = time.perf_counter()
+    plan = plan_for(config, scenario)
+    row: dict[str, Any] = {"seed": seed, **verdict._asdict(),
+                           "plan_s": time.perf_counter() - start,
+                           "planned_closest_m": planned_separation(plan).distance_m}
+    if (other := summed(config)) is not None:
+        row["planned_closest_summed_objective_m"] = planned_separation(
+            plan_for(other, scenario)).distance_m
+    return row
 
 
 def collisions_by_policy(task: str, planned: dict[int, float]) -> dict[str, list[float]] | None:
@@ -83,30 +88,62 @@ def collisions_by_policy(task: str, planned: dict[int, float]) -> dict[str, list
     return {policy: sorted(v) for policy, v in found.items()}
 
 
-def summary(rows: list[dict[str, Any]]) -> dict[str, int]:
+def plan_counts(closest: np.ndarray) -> dict[str, int]:
+    """How many of the plans' closest approaches ``closest`` (m) keep 500 m, and how many
+    come within 75 m and within 50 m."""
+    return {"plans_at_least_500_m": int((closest >= SAFETY_M).sum()),
+            "plans_within_75_m": int((closest < NEAR_M).sum()),
+            "plans_within_50_m": int((closest < COLLISION_M).sum())}
+
+
+def summary(rows: list[dict[str, Any]]) -> dict[str, Any]:
     """Counts over a task's trials."""
     closest = np.array([r["planned_closest_m"] for r in rows])
     bound = np.array([r["bound_for_any_plan_m"] for r in rows])
     flight = sum(r["ruled_out_for_any_flight"] for r in rows)
     plan = sum(r["ruled_out_for_any_plan"] for r in rows)
     joint = sum(r["one_turn_each_allows"] for r in rows)
-    return {"trials": len(rows), "ruled_out_for_any_flight": flight,
-            "ruled_out_for_any_plan": plan, "one_turn_each_allows": joint,
-            "undecided": len(rows) - plan - joint,
-            "plans_at_least_500_m": int((closest >= SAFETY_M).sum()),
-            "plans_within_75_m": int((closest < NEAR_M).sum()),
-            "plans_within_50_m": int((closest < COLLISION_M).sum()),
-            "bound_rules_out_100_m": int((bound < 100.0).sum()),
-            "bound_rules_out_50_m": int((bound < COLLISION_M).sum())}
+    out: dict[str, Any] = {
+        "trials": len(rows), "ruled_out_for_any_flight": flight,
+        "ruled_out_for_any_plan": plan, "one_turn_each_allows": joint,
+        "undecided": len(rows) - plan - joint, **plan_counts(closest),
+        "bound_rules_out_100_m": int((bound < 100.0).sum()),
+        "bound_rules_out_50_m": int((bound < COLLISION_M).sum()),
+        "closest_planned_m": float(closest.min()),
+        "median_planned_m": float(np.median(closest)),
+        "median_plan_s": float(np.median([r["plan_s"] for r in rows]))}
+    if "planned_closest_summed_objective_m" in rows[0]:
+        other = np.array([r["planned_closest_summed_objective_m"] for r in rows])
+        out["summed_objective"] = {**plan_counts(other), "closest_planned_m": float(other.min()),
+                                   "median_planned_m": float(np.median(other)),
+                                   "trials_closer_than_own": int((other < closest - 1e-6).sum()),
+                                   "trials_farther_than_own": int((other > closest + 1e-6).sum())}
+    return out
 
 
-def main() -> int:
+def main(argv: list[str] | None = None) -> int:
+    import argparse
+
     from tqdm import tqdm
 
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--collisions-only", action="store_true",
+                        help="keep the trials of the JSON already written; read the "
+                             "leaderboard's collisions again")
+    args = parser.parse_args(argv)
+    out = ROOT / "docs" / "results" / "crowded_trials"
+    kept = json.loads(out.with_suffix(".json").read_text()) if args.collisions_only else {}
     results: dict[str, Any] = {}
     for task in TASKS:
-        config = EnvConfig.from_kwargs(task=task)
-        rows = [trial_row(config, seed) for seed in tqdm(get_task(task).eval_seeds, desc=task)]
+        if args.collisions_only:
+            if task not in kept:
+                raise SystemExit(f"--collisions-only: {out}.json has no trials of {task}; "
+                                 f"run without it")
+            rows = kept[task]["trials"]
+        else:
+            config = EnvConfig.from_kwargs(task=task)
+            rows = [trial_row(config, seed)
+                    for seed in tqdm(get_task(task).eval_seeds, desc=task)]
         planned = {r["seed"]: r["planned_closest_m"] for r in rows}
         results[task] = {"summary": summary(rows), "trials": rows,
                          "collisions": collisions_by_policy(task, planned)}
@@ -114,18 +151,41 @@ def main() -> int:
              "Per task, over its 100 evaluation trials: how many starts rule 500 m out, proven "
              "(`separation.start_separation_bound_m`: no flight at V0 within n_max, no plan "
              "no tighter than R_min), how many one constant turn per UAV allows "
-             "(`separation.starts_jointly_allow`), and the closest planned approach of the "
-             "task's plans. Regenerate: `python docs/make_crowded_trials.py`.", "",
+             "(`separation.starts_jointly_allow`), the closest planned approach of the "
+             "task's plans and how long a plan takes (one core of the machine that ran it, "
+             "the environment's reset; compare within this file only). Regenerate: "
+             "`python docs/make_crowded_trials.py`.", "",
              "| task | proven out, any flight | proven out, any plan | one turn each allows "
              "| undecided | plans ≥ 500 m | plans within 75 m | plans within 50 m "
-             "| bound rules out 100 m | bound rules out 50 m |",
-             "|---|---|---|---|---|---|---|---|---|---|"]
+             "| bound rules out 100 m | bound rules out 50 m | closest plan (m) "
+             "| median plan (m) | median time to plan (s) |",
+             "|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
     for task, r in results.items():
         s = r["summary"]
         lines.append(f"| `{task}` | " + " | ".join(str(s[k]) for k in (
             "ruled_out_for_any_flight", "ruled_out_for_any_plan", "one_turn_each_allows",
             "undecided", "plans_at_least_500_m", "plans_within_75_m", "plans_within_50_m",
-            "bound_rules_out_100_m", "bound_rules_out_50_m")) + " |")
+            "bound_rules_out_100_m", "bound_rules_out_50_m"))
+            + f" | {s['closest_planned_m']:.0f} | {s['median_planned_m']:.0f} "
+            f"| {s['median_plan_s']:.2f} |")
+    lines += ["", "## The objectives on the same starts", "",
+              "The v3 tasks' planner puts the worst pair first "
+              "(`deconflict_objective=\"worst-first\"`); here the same planner with v2's summed "
+              "objective plans the same trials.", "",
+              "| task | objective | plans ≥ 500 m | plans within 75 m | plans within 50 m "
+              "| closest plan (m) | median plan (m) | trials its closest pair is the closer |",
+              "|---|---|---|---|---|---|---|---|"]
+    for task, r in results.items():
+        s = r["summary"]
+        if "summed_objective" not in s:
+            continue
+        o = s["summed_objective"]
+        for name, v, closer in (("worst-first (the task's)", s, o["trials_farther_than_own"]),
+                                ("sum", o, o["trials_closer_than_own"])):
+            lines.append(f"| `{task}` | {name} | {v['plans_at_least_500_m']} | "
+                         f"{v['plans_within_75_m']} | {v['plans_within_50_m']} | "
+                         f"{v['closest_planned_m']:.0f} | {v['median_planned_m']:.0f} | "
+                         f"{closer} |")
     lines += ["", "## The leaderboard's collisions", "",
               "Each policy's collisions (a pair within 50 m) on the 6-DOF leaderboard runs, "
               "by the closest planned approach of the trial's plan, m (from "
@@ -139,7 +199,6 @@ def main() -> int:
             lines.append(f"- `{task}`, {policy}: {len(planned)} collision(s), {near} on trials "
                          f"planned within {NEAR_M:g} m; planned closest "
                          + ", ".join(f"{p:.0f}" for p in planned))
-    out = ROOT / "docs" / "results" / "crowded_trials"
     atomic_write_text(out.with_suffix(".json"), json.dumps(results, indent=2) + "\n")
     atomic_write_text(out.with_suffix(".md"), "\n".join(lines) + "\n")
     print("\n".join(lines))

@@ -30,7 +30,6 @@ import numpy as np
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
 
-from uav_coop_env.atmosphere import GRAVITY_MPS2  # noqa: E402
 from uav_coop_env.atomic_io import atomic_write_text  # noqa: E402
 from uav_coop_env.env_config import EnvConfig  # noqa: E402
 from uav_coop_env.plan_pool import draw_scenario, plan_for  # noqa: E402
@@ -75,8 +74,8 @@ def start_bound_m(starts: np.ndarray, vehicle: Any) -> np.ndarray:
     """``(N, N)`` what the starts allow each pair: min(500 m, the largest closest approach
     over the first 30 s that constant turns out of the start at the vehicle's tightest
     radius, V0^2 / (g n_max), give; ``separation.start_escape_m``)."""
-    tightest = vehicle.nominal_speed_mps ** 2 / (GRAVITY_MPS2 * vehicle.max_overload)
-    return np.minimum(start_escape_m(starts, vehicle.nominal_speed_mps, tightest), SAFETY_M)
+    return np.minimum(start_escape_m(starts, vehicle.nominal_speed_mps,
+                                     vehicle.tightest_turn_radius_m), SAFETY_M)
 
 
 def starts_allow(starts: np.ndarray, bound: np.ndarray, vehicle: Any, planner: Any
@@ -108,9 +107,9 @@ def starts_rule_out(starts: np.ndarray, vehicle: Any, planner: Any) -> dict[str,
     to the vehicle's tightest, V0^2 / (g n_max); "plan", for any path of the planner's kind
     (no tighter than its ``min_turn_radius_m``) flown at V0."""
     speed = vehicle.nominal_speed_mps
-    tightest = speed ** 2 / (GRAVITY_MPS2 * vehicle.max_overload)
     return {key: bool((start_separation_bound_m(starts, speed, radius) < SAFETY_M).any())
-            for key, radius in (("flight", tightest), ("plan", planner.min_turn_radius_m))}
+            for key, radius in (("flight", vehicle.tightest_turn_radius_m),
+                                ("plan", planner.min_turn_radius_m))}
 
 
 def write_results(stem: str, data: Any, lines: list[str]) -> None:

@@ -217,7 +217,7 @@ def test_deconfliction_clears_most_crowded_conflicts_the_starts_allow():
 
     off, on, scenarios = _crowded(12)
     vehicle = on.vehicle
-    tightest = vehicle.nominal_speed_mps ** 2 / (GRAVITY_MPS2 * vehicle.max_overload)
+    tightest = vehicle.tightest_turn_radius_m
     clear_off = clear_on = allowed = clear_allowed = 0
     for scenario in scenarios:
         p0, p1 = plan_for(off, scenario), plan_for(on, scenario)
@@ -349,30 +349,94 @@ def test_joint_departures_clear_n16_plans_the_v1_search_leaves_in_conflict():
 
 
 def test_what_the_crowded_tasks_trials_starts_rule_out():
-    # docs/tasks.md's cards of crowded-n8-v2 and crowded-n16-v2: of each task's 100
-    # evaluation trials, how many the bound proves out for any flight at V0 (turns up to
-    # the vehicle's tightest) and for any plan (no tighter than R_min), and how many one
-    # constant turn per UAV allows. Trial k's scenario is drawn as the env's reset draws it.
-    from uav_coop_env.planning.separation import start_separation_bound_m, starts_jointly_allow
+    # docs/tasks.md's crowded cards: of each task's 100 evaluation trials, how many the
+    # bound proves out for any flight at V0 (turns up to the vehicle's tightest) and for any
+    # plan (no tighter than R_min), and how many one constant turn per UAV allows. Trial k's
+    # scenario is drawn as the env's reset draws it.
+    from uav_coop_env.planning.separation import (
+        start_separation_bound_m,
+        start_verdict,
+        starts_jointly_allow,
+    )
     from uav_coop_env.tasks import get_task
 
     # (proven out for any flight, for any plan, one turn each allows, the bound rules out
     # 100 m, 50 m): docs/results/crowded_trials.md.
-    published = {"crowded-n8-v2": (41, 44, 46, 0, 0), "crowded-n16-v2": (85, 90, 5, 4, 0)}
+    published = {"crowded-n8-v2": (41, 44, 46, 0, 0), "crowded-n16-v2": (85, 90, 5, 4, 0),
+                 "crowded-n8-v3": (48, 49, 46, 0, 0), "crowded-n16-v3": (93, 94, 3, 1, 0)}
     for task, expected in published.items():
         config = EnvConfig.from_kwargs(task=task, plant="point_mass")
         speed, r_min = config.vehicle.nominal_speed_mps, config.planner.min_turn_radius_m
-        tightest = speed ** 2 / (GRAVITY_MPS2 * config.vehicle.max_overload)
-        flight = plan = joint = out_100 = out_50 = 0
-        for seed in get_task(task).eval_seeds:
+        counts = np.zeros(5, dtype=int)
+        for k, seed in enumerate(get_task(task).eval_seeds):
             episode_rng = np.random.default_rng(seed).spawn(1)[0]  # as ParallelEnv.reset
             starts = draw_scenario(config, episode_rng.spawn(3)[0]).starts
-            flight += (start_separation_bound_m(starts, speed, tightest) < 500.0).any()
-            bound = start_separation_bound_m(starts, speed, r_min)
-            ruled_out = (bound < 500.0).any()
-            plan += ruled_out
-            out_100 += (bound < 100.0).any()
-            out_50 += (bound < 50.0).any()
-            # Ruled out for any plan means ruled out for one turn each: no search needed.
-            joint += not ruled_out and starts_jointly_allow(starts, speed, r_min, 500.0)
-        assert (flight, plan, joint, out_100, out_50) == expected, task
+            verdict = start_verdict(starts, config.vehicle, r_min, 500.0)
+            bound = verdict.bound_for_any_plan_m
+            counts += (verdict.ruled_out_for_any_flight, verdict.ruled_out_for_any_plan,
+                       verdict.one_turn_each_allows, bound < 100.0, bound < 50.0)
+            if k % 25 == 0:  # the verdict is the two functions it composes
+                tightest = speed ** 2 / (GRAVITY_MPS2 * config.vehicle.max_overload)
+                assert verdict.ruled_out_for_any_flight == bool(
+                    (start_separation_bound_m(starts, speed, tightest) < 500.0).any())
+                assert bound == start_separation_bound_m(starts, speed, r_min).min()
+                assert verdict.one_turn_each_allows == (bound >= 500.0 and starts_jointly_allow(
+                    starts, speed, r_min, 500.0))
+        assert tuple(counts) == expected, task
+
+
+def test_max_min_choice_against_every_combination():
+    import itertools
+
+    from uav_coop_env.planning.separation import joint_choice, max_min_choice
+
+    rng = np.random.default_rng(31)
+    for _ in range(40):
+        n, levels = int(rng.integers(2, 7)), 3
+        closest = rng.uniform(0.0, 800.0, (n, n, levels, levels))
+        closest = np.minimum(closest, closest.transpose(1, 0, 3, 2))  # either way round
+        cap = 500.0
+        preferred = rng.integers(0, levels, n)
+        got, kept = max_min_choice(closest, cap, preferred)
+        worst = [min(min(closest[i, j, c[i], c[j]] for i in range(n) for j in range(i + 1, n)),
+                     cap) for c in itertools.product(range(levels), repeat=n)]
+        assert kept == pytest.approx(max(worst))
+        assert min(min(closest[i, j, got[i], got[j]] for i in range(n)
+                       for j in range(i + 1, n)), cap) == pytest.approx(kept)
+    # A capped search gives up rather than run on: None although a combination exists,
+    # and max_min_choice then keeps what it found, no more than the most.
+    keeps = np.ones((6, 6, 3, 3), dtype=bool)
+    assert joint_choice(keeps) is not None and joint_choice(keeps, max_nodes=2) is None
+    capped, kept_capped = max_min_choice(closest, 500.0, max_nodes=1)
+    assert kept_capped <= max_min_choice(closest, 500.0)[1]
+    n = closest.shape[0]
+    assert min(closest[i, j, capped[i], capped[j]] for i in range(n)
+               for j in range(i + 1, n)) >= kept_capped
+
+
+@pytest.mark.parametrize(("task", "seed", "summed_m"), [
+    ("crowded-n8-v2", 2_850_073, 43.0),   # docs/results/crowded_trials.md: 43 m summed
+    ("crowded-n16-v2", 2_950_041, 4.0),   # 4 m summed
+])
+def test_worst_first_lifts_the_pair_the_summed_objective_leaves_inside_collision(
+        task, seed, summed_m):
+    # docs/results/crowded_trials.md: the summed objective plans a pair within the 50 m
+    # collision distance where the bound allows far more; putting the worst pair first
+    # (the v3 tasks' planner) keeps every pair at least 75 m apart on the same starts.
+    from uav_coop_env.planning.separation import pairwise_closest_m, start_verdict
+
+    summed = EnvConfig.from_kwargs(task=task, plant="point_mass")
+    planner = dataclasses.replace(summed.planner, deconflict_departure_search="joint",
+                                  deconflict_objective="worst-first")
+    worst_first = dataclasses.replace(summed, planner=planner)
+    scenario = draw_scenario(summed, np.random.default_rng(seed).spawn(1)[0].spawn(3)[0])
+    assert start_verdict(scenario.starts, summed.vehicle, summed.planner.min_turn_radius_m,
+                         500.0).bound_for_any_plan_m >= 100.0
+    before = pairwise_closest_m(plan_for(summed, scenario))[0].min()
+    assert before == pytest.approx(summed_m, abs=1.0)
+    plan = plan_for(worst_first, scenario)
+    assert pairwise_closest_m(plan)[0].min() >= 75.0
+    for u in plan.uavs:  # still a plan to the slots from the starts, lengths equal
+        np.testing.assert_allclose(u.path.start, u.start)
+        assert u.path.end[:2] == pytest.approx(u.slot[:2], abs=1e-6)
+    assert plan.length_spread_m <= summed.planner.length_tolerance_m

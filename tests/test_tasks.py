@@ -39,6 +39,8 @@ PINNED = {
     "crowded-n16-v1": "7008ee270ff1",
     "crowded-n8-v2": "50865375952a",
     "crowded-n16-v2": "6aff6cd7db14",
+    "crowded-n8-v3": "103c5e9acd37",
+    "crowded-n16-v3": "994483b7334c",
     "faults-v0": "7658260b8da8",
     "faults-lost-v0": "d35224100e27",
     "comms-v0": "518618e77732",
@@ -100,14 +102,31 @@ def test_every_face_builds_every_task(name):
     assert central.unwrapped.config.task == name
 
 
+def test_a_nested_dict_beside_a_task_updates_the_tasks_own_field_by_field():
+    from uav_coop_env.planning import PlannerConfig
+    from uav_coop_env.tasks import overrides_of
+
+    spec = get_task("crowded-n16-v2")
+    config = EnvConfig.from_kwargs(task="crowded-n16-v2", planner={"deconflict_swaps": 96})
+    for key, value in spec.env["planner"].items():  # the task's own planner fields kept
+        assert getattr(config.planner, key) == value, key
+    assert config.planner.deconflict_swaps == 96
+    assert set(overrides_of(config)) == {"planner"}
+    windy = EnvConfig.from_kwargs(task="windy", planner={"deconflict": True})
+    assert windy.planner.min_turn_radius_m == 1300.0 and windy.planner.deconflict
+    # An instance replaces the task's planner whole.
+    whole = EnvConfig.from_kwargs(task="crowded-n16-v2", planner=PlannerConfig())
+    assert not whole.planner.deconflict
+
+
 def test_task_names_resolve_to_the_newest_version_and_errors_name_the_choices():
     assert get_task("windy").full_name == "windy-v0" == get_task("windy-v0").full_name
     newest = {}
     for name in PINNED:  # PINNED lists the ladder in order, later versions after earlier
         newest[TASKS[name].name] = name
     assert task_names() == tuple(newest.values())
-    assert get_task("crowded-n8").full_name == "crowded-n8-v2"
-    assert get_task("crowded-n16").full_name == "crowded-n16-v2"
+    assert get_task("crowded-n8").full_name == "crowded-n8-v3"
+    assert get_task("crowded-n16").full_name == "crowded-n16-v3"
     with pytest.raises(ValueError, match="windy-v0"):
         get_task("gale")
     with pytest.raises(ValueError, match="task"):

@@ -4,6 +4,14 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+from uav_coop_env.atmosphere import GRAVITY_MPS2
+
+
+def flyable_radius_m(speed_mps: float, max_overload: float) -> float:
+    """Smallest arc radius flyable at ground speed ``speed_mps`` with ``|n_z| <= max_overload``:
+    R = V^2 / (g n_max) (level turn: n = V dpsi/dt / g and dpsi/dt = V / R, Sec. 3.2.2)."""
+    return speed_mps * speed_mps / (GRAVITY_MPS2 * max_overload)
+
 
 @dataclass(frozen=True)
 class VehicleLimits:
@@ -39,3 +47,9 @@ class VehicleLimits:
         """(V_min, V_max), m/s."""
         return (self.speed_ratio_range[0] * self.nominal_speed_mps,
                 self.speed_ratio_range[1] * self.nominal_speed_mps)
+
+    @property
+    def tightest_turn_radius_m(self) -> float:
+        """The tightest turn at V0 in still air, V0^2 / (g n_max), m (``flyable_radius_m``):
+        what any flight at V0 can do, where the planner's R_min is what its plans do."""
+        return flyable_radius_m(self.nominal_speed_mps, self.max_overload)

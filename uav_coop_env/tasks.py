@@ -128,9 +128,15 @@ def task_names() -> tuple[str, ...]:
 
 def task_kwargs(name: str, **overrides: Any) -> dict[str, Any]:
     """The ``EnvConfig`` keywords of task ``name`` with ``overrides`` applied, and ``task``
-    set to its full name."""
+    set to its full name. A dict given for a nested field the task also sets as a dict
+    (``planner``, ``vehicle``, ``reward_weights``) updates the task's field by field:
+    ``planner={"deconflict_swaps": 8}`` beside ``crowded-n8`` keeps the task's deconflicting
+    planner. Anything else (a ``PlannerConfig`` itself, say) replaces the task's value."""
     spec = get_task(name)
-    return {**spec.env, **overrides, "task": spec.full_name}
+    merged = {key: {**spec.env[key], **value}
+              if isinstance(value, Mapping) and isinstance(spec.env.get(key), Mapping)
+              else value for key, value in overrides.items()}
+    return {**spec.env, **merged, "task": spec.full_name}
 
 
 def _plain(value: Any) -> Any:
@@ -249,6 +255,25 @@ register_task(TaskSpec(
     why_hard="16 UAVs start in a 20 deg sector (500 m apart) and must reach slots 22.5 deg "
              "apart on the ring; in most trials the starts alone force a pair closer than "
              "500 m whatever the plan (separation.start_separation_bound_m proves it)"))
+# v3 (N = 8 and 16): the search puts the worst pair first (deconflict_objective=
+# "worst-first"): v2's summed objective left pairs planned within the 50 m collision distance
+# in 1 of crowded-n8-v2's and 4 of crowded-n16-v2's trials, where the starts allow more.
+for _n, _seed in ((8, 2_350_000), (16, 2_450_000)):
+    register_task(TaskSpec(
+        name=f"crowded-n{_n}", version=3, eval_seed=_seed,
+        env={**_RANDOM, "n_uavs": _n, "random_bearing_range_deg": (-10.0, 10.0),
+             "planner": {"deconflict": True, "deconflict_departure_search": "joint",
+                         "deconflict_objective": "worst-first", "deconflict_clear_m": 0.0}},
+        description=f"N = {_n} from a 20 deg start sector, deconflicted plan (worst pair "
+                    f"first)",
+        tests="separation: flying a plan that keeps 500 m where one departure turn per UAV "
+              "allows it and, where the starts rule 500 m out, keeps its closest pair as "
+              "far apart as its search finds",
+        why_hard=f"{_n} UAVs start in a 20 deg sector (500 m apart) and must reach slots "
+                 f"{360 / _n:g} deg apart on the ring; "
+                 + ("in about 4 of 10 trials" if _n == 8 else "in most trials")
+                 + " the starts alone force a pair closer than 500 m whatever the plan "
+                   "(separation.start_separation_bound_m proves it)"))
 register_task(TaskSpec(
     name="faults", version=0, eval_seed=2_500_000,
     env={**_RANDOM, "fault": "degraded", "fault_time_range_s": (60.0, 180.0),

@@ -4,8 +4,9 @@ A plan is in conflict when two of its UAVs, each flying its reference path at th
 common pace, come closer than ``PlannerConfig.separation_m`` (Table 2's 500 m safety
 distance). The search below looks for the equal-length plan of least conflict depth: the
 sum over pairs of how far each falls short of the safety distance, or of what its starts
-allow where that is less (``_Best``; ties: the larger closest approach), in three stages,
-each only while such a shortfall is left:
+allow where that is less (``_Best``; ties: the larger closest approach), or, with
+``PlannerConfig.deconflict_objective="worst-first"``, first the plan whose worst pair keeps
+the most (``separation_key``), in three stages, each only while such a shortfall is left:
 
 1. other slot choices (ring rotations) of the traversal search;
 2. slot swaps: the closest pair's two slots exchanged, then each of the two with every
@@ -40,6 +41,7 @@ from uav_coop_env.planning.separation import (
     PLANNED_SEPARATION_DT_S,
     conflict_depth_m,
     joint_choice,
+    max_min_choice,
     pairwise_closest_m,
     start_escape_m,
 )
@@ -49,8 +51,28 @@ from uav_coop_env.reference import ReferencePath
 if TYPE_CHECKING:
     from uav_coop_env.planning.plan import CooperativePlan
 
-#: A plan's score: (conflict depth m, minus the closest approach m); lower is better.
-Score = tuple[float, float]
+#: A plan's score, lower is better: ``separation_key`` (the objective: minus the worst
+#: pair's capped closest approach or 0, then the conflict depth, m), then minus the closest
+#: approach, m.
+Score = tuple[float, float, float]
+
+
+def separation_key(depth_m: float, worst_m: float, worst_first: bool) -> tuple[float, float]:
+    """The search's objective (``PlannerConfig.deconflict_objective``) as a key to minimise,
+    written once for every stage: ``(0, depth_m)`` for "sum"; ``(-worst_m, depth_m)`` for
+    "worst-first".
+
+    Args:
+        depth_m: the conflict depth, the pairs' shortfalls below their floors summed, m.
+        worst_m: the worst pair's closest approach, capped at the safety distance (a plan
+            that keeps it everywhere counts as keeping no more), m.
+        worst_first: ``deconflict_objective == "worst-first"``.
+    """
+    return (-worst_m if worst_first else 0.0, depth_m)
+
+
+def _worst_first(cfg: PlannerConfig) -> bool:
+    return cfg.deconflict_objective == "worst-first"
 
 #: Up to this many UAVs the "exhaustive" departure search scores all 3^N turn combinations
 #: (3^10 = 59,049, a few milliseconds); beyond, coordinate descent.
@@ -71,24 +93,35 @@ class _Best:
                  cfg: PlannerConfig) -> None:
         escape = start_escape_m(s, plan.nominal_speed_mps, cfg.min_turn_radius_m, levels=3)
         self.floor_m = np.minimum(cfg.separation_m, escape)
-        self.clear_m = cfg.deconflict_clear_m
+        self.cfg = cfg
         self.upper = np.triu_indices(s.shape[0], 1)
         self.plan = plan
         self.score, self.pair = self._score(plan)
 
     def _score(self, plan: CooperativePlan) -> tuple[Score, tuple[int, int]]:
+        """``plan``'s score and the pair the swaps work on: the one that falls shortest of its
+        floor ("sum"), or the closest of those that fall short ("worst-first")."""
         closest, _ = pairwise_closest_m(plan)
-        short = (self.floor_m - closest)[self.upper]
+        pairs, floor = closest[self.upper], self.floor_m[self.upper]
+        short = floor - pairs
         k = int(np.argmax(short))
+        if _worst_first(self.cfg) and short[k] > 0:
+            k = int(np.argmin(np.where(short > 0, pairs, np.inf)))
         depth = float(np.clip(short, 0.0, None).sum())
-        return (depth, -float(closest[self.upper].min())), (int(self.upper[0][k]),
-                                                             int(self.upper[1][k]))
+        key = separation_key(depth, min(float(pairs.min()), self.cfg.separation_m),
+                             _worst_first(self.cfg))
+        return (*key, -float(pairs.min())), (int(self.upper[0][k]), int(self.upper[1][k]))
+
+    @property
+    def depth_m(self) -> float:
+        """The best plan's conflict depth, m."""
+        return self.score[1]
 
     @property
     def clear(self) -> bool:
         """No pair falls short of what its starts allow (by more than
         ``PlannerConfig.deconflict_clear_m`` in all)."""
-        return self.score[0] <= self.clear_m
+        return self.depth_m <= self.cfg.deconflict_clear_m
 
     def offer(self, candidate: CooperativePlan | None) -> bool:
         """Keep ``candidate`` if it scores better; whether it was kept."""
@@ -128,7 +161,7 @@ def deconflicted(plan: CooperativePlan, s: NDArray[np.float64], cfg: PlannerConf
         return other if other.length_spread_m <= limit else None
 
     best = _Best(plan, s, cfg)
-    if best.clear or -best.score[1] >= cfg.separation_m:  # nothing to do
+    if best.clear or -best.score[2] >= cfg.separation_m:  # nothing to do
         return plan
     choice = _choice_of(plan, s, cfg)
     for other in choices:  # stage 1
@@ -143,7 +176,8 @@ def deconflicted(plan: CooperativePlan, s: NDArray[np.float64], cfg: PlannerConf
         if best.clear:
             break
         legs = _DepartureLegs(best.plan, s, cfg, duration)
-        _offer_departures(best, legs.legs(legs.searched()), s, plan_from, equal_length)
+        for pick in legs.searched():
+            _offer_departures(best, legs.legs(pick), s, plan_from, equal_length)
         if cfg.deconflict_departure_search == "joint" and not best.clear:
             _joint_departures(best, legs, s, cfg, plan_from, equal_length)
     return best.plan
@@ -163,9 +197,16 @@ def _offer_departures(best: _Best, legs: list[DubinsPath], s: NDArray[np.float64
     return candidate
 
 
+#: Cap on each step of the "worst-first" search for the departure combination whose worst
+#: pair keeps the most, beyond ``EXHAUSTIVE_LEGS_MAX_N`` UAVs (``separation.max_min_choice``;
+#: a node is one UAV's turn chosen, ~30 us): uncapped, one N = 16 start of a hundred took
+#: minutes. Like ``JOINT_DEPARTURE_TRIES``, it shapes the plans of the tasks that use it.
+MAX_MIN_NODES = 5000
+
 #: How many departure combinations the "joint" search tries after the first (each one plan
-#: of the team from the legs' ends). The plans of ``crowded-n16-v2`` depend on it, and a
-#: task's digest covers its fields, not this: changing it means a new task version.
+#: of the team from the legs' ends). The plans of ``crowded-n16-v2`` and of the v3 crowded
+#: tasks depend on it, and a task's digest covers its fields, not this: changing it means a
+#: new task version.
 JOINT_DEPARTURE_TRIES = 8
 
 
@@ -219,7 +260,7 @@ def _swap_search(best: _Best, choice: SlotChoice, s: NDArray[np.float64], cfg: P
 class _DepartureLegs:
     """The departure legs of one duration (stage 3): every UAV's three options (left,
     straight, right at the planner's tightest radius) flown for ``duration_s`` at the plan's
-    pace from its start, and the combination the search picks (``searched``).
+    pace from its start, and the combinations the search picks (``searched``).
 
     Each UAV starts from its own path's first turn (``own``: so that a UAV in no conflict
     departs as it would have). "greedy" (``PlannerConfig.deconflict_departure_search``): UAV
@@ -227,7 +268,10 @@ class _DepartureLegs:
     passes (a coordinate descent over the 3^N choices). "exhaustive" and "joint": the
     combination of least depth among all 3^N (ties: the fewest UAVs off their own turn), up
     to ``EXHAUSTIVE_LEGS_MAX_N`` UAVs; beyond, the coordinate descent until no single change
-    helps ("joint" then searches on: ``_joint_departures``).
+    helps ("joint" then searches on: ``_joint_departures``). Under "worst-first"
+    (``PlannerConfig.deconflict_objective``) the combination whose worst pair keeps the most
+    over the legs (``separation_key``'s order) is offered too: the legs alone do not tell
+    which of the two the plan after them keeps better.
     """
 
     OPTIONS = np.array([1.0, 0.0, -1.0])  #: curvatures of the options, times R_min
@@ -260,21 +304,40 @@ class _DepartureLegs:
                                      ).min(axis=-1)
         return self._closest
 
-    def depth(self, choice: NDArray[np.intp]) -> float:
-        """Conflict depth over the legs of one combination ``choice`` (``(N,)`` options)."""
+    def key(self, choice: NDArray[np.intp], worst_first: bool) -> tuple[float, float]:
+        """``separation_key`` over the legs of one combination ``choice`` (``(N,)`` options),
+        every pair's floor the safety distance."""
         n = choice.size
         px, pz = self.x[np.arange(n), choice], self.z[np.arange(n), choice]  # (N, T)
         d = np.hypot(px[:, None] - px[None, :], pz[:, None] - pz[None, :]).min(axis=-1)
         d[np.arange(n), np.arange(n)] = np.inf
-        return conflict_depth_m(d, self.cfg.separation_m)
+        separation = self.cfg.separation_m
+        return separation_key(conflict_depth_m(d, separation),
+                              min(float(d.min()), separation), worst_first)
 
-    def searched(self) -> NDArray[np.intp]:
-        """``(N,)`` the options of the combination ``deconflict_departure_search`` picks."""
+    def searched(self) -> list[NDArray[np.intp]]:
+        """The ``(N,)`` options of the combinations the search picks: the least-depth one,
+        and under "worst-first" also the one whose worst pair keeps the most, where it
+        differs."""
+        picks = [self._searched(worst_first=False)]
+        if _worst_first(self.cfg):
+            other = self._searched(worst_first=True)
+            if not np.array_equal(other, picks[0]):
+                picks.append(other)
+        return picks
+
+    def _searched(self, worst_first: bool) -> NDArray[np.intp]:
+        key = partial(self.key, worst_first=worst_first)
         if self.cfg.deconflict_departure_search == "greedy":
-            return _descent(self.own, self.depth, passes=2)
+            return _descent(self.own, key, passes=2)
         if self.own.size <= EXHAUSTIVE_LEGS_MAX_N:
-            return _least_depth_combination(self.own, self.closest, self.cfg.separation_m)
-        return _descent(self.own, self.depth, passes=None)
+            return _least_depth_combination(self.own, self.closest, self.cfg.separation_m,
+                                            worst_first)
+        start = self.own
+        if worst_first:  # the descent alone stalls where no one UAV's turn moves the worst pair
+            start, _ = max_min_choice(self.closest, self.cfg.separation_m, self.own,
+                                      max_nodes=MAX_MIN_NODES)
+        return _descent(start, key, passes=None)
 
     def legs(self, choice: NDArray[np.intp]) -> list[DubinsPath]:
         """The legs of one combination ``choice`` (``(N,)`` option indices)."""
@@ -287,12 +350,13 @@ class _DepartureLegs:
                 for i, k in enumerate(choice)]
 
 
-def _descent(pick: NDArray[np.intp], depth: Callable[[NDArray[np.intp]], float],
+def _descent(pick: NDArray[np.intp],
+             key: Callable[[NDArray[np.intp]], tuple[float, float]],
              passes: int | None) -> NDArray[np.intp]:
     """Coordinate descent over the UAVs' turn options from ``pick``: each UAV in turn takes
-    the option that lowers ``depth`` most, for ``passes`` passes (None: until a pass changes
+    the option that lowers ``key`` most, for ``passes`` passes (None: until a pass changes
     nothing)."""
-    current = depth(pick)
+    current = key(pick)
     done = 0
     while passes is None or done < passes:
         before = current
@@ -300,7 +364,7 @@ def _descent(pick: NDArray[np.intp], depth: Callable[[NDArray[np.intp]], float],
             for option in range(3):
                 trial = pick.copy()
                 trial[i] = option
-                if (value := depth(trial)) < current:
+                if (value := key(trial)) < current:
                     pick, current = trial, value
         done += 1
         if passes is None and current >= before:
@@ -309,20 +373,24 @@ def _descent(pick: NDArray[np.intp], depth: Callable[[NDArray[np.intp]], float],
 
 
 def _least_depth_combination(pick: NDArray[np.intp], closest: NDArray[np.float64],
-                             separation_m: float) -> NDArray[np.intp]:
-    """Of all 3^N turn combinations, the one of least conflict depth over the legs (ties:
-    the fewest UAVs off ``pick``, then the first in lexicographic order). ``closest``:
-    ``_DepartureLegs.closest``."""
-    n = pick.size
+                             separation_m: float, worst_first: bool) -> NDArray[np.intp]:
+    """Of all 3^N turn combinations, the one of least ``separation_key`` over the legs
+    (every pair's floor ``separation_m``; ties: the fewest UAVs off ``pick``, then the
+    first in lexicographic order). ``closest``: ``_DepartureLegs.closest``."""
+    n, separation = pick.size, separation_m
     # short[i, j, a, b]: how far pair (i, j) falls short on options (a, b), m.
-    short = np.clip(separation_m - closest, 0.0, None)
+    short = np.clip(separation - closest, 0.0, None)
     combos = np.stack(np.meshgrid(*[np.arange(3)] * n, indexing="ij"), -1).reshape(-1, n)
     total = np.zeros(combos.shape[0])
+    worst = np.full(combos.shape[0], separation)
     for i in range(n):
         for j in range(i + 1, n):
             total += short[i, j][combos[:, i], combos[:, j]]
+            worst = np.minimum(worst, closest[i, j][combos[:, i], combos[:, j]])
+    # separation_key over every combination at once.
+    first = -worst if worst_first else np.zeros_like(worst)
     changes = (combos != pick[None, :]).sum(axis=1)
-    return combos[int(np.lexsort((changes, total))[0])]
+    return combos[int(np.lexsort((changes, total, first))[0])]
 
 
 def _with_departures(plan: CooperativePlan, legs: list[DubinsPath],

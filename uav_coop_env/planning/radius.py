@@ -15,6 +15,7 @@ from numpy.typing import NDArray
 
 from uav_coop_env.atmosphere import GRAVITY_MPS2
 from uav_coop_env.dubins import jit_disabled, kernel_word_args, shortest_length_codes
+from uav_coop_env.limits import flyable_radius_m
 from uav_coop_env.planning.config import PlannerConfig
 
 _BISECTION_STEPS = 40  # grid step / 2^40: far below a micrometre of radius
@@ -88,12 +89,6 @@ def optimise_turn_radii(starts: NDArray[np.float64], goals: NDArray[np.float64],
         l_hi = _lengths(starts[idx], goals[idx], hi, config.words)
         radii[idx] = np.where(np.abs(l_hi - target) <= np.abs(l_lo - target), hi, lo)
     return radii, _lengths(starts, goals, radii, config.words)
-
-
-def flyable_radius_m(speed_mps: float, max_overload: float) -> float:
-    """Smallest arc radius flyable at ground speed ``speed_mps`` with ``|n_z| <= max_overload``:
-    R = V^2 / (g n_max) (level turn: n = V dpsi/dt / g and dpsi/dt = V / R, Sec. 3.2.2)."""
-    return speed_mps * speed_mps / (GRAVITY_MPS2 * max_overload)
 
 
 def tightest_flyable_radius_m(config: PlannerConfig, design_wind_mps: float) -> float:

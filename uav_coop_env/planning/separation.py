@@ -14,6 +14,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from uav_coop_env.dubins_path import advance_pose
+from uav_coop_env.limits import VehicleLimits
 
 if TYPE_CHECKING:
     from uav_coop_env.planning.plan import CooperativePlan
@@ -166,24 +167,31 @@ def starts_jointly_allow(starts: NDArray[np.float64], speed_mps: float, min_radi
     return joint_choice(keeps) is not None
 
 
-def joint_choice(keeps: NDArray[np.bool_], preferred: NDArray[np.intp] | None = None
-                 ) -> NDArray[np.intp] | None:
+class _OutOfNodes(Exception):
+    """``joint_choice`` visited its ``max_nodes``."""
+
+
+def joint_choice(keeps: NDArray[np.bool_], preferred: NDArray[np.intp] | None = None,
+                 max_nodes: int | None = None) -> NDArray[np.intp] | None:
     """One option per UAV such that every pair keeps apart, or None where there is none.
 
     A backtracking search over the UAVs (the one with the fewest options left first; each
     choice prunes the options of the others, and a branch ends as soon as some UAV has none
-    left), exact; its time can grow exponentially with N.
+    left), exact; its time can grow exponentially with N, so ``max_nodes`` can cap it.
 
     Args:
         keeps: ``(N, N, L, L)``, ``keeps[i, j, a, b]``: UAVs i and j keep apart when i takes
             option a and j option b (symmetric: ``keeps[j, i, b, a]`` the same).
         preferred: ``(N,)`` the option to try first for each UAV (None: in index order).
+        max_nodes: give up after this many partial choices (None: never); giving up also
+            returns None, so with a cap None means "none found", not "none exists".
 
     Returns:
         ``(N,)`` option indices, or None.
     """
     n, levels = keeps.shape[0], keeps.shape[2]
     chosen = np.full(n, -1, dtype=np.intp)
+    visited = 0
 
     def order(i: int, allowed: NDArray[np.bool_]) -> list[int]:
         options = [int(a) for a in np.flatnonzero(allowed)]
@@ -193,8 +201,12 @@ def joint_choice(keeps: NDArray[np.bool_], preferred: NDArray[np.intp] | None = 
         return options
 
     def search(options: list[NDArray[np.bool_]], open_: list[int]) -> bool:
+        nonlocal visited
         if not open_:
             return True
+        visited += 1
+        if max_nodes is not None and visited > max_nodes:
+            raise _OutOfNodes
         i = min(open_, key=lambda k: int(options[k].sum()))
         rest = [k for k in open_ if k != i]
         for a in order(i, options[i]):
@@ -206,8 +218,45 @@ def joint_choice(keeps: NDArray[np.bool_], preferred: NDArray[np.intp] | None = 
                 return True
         return False
 
-    found = search([np.ones(levels, dtype=bool) for _ in range(n)], list(range(n)))
+    try:
+        found = search([np.ones(levels, dtype=bool) for _ in range(n)], list(range(n)))
+    except _OutOfNodes:
+        return None
     return chosen if found else None
+
+
+def max_min_choice(closest_m: NDArray[np.float64], cap_m: float,
+                   preferred: NDArray[np.intp] | None = None, max_nodes: int | None = None
+                   ) -> tuple[NDArray[np.intp], float]:
+    """One option per UAV whose closest pair keeps the most, up to ``cap_m``: by bisection
+    over the pairs' distinct distances, each step one ``joint_choice`` (whether some
+    combination keeps every pair at least that far apart; that holds for a distance if it
+    holds for any larger one). Exact with ``max_nodes`` None; with a cap, a step that runs
+    out counts as "no", so the result keeps at least what it says but may not be the most.
+
+    Args:
+        closest_m: ``(N, N, L, L)``, ``closest_m[i, j, a, b]``: how close UAVs i and j come
+            when i takes option a and j option b, m (symmetric as in ``joint_choice``).
+        cap_m: keeping this much counts as keeping no more, m.
+        preferred: ``(N,)`` the option to try first for each UAV (None: in index order).
+        max_nodes: ``joint_choice``'s cap, per step.
+
+    Returns:
+        ``(N,)`` option indices, and the distance their closest pair keeps (capped), m.
+    """
+    n = closest_m.shape[0]
+    values = np.unique(np.minimum(closest_m[np.triu_indices(n, 1)].ravel(), cap_m))
+    low, high = 0, values.size - 1  # every combination keeps values[0]: low holds
+    best = joint_choice(closest_m >= values[0], preferred)
+    while low < high:
+        mid = (low + high + 1) // 2
+        found = joint_choice(closest_m >= values[mid], preferred, max_nodes)
+        if found is None:
+            high = mid - 1
+        else:
+            low, best = mid, found
+    assert best is not None  # values[0] is the least distance of all: always kept
+    return best, float(values[low])
 
 
 def start_separation_bound_m(starts: NDArray[np.float64], speed_mps: float,
@@ -253,6 +302,41 @@ def start_separation_bound_m(starts: NDArray[np.float64], speed_mps: float,
     bound = (np.hypot(straight[..., 0], straight[..., 1]) + 2.0 * drift).min(axis=-1)
     bound[np.arange(s.shape[0]), np.arange(s.shape[0])] = np.inf
     return bound
+
+
+class StartVerdict(NamedTuple):
+    """What a team's starts decide about keeping a distance over the first
+    ``START_ESCAPE_HORIZON_S`` seconds (``start_verdict``)."""
+
+    ruled_out_for_any_flight: bool  #: proven: no flight at V0 within n_max keeps it
+    ruled_out_for_any_plan: bool    #: proven: no path no tighter than R_min keeps it
+    bound_for_any_plan_m: float     #: the least pair's bound for such paths, m
+    one_turn_each_allows: bool      #: one constant turn per UAV keeps it (exact)
+
+
+def start_verdict(starts: NDArray[np.float64], vehicle: VehicleLimits, min_radius_m: float,
+                  distance_m: float) -> StartVerdict:
+    """Whether ``starts`` rule ``distance_m`` out, proven (``start_separation_bound_m``: for
+    any flight at V0 with turns up to ``vehicle.tightest_turn_radius_m``, and for any path no
+    tighter than ``min_radius_m``), and whether one constant turn per UAV at ``min_radius_m``
+    allows it (``starts_jointly_allow``; not searched where the bound rules it out).
+
+    Args:
+        starts: ``(N, 3)`` start poses ``(x_m, z_m, psi_rad)``.
+        vehicle: the vehicle's limits (V0, n_max).
+        min_radius_m: the planner's tightest turn, m.
+        distance_m: the separation asked for, m.
+    """
+    speed = vehicle.nominal_speed_mps
+    upper = np.triu_indices(np.asarray(starts).shape[0], 1)
+    any_flight = start_separation_bound_m(starts, speed, vehicle.tightest_turn_radius_m)
+    bound = float(start_separation_bound_m(starts, speed, min_radius_m)[upper].min())
+    ruled_out = bound < distance_m
+    return StartVerdict(
+        ruled_out_for_any_flight=bool(any_flight[upper].min() < distance_m),
+        ruled_out_for_any_plan=bool(ruled_out), bound_for_any_plan_m=bound,
+        one_turn_each_allows=bool(not ruled_out and starts_jointly_allow(
+            starts, speed, min_radius_m, distance_m)))
 
 
 def _closest_on_turns(starts: NDArray[np.float64], speed_mps: float, min_radius_m: float,
