@@ -308,9 +308,10 @@ class _DepartureLegs:
         """``separation_key`` over the legs of one combination ``choice`` (``(N,)`` options),
         every pair's floor the safety distance."""
         n = choice.size
-        px, pz = self.x[np.arange(n), choice], self.z[np.arange(n), choice]  # (N, T)
-        d = np.hypot(px[:, None] - px[None, :], pz[:, None] - pz[None, :]).min(axis=-1)
-        d[np.arange(n), np.arange(n)] = np.inf
+        rows = np.arange(n)
+        # (N, N): d[i, j] = closest[i, j, choice[i], choice[j]], the legs' table read again.
+        d = self.closest[rows[:, None], rows[None, :], choice[:, None], choice[None, :]]
+        d[rows, rows] = np.inf
         separation = self.cfg.separation_m
         return separation_key(conflict_depth_m(d, separation),
                               min(float(d.min()), separation), worst_first)
