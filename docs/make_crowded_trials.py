@@ -1,21 +1,24 @@
 """What the starts of the crowded tasks' evaluation trials allow, what their plans keep, and
 where the leaderboard's collisions lie.
 
-For every evaluation trial of ``crowded-n8`` and ``crowded-n16``, versions 2 and 3 (the
+For every evaluation trial of ``crowded-n8`` and ``crowded-n16``, versions 2 to 4 (the
 scenario the environment's reset draws for its seed): whether the starts rule 500 m out,
 proven, and whether one constant turn per UAV allows it (``separation.start_verdict``), and
-the plan's closest planned approach; for the v3 tasks also that of the same planner with
-v2's summed objective on the same trials (``PlannerConfig.deconflict_objective="sum"``), so
-that the objectives compare on the same starts. Where the leaderboard's runs are on disk
+the plan's closest planned approach; for the v3 and v4 tasks also those of the same planner
+with each single objective on the same trials (``PlannerConfig.deconflict_objective``: v2's
+"sum", v3's "worst-first"; v4 takes the better of the two), so that the objectives compare
+on the same starts. Where the leaderboard's runs are on disk
 (``leaderboard_runs/``, from ``uav-coop leaderboard``), each policy's collisions beside the
 planned closest approach of their trials. Run from the repository root (about 15 minutes on
 one core):
 
     python docs/make_crowded_trials.py
+    python docs/make_crowded_trials.py --tasks crowded-n8-v4,crowded-n16-v4
     python docs/make_crowded_trials.py --collisions-only   # after a new leaderboard run
 
-``--collisions-only`` keeps the trials of the JSON already written (plans take the time) and
-reads the collisions again.
+``--tasks`` plans only the tasks named and keeps the others' trials from the JSON already
+written (plans take the time); ``--collisions-only`` plans none. Either way every task's
+collisions are read again.
 
 Writes ``docs/results/crowded_trials.md`` and ``.json`` (atomically).
 """
@@ -41,24 +44,33 @@ from uav_coop_env.plan_pool import draw_scenario, plan_for  # noqa: E402
 from uav_coop_env.planning.separation import planned_separation, start_verdict  # noqa: E402
 from uav_coop_env.tasks import get_task  # noqa: E402
 
-TASKS = ("crowded-n8-v2", "crowded-n16-v2", "crowded-n8-v3", "crowded-n16-v3")
+TASKS = ("crowded-n8-v2", "crowded-n16-v2", "crowded-n8-v3", "crowded-n16-v3", "crowded-n8-v4",
+         "crowded-n16-v4")
 #: Table 2's safety distance and the environment's collision distance, m.
 SAFETY_M, COLLISION_M = 500.0, 50.0
 #: A plan this close counts as bringing a pair near collision, m.
 NEAR_M = 75.0
 
 
-def summed(config: EnvConfig) -> EnvConfig | None:
-    """``config`` with the planner's summed objective, where its own is another (else None)."""
-    if config.planner.deconflict_objective == "sum":
-        return None
-    return dataclasses.replace(
-        config, planner=dataclasses.replace(config.planner, deconflict_objective="sum"))
+#: The single objectives a task's planner is set beside on its own trials: the name of
+#: its figures in the rows and the summary -> ``PlannerConfig.deconflict_objective``.
+OTHER_OBJECTIVES = {"summed_objective": "sum", "worst_first_objective": "worst-first"}
+
+
+def other_objectives(config: EnvConfig) -> dict[str, EnvConfig]:
+    """``config`` with each single objective other than its planner's own (none for a
+    planner of the summed objective, the v2 tasks')."""
+    own = config.planner.deconflict_objective
+    if own == "sum":
+        return {}
+    return {name: dataclasses.replace(config, planner=dataclasses.replace(
+                config.planner, deconflict_objective=objective))
+            for name, objective in OTHER_OBJECTIVES.items() if objective != own}
 
 
 def trial_row(config: EnvConfig, seed: int) -> dict[str, Any]:
     """One evaluation trial: the starts' verdicts and the plan's closest approach (and, for a
-    planner whose objective is not the sum, that of the summed objective's plan)."""
+    planner whose objective is not the sum, those of the other objectives' plans)."""
     episode_rng = np.random.default_rng(seed).spawn(1)[0]  # as ParallelEnv.reset draws it
     scenario = draw_scenario(config, episode_rng.spawn(3)[0])
     verdict = start_verdict(np.asarray(scenario.starts), config.vehicle,
@@ -68,8 +80,8 @@ def trial_row(config: EnvConfig, seed: int) -> dict[str, Any]:
     row: dict[str, Any] = {"seed": seed, **verdict._asdict(),
                            "plan_s": time.perf_counter() - start,
                            "planned_closest_m": planned_separation(plan).distance_m}
-    if (other := summed(config)) is not None:
-        row["planned_closest_summed_objective_m"] = planned_separation(
+    for name, other in other_objectives(config).items():
+        row[f"planned_closest_{name}_m"] = planned_separation(
             plan_for(other, scenario)).distance_m
     return row
 
@@ -112,12 +124,14 @@ def summary(rows: list[dict[str, Any]]) -> dict[str, Any]:
         "closest_planned_m": float(closest.min()),
         "median_planned_m": float(np.median(closest)),
         "median_plan_s": float(np.median([r["plan_s"] for r in rows]))}
-    if "planned_closest_summed_objective_m" in rows[0]:
-        other = np.array([r["planned_closest_summed_objective_m"] for r in rows])
-        out["summed_objective"] = {**plan_counts(other), "closest_planned_m": float(other.min()),
-                                   "median_planned_m": float(np.median(other)),
-                                   "trials_closer_than_own": int((other < closest - 1e-6).sum()),
-                                   "trials_farther_than_own": int((other > closest + 1e-6).sum())}
+    for name in OTHER_OBJECTIVES:
+        if f"planned_closest_{name}_m" not in rows[0]:
+            continue
+        other = np.array([r[f"planned_closest_{name}_m"] for r in rows])
+        out[name] = {**plan_counts(other), "closest_planned_m": float(other.min()),
+                     "median_planned_m": float(np.median(other)),
+                     "trials_closer_than_own": int((other < closest - 1e-6).sum()),
+                     "trials_farther_than_own": int((other > closest + 1e-6).sum())}
     return out
 
 
@@ -127,18 +141,25 @@ def main(argv: list[str] | None = None) -> int:
     from tqdm import tqdm
 
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--tasks", default=",".join(TASKS),
+                        help="comma-separated: plan these tasks' trials again and keep the "
+                             "others' from the JSON already written (default: all)")
     parser.add_argument("--collisions-only", action="store_true",
-                        help="keep the trials of the JSON already written; read the "
-                             "leaderboard's collisions again")
+                        help="plan no task again (keep every task's trials from the JSON); "
+                             "read the leaderboard's collisions again")
     args = parser.parse_args(argv)
+    replan = set() if args.collisions_only else {t for t in args.tasks.split(",") if t}
+    if unknown := sorted(replan - set(TASKS)):
+        raise SystemExit(f"--tasks: {', '.join(unknown)} not among {', '.join(TASKS)}")
     out = ROOT / "docs" / "results" / "crowded_trials"
-    kept = json.loads(out.with_suffix(".json").read_text()) if args.collisions_only else {}
+    kept = (json.loads(out.with_suffix(".json").read_text()) if replan != set(TASKS)
+            else {})
     results: dict[str, Any] = {}
     for task in TASKS:
-        if args.collisions_only:
+        if task not in replan:
             if task not in kept:
-                raise SystemExit(f"--collisions-only: {out}.json has no trials of {task}; "
-                                 f"run without it")
+                raise SystemExit(f"{out}.json has no trials of {task}: plan it (--tasks "
+                                 f"{task}, or no option)")
             rows = kept[task]["trials"]
         else:
             config = EnvConfig.from_kwargs(task=task)
@@ -170,22 +191,27 @@ def main(argv: list[str] | None = None) -> int:
             f"| {s['median_plan_s']:.2f} |")
     lines += ["", "## The objectives on the same starts", "",
               "The v3 tasks' planner puts the worst pair first "
-              "(`deconflict_objective=\"worst-first\"`); here the same planner with v2's summed "
-              "objective plans the same trials.", "",
+              "(`deconflict_objective=\"worst-first\"`), the v4 tasks' searches with v2's "
+              "summed objective and, where that leaves a pair short, worst-first too "
+              "(`\"sum-then-worst-first\"`); here the same planner with each single objective "
+              "plans the same trials.", "",
               "| task | objective | plans ≥ 500 m | plans within 75 m | plans within 50 m "
-              "| closest plan (m) | median plan (m) | trials its closest pair is the closer |",
-              "|---|---|---|---|---|---|---|---|"]
+              "| closest plan (m) | median plan (m) | trials it keeps less than the task's "
+              "| trials it keeps more |",
+              "|---|---|---|---|---|---|---|---|---|"]
     for task, r in results.items():
         s = r["summary"]
-        if "summed_objective" not in s:
+        others = [(OTHER_OBJECTIVES[name], s[name]) for name in OTHER_OBJECTIVES if name in s]
+        if not others:
             continue
-        o = s["summed_objective"]
-        for name, v, closer in (("worst-first (the task's)", s, o["trials_farther_than_own"]),
-                                ("sum", o, o["trials_closer_than_own"])):
+        own = EnvConfig.from_kwargs(task=task).planner.deconflict_objective
+        for name, v, fewer, more in [(f"{own} (the task's)", s, "–", "–")] + [
+                (objective, o, o["trials_closer_than_own"], o["trials_farther_than_own"])
+                for objective, o in others]:
             lines.append(f"| `{task}` | {name} | {v['plans_at_least_500_m']} | "
                          f"{v['plans_within_75_m']} | {v['plans_within_50_m']} | "
                          f"{v['closest_planned_m']:.0f} | {v['median_planned_m']:.0f} | "
-                         f"{closer} |")
+                         f"{fewer} | {more} |")
     lines += ["", "## The leaderboard's collisions", "",
               "Each policy's collisions (a pair within 50 m) on the 6-DOF leaderboard runs, "
               "by the closest planned approach of the trial's plan, m (from "

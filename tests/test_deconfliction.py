@@ -363,7 +363,8 @@ def test_what_the_crowded_tasks_trials_starts_rule_out():
     # (proven out for any flight, for any plan, one turn each allows, the bound rules out
     # 100 m, 50 m): docs/results/crowded_trials.md.
     published = {"crowded-n8-v2": (41, 44, 46, 0, 0), "crowded-n16-v2": (85, 90, 5, 4, 0),
-                 "crowded-n8-v3": (48, 49, 46, 0, 0), "crowded-n16-v3": (93, 94, 3, 1, 0)}
+                 "crowded-n8-v3": (48, 49, 46, 0, 0), "crowded-n16-v3": (93, 94, 3, 1, 0),
+                 "crowded-n8-v4": (0, 0, 100, 0, 0), "crowded-n16-v4": (0, 0, 100, 0, 0)}
     for task, expected in published.items():
         config = EnvConfig.from_kwargs(task=task, plant="point_mass")
         speed, r_min = config.vehicle.nominal_speed_mps, config.planner.min_turn_radius_m
@@ -407,6 +408,9 @@ def test_max_min_choice_against_every_combination():
     # and max_min_choice then keeps what it found, no more than the most.
     keeps = np.ones((6, 6, 3, 3), dtype=bool)
     assert joint_choice(keeps) is not None and joint_choice(keeps, max_nodes=2) is None
+    for bad in (0, -3, 2.5, True):  # a cap that could visit nothing is a mistake, named
+        with pytest.raises(ValueError, match="max_nodes"):
+            joint_choice(keeps, max_nodes=bad)
     capped, kept_capped = max_min_choice(closest, 500.0, max_nodes=1)
     assert kept_capped <= max_min_choice(closest, 500.0)[1]
     n = closest.shape[0]
@@ -440,3 +444,28 @@ def test_worst_first_lifts_the_pair_the_summed_objective_leaves_inside_collision
         np.testing.assert_allclose(u.path.start, u.start)
         assert u.path.end[:2] == pytest.approx(u.slot[:2], abs=1e-6)
     assert plan.length_spread_m <= summed.planner.length_tolerance_m
+
+
+@pytest.mark.parametrize(("task", "seed", "expect_m"), [
+    # docs/results/crowded_trials.md: on this v4 trial the worst-first search alone stops at
+    # 305 m, the summed search clears every pair; on this v2 trial the summed search leaves a
+    # pair 4 m apart, the worst-first search keeps it at least 75 m.
+    ("crowded-n16-v4", 2_480_022, 500.0),
+    ("crowded-n16-v2", 2_950_041, 75.0),
+])
+def test_sum_then_worst_first_keeps_the_better_of_the_two_searches(task, seed, expect_m):
+    from uav_coop_env.planning.separation import pairwise_closest_m
+
+    base = EnvConfig.from_kwargs(task=task, plant="point_mass")
+    scenario = draw_scenario(base, np.random.default_rng(seed).spawn(1)[0].spawn(3)[0])
+
+    def closest(objective: str) -> float:
+        planner = dataclasses.replace(base.planner, deconflict_departure_search="joint",
+                                      deconflict_clear_m=0.0, deconflict_objective=objective)
+        plan = plan_for(dataclasses.replace(base, planner=planner), scenario)
+        return float(pairwise_closest_m(plan)[0].min())
+
+    single = {objective: closest(objective) for objective in ("sum", "worst-first")}
+    both = closest("sum-then-worst-first")
+    assert min(single.values()) < expect_m <= max(single.values())  # the searches differ
+    assert both == max(single.values()) >= expect_m

@@ -289,7 +289,7 @@ def test_action_for_an_agent_that_has_left_is_ignored():
      r"deconflict_departure_search must be one of \('greedy', 'exhaustive', 'joint'\)"),
     ({"planner": {"deconflict_clear_m": -1.0}}, r"deconflict_clear_m must be in \[0.0, 100.0\]"),
     ({"planner": {"deconflict_objective": "max"}},
-     r"deconflict_objective must be one of \('sum', 'worst-first'\)"),
+     r"deconflict_objective must be one of \('sum', 'worst-first', 'sum-then-worst-first'\)"),
 ])
 def test_invalid_config_raises(kwargs, match):
     with pytest.raises(ValueError, match=match):

@@ -80,7 +80,9 @@ class EnvConfig:
 
     scenario: str | Scenario = "paper"
     """A name in ``scenarios.SCENARIOS`` ("paper": Table 2; "paper_table2": Table 2 with its
-    literal turning radii; "random": the Sec. 4.1 Monte Carlo) or a ``Scenario``."""
+    literal turning radii; "random": the Sec. 4.1 Monte Carlo; "random_separable": the same,
+    starts that one departure turn per UAV keeps ``safety_distance_m`` apart) or a
+    ``Scenario``."""
     plant: str = "six_dof"
     """A name in ``plants.PLANTS``: "six_dof" (paper Eq. (1)/(2)), "six_dof_heun" (the same,
     a cheaper integrator, ~1.5-1.8x the plant's speed) or "point_mass" (fast)."""

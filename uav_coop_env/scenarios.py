@@ -13,6 +13,7 @@ from numpy.typing import NDArray
 
 from uav_coop_env.angles import heading_vector
 from uav_coop_env.planning.config import PlannerConfig
+from uav_coop_env.planning.separation import escape_from_m, starts_jointly_allow
 
 #: Table 2: start positions (m) and headings (deg) of UAVs 1-4, target at the origin.
 PAPER_START_POSITIONS_M = ((22348.5, 930.6), (13951.5, -17236.5), (21679.9, -4101.7),
@@ -37,7 +38,9 @@ def random_starts(n: int, rng: np.random.Generator,
                   distance_range_m: tuple[float, float] = (20000.0, 22000.0),
                   bearing_range_deg: tuple[float, float] = (-45.0, 45.0),
                   target: tuple[float, float] = (0.0, 0.0),
-                  min_separation_m: float = 500.0) -> NDArray[np.float64]:
+                  min_separation_m: float = 500.0,
+                  accept: Callable[[NDArray[np.float64], NDArray[np.float64]], bool] | None
+                  = None) -> NDArray[np.float64]:
     """Random start poses as in the Monte Carlo of Sec. 4.1.
 
     Positions are uniform in area over the annular sector ``distance_range_m`` x
@@ -56,6 +59,9 @@ def random_starts(n: int, rng: np.random.Generator,
         bearing_range_deg: (min, max) bearing of the start from the target, deg.
         target: the target's plane position, m.
         min_separation_m: smallest start distance between two UAVs, m (0: no rule).
+        accept: a further rule, ``accept(placed, pose) -> bool``: whether the ``(3,)`` pose
+            may join the ``(i, 3)`` poses placed before it (i >= 1; asked only of poses
+            clear of them by ``min_separation_m``). None: no further rule.
 
     Returns:
         ``(n, 3)`` poses ``(x_m, z_m, psi_rad)``.
@@ -75,12 +81,14 @@ def random_starts(n: int, rng: np.random.Generator,
             starts[i] = (target[0] + radius * np.cos(bearing),
                          target[1] + radius * np.sin(bearing), rng.uniform(0.0, 2.0 * np.pi))
             gaps = np.hypot(*(starts[:i, :2] - starts[i, :2]).T)
-            if i == 0 or gaps.min() >= min_separation_m:
+            if i == 0 or (gaps.min() >= min_separation_m
+                          and (accept is None or accept(starts[:i], starts[i]))):
                 break
         else:
+            rule = "" if accept is None else " (and by the scenario's start rule)"
             raise ValueError(f"could not place UAV {i} of {n} at least {min_separation_m:g} m "
-                             f"from the others in the start sector {distance_range_m} m x "
-                             f"{bearing_range_deg} deg in {_MAX_START_DRAWS} draws: widen the "
+                             f"from the others{rule} in the start sector {distance_range_m} m "
+                             f"x {bearing_range_deg} deg in {_MAX_START_DRAWS} draws: widen the "
                              f"sector or lower the separation")
     return starts
 
@@ -148,8 +156,79 @@ def random_scenario(n: int, rng: np.random.Generator, wind_max_mps: float = 5.0,
     toward a uniform direction."""
     starts = random_starts(n, rng, distance_range_m, bearing_range_deg,
                            min_separation_m=min_separation_m)
+    return with_random_wind(starts, rng, wind_max_mps, name="random")
+
+
+def with_random_wind(starts: NDArray[np.float64], rng: np.random.Generator,
+                     wind_max_mps: float, name: str) -> Scenario:
+    """A scenario of ``starts`` whose wind is drawn as in Sec. 4.1: speed uniform in
+    [0, wind_max_mps] m/s, toward a direction uniform in [0, 360) deg (drawn after the
+    starts, from the same generator)."""
     return Scenario(starts=starts, wind_speed_mps=float(rng.uniform(0.0, wind_max_mps)),
-                    wind_direction_deg=float(rng.uniform(0.0, 360.0)), name="random")
+                    wind_direction_deg=float(rng.uniform(0.0, 360.0)), name=name)
+
+
+#: Whole teams ``separable_starts`` draws before it gives up (at N = 16 in a 20 deg sector
+#: about 3 in 4 teams placed UAV by UAV pass the joint check).
+MAX_SEPARABLE_TEAM_DRAWS = 200
+
+
+def separable_starts(n: int, rng: np.random.Generator, speed_mps: float, min_radius_m: float,
+                     distance_m: float, bearing_range_deg: tuple[float, float] = (-45.0, 45.0)
+                     ) -> NDArray[np.float64]:
+    """``(n, 3)`` start poses ``(x_m, z_m, psi_rad)`` drawn as ``random_starts`` draws them,
+    restricted to teams that *can* keep ``distance_m`` apart: one constant turn per UAV out
+    of the start (hard left, straight or hard right at ``min_radius_m``, flown at
+    ``speed_mps`` for the first ``separation.START_ESCAPE_HORIZON_S`` seconds) keeps every
+    pair that far apart (``separation.starts_jointly_allow``, exact). The scenario
+    ``random_separable``.
+
+    Why: with headings uniform over 0-360 deg, two UAVs 500 m apart may start nose to nose,
+    and then no plan keeps them 500 m apart (``separation.start_separation_bound_m`` proves
+    it for most 16-UAV teams in a 20 deg sector). A deconfliction test on such starts
+    cannot tell a planner that keeps the distance from one that cannot; on these, a plan
+    that brings a pair closer is the planner's shortfall.
+
+    How: each UAV's start is redrawn until it is ``distance_m`` from those placed before it
+    and some pair of the three turns keeps it that far from each of them
+    (``separation.escape_from_m``: a condition every team that ``starts_jointly_allow``
+    accepts meets); a team that still fails the joint check is drawn again whole, up to
+    ``MAX_SEPARABLE_TEAM_DRAWS`` times. So the starts are ``random_starts``' conditioned on
+    the rule (redrawing UAV by UAV, not whole teams, tilts the conditional distribution a
+    little toward teams whose first UAVs left room for the last).
+
+    Args:
+        n: number of UAVs.
+        rng: the episode's generator (the only source of randomness).
+        speed_mps: the speed the turns are flown at, m/s (V0).
+        min_radius_m: the turns' radius, m (the planner's tightest).
+        distance_m: the separation the starts must allow, m (also their least distance).
+        bearing_range_deg: (min, max) bearing of the starts from the target, deg.
+    """
+    def clear_of(placed: NDArray[np.float64], pose: NDArray[np.float64]) -> bool:
+        escape = escape_from_m(pose, placed, speed_mps, min_radius_m)
+        return bool((escape >= distance_m).all())
+
+    for _ in range(MAX_SEPARABLE_TEAM_DRAWS):
+        starts = random_starts(n, rng, bearing_range_deg=bearing_range_deg,
+                               min_separation_m=distance_m, accept=clear_of)
+        if starts_jointly_allow(starts, speed_mps, min_radius_m, distance_m):
+            return starts
+    raise ValueError(f"could not draw {n} starts in the bearing sector {bearing_range_deg} deg "
+                     f"that one turn per UAV keeps {distance_m:g} m apart in "
+                     f"{MAX_SEPARABLE_TEAM_DRAWS} teams: widen random_bearing_range_deg, or "
+                     f"lower n_uavs or safety_distance_m")
+
+
+def separable_scenario(config: Any, rng: np.random.Generator) -> Scenario:
+    """The scenario ``random_separable`` of a new episode under the ``EnvConfig``
+    ``config``: ``n_uavs`` starts in ``random_bearing_range_deg`` that allow
+    ``safety_distance_m`` with the planner's tightest turns at the vehicle's V0
+    (``separable_starts``), then a wind up to ``wind_max_mps`` (``with_random_wind``)."""
+    starts = separable_starts(config.n_uavs, rng, config.vehicle.nominal_speed_mps,
+                              config.planner.min_turn_radius_m, config.safety_distance_m,
+                              bearing_range_deg=config.random_bearing_range_deg)
+    return with_random_wind(starts, rng, config.wind_max_mps, name="random_separable")
 
 
 # ----- the named scenarios ----------------------------------------------------------------------
@@ -178,7 +257,7 @@ class ScenarioSpec:
 
 
 #: The one list of named scenarios (``EnvConfig.scenario``): every choice by name (the env,
-#: the plan pool, the harness, the CLI) reads it. A new scenario is its own module plus one
+#: the plan pool, the harness, the CLI) reads it. A new scenario is a draw function plus one
 #: ``register_scenario`` line (``CONTRIBUTING.md``).
 SCENARIOS: dict[str, ScenarioSpec] = {}
 
@@ -208,3 +287,8 @@ register_scenario("random", ScenarioSpec(
         min_separation_m=config.safety_distance_m),
     wind_drawn=True,
     description="Sec. 4.1 / Table A2: starts 20-22 km out, any heading, wind 0-wind_max_mps"))
+
+register_scenario("random_separable", ScenarioSpec(
+    draw=separable_scenario, wind_drawn=True,
+    description="random, redrawn until one departure turn per UAV keeps every pair "
+                "safety_distance_m apart (the starts allow the safety distance)"))

@@ -274,6 +274,26 @@ for _n, _seed in ((8, 2_350_000), (16, 2_450_000)):
                  + ("in about 4 of 10 trials" if _n == 8 else "in most trials")
                  + " the starts alone force a pair closer than 500 m whatever the plan "
                    "(separation.start_separation_bound_m proves it)"))
+# v4 (N = 8 and 16): starts that allow the safety distance (the scenario random_separable):
+# in v3's trials the starts alone ruled 500 m out for 49 of 100 teams at N = 8 and 94 at
+# N = 16, so 500 m could not be asked of the plan; here it can in every trial. The planner
+# searches with the summed objective first and worst-first where that leaves a pair short
+# ("sum-then-worst-first"): on these starts the summed search clears more plans.
+for _n, _seed in ((8, 2_380_000), (16, 2_480_000)):
+    register_task(TaskSpec(
+        name=f"crowded-n{_n}", version=4, eval_seed=_seed,
+        env={**_RANDOM, "scenario": "random_separable", "n_uavs": _n,
+             "random_bearing_range_deg": (-10.0, 10.0),
+             "planner": {"deconflict": True, "deconflict_departure_search": "joint",
+                         "deconflict_objective": "sum-then-worst-first",
+                         "deconflict_clear_m": 0.0}},
+        description=f"N = {_n} from a 20 deg start sector the team can fly apart from, "
+                    f"deconflicted plan",
+        tests="separation: a plan that keeps every pair 500 m apart, from starts that "
+              "allow it (one departure turn per UAV can)",
+        why_hard=f"{_n} UAVs start in a 20 deg sector and must reach slots {360 / _n:g} deg "
+                 f"apart on the ring, so their paths cross; the starts leave a way apart, "
+                 f"often a narrow one, and the plan must find it for every pair at once"))
 register_task(TaskSpec(
     name="faults", version=0, eval_seed=2_500_000,
     env={**_RANDOM, "fault": "degraded", "fault_time_range_s": (60.0, 180.0),

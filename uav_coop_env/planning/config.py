@@ -102,12 +102,17 @@ class PlannerConfig:
     legs' ends, the turns of a pair that still meets later ruled out together for the next
     (``deconflict._joint_departures``)."""
 
-    deconflict_objective: str = one_of("sum", ("sum", "worst-first"), omit_at_default=True)
+    deconflict_objective: str = one_of(
+        "sum", ("sum", "worst-first", "sum-then-worst-first"), omit_at_default=True)
     """What the search minimises: "sum", the conflict depth (the pairs' shortfalls summed;
     the v1 and v2 tasks); "worst-first" (the v3 tasks), first the closest pair's closest
     approach (up to ``separation_m``), maximised, and only then the conflict depth, in every
     stage (``deconflict.separation_key``). Summed, one pair left 40 m apart can cost less
-    than ten pairs at 450 m; worst first, it cannot."""
+    than ten pairs at 450 m; worst first, it cannot. "sum-then-worst-first" (the v4 tasks):
+    the summed search, and where its plan leaves a pair short, the worst-first search too,
+    and of the two plans the one whose worst pair keeps more (``plan._deconflict``): where
+    the starts allow the safety distance the summed search reaches it more often, and where
+    they do not, the worst pair still comes first."""
 
     deconflict_clear_m: float = bounded(1.0, 0.0, 100.0, acts_only_with="deconflict",
                                         omit_at_default=True)

@@ -6,7 +6,9 @@ distance). The search below looks for the equal-length plan of least conflict de
 sum over pairs of how far each falls short of the safety distance, or of what its starts
 allow where that is less (``_Best``; ties: the larger closest approach), or, with
 ``PlannerConfig.deconflict_objective="worst-first"``, first the plan whose worst pair keeps
-the most (``separation_key``), in three stages, each only while such a shortfall is left:
+the most (``separation_key``), in three stages, each only while such a shortfall is left
+(``"sum-then-worst-first"`` runs the search with each objective in turn and keeps the better
+plan: ``plan._deconflict``, with ``is_clear`` and ``better_plan`` below):
 
 1. other slot choices (ring rotations) of the traversal search;
 2. slot swaps: the closest pair's two slots exchanged, then each of the two with every
@@ -72,7 +74,9 @@ def separation_key(depth_m: float, worst_m: float, worst_first: bool) -> tuple[f
 
 
 def _worst_first(cfg: PlannerConfig) -> bool:
-    return cfg.deconflict_objective == "worst-first"
+    # "sum-then-worst-first" runs the search once per objective (plan._deconflict), each
+    # with its own objective in cfg; a cfg that still names both scores worst first.
+    return cfg.deconflict_objective in ("worst-first", "sum-then-worst-first")
 
 #: Up to this many UAVs the "exhaustive" departure search scores all 3^N turn combinations
 #: (3^10 = 59,049, a few milliseconds); beyond, coordinate descent.
@@ -132,6 +136,21 @@ class _Best:
             return False
         self.plan, self.score, self.pair = candidate, score, pair
         return True
+
+
+def is_clear(plan: CooperativePlan, s: NDArray[np.float64], cfg: PlannerConfig) -> bool:
+    """Whether no pair of ``plan`` falls short of what its starts allow (by more than
+    ``cfg.deconflict_clear_m`` in all): the search's own stopping rule (``_Best.clear``)."""
+    return _Best(plan, s, cfg).clear
+
+
+def better_plan(a: CooperativePlan, b: CooperativePlan, s: NDArray[np.float64],
+                cfg: PlannerConfig) -> CooperativePlan:
+    """The better of two plans by the search's score under ``cfg``'s objective (``a`` on a
+    tie)."""
+    best = _Best(a, s, cfg)
+    best.offer(b)
+    return best.plan
 
 
 def deconflicted(plan: CooperativePlan, s: NDArray[np.float64], cfg: PlannerConfig,

@@ -19,7 +19,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from uav_coop_env.dubins_path import shortest_paths
 from uav_coop_env.planning.config import PlannerConfig
-from uav_coop_env.planning.deconflict import deconflicted
+from uav_coop_env.planning.deconflict import better_plan, deconflicted, is_clear
 from uav_coop_env.planning.intermediate import (
     min_variance_selection,
     refine_to_common_length,
@@ -217,15 +217,34 @@ def _plan(s: NDArray[np.float64], t: NDArray[np.float64], cfg: PlannerConfig,
             break
     assert best is not None
     if cfg.deconflict:
+        best = _deconflict(best, s, t, cfg, choices[used:], design_wind_mps, departures)
+    return best
+
+
+def _deconflict(plan: CooperativePlan, s: NDArray[np.float64], t: NDArray[np.float64],
+                cfg: PlannerConfig, choices: list[SlotChoice], design_wind_mps: float,
+                departures: bool) -> CooperativePlan:
+    """``deconflict.deconflicted`` on ``plan`` with ``cfg``'s objective; for
+    "sum-then-worst-first", the summed search, then, where its plan is not clear, the
+    worst-first search too, and the plan whose worst pair keeps more of the two."""
+    def search(objective: str) -> CooperativePlan:
+        c = dataclasses.replace(cfg, deconflict_objective=objective)
         # Plans from the departure legs' ends (stage 3) get a quarter of the swap budget
         # each, so that the legs' few tries cost about as much as the swaps before them.
-        inner = dataclasses.replace(cfg, deconflict_swaps=cfg.deconflict_swaps // 4)
-        best = deconflicted(
-            best, s, cfg, choices[used:],
-            plan_to=lambda choice: _plan_to_slots(s, t, choice, cfg, design_wind_mps),
+        inner = dataclasses.replace(c, deconflict_swaps=c.deconflict_swaps // 4)
+        return deconflicted(
+            plan, s, c, choices,
+            plan_to=lambda choice: _plan_to_slots(s, t, choice, c, design_wind_mps),
             plan_from=(lambda virtual: _plan(virtual, t, inner, design_wind_mps, False))
             if departures else None)
-    return best
+
+    if cfg.deconflict_objective != "sum-then-worst-first":
+        return search(cfg.deconflict_objective)
+    summed = search("sum")
+    worst_first = dataclasses.replace(cfg, deconflict_objective="worst-first")
+    if is_clear(summed, s, worst_first):
+        return summed
+    return better_plan(summed, search("worst-first"), s, worst_first)
 
 
 def _plan_to_slots(s: NDArray[np.float64], t: NDArray[np.float64], choice: SlotChoice,

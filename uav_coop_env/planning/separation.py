@@ -141,6 +141,34 @@ def start_escape_m(starts: NDArray[np.float64], speed_mps: float, min_radius_m: 
     return best
 
 
+def escape_from_m(pose: NDArray[np.float64], others: NDArray[np.float64], speed_mps: float,
+                  min_radius_m: float, horizon_s: float = START_ESCAPE_HORIZON_S,
+                  levels: int = 3, dt_s: float = PLANNED_SEPARATION_DT_S) -> NDArray[np.float64]:
+    """``start_escape_m`` of one start against each of ``others``: for each, the largest
+    closest approach over the first ``horizon_s`` seconds that two constant turns give, m.
+    ``levels`` defaults to the three turns of ``starts_jointly_allow`` (hard left, straight,
+    hard right), so a start that one of ``others`` leaves below a distance here can be in no
+    team that ``starts_jointly_allow`` accepts at that distance.
+
+    Args:
+        pose: ``(3,)`` the start ``(x_m, z_m, psi_rad)``.
+        others: ``(K, 3)`` the other starts.
+        speed_mps: speed, m/s.
+        min_radius_m: tightest turn radius, m.
+        horizon_s: how long the turns are flown, s.
+        levels: curvatures per UAV, evenly spaced over [-1, 1] / ``min_radius_m``.
+        dt_s: time step of the check, s.
+
+    Returns:
+        ``(K,)`` distances, m.
+    """
+    team = np.vstack([np.asarray(others, dtype=np.float64).reshape(-1, 3),
+                      np.asarray(pose, dtype=np.float64).reshape(1, 3)])
+    closest = _closest_on_turns(team, speed_mps, min_radius_m, horizon_s, levels, dt_s,
+                                rows=slice(-1, None))  # (1, K + 1, L, L)
+    return closest[0, :-1].max(axis=(1, 2))
+
+
 def starts_jointly_allow(starts: NDArray[np.float64], speed_mps: float, min_radius_m: float,
                          distance_m: float, horizon_s: float = START_ESCAPE_HORIZON_S,
                          levels: int = 3, dt_s: float = PLANNED_SEPARATION_DT_S) -> bool:
@@ -189,6 +217,9 @@ def joint_choice(keeps: NDArray[np.bool_], preferred: NDArray[np.intp] | None = 
     Returns:
         ``(N,)`` option indices, or None.
     """
+    if max_nodes is not None and (isinstance(max_nodes, bool) or not isinstance(
+            max_nodes, (int, np.integer)) or max_nodes < 1):
+        raise ValueError(f"max_nodes must be None or an integer >= 1; got {max_nodes!r}")
     n, levels = keeps.shape[0], keeps.shape[2]
     chosen = np.full(n, -1, dtype=np.intp)
     visited = 0
@@ -340,10 +371,11 @@ def start_verdict(starts: NDArray[np.float64], vehicle: VehicleLimits, min_radiu
 
 
 def _closest_on_turns(starts: NDArray[np.float64], speed_mps: float, min_radius_m: float,
-                      horizon_s: float, levels: int, dt_s: float) -> NDArray[np.float64]:
+                      horizon_s: float, levels: int, dt_s: float,
+                      rows: slice | None = None) -> NDArray[np.float64]:
     """``(N, N, L, L)``: the closest approach of UAVs i and j over the first ``horizon_s``
     seconds when i holds curvature a and j curvature b (``levels`` curvatures evenly spaced
-    over [-1, 1] / ``min_radius_m``)."""
+    over [-1, 1] / ``min_radius_m``); with ``rows``, only those UAVs i (``(R, N, L, L)``)."""
     s = np.asarray(starts, dtype=np.float64)
     curvature = np.linspace(-1.0 / min_radius_m, 1.0 / min_radius_m, levels)
     # linspace's middle value can come out as -1e-19 instead of 0 (at 1200 m with 7 levels),
@@ -353,6 +385,7 @@ def _closest_on_turns(starts: NDArray[np.float64], speed_mps: float, min_radius_
     arc = speed_mps * np.arange(0.0, horizon_s + dt_s, dt_s)
     x, z, _ = advance_pose(s[:, 0, None, None], s[:, 1, None, None], s[:, 2, None, None],
                            arc[None, None, :], curvature[None, :, None])  # (N, L, T)
-    dx = x[:, None, :, None, :] - x[None, :, None, :, :]  # (N, N, L, L, T)
-    dz = z[:, None, :, None, :] - z[None, :, None, :, :]
+    picked = slice(None) if rows is None else rows
+    dx = x[picked, None, :, None, :] - x[None, :, None, :, :]  # (N or R, N, L, L, T)
+    dz = z[picked, None, :, None, :] - z[None, :, None, :, :]
     return np.hypot(dx, dz).min(axis=-1)

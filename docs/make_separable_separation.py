@@ -1,0 +1,161 @@
+"""Planned separation over many starts that allow the safety distance: the crowded v4
+tasks' planner on 1,000 scenarios per team size of the scenario ``random_separable``.
+
+For N = 4 (the ``random`` task's 90 deg sector), N = 8 (``crowded-n8-v4``) and N = 16
+(``crowded-n16-v4``, both a 20 deg sector), the starts of each scenario allow 500 m: one
+constant turn per UAV keeps every pair that far apart (the scenario redraws them until it
+does). Each is planned with the v4 planner (the joint departure search; the summed
+objective, then worst-first where that leaves a pair short), and the plan's closest planned
+approach is recorded (two UAVs flown along their reference paths at the plan's common
+pace, ``separation.planned_separation``). Run from the repository root (about 25 minutes
+on 2 cores):
+
+    python docs/make_separable_separation.py               # 1,000 scenarios per team size
+    python docs/make_separable_separation.py --plans 50
+
+The run resumes: the per-scenario rows are written to the JSON as they come in (atomically,
+every few dozen), and a new run plans only the seeds the JSON lacks (a team whose
+configuration changed is planned again). Writes ``docs/results/separable_separation.md``
+and ``.json``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+import time
+from concurrent.futures import ProcessPoolExecutor
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parent.parent
+sys.path.insert(0, str(ROOT))
+
+from uav_coop_env.atomic_io import atomic_write_text  # noqa: E402
+from uav_coop_env.env_config import EnvConfig  # noqa: E402
+from uav_coop_env.plan_pool import draw_scenario, plan_for  # noqa: E402
+from uav_coop_env.planning.separation import planned_separation, start_verdict  # noqa: E402
+from uav_coop_env.tasks import config_digest  # noqa: E402
+
+#: Table 2's safety distance, m.
+SAFETY_M = 500.0
+#: Scenario seeds: away from every task's evaluation seeds (2,000,000 - 3,000,000) and the
+#: other studies' (5,000,000 and 6,000,000 up; 7,000,000 - 7,000,029).
+FIRST_SEED = 8_000_000
+#: The teams: label -> (task, keywords over it).
+TEAMS: dict[str, tuple[str, dict[str, Any]]] = {
+    "N = 4, 90 deg sector": ("crowded-n8-v4",
+                             {"n_uavs": 4, "random_bearing_range_deg": (-45.0, 45.0)}),
+    "N = 8, 20 deg sector (crowded-n8-v4)": ("crowded-n8-v4", {}),
+    "N = 16, 20 deg sector (crowded-n16-v4)": ("crowded-n16-v4", {}),
+}
+OUT = ROOT / "docs" / "results" / "separable_separation"
+#: Completed rows between two writes of the JSON.
+SAVE_EVERY = 25
+
+
+def team_config(label: str) -> EnvConfig:
+    """The ``EnvConfig`` the team ``label`` plans with (point mass: only the plan counts)."""
+    task, overrides = TEAMS[label]
+    return EnvConfig.from_kwargs(task=task, plant="point_mass", **overrides)
+
+
+def _one(job: tuple[str, int]) -> dict[str, Any]:
+    """One scenario: whether its starts allow 500 m (they must: the scenario's rule), the
+    plan's closest planned approach (m) and how long the plan took (s)."""
+    label, seed = job
+    config = team_config(label)
+    scenario = draw_scenario(config, np.random.default_rng(seed).spawn(3)[0])
+    verdict = start_verdict(np.asarray(scenario.starts), config.vehicle,
+                            config.planner.min_turn_radius_m, SAFETY_M)
+    start = time.perf_counter()
+    plan = plan_for(config, scenario)
+    return {"seed": seed, "one_turn_each_allows": verdict.one_turn_each_allows,
+            "plan_s": time.perf_counter() - start,
+            "planned_closest_m": planned_separation(plan).distance_m}
+
+
+def summary(rows: list[dict[str, Any]]) -> dict[str, Any]:
+    """Counts and quantiles over a team's rows."""
+    closest = np.array([r["planned_closest_m"] for r in rows])
+    short = sorted((r for r in rows if r["planned_closest_m"] < SAFETY_M),
+                   key=lambda r: r["planned_closest_m"])
+    return {"scenarios": len(rows),
+            "starts_allow_500_m": sum(r["one_turn_each_allows"] for r in rows),
+            "plans_at_least_500_m": int((closest >= SAFETY_M).sum()),
+            "closest_planned_m": float(closest.min()),
+            "p5_planned_m": float(np.percentile(closest, 5)),
+            "median_planned_m": float(np.median(closest)),
+            "median_plan_s": float(np.median([r["plan_s"] for r in rows])),
+            "max_plan_s": float(max(r["plan_s"] for r in rows)),
+            "short_of_500_m": [(r["seed"], round(r["planned_closest_m"], 1)) for r in short]}
+
+
+def _save(results: dict[str, Any]) -> None:
+    atomic_write_text(OUT.with_suffix(".json"), json.dumps(results, indent=2) + "\n")
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--plans", type=int, default=1000, help="scenarios per team size")
+    parser.add_argument("--workers", type=int, default=2)
+    args = parser.parse_args(argv)
+    if args.plans < 1 or args.workers < 1:
+        raise SystemExit("--plans and --workers must be >= 1")
+    from tqdm import tqdm
+
+    old = json.loads(OUT.with_suffix(".json").read_text()) if OUT.with_suffix(
+        ".json").exists() else {}
+    results: dict[str, Any] = {}
+    with ProcessPoolExecutor(max_workers=args.workers) as pool:
+        for label in TEAMS:
+            digest = config_digest(team_config(label))
+            kept = old.get(label, {})
+            rows = {r["seed"]: r for r in kept.get("rows", [])
+                    if kept.get("config_digest") == digest
+                    and r["seed"] < FIRST_SEED + args.plans}
+            results[label] = {"config_digest": digest, "rows": list(rows.values())}
+            jobs = [(label, FIRST_SEED + k) for k in range(args.plans)
+                    if FIRST_SEED + k not in rows]
+            for done, row in enumerate(tqdm(pool.map(_one, jobs, chunksize=2),
+                                            total=len(jobs), desc=label), start=1):
+                rows[row["seed"]] = row
+                if done % SAVE_EVERY == 0:
+                    results[label]["rows"] = list(rows.values())
+                    _save({**old, **results})
+            results[label] = {"config_digest": digest,
+                              "summary": summary(list(rows.values())),
+                              "rows": sorted(rows.values(), key=lambda r: r["seed"])}
+            _save({**old, **results})
+    lines = ["# Planned separation from starts that allow it", "",
+             f"The crowded v4 tasks' planner (`deconflict_departure_search=\"joint\"`, "
+             f"`deconflict_objective=\"sum-then-worst-first\"`, `deconflict_clear_m=0`) on "
+             f"{args.plans} scenarios per team size of the scenario `random_separable` "
+             f"(seeds from {FIRST_SEED:,}): starts 20–22 km out, 500 m apart, any heading, "
+             "redrawn until one constant turn per UAV (hard left, straight or hard right at "
+             "the planner's 1,200 m, V0, over the first 30 s) keeps every pair 500 m apart. "
+             "A plan's closest approach: two UAVs flown along their reference paths at the "
+             "plan's common pace. Regenerate: `python docs/make_separable_separation.py`.", "",
+             "| team | scenarios | starts allow 500 m | plans ≥ 500 m | closest plan (m) "
+             "| 5th pct (m) | median (m) | median / max time to plan (s) | plans short of "
+             "500 m (seed: m) |",
+             "|---|---|---|---|---|---|---|---|---|"]
+    for label, r in results.items():
+        s = r["summary"]
+        short = ", ".join(f"{seed:,}: {m:.0f}" for seed, m in s["short_of_500_m"][:10])
+        more = len(s["short_of_500_m"]) - 10
+        lines.append(f"| {label} | {s['scenarios']} | {s['starts_allow_500_m']} | "
+                     f"{s['plans_at_least_500_m']} | {s['closest_planned_m']:.0f} | "
+                     f"{s['p5_planned_m']:.0f} | {s['median_planned_m']:.0f} | "
+                     f"{s['median_plan_s']:.2f} / {s['max_plan_s']:.2f} | "
+                     + (short or "–") + (f" and {more} more" if more > 0 else "") + " |")
+    atomic_write_text(OUT.with_suffix(".md"), "\n".join(lines) + "\n")
+    print("\n".join(lines))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
