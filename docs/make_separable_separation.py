@@ -7,7 +7,7 @@ constant turn per UAV keeps every pair that far apart (the scenario redraws them
 does). Each is planned with the v4 planner (the joint departure search; the summed
 objective, then worst-first where that leaves a pair short), and the plan's closest planned
 approach is recorded (two UAVs flown along their reference paths at the plan's common
-pace, ``separation.planned_separation``). Run from the repository root (about 25 minutes
+pace, ``separation.planned_separation``). Run from the repository root (about 30 minutes
 on 2 cores):
 
     python docs/make_separable_separation.py               # 1,000 scenarios per team size
