@@ -39,6 +39,7 @@ def test_escape_from_one_start_is_the_pairwise_escape_of_the_team():
         full = start_escape_m(team, SPEED, R_MIN, levels=3)
         np.testing.assert_array_equal(escape_from_m(team[-1], team[:-1], SPEED, R_MIN),
                                       full[-1, :-1])
+    assert escape_from_m(team[0], team[:0], SPEED, R_MIN).shape == (0,)  # alone: nothing
 
 
 @pytest.mark.parametrize("n", [8, 16])

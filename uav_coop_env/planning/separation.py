@@ -164,6 +164,8 @@ def escape_from_m(pose: NDArray[np.float64], others: NDArray[np.float64], speed_
     """
     team = np.vstack([np.asarray(others, dtype=np.float64).reshape(-1, 3),
                       np.asarray(pose, dtype=np.float64).reshape(1, 3)])
+    if team.shape[0] == 1:  # no others: nothing to keep apart from
+        return np.empty(0)
     closest = _closest_on_turns(team, speed_mps, min_radius_m, horizon_s, levels, dt_s,
                                 rows=slice(-1, None))  # (1, K + 1, L, L)
     return closest[0, :-1].max(axis=(1, 2))
