@@ -9,8 +9,8 @@ with each single objective on the same trials (``PlannerConfig.deconflict_object
 "sum", v3's "worst-first"; v4 takes the better of the two), so that the objectives compare
 on the same starts. Where the leaderboard's runs are on disk
 (``leaderboard_runs/``, from ``uav-coop leaderboard``), each policy's collisions beside the
-planned closest approach of their trials. Run from the repository root (about 15 minutes on
-one core):
+planned closest approach of their trials. Run from the repository root (about 30 minutes on
+one core, half of it the v4 tasks' three plans a trial at N = 16):
 
     python docs/make_crowded_trials.py
     python docs/make_crowded_trials.py --tasks crowded-n8-v4,crowded-n16-v4
