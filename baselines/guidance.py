@@ -124,12 +124,24 @@ class DubinsPolicy:
         return actions_from_commands(env, n, np.full(n.shape, speed))
 
 
+#: Guidance's follower: the air-mass shift of the terminal wind compensation grown over the
+#: 3 km before the final stretch instead of held from the start (``FollowerGains.
+#: wind_offset_ramp_m``). On windy-v1's trial 2,250,095 the held shift sent a UAV the wrong
+#: way out of a departure leg planned at the tightest radius, into a collision (27 m; 503 m
+#: with the ramp). On 30 trials each of windy-v1 and crowded-n8-v4 from seeds no task
+#: evaluates on (6,100,000 and 6,300,000 up) the closest pair kept 500 m in 30 and 26
+#: instead of 29 and 24, success and heading alike. The residual action mode's nominal
+#: keeps the default (the learned policies were trained on it).
+GUIDANCE_FOLLOWER = FollowerGains(wind_offset_ramp_m=3000.0)
+
+
 @dataclass(frozen=True)
 class GuidanceConfig:
     """Vector-field follower plus arrival-time consensus."""
 
-    follower: FollowerGains = field(default_factory=FollowerGains)
-    """The lateral loop, with its terminal wind compensation (it knows the mean wind)."""
+    follower: FollowerGains = GUIDANCE_FOLLOWER
+    """The lateral loop, with its terminal wind compensation (it knows the mean wind),
+    ramped in before the final stretch (``GUIDANCE_FOLLOWER``)."""
     min_time_to_go_s: float = 1.0
     """Floor on the time left when computing the speed that arrives on time, s."""
     replan: ReplanConfig = field(default_factory=ReplanConfig)

@@ -1,8 +1,10 @@
-"""What the starts of the crowded tasks' evaluation trials allow, what their plans keep, and
-where the leaderboard's collisions lie.
+"""What the starts of the tasks' evaluation trials allow, what their plans keep, and where
+the leaderboard's collisions lie.
 
-For every evaluation trial of ``crowded-n8`` and ``crowded-n16``, versions 2 to 4 (the
-scenario the environment's reset draws for its seed): whether the starts rule 500 m out,
+For every evaluation trial of ``crowded-n8`` and ``crowded-n16``, versions 2 to 4, and of
+the Table A2 tasks (``random``, ``windy``, ``faults``, ``faults-lost``, ``comms``) in v0,
+the paper's planner, and v1, the deconflicting one (the scenario the environment's reset
+draws for its seed): whether the starts rule 500 m out,
 proven, and whether one constant turn per UAV allows it (``separation.start_verdict``), and
 the plan's closest planned approach; for the v3 and v4 tasks also those of the same planner
 with each single objective on the same trials (``PlannerConfig.deconflict_objective``: v2's
@@ -18,7 +20,7 @@ one core, half of it the v4 tasks' three plans a trial at N = 16):
 
 ``--tasks`` plans only the tasks named and keeps the others' trials from the JSON already
 written (plans take the time); ``--collisions-only`` plans none. Either way every task's
-collisions are read again.
+collisions and flown separation (each policy's closest pair per trial) are read again.
 
 Writes ``docs/results/crowded_trials.md`` and ``.json`` (atomically).
 """
@@ -45,7 +47,9 @@ from uav_coop_env.planning.separation import planned_separation, start_verdict  
 from uav_coop_env.tasks import get_task  # noqa: E402
 
 TASKS = ("crowded-n8-v2", "crowded-n16-v2", "crowded-n8-v3", "crowded-n16-v3", "crowded-n8-v4",
-         "crowded-n16-v4")
+         "crowded-n16-v4",
+         *(f"{name}-v{version}" for version in (0, 1)
+           for name in ("random", "windy", "faults", "faults-lost", "comms")))
 #: Table 2's safety distance and the environment's collision distance, m.
 SAFETY_M, COLLISION_M = 500.0, 50.0
 #: A plan this close counts as bringing a pair near collision, m.
@@ -86,18 +90,44 @@ def trial_row(config: EnvConfig, seed: int) -> dict[str, Any]:
     return row
 
 
-def collisions_by_policy(task: str, planned: dict[int, float]) -> dict[str, list[float]] | None:
-    """Per policy, the planned closest approach of each trial it collided in (None where the
-    leaderboard's runs of ``task`` are not on disk)."""
+def flown_by_policy(task: str) -> dict[str, list[tuple[int, float]]] | None:
+    """Per policy, (seed, flown closest approach of its closest pair, m) for each trial of
+    the leaderboard's 6-DOF runs of ``task`` (None where they are not on disk)."""
     path = ROOT / "leaderboard_runs" / f"{task}_six_dof" / "episodes.csv"
     if not path.exists():
         return None
-    found: dict[str, list[float]] = {}
+    flown: dict[str, list[tuple[int, float]]] = {}
     with path.open(newline="") as f:
         for row in csv.DictReader(f):
-            if float(row["min_separation_m"]) < COLLISION_M:
-                found.setdefault(row["policy"], []).append(planned[int(row["seed"])])
-    return {policy: sorted(v) for policy, v in found.items()}
+            flown.setdefault(row["policy"], []).append(
+                (int(row["seed"]), float(row["min_separation_m"])))
+    return flown
+
+
+def collisions_by_policy(task: str, planned: dict[int, float]) -> dict[str, list[float]] | None:
+    """Per policy, the planned closest approach of each trial it collided in (None where the
+    leaderboard's runs of ``task`` are not on disk)."""
+    flown = flown_by_policy(task)
+    if flown is None:
+        return None
+    found = {policy: sorted(planned[seed] for seed, d in v if d < COLLISION_M)
+             for policy, v in flown.items()}
+    return {policy: v for policy, v in found.items() if v}
+
+
+def flown_separation(task: str) -> dict[str, dict[str, float]] | None:
+    """Per policy, over the leaderboard's runs of ``task``: in how many trials the flown
+    closest pair kept 500 m, and the closest and median flown closest approach, m (None
+    where the runs are not on disk)."""
+    flown = flown_by_policy(task)
+    if flown is None:
+        return None
+    out = {}
+    for policy, v in flown.items():
+        d = np.array([m for _, m in v])
+        out[policy] = {"trials": len(d), "kept_500_m": int((d >= SAFETY_M).sum()),
+                       "closest_m": float(d.min()), "median_m": float(np.median(d))}
+    return out
 
 
 def plan_counts(closest: np.ndarray) -> dict[str, int]:
@@ -167,8 +197,9 @@ def main(argv: list[str] | None = None) -> int:
                     for seed in tqdm(get_task(task).eval_seeds, desc=task)]
         planned = {r["seed"]: r["planned_closest_m"] for r in rows}
         results[task] = {"summary": summary(rows), "trials": rows,
-                         "collisions": collisions_by_policy(task, planned)}
-    lines = ["# The crowded tasks' evaluation trials", "",
+                         "collisions": collisions_by_policy(task, planned),
+                         "flown": flown_separation(task)}
+    lines = ["# Planned separation on the tasks' evaluation trials", "",
              "Per task, over its 100 evaluation trials: how many starts rule 500 m out, proven "
              "(`separation.start_separation_bound_m`: no flight at V0 within n_max, no plan "
              "no tighter than R_min), how many one constant turn per UAV allows "
@@ -190,11 +221,11 @@ def main(argv: list[str] | None = None) -> int:
             + f" | {s['closest_planned_m']:.0f} | {s['median_planned_m']:.0f} "
             f"| {s['median_plan_s']:.2f} |")
     lines += ["", "## The objectives on the same starts", "",
-              "The v3 tasks' planner puts the worst pair first "
-              "(`deconflict_objective=\"worst-first\"`), the v4 tasks' searches with v2's "
-              "summed objective and, where that leaves a pair short, worst-first too "
-              "(`\"sum-then-worst-first\"`); here the same planner with each single objective "
-              "plans the same trials.", "",
+              "The v3 crowded tasks' planner puts the worst pair first "
+              "(`deconflict_objective=\"worst-first\"`), the v4 crowded tasks' and the v1 "
+              "Table A2 tasks' searches with v2's summed objective and, where that leaves a "
+              "pair short, worst-first too (`\"sum-then-worst-first\"`); here the same "
+              "planner with each single objective plans the same trials.", "",
               "| task | objective | plans ≥ 500 m | plans within 75 m | plans within 50 m "
               "| closest plan (m) | median plan (m) | trials it keeps less than the task's "
               "| trials it keeps more |",
@@ -225,6 +256,16 @@ def main(argv: list[str] | None = None) -> int:
             lines.append(f"- `{task}`, {policy}: {len(planned)} collision(s), {near} on trials "
                          f"planned within {NEAR_M:g} m; planned closest "
                          + ", ".join(f"{p:.0f}" for p in planned))
+    lines += ["", "## Flown separation", "",
+              "Per policy, the flown closest approach of each trial's closest pair on the "
+              "6-DOF leaderboard runs (`min_separation_m` in `leaderboard_runs/`): the trials "
+              "in which it kept 500 m, and the closest and median over the trials, m.", "",
+              "| task | " + " | ".join(("policy", "kept 500 m", "closest (m)", "median (m)"))
+              + " |", "|---|---|---|---|---|"]
+    for task, r in results.items():
+        for policy, v in (r["flown"] or {}).items():
+            lines.append(f"| `{task}` | {policy} | {v['kept_500_m']} of {v['trials']} | "
+                         f"{v['closest_m']:.0f} | {v['median_m']:.0f} |")
     atomic_write_text(out.with_suffix(".json"), json.dumps(results, indent=2) + "\n")
     atomic_write_text(out.with_suffix(".md"), "\n".join(lines) + "\n")
     print("\n".join(lines))

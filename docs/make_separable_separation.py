@@ -1,16 +1,20 @@
-"""Planned separation over many starts that allow the safety distance: the crowded v4
-tasks' planner on 1,000 scenarios per team size of the scenario ``random_separable``.
+"""Planned separation over many starts: the deconflicting planner on 1,000 scenarios per
+team size, seeds no task evaluates on.
 
 For N = 4 (the ``random`` task's 90 deg sector), N = 8 (``crowded-n8-v4``) and N = 16
-(``crowded-n16-v4``, both a 20 deg sector), the starts of each scenario allow 500 m: one
-constant turn per UAV keeps every pair that far apart (the scenario redraws them until it
-does). Each is planned with the v4 planner (the joint departure search; the summed
-objective, then worst-first where that leaves a pair short), and the plan's closest planned
-approach is recorded (two UAVs flown along their reference paths at the plan's common
-pace, ``separation.planned_separation``). Run from the repository root (about 30 minutes
-on 2 cores):
+(``crowded-n16-v4``, both a 20 deg sector), on the scenario ``random_separable``: the starts
+of each scenario allow 500 m (one constant turn per UAV keeps every pair that far apart;
+the scenario redraws them until it does). Each is planned with the v4 planner (the joint
+departure search; the summed objective, then worst-first where that leaves a pair short).
+Beside them, two teams of the v1 planner (the same with ``deconflict_retry_swaps=192``: a
+second try with four times the swaps where the first leaves a pair short): N = 16 on
+1,000 further ``random_separable`` scenarios, and N = 4 on the starts of ``random`` itself
+(``random-v1``), where some starts rule 500 m out. The plan's closest planned approach is
+recorded (two UAVs flown along their reference paths at the plan's common pace,
+``separation.planned_separation``). Run from the repository root (about an hour on 2
+cores, most of it the two N = 16 teams):
 
-    python docs/make_separable_separation.py               # 1,000 scenarios per team size
+    python docs/make_separable_separation.py               # 1,000 scenarios per team
     python docs/make_separable_separation.py --plans 50
 
 The run resumes: the per-scenario rows are written to the JSON as they come in (atomically,
@@ -45,12 +49,19 @@ SAFETY_M = 500.0
 #: Scenario seeds: away from every task's evaluation seeds (2,000,000 - 3,000,000) and the
 #: other studies' (5,000,000 and 6,000,000 up; 7,000,000 - 7,000,029).
 FIRST_SEED = 8_000_000
-#: The teams: label -> (task, keywords over it).
-TEAMS: dict[str, tuple[str, dict[str, Any]]] = {
+#: The retry team's first seed: 1,000 on from the others', so that it is checked on
+#: scenarios other than those whose short plans the retry was found on.
+RETRY_FIRST_SEED = 8_001_000
+#: The teams: label -> (task, keywords over it, first seed).
+TEAMS: dict[str, tuple[str, dict[str, Any], int]] = {
     "N = 4, 90 deg sector": ("crowded-n8-v4",
-                             {"n_uavs": 4, "random_bearing_range_deg": (-45.0, 45.0)}),
-    "N = 8, 20 deg sector (crowded-n8-v4)": ("crowded-n8-v4", {}),
-    "N = 16, 20 deg sector (crowded-n16-v4)": ("crowded-n16-v4", {}),
+                             {"n_uavs": 4, "random_bearing_range_deg": (-45.0, 45.0)},
+                             FIRST_SEED),
+    "N = 8, 20 deg sector (crowded-n8-v4)": ("crowded-n8-v4", {}, FIRST_SEED),
+    "N = 16, 20 deg sector (crowded-n16-v4)": ("crowded-n16-v4", {}, FIRST_SEED),
+    "N = 16, 20 deg sector, with the retry (v1 planner)": (
+        "crowded-n16-v4", {"planner": {"deconflict_retry_swaps": 192}}, RETRY_FIRST_SEED),
+    "N = 4, the starts of random (random-v1)": ("random-v1", {}, FIRST_SEED),
 }
 OUT = ROOT / "docs" / "results" / "separable_separation"
 #: Completed rows between two writes of the JSON.
@@ -59,7 +70,7 @@ SAVE_EVERY = 25
 
 def team_config(label: str) -> EnvConfig:
     """The ``EnvConfig`` the team ``label`` plans with (point mass: only the plan counts)."""
-    task, overrides = TEAMS[label]
+    task, overrides, _ = TEAMS[label]
     return EnvConfig.from_kwargs(task=task, plant="point_mass", **overrides)
 
 
@@ -86,6 +97,8 @@ def summary(rows: list[dict[str, Any]]) -> dict[str, Any]:
     return {"scenarios": len(rows),
             "starts_allow_500_m": sum(r["one_turn_each_allows"] for r in rows),
             "plans_at_least_500_m": int((closest >= SAFETY_M).sum()),
+            "plans_at_least_500_m_where_starts_allow": sum(
+                r["one_turn_each_allows"] and r["planned_closest_m"] >= SAFETY_M for r in rows),
             "closest_planned_m": float(closest.min()),
             "p5_planned_m": float(np.percentile(closest, 5)),
             "median_planned_m": float(np.median(closest)),
@@ -113,13 +126,13 @@ def main(argv: list[str] | None = None) -> int:
     with ProcessPoolExecutor(max_workers=args.workers) as pool:
         for label in TEAMS:
             digest = config_digest(team_config(label))
+            first = TEAMS[label][2]
             kept = old.get(label, {})
             rows = {r["seed"]: r for r in kept.get("rows", [])
                     if kept.get("config_digest") == digest
-                    and r["seed"] < FIRST_SEED + args.plans}
+                    and first <= r["seed"] < first + args.plans}
             results[label] = {"config_digest": digest, "rows": list(rows.values())}
-            jobs = [(label, FIRST_SEED + k) for k in range(args.plans)
-                    if FIRST_SEED + k not in rows]
+            jobs = [(label, first + k) for k in range(args.plans) if first + k not in rows]
             for done, row in enumerate(tqdm(pool.map(_one, jobs, chunksize=2),
                                             total=len(jobs), desc=label), start=1):
                 rows[row["seed"]] = row
@@ -130,25 +143,34 @@ def main(argv: list[str] | None = None) -> int:
                               "summary": summary(list(rows.values())),
                               "rows": sorted(rows.values(), key=lambda r: r["seed"])}
             _save({**old, **results})
-    lines = ["# Planned separation from starts that allow it", "",
+    lines = ["# Planned separation over many starts", "",
              f"The crowded v4 tasks' planner (`deconflict_departure_search=\"joint\"`, "
              f"`deconflict_objective=\"sum-then-worst-first\"`, `deconflict_clear_m=0`) on "
              f"{args.plans} scenarios per team size of the scenario `random_separable` "
              f"(seeds from {FIRST_SEED:,}): starts 20–22 km out, 500 m apart, any heading, "
              "redrawn until one constant turn per UAV (hard left, straight or hard right at "
              "the planner's 1,200 m, V0, over the first 30 s) keeps every pair 500 m apart. "
+             "The v1 planner (the Table A2 tasks' v1) adds `deconflict_retry_swaps=192`: "
+             "where the searches leave a pair short, they run once more with four times the "
+             "swaps and the better plan is kept; it was found on the N = 16 plans the v4 "
+             f"planner leaves short here, so it is checked on {args.plans} other scenarios "
+             f"(seeds from {RETRY_FIRST_SEED:,}), and on the starts of `random` itself, "
+             "where some starts rule 500 m out (the \"starts allow 500 m\" column). "
              "A plan's closest approach: two UAVs flown along their reference paths at the "
              "plan's common pace. Regenerate: `python docs/make_separable_separation.py`.", "",
-             "| team | scenarios | starts allow 500 m | plans ≥ 500 m | closest plan (m) "
+             "| team | scenarios | starts allow 500 m | plans ≥ 500 m | of those where the "
+             "starts allow it | closest plan (m) "
              "| 5th pct (m) | median (m) | median / max time to plan (s) | plans short of "
              "500 m (seed: m) |",
-             "|---|---|---|---|---|---|---|---|---|"]
+             "|---|---|---|---|---|---|---|---|---|---|"]
     for label, r in results.items():
         s = r["summary"]
         short = ", ".join(f"{seed:,}: {m:.0f}" for seed, m in s["short_of_500_m"][:10])
         more = len(s["short_of_500_m"]) - 10
         lines.append(f"| {label} | {s['scenarios']} | {s['starts_allow_500_m']} | "
-                     f"{s['plans_at_least_500_m']} | {s['closest_planned_m']:.0f} | "
+                     f"{s['plans_at_least_500_m']} | "
+                     f"{s['plans_at_least_500_m_where_starts_allow']} | "
+                     f"{s['closest_planned_m']:.0f} | "
                      f"{s['p5_planned_m']:.0f} | {s['median_planned_m']:.0f} | "
                      f"{s['median_plan_s']:.2f} / {s['max_plan_s']:.2f} | "
                      + (short or "–") + (f" and {more} more" if more > 0 else "") + " |")

@@ -337,7 +337,7 @@ def _fly_faults(seed: int, replan: bool, cpso: bool = False, team: bool = True):
     config = ReplanConfig(enabled=replan, team=team)
     policy = (DubinsCPSOPolicy(SwarmPlannerConfig(replan=config)) if cpso
               else GuidancePolicy(GuidanceConfig(replan=config)))
-    env = uav_coop_v0.parallel_env(task="faults", plant="point_mass", action_mode="absolute")
+    env = uav_coop_v0.parallel_env(task="faults-v0", plant="point_mass", action_mode="absolute")
     obs, _ = env.reset(seed=seed)
     policy.reset(env, seed)
     while env.agents:
@@ -415,3 +415,55 @@ def test_no_replan_without_an_authority_loss():
         assert pol_a.replanner.replanned == ()
         assert np.array_equal(env_a.unwrapped.trajectory.positions_m,
                               env_b.unwrapped.trajectory.positions_m)
+
+
+def test_a_ramped_wind_offset_leaves_the_start_to_the_ground_path():
+    """``FollowerGains.wind_offset_ramp_m``: far from the final stretch the ramped law is the
+    wind-blind law exactly (no air-mass shift), where the held shift is a cross-track error
+    from the first step; inside the stretch the two are the same law."""
+    from uav_coop_env.guidance import vector_field_overload
+
+    env = uav_coop_v0.parallel_env(scenario="paper", plant="point_mass", action_mode="absolute")
+    env.reset(seed=0)
+    core = env.unwrapped
+    table, prog = core.reference_table, core.path_progress
+    assert prog.s.shape == (4,)
+    wind = np.array([0.0, 9.0])
+    held, ramped = FollowerGains(), FollowerGains(wind_offset_ramp_m=3000.0)
+
+    def command(gains, s, cross, w):
+        x, z, psi = table.point(s)
+        proj = type(prog)(s=s, cross=cross, psi=psi)
+        return vector_field_overload(table, proj, core.airspeeds[None], core.ground_velocities[
+            None], psi, core.limits.max_overload, gains, w)[0]
+
+    start = np.zeros((1, 4))
+    blind = command(held, start, np.zeros((1, 4)), None)
+    np.testing.assert_array_equal(command(ramped, start, np.zeros((1, 4)), wind), blind)
+    assert np.abs(command(held, start, np.zeros((1, 4)), wind) - blind).max() > 0.05
+    inside = table.lengths - held.terminal_distance_m + 10.0
+    np.testing.assert_array_equal(command(ramped, inside, np.full((1, 4), 30.0), wind),
+                                  command(held, inside, np.full((1, 4), 30.0), wind))
+    with pytest.raises(ValueError, match="wind_offset_ramp_m"):
+        FollowerGains(wind_offset_ramp_m=-1.0)
+    with pytest.raises(ValueError, match="cross_track_scale_m"):
+        FollowerGains(cross_track_scale_m=0.0)
+
+
+@pytest.mark.parametrize(("ramp_m", "keeps_m"), [(0.0, None), (3000.0, 500.0)])
+def test_guidance_ramps_the_wind_offset_and_keeps_the_departure_leg(ramp_m, keeps_m):
+    """``windy-v1`` trial 2,250,095 (6-DOF): with the wind shift held from the start, UAV 2
+    turns the wrong way out of a departure leg planned at the tightest radius, cannot catch
+    it and meets UAV 0 (27 m: a collision); with Guidance's ramp the pair keeps 500 m."""
+    policy = GuidancePolicy(GuidanceConfig(follower=FollowerGains(wind_offset_ramp_m=ramp_m)))
+    env = uav_coop_v0.parallel_env(task="windy-v1", action_mode="absolute")
+    obs, _ = env.reset(seed=2_250_095)
+    policy.reset(env)
+    while env.agents:
+        obs, *_ = env.step(policy.act(obs, env))
+    closest = env.unwrapped.episode_metrics["min_separation_m"]
+    if keeps_m is None:
+        assert closest < 50.0
+    else:
+        assert closest >= keeps_m and env.unwrapped.episode_metrics["success"]
+    assert GuidanceConfig().follower.wind_offset_ramp_m == 3000.0

@@ -13,11 +13,12 @@ from uav_coop_env.atmosphere import GRAVITY_MPS2
 from uav_coop_env.env_config import EnvConfig
 from uav_coop_env.plan_pool import draw_scenario, plan_for
 from uav_coop_env.planning.separation import planned_separation
+from uav_coop_env.tasks import get_task
 
 
 def _configs():
-    off = EnvConfig.from_kwargs(task="random", plant="point_mass")
-    on = EnvConfig.from_kwargs(task="random", plant="point_mass",
+    off = EnvConfig.from_kwargs(task="random-v0", plant="point_mass")
+    on = EnvConfig.from_kwargs(task="random-v0", plant="point_mass",
                                planner=dataclasses.replace(off.planner, deconflict=True))
     return off, on
 
@@ -469,3 +470,40 @@ def test_sum_then_worst_first_keeps_the_better_of_the_two_searches(task, seed, e
     both = closest("sum-then-worst-first")
     assert min(single.values()) < expect_m <= max(single.values())  # the searches differ
     assert both == max(single.values()) >= expect_m
+
+
+def test_a_retry_with_more_swaps_clears_a_plan_the_first_searches_leave_short():
+    # docs/results/separable_separation.md: this N = 16 team of random_separable (not an
+    # evaluation seed) has starts that allow 500 m, and the v4 planner leaves a pair 350 m
+    # apart; with deconflict_retry_swaps=192 (the v1 Table A2 tasks') the searches run
+    # again with four times the swaps and the plan keeps 500 m.
+    from uav_coop_env.planning import PlannerConfig
+    from uav_coop_env.planning.separation import pairwise_closest_m, start_verdict
+
+    first = EnvConfig.from_kwargs(task="crowded-n16-v4", plant="point_mass")
+    retry = EnvConfig.from_kwargs(task="crowded-n16-v4", plant="point_mass",
+                                  planner={"deconflict_retry_swaps": 192})
+    scenario = draw_scenario(first, np.random.default_rng(8_000_113).spawn(3)[0])
+    assert start_verdict(scenario.starts, first.vehicle, first.planner.min_turn_radius_m,
+                         500.0).one_turn_each_allows
+    before = pairwise_closest_m(plan_for(first, scenario))[0].min()
+    plan = plan_for(retry, scenario)
+    assert before == pytest.approx(350.3, abs=1.0)
+    assert pairwise_closest_m(plan)[0].min() >= 500.0
+    assert plan.length_spread_m <= first.planner.length_tolerance_m
+    with pytest.raises(ValueError, match="deconflict_retry_swaps.*deconflict_swaps"):
+        PlannerConfig(deconflict=True, deconflict_retry_swaps=48)
+
+
+def test_a_retry_leaves_a_clear_plan_as_it_was():
+    # A plan the first searches clear is never planned again: the same paths to the bit.
+    task = "crowded-n8-v4"
+    first = EnvConfig.from_kwargs(task=task, plant="point_mass")
+    retry = EnvConfig.from_kwargs(task=task, plant="point_mass",
+                                  planner={"deconflict_retry_swaps": 192})
+    seed = get_task(task).eval_seed
+    scenario = draw_scenario(first, np.random.default_rng(seed).spawn(1)[0].spawn(3)[0])
+    a, b = plan_for(first, scenario), plan_for(retry, scenario)
+    assert planned_separation(a).distance_m >= 500.0
+    assert [u.slot_index for u in a.uavs] == [u.slot_index for u in b.uavs]
+    assert [u.path.length for u in a.uavs] == [u.path.length for u in b.uavs]

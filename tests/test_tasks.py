@@ -46,6 +46,11 @@ PINNED = {
     "faults-v0": "7658260b8da8",
     "faults-lost-v0": "d35224100e27",
     "comms-v0": "518618e77732",
+    "random-v1": "8bbf40ef6566",
+    "windy-v1": "1192e82c2fed",
+    "faults-v1": "fffe459b86e4",
+    "faults-lost-v1": "abd4061ac291",
+    "comms-v1": "33e88cab622d",
 }
 
 
@@ -114,7 +119,7 @@ def test_a_nested_dict_beside_a_task_updates_the_tasks_own_field_by_field():
         assert getattr(config.planner, key) == value, key
     assert config.planner.deconflict_swaps == 96
     assert set(overrides_of(config)) == {"planner"}
-    windy = EnvConfig.from_kwargs(task="windy", planner={"deconflict": True})
+    windy = EnvConfig.from_kwargs(task="windy-v0", planner={"deconflict": True})
     assert windy.planner.min_turn_radius_m == 1300.0 and windy.planner.deconflict
     # An instance replaces the task's planner whole.
     whole = EnvConfig.from_kwargs(task="crowded-n16-v2", planner=PlannerConfig())
@@ -122,7 +127,9 @@ def test_a_nested_dict_beside_a_task_updates_the_tasks_own_field_by_field():
 
 
 def test_task_names_resolve_to_the_newest_version_and_errors_name_the_choices():
-    assert get_task("windy").full_name == "windy-v0" == get_task("windy-v0").full_name
+    assert get_task("windy").full_name == "windy-v1" == get_task("windy-v1").full_name
+    assert get_task("windy-v0").full_name == "windy-v0"
+    assert get_task("random").full_name == "random-v1"
     newest = {}
     for name in PINNED:  # PINNED lists the ladder in order, later versions after earlier
         newest[TASKS[name].name] = name
@@ -177,14 +184,14 @@ def test_windy_episodes_fly_in_turbulence_and_gusts():
 def test_the_harness_records_task_version_and_overrides_and_refuses_other_runs(tmp_path):
     config = EvalConfig(policies=("dubins",), task="windy", trials=2, plant="point_mass",
                         env=(("wind_max_mps", 8.0),), workers=1, out=str(tmp_path))
-    assert config.seed == TASKS["windy-v0"].eval_seed
+    assert config.seed == TASKS["windy-v1"].eval_seed
     evaluate(config, progress=False, plots=False)
     rows = read_rows(tmp_path / "episodes.csv")
-    assert [r["task"] for r in rows] == ["windy-v0"] * 2
+    assert [r["task"] for r in rows] == ["windy-v1"] * 2
     assert json.loads(rows[0]["overrides"]) == {"wind_max_mps": 8.0}
     assert [r["seed"] for r in rows] == [config.seed, config.seed + 1]
     summary = json.loads((tmp_path / "summary.json").read_text())
-    assert summary["config"]["task"] == "windy-v0"
+    assert summary["config"]["task"] == "windy-v1"
     other = EvalConfig(policies=("dubins",), task="windy", trials=2, plant="point_mass",
                        env=(("wind_max_mps", 9.0),), workers=1, out=str(tmp_path))
     with pytest.raises(ResumeMismatchError, match="overrides"):
@@ -249,15 +256,15 @@ def test_reduced_leaderboard_covers_every_policy_and_task(tmp_path):
             assert (spread is None) == (entry["all_arrived"] == 0)
             assert spread is None or math.isfinite(spread["worst"])
     # Guidance flies the random task's two trials inside the envelope (a floor, not a record).
-    assert board["tasks"]["random-v0"]["policies"]["guidance"]["successes"] == 2
+    assert board["tasks"]["random-v1"]["policies"]["guidance"]["successes"] == 2
 
     # An update re-runs one task (here in a fresh runs folder) and keeps the others' entries:
     # the same board as the full build, up to the decision times measured anew.
     updated = build_leaderboard(dataclasses.replace(
         config, tasks=("random",), update=True, runs=str(tmp_path / "runs2")), progress=False)
     assert list(updated["tasks"]) == list(task_names())
-    assert (tmp_path / "runs2" / "random-v0_point_mass").is_dir()
-    assert not (tmp_path / "runs2" / "windy-v0_point_mass").exists()
+    assert (tmp_path / "runs2" / "random-v1_point_mass").is_dir()
+    assert not (tmp_path / "runs2" / "windy-v1_point_mass").exists()
 
     def untimed(b):
         return {t: {p: {k: v for k, v in e.items() if k != "decision_ms"}

@@ -90,6 +90,30 @@ class FollowerGains:
     terminal_wind_compensation: bool = True
     """Given the mean wind, track the path in the air mass in that final stretch
     (``vector_field_overload``); False: steer the heading and accept the drift."""
+    wind_offset_ramp_m: float = 0.0
+    """With ``terminal_wind_compensation``: 0 holds the air-mass shift (the upwind offset of
+    up to 150 m at 10 m/s) at its entry value over the whole path, from the first step on;
+    > 0 flies the ground path itself until this far before the final stretch and grows the
+    shift linearly to its entry value over that distance, m. Held from the start, the shift
+    is a cross-track error at the start: on a departure leg planned at the tightest radius
+    the follower first turns the wrong way to meet it and then cannot catch the leg (a
+    collision under ``windy``: a UAV 500 m off its leg 16 s in)."""
+
+    def __post_init__(self) -> None:
+        # The scales divide and the rate limit must let a command move: those are > 0.
+        positive = ("cross_track_scale_m", "terminal_cross_track_scale_m",
+                    "max_overload_change")
+        for name in ("course_gain_per_s", "curvature_preview_s", "terminal_distance_m",
+                     "wind_offset_ramp_m", *positive):
+            value = getattr(self, name)
+            if isinstance(value, bool) or not isinstance(value, int | float) \
+                    or not np.isfinite(value) or value < 0.0 or (
+                        name in positive and value == 0.0):
+                raise ValueError(f"FollowerGains.{name} must be a finite number "
+                                 f"{'> 0' if name in positive else '>= 0'}; got {value!r}")
+        if not 0.0 < self.approach_angle_deg < 90.0:
+            raise ValueError("FollowerGains.approach_angle_deg must be in (0, 90) deg "
+                             f"(Nelson et al.: convergence); got {self.approach_angle_deg!r}")
 
 
 def vector_field_overload(table: ReferenceTable, proj: Projection,
@@ -136,6 +160,12 @@ def vector_field_overload(table: ReferenceTable, proj: Projection,
         w = np.broadcast_to(wind, ground_velocity.shape)
         time_to_go = (np.clip(remaining, 0.0, gains.terminal_distance_m)
                       / np.maximum(speed_g, 1.0))
+        if gains.wind_offset_ramp_m > 0.0:
+            # A smoothstep: the shift starts and ends its growth at zero rate, so that the
+            # follower has caught up with it when it enters the final stretch.
+            x = np.clip((gains.terminal_distance_m + gains.wind_offset_ramp_m - remaining)
+                        / gains.wind_offset_ramp_m, 0.0, 1.0)
+            time_to_go = time_to_go * x * x * (3.0 - 2.0 * x)
         c, sn = np.cos(proj.psi), np.sin(proj.psi)
         s_ref = proj.s + time_to_go * (w[..., 0] * c + w[..., 1] * sn)
         cross = proj.cross + time_to_go * (w[..., 1] * c - w[..., 0] * sn)

@@ -316,3 +316,35 @@ register_task(TaskSpec(
           "received, lost ones masked",
     why_hard="an agent's view of the team is 2 s old and a fifth of it missing each step; "
              "separation and timing must hold on that"))
+# v1 of the Table A2 tasks (random, windy, faults, faults-lost, comms): the same conditions
+# with the deconflicting planner of crowded-n8-v4 and crowded-n16-v4, and a retry with four
+# times the swaps where its searches leave a pair short. The paper's planner (v0) leaves
+# about a third of these tasks' plans with a pair closer than 500 m, and a few within the
+# 50 m collision distance (random-v0's evaluation trials: 36 and 2).
+_DECONFLICTED = {"deconflict": True, "deconflict_departure_search": "joint",
+                 "deconflict_objective": "sum-then-worst-first", "deconflict_clear_m": 0.0,
+                 "deconflict_retry_swaps": 192}
+_V1_TESTS = "; the plan keeps every pair 500 m apart wherever the starts allow it"
+register_task(TaskSpec(
+    name="random", version=1, eval_seed=2_150_000,
+    env={**_RANDOM, "planner": _DECONFLICTED},
+    description="Table A2: starts 20-22 km out, wind 0-5 m/s, bias 0-5 %, deconflicted plan",
+    tests="the Monte Carlo of Sec. 4.1" + _V1_TESTS,
+    why_hard="new geometry every episode; wind from any direction; in about a third of the "
+             "trials the paper's plan brings a pair within 500 m, and this plan must find "
+             "paths that keep them apart"))
+register_task(TaskSpec(
+    name="windy", version=1, eval_seed=2_250_000,
+    env={**_RANDOM, "wind_max_mps": 10.0, "turbulence": "moderate", "gust_rate_per_min": 1.0,
+         "planner": {"min_turn_radius_m": 1300.0, **_DECONFLICTED}},
+    description="windy-v0's air (wind 0-10 m/s, moderate turbulence, gusts), deconflicted plan",
+    tests="holding the schedule and the final heading through a stochastic air mass"
+          + _V1_TESTS,
+    why_hard="turbulence and gusts move UAVs off their paths and ETAs near the slot, where "
+             "there is the least room to correct; 10 m/s is 10 % of V0"))
+for _spec, _seed in ((TASKS["faults-v0"], 2_550_000), (TASKS["faults-lost-v0"], 2_650_000),
+                     (TASKS["comms-v0"], 2_750_000)):
+    register_task(dataclasses.replace(
+        _spec, version=1, eval_seed=_seed, env={**_spec.env, "planner": _DECONFLICTED},
+        description=_spec.description + ", deconflicted plan", tests=_spec.tests + _V1_TESTS))
+

@@ -120,6 +120,15 @@ class PlannerConfig:
     starts allow by at most this much in all, m (1 m in the v1 tasks: a pair at 499.5 m
     stops the search there)."""
 
+    deconflict_retry_swaps: int = bounded(0, 0, 4096, integer=True, acts_only_with="deconflict",
+                                          omit_at_default=True)
+    """0 (the default, and the v1 to v4 tasks): no retry. Otherwise, where the search
+    (both searches, for "sum-then-worst-first") leaves a pair short of what its starts allow,
+    it runs once more with this many swaps in place of ``deconflict_swaps`` (the plans from
+    the departure legs' ends a quarter of them, as always), and the better of the two plans
+    is kept (``plan._deconflict``). The plans it changes are exactly those not clear without
+    it, so a retry costs time only where the first search fell short."""
+
     use_intermediate_point: bool = True
     """Apply the virtual intermediate point of Eq. (4) after the radius step."""
 
@@ -163,6 +172,11 @@ class PlannerConfig:
             raise ValueError("deconflict_departure_s must be a tuple of durations in "
                              f"(0, 600] s; got {self.deconflict_departure_s!r}")
         # Ranges that depend on another field, and the words, stay here.
+        if 0 < self.deconflict_retry_swaps <= self.deconflict_swaps:
+            raise ValueError(
+                "deconflict_retry_swaps must be 0 (no retry) or more than deconflict_swaps "
+                f"({self.deconflict_swaps}): a retry with no more swaps repeats the search; "
+                f"got {self.deconflict_retry_swaps}")
         check_range("max_turn_radius_m", self.max_turn_radius_m, self.min_turn_radius_m, 1e6)
         if self.words not in ("all", "paper"):
             raise ValueError(f"words must be 'all' or 'paper'; got {self.words!r} "

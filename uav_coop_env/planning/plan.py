@@ -226,25 +226,37 @@ def _deconflict(plan: CooperativePlan, s: NDArray[np.float64], t: NDArray[np.flo
                 departures: bool) -> CooperativePlan:
     """``deconflict.deconflicted`` on ``plan`` with ``cfg``'s objective; for
     "sum-then-worst-first", the summed search, then, where its plan is not clear, the
-    worst-first search too, and the plan whose worst pair keeps more of the two."""
-    def search(objective: str) -> CooperativePlan:
-        c = dataclasses.replace(cfg, deconflict_objective=objective)
+    worst-first search too, and the plan whose worst pair keeps more of the two. With
+    ``cfg.deconflict_retry_swaps``, where that plan is still not clear, all of it once more
+    with that many swaps, and the better plan of the two tries."""
+    # The plans' judge: worst pair first for the combined objective, else the objective's own.
+    judge = (dataclasses.replace(cfg, deconflict_objective="worst-first")
+             if cfg.deconflict_objective == "sum-then-worst-first" else cfg)
+
+    def search(objective: str, swaps: int) -> CooperativePlan:
+        c = dataclasses.replace(cfg, deconflict_objective=objective, deconflict_swaps=swaps,
+                                deconflict_retry_swaps=0)
         # Plans from the departure legs' ends (stage 3) get a quarter of the swap budget
         # each, so that the legs' few tries cost about as much as the swaps before them.
-        inner = dataclasses.replace(c, deconflict_swaps=c.deconflict_swaps // 4)
+        inner = dataclasses.replace(c, deconflict_swaps=swaps // 4)
         return deconflicted(
             plan, s, c, choices,
             plan_to=lambda choice: _plan_to_slots(s, t, choice, c, design_wind_mps),
             plan_from=(lambda virtual: _plan(virtual, t, inner, design_wind_mps, False))
             if departures else None)
 
-    if cfg.deconflict_objective != "sum-then-worst-first":
-        return search(cfg.deconflict_objective)
-    summed = search("sum")
-    worst_first = dataclasses.replace(cfg, deconflict_objective="worst-first")
-    if is_clear(summed, s, worst_first):
-        return summed
-    return better_plan(summed, search("worst-first"), s, worst_first)
+    def attempt(swaps: int) -> CooperativePlan:
+        if cfg.deconflict_objective != "sum-then-worst-first":
+            return search(cfg.deconflict_objective, swaps)
+        summed = search("sum", swaps)
+        if is_clear(summed, s, judge):
+            return summed
+        return better_plan(summed, search("worst-first", swaps), s, judge)
+
+    first = attempt(cfg.deconflict_swaps)
+    if cfg.deconflict_retry_swaps == 0 or is_clear(first, s, judge):
+        return first
+    return better_plan(first, attempt(cfg.deconflict_retry_swaps), s, judge)
 
 
 def _plan_to_slots(s: NDArray[np.float64], t: NDArray[np.float64], choice: SlotChoice,
