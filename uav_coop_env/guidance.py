@@ -94,7 +94,7 @@ class FollowerGains:
     """With ``terminal_wind_compensation``: 0 holds the air-mass shift (the upwind offset of
     up to 150 m at 10 m/s) at its entry value over the whole path, from the first step on;
     > 0 flies the ground path itself until this far before the final stretch and grows the
-    shift linearly to its entry value over that distance, m. Held from the start, the shift
+    shift to its entry value over that distance (a smoothstep), m. Held from the start, the shift
     is a cross-track error at the start: on a departure leg planned at the tightest radius
     the follower first turns the wrong way to meet it and then cannot catch the leg (a
     collision under ``windy``: a UAV 500 m off its leg 16 s in)."""

@@ -319,8 +319,8 @@ register_task(TaskSpec(
 # v1 of the Table A2 tasks (random, windy, faults, faults-lost, comms): the same conditions
 # with the deconflicting planner of crowded-n8-v4 and crowded-n16-v4, and a retry with four
 # times the swaps where its searches leave a pair short. The paper's planner (v0) leaves
-# about a third of these tasks' plans with a pair closer than 500 m, and a few within the
-# 50 m collision distance (random-v0's evaluation trials: 36 and 2).
+# 29-50 of each of these tasks' 100 evaluation plans with a pair closer than 500 m, and 2-6
+# within the 50 m collision distance (docs/results/crowded_trials.md).
 _DECONFLICTED = {"deconflict": True, "deconflict_departure_search": "joint",
                  "deconflict_objective": "sum-then-worst-first", "deconflict_clear_m": 0.0,
                  "deconflict_retry_swaps": 192}
@@ -330,7 +330,7 @@ register_task(TaskSpec(
     env={**_RANDOM, "planner": _DECONFLICTED},
     description="Table A2: starts 20-22 km out, wind 0-5 m/s, bias 0-5 %, deconflicted plan",
     tests="the Monte Carlo of Sec. 4.1" + _V1_TESTS,
-    why_hard="new geometry every episode; wind from any direction; in about a third of the "
+    why_hard="new geometry every episode; wind from any direction; in about three of ten "
              "trials the paper's plan brings a pair within 500 m, and this plan must find "
              "paths that keep them apart"))
 register_task(TaskSpec(

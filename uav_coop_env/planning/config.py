@@ -122,12 +122,13 @@ class PlannerConfig:
 
     deconflict_retry_swaps: int = bounded(0, 0, 4096, integer=True, acts_only_with="deconflict",
                                           omit_at_default=True)
-    """0 (the default, and the v1 to v4 tasks): no retry. Otherwise, where the search
+    """0 (the default, and the crowded tasks up to v4): no retry. Otherwise, where the search
     (both searches, for "sum-then-worst-first") leaves a pair short of what its starts allow,
     it runs once more with this many swaps in place of ``deconflict_swaps`` (the plans from
     the departure legs' ends a quarter of them, as always), and the better of the two plans
-    is kept (``plan._deconflict``). The plans it changes are exactly those not clear without
-    it, so a retry costs time only where the first search fell short."""
+    is kept (``plan._deconflict``). It can change only plans that are not clear without it,
+    so a retry costs time only where the first search fell short (the v1 Table A2 tasks:
+    192)."""
 
     use_intermediate_point: bool = True
     """Apply the virtual intermediate point of Eq. (4) after the radius step."""
