@@ -29,6 +29,7 @@ from numpy.typing import NDArray
 
 from uav_coop_env.angles import wrap_to_pi
 from uav_coop_env.atmosphere import GRAVITY_MPS2
+from uav_coop_env.config_fields import bounded, check_declared
 from uav_coop_env.metrics import TRIM_OVERLOAD
 from uav_coop_env.reference_table import Projection, ReferenceTable
 
@@ -65,23 +66,23 @@ def l1_overload(table: ReferenceTable, proj: Projection, pos: NDArray[np.float64
 class FollowerGains:
     """Vector-field path follower (values ours; the paper gives none for its Dubins run)."""
 
-    course_gain_per_s: float = 0.8
+    course_gain_per_s: float = bounded(0.8, 0.0, 100.0)
     """k_chi: course error decays at 0.8 /s, well inside the ~4 rad/s bank loop."""
-    approach_angle_deg: float = 60.0
+    approach_angle_deg: float = bounded(60.0, 0.0, 90.0, low_open=True)
     """chi_inf: course offset far from the path (Nelson et al.: < 90 deg for convergence)."""
-    cross_track_scale_m: float = 250.0
+    cross_track_scale_m: float = bounded(250.0, 0.0, 1e6, low_open=True)
     """e_scale: at 250 m off the path the commanded offset is half of chi_inf."""
-    max_overload_change: float = 0.25
+    max_overload_change: float = bounded(0.25, 0.0, 10.0, low_open=True)
     """Largest command change per decision step: the smoothness the paper asks of commands
     (Table 3: Dubins 0.28, Dubins-CPSO 0.4)."""
-    curvature_preview_s: float = 2.0
+    curvature_preview_s: float = bounded(2.0, 0.0, 60.0)
     """The curvature feed-forward is the path's mean curvature over +-1 s of flight around
     the UAV, so the rate-limited ramp is centred on each arc/line joint."""
-    terminal_distance_m: float = 1500.0
+    terminal_distance_m: float = bounded(1500.0, 0.0, 1e6)
     """In the last 1.5 km the follower compares the *air heading* (not the ground course) with
     the path tangent: the mission asks for the heading at the centre, and in a crosswind the
     course and the heading differ by the crab angle (3.3 deg at 5.7 m/s)."""
-    terminal_cross_track_scale_m: float = 2000.0
+    terminal_cross_track_scale_m: float = bounded(2000.0, 0.0, 1e6, low_open=True)
     """e_scale in that final stretch: a gentle pull back to the path, so that the crosswind
     drift (< 90 m over 15 s at 5.7 m/s) is traded against heading error, not removed. Given
     the wind, the drift is flown out in the air mass instead (``terminal_wind_compensation``)
@@ -90,30 +91,17 @@ class FollowerGains:
     terminal_wind_compensation: bool = True
     """Given the mean wind, track the path in the air mass in that final stretch
     (``vector_field_overload``); False: steer the heading and accept the drift."""
-    wind_offset_ramp_m: float = 0.0
+    wind_offset_ramp_m: float = bounded(0.0, 0.0, 1e6)
     """With ``terminal_wind_compensation``: 0 holds the air-mass shift (the upwind offset of
     up to 150 m at 10 m/s) at its entry value over the whole path, from the first step on;
     > 0 flies the ground path itself until this far before the final stretch and grows the
-    shift to its entry value over that distance (a smoothstep), m. Held from the start, the shift
-    is a cross-track error at the start: on a departure leg planned at the tightest radius
+    shift to its entry value over that distance (a smoothstep), m. Held from the start, the
+    shift is a cross-track error at the start: on a departure leg planned at the tightest radius
     the follower first turns the wrong way to meet it and then cannot catch the leg (a
     collision under ``windy``: a UAV 500 m off its leg 16 s in)."""
 
     def __post_init__(self) -> None:
-        # The scales divide and the rate limit must let a command move: those are > 0.
-        positive = ("cross_track_scale_m", "terminal_cross_track_scale_m",
-                    "max_overload_change")
-        for name in ("course_gain_per_s", "curvature_preview_s", "terminal_distance_m",
-                     "wind_offset_ramp_m", *positive):
-            value = getattr(self, name)
-            if isinstance(value, bool) or not isinstance(value, int | float) \
-                    or not np.isfinite(value) or value < 0.0 or (
-                        name in positive and value == 0.0):
-                raise ValueError(f"FollowerGains.{name} must be a finite number "
-                                 f"{'> 0' if name in positive else '>= 0'}; got {value!r}")
-        if not 0.0 < self.approach_angle_deg < 90.0:
-            raise ValueError("FollowerGains.approach_angle_deg must be in (0, 90) deg "
-                             f"(Nelson et al.: convergence); got {self.approach_angle_deg!r}")
+        check_declared(self)  # the scales divide and the rate limit must move: both > 0
 
 
 def vector_field_overload(table: ReferenceTable, proj: Projection,
