@@ -9,10 +9,12 @@ departure search; the summed objective, then worst-first where that leaves a pai
 Beside them, two teams of the v1 planner (the same with ``deconflict_retry_swaps=192``: a
 second try with four times the swaps where the first leaves a pair short): N = 16 on
 1,000 further ``random_separable`` scenarios, and N = 4 on the starts of ``random`` itself
-(``random-v1``), where some starts rule 500 m out. The plan's closest planned approach is
+(``random-v1``), where some starts rule 500 m out. And ``crowded-n16-v5``'s planner, whose
+retry also flies departure legs of its own (5-60 s; chosen on the five plans the v1
+retry leaves short), on 1,000 more N = 16 scenarios. The plan's closest planned approach is
 recorded (two UAVs flown along their reference paths at the plan's common pace,
-``separation.planned_separation``). Run from the repository root (about an hour on 2
-cores, most of it the two N = 16 teams):
+``separation.planned_separation``). Run from the repository root (about an hour and a
+half on 2 cores, most of it the three N = 16 teams):
 
     python docs/make_separable_separation.py               # 1,000 scenarios per team
     python docs/make_separable_separation.py --plans 50
@@ -52,6 +54,9 @@ FIRST_SEED = 8_000_000
 #: The retry team's first seed: 1,000 on from the others', so that it is checked on
 #: scenarios other than those whose short plans the retry was found on.
 RETRY_FIRST_SEED = 8_001_000
+#: crowded-n16-v5's team: 2,000 on, away from both teams its retry was found on (the
+#: retry's legs of 5-60 s were chosen on the 5 plans the retry team leaves short).
+V5_FIRST_SEED = 8_002_000
 #: The teams: label -> (task, keywords over it, first seed).
 TEAMS: dict[str, tuple[str, dict[str, Any], int]] = {
     "N = 4, 90 deg sector": ("crowded-n8-v4",
@@ -62,6 +67,8 @@ TEAMS: dict[str, tuple[str, dict[str, Any], int]] = {
     "N = 16, 20 deg sector, with the retry (v1 planner)": (
         "crowded-n16-v4", {"planner": {"deconflict_retry_swaps": 192}}, RETRY_FIRST_SEED),
     "N = 4, the starts of random (random-v1)": ("random-v1", {}, FIRST_SEED),
+    "N = 16, 20 deg sector (crowded-n16-v5: the retry on its own legs)": (
+        "crowded-n16-v5", {}, V5_FIRST_SEED),
 }
 OUT = ROOT / "docs" / "results" / "separable_separation"
 #: Completed rows between two writes of the JSON.
@@ -156,6 +163,11 @@ def main(argv: list[str] | None = None) -> int:
              f"planner leaves short here, so it is checked on {args.plans} other scenarios "
              f"(seeds from {RETRY_FIRST_SEED:,}), and on the starts of `random` itself, "
              "where some starts rule 500 m out (the \"starts allow 500 m\" column). "
+             "`crowded-n16-v5`'s planner retries with those swaps and on departure legs of "
+             "its own (`deconflict_retry_departure_s`: 5, 10, 15, 20, 30, 45 and 60 s, "
+             "where the first search flies 10, 20 and 30 s), chosen on the five plans the "
+             "v1 retry leaves short, so it is checked on "
+             f"{args.plans} more scenarios (seeds from {V5_FIRST_SEED:,}). "
              "A plan's closest approach: two UAVs flown along their reference paths at the "
              "plan's common pace. Regenerate: `python docs/make_separable_separation.py`.", "",
              "| team | scenarios | starts allow 500 m | plans ≥ 500 m | of those where the "

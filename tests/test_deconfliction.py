@@ -365,7 +365,8 @@ def test_what_the_crowded_tasks_trials_starts_rule_out():
     # 100 m, 50 m): docs/results/crowded_trials.md.
     published = {"crowded-n8-v2": (41, 44, 46, 0, 0), "crowded-n16-v2": (85, 90, 5, 4, 0),
                  "crowded-n8-v3": (48, 49, 46, 0, 0), "crowded-n16-v3": (93, 94, 3, 1, 0),
-                 "crowded-n8-v4": (0, 0, 100, 0, 0), "crowded-n16-v4": (0, 0, 100, 0, 0)}
+                 "crowded-n8-v4": (0, 0, 100, 0, 0), "crowded-n16-v4": (0, 0, 100, 0, 0),
+                 "crowded-n16-v5": (0, 0, 100, 0, 0)}
     for task, expected in published.items():
         config = EnvConfig.from_kwargs(task=task, plant="point_mass")
         speed, r_min = config.vehicle.nominal_speed_mps, config.planner.min_turn_radius_m
@@ -507,3 +508,26 @@ def test_a_retry_leaves_a_clear_plan_as_it_was():
     assert planned_separation(a).distance_m >= 500.0
     assert [u.slot_index for u in a.uavs] == [u.slot_index for u in b.uavs]
     assert [u.path.length for u in a.uavs] == [u.path.length for u in b.uavs]
+
+
+def test_the_retry_on_departure_legs_of_its_own_clears_what_more_swaps_alone_do_not():
+    # docs/results/separable_separation.md: on this N = 16 team of random_separable (not an
+    # evaluation seed) the retry with the first search's legs (10-30 s) still leaves a pair
+    # 417 m apart; crowded-n16-v5's retry, on legs of 5-60 s, keeps every pair 500 m apart.
+    from uav_coop_env.planning import PlannerConfig
+
+    config = EnvConfig.from_kwargs(task="crowded-n16-v5", plant="point_mass")
+    assert config.planner.deconflict_retry_departure_s == (5.0, 10.0, 15.0, 20.0, 30.0, 45.0,
+                                                           60.0)
+    scenario = draw_scenario(config, np.random.default_rng(8_001_242).spawn(3)[0])
+    plan = plan_for(config, scenario)
+    assert planned_separation(plan).distance_m >= 500.0
+    assert plan.length_spread_m <= config.planner.length_tolerance_m
+    for u in plan.uavs:  # still a plan to the slots from the starts
+        np.testing.assert_allclose(u.path.start, u.start)
+        assert u.path.end[:2] == pytest.approx(u.slot[:2], abs=1e-6)
+    with pytest.raises(ValueError, match="deconflict_retry_departure_s needs"):
+        PlannerConfig(deconflict=True, deconflict_retry_departure_s=(60.0,))
+    with pytest.raises(ValueError, match="deconflict_retry_departure_s must be"):
+        PlannerConfig(deconflict=True, deconflict_retry_swaps=192,
+                      deconflict_retry_departure_s=(0.0,))

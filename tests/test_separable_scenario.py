@@ -1,5 +1,5 @@
-"""The scenario ``random_separable`` and the tasks ``crowded-n8-v4`` / ``crowded-n16-v4`` on
-it: starts that allow the safety distance, and plans that keep it."""
+"""The scenario ``random_separable`` and its tasks (``crowded-n8-v4``, ``crowded-n16-v4``,
+``crowded-n16-v5``): starts that allow the safety distance, and plans that keep it."""
 
 from __future__ import annotations
 
@@ -80,16 +80,17 @@ def test_a_sector_too_narrow_for_the_rule_is_refused_by_name():
         draw_scenario(config, np.random.default_rng(0))
 
 
-@pytest.mark.parametrize(("task", "trials"), [("crowded-n8-v4", 4), ("crowded-n16-v4", 2)])
-def test_v4_plans_keep_every_pair_the_safety_distance(task, trials):
-    # The reduced form of docs/results/crowded_trials.md's v4 rows (every trial's plan keeps
-    # 500 m); the whole 100 trials are the slow test below.
+@pytest.mark.parametrize(("task", "trials"), [("crowded-n8-v4", 4), ("crowded-n16-v4", 2),
+                                               ("crowded-n16-v5", 2)])
+def test_separable_task_plans_keep_every_pair_the_safety_distance(task, trials):
+    # The reduced form of docs/results/crowded_trials.md's v4 and v5 rows (every trial's plan
+    # keeps 500 m); the whole 100 trials are the slow test below.
     _assert_plans_keep_500_m(task, list(get_task(task).eval_seeds)[:trials])
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("task", ["crowded-n8-v4", "crowded-n16-v4"])
-def test_v4_plans_keep_every_pair_the_safety_distance_in_every_trial(task):
+@pytest.mark.parametrize("task", ["crowded-n8-v4", "crowded-n16-v4", "crowded-n16-v5"])
+def test_separable_task_plans_keep_every_pair_the_safety_distance_in_every_trial(task):
     _assert_plans_keep_500_m(task, list(get_task(task).eval_seeds))
 
 

@@ -7,6 +7,7 @@ from typing import Any
 
 from uav_coop_env.config_fields import (
     ACTS_ONLY_WITH,
+    OMIT_AT_DEFAULT,
     bounded,
     check_declared,
     check_range,
@@ -130,6 +131,14 @@ class PlannerConfig:
     so a retry costs time only where the first search fell short (the v1 Table A2 tasks:
     192)."""
 
+    deconflict_retry_departure_s: tuple[float, ...] = field(
+        default=(), metadata={ACTS_ONLY_WITH: "deconflict", OMIT_AT_DEFAULT: True})
+    """Departure-leg durations the retry (``deconflict_retry_swaps``) tries in place of
+    ``deconflict_departure_s``, s, shortest first; empty (the default, and the v1 Table A2
+    tasks): the same as the first search's. A pair the first search leaves short just after
+    its longest legs end may part on longer ones, and one that meets inside them on shorter
+    ones (``crowded-n16-v5``: 5-60 s)."""
+
     use_intermediate_point: bool = True
     """Apply the virtual intermediate point of Eq. (4) after the radius step."""
 
@@ -167,11 +176,17 @@ class PlannerConfig:
             low, high = self.terminal_radius_range_m
             check_range("terminal_radius_range_m[0]", low, 0.0, 1e6, low_open=True)
             check_range("terminal_radius_range_m[1]", high, low, 1e6)
-        if not isinstance(self.deconflict_departure_s, tuple) or not all(
-                isinstance(v, int | float) and not isinstance(v, bool)
-                and 0.0 < v <= 600.0 for v in self.deconflict_departure_s):
-            raise ValueError("deconflict_departure_s must be a tuple of durations in "
-                             f"(0, 600] s; got {self.deconflict_departure_s!r}")
+        for name in ("deconflict_departure_s", "deconflict_retry_departure_s"):
+            durations = getattr(self, name)
+            if not isinstance(durations, tuple) or not all(
+                    isinstance(v, int | float) and not isinstance(v, bool)
+                    and 0.0 < v <= 600.0 for v in durations):
+                raise ValueError(f"{name} must be a tuple of durations in (0, 600] s; "
+                                 f"got {durations!r}")
+        if self.deconflict_retry_departure_s and self.deconflict_retry_swaps == 0:
+            raise ValueError("deconflict_retry_departure_s needs deconflict_retry_swaps > 0 "
+                             "(they are the retry's durations, and there is no retry); got "
+                             f"{self.deconflict_retry_departure_s!r}")
         # Ranges that depend on another field, and the words, stay here.
         if 0 < self.deconflict_retry_swaps <= self.deconflict_swaps:
             raise ValueError(
@@ -206,8 +221,9 @@ class PlannerConfig:
     def from_dict(cls, values: dict[str, Any]) -> PlannerConfig:
         """Build from a mapping, rejecting unknown keys (a typo must not fall back silently)."""
         reject_unknown(cls, values, "PlannerConfig field")
-        if isinstance(values.get("deconflict_departure_s"), list):  # from JSON
-            values = {**values, "deconflict_departure_s": tuple(values["deconflict_departure_s"])}
+        for name in ("deconflict_departure_s", "deconflict_retry_departure_s"):
+            if isinstance(values.get(name), list):  # from JSON
+                values = {**values, name: tuple(values[name])}
         if isinstance(values.get("vehicle"), dict):
             values = {**values, "vehicle": VehicleLimits(**values["vehicle"])}
         return cls(**values)

@@ -228,14 +228,16 @@ def _deconflict(plan: CooperativePlan, s: NDArray[np.float64], t: NDArray[np.flo
     "sum-then-worst-first", the summed search, then, where its plan is not clear, the
     worst-first search too, and the plan whose worst pair keeps more of the two. With
     ``cfg.deconflict_retry_swaps``, where that plan is still not clear, all of it once more
-    with that many swaps, and the better plan of the two tries."""
+    with that many swaps (and ``cfg.deconflict_retry_departure_s``'s legs where it names
+    them), and the better plan of the two tries."""
     # The plans' judge: worst pair first for the combined objective, else the objective's own.
     judge = (dataclasses.replace(cfg, deconflict_objective="worst-first")
              if cfg.deconflict_objective == "sum-then-worst-first" else cfg)
 
-    def search(objective: str, swaps: int) -> CooperativePlan:
+    def search(objective: str, swaps: int, durations: tuple[float, ...]) -> CooperativePlan:
         c = dataclasses.replace(cfg, deconflict_objective=objective, deconflict_swaps=swaps,
-                                deconflict_retry_swaps=0)
+                                deconflict_departure_s=durations, deconflict_retry_swaps=0,
+                                deconflict_retry_departure_s=())
         # Plans from the departure legs' ends (stage 3) get a quarter of the swap budget
         # each, so that the legs' few tries cost about as much as the swaps before them.
         inner = dataclasses.replace(c, deconflict_swaps=swaps // 4)
@@ -245,18 +247,20 @@ def _deconflict(plan: CooperativePlan, s: NDArray[np.float64], t: NDArray[np.flo
             plan_from=(lambda virtual: _plan(virtual, t, inner, design_wind_mps, False))
             if departures else None)
 
-    def attempt(swaps: int) -> CooperativePlan:
+    def attempt(swaps: int, durations: tuple[float, ...]) -> CooperativePlan:
         if cfg.deconflict_objective != "sum-then-worst-first":
-            return search(cfg.deconflict_objective, swaps)
-        summed = search("sum", swaps)
+            return search(cfg.deconflict_objective, swaps, durations)
+        summed = search("sum", swaps, durations)
         if is_clear(summed, s, judge):
             return summed
-        return better_plan(summed, search("worst-first", swaps), s, judge)
+        return better_plan(summed, search("worst-first", swaps, durations), s, judge)
 
-    first = attempt(cfg.deconflict_swaps)
+    first = attempt(cfg.deconflict_swaps, cfg.deconflict_departure_s)
     if cfg.deconflict_retry_swaps == 0 or is_clear(first, s, judge):
         return first
-    return better_plan(first, attempt(cfg.deconflict_retry_swaps), s, judge)
+    retry = attempt(cfg.deconflict_retry_swaps,
+                    cfg.deconflict_retry_departure_s or cfg.deconflict_departure_s)
+    return better_plan(first, retry, s, judge)
 
 
 def _plan_to_slots(s: NDArray[np.float64], t: NDArray[np.float64], choice: SlotChoice,
