@@ -294,25 +294,17 @@ for _n, _seed in ((8, 2_380_000), (16, 2_480_000)):
         why_hard=f"{_n} UAVs start in a 20 deg sector and must reach slots {360 / _n:g} deg "
                  f"apart on the ring, so their paths cross; the starts leave a way apart, "
                  f"often a narrow one, and the plan must find it for every pair at once"))
-# v5 (N = 16): v4 with a retry where the searches leave a pair short, with more swaps and
-# departure legs from 5 to 60 s. On 1,000 random_separable teams v4's planner leaves 34 plans
-# short of 500 m (docs/results/separable_separation.md); the retry with four times the swaps
-# alone, 5, and these legs added to it fewer (the same file, on teams neither was tuned on).
-register_task(TaskSpec(
-    name="crowded-n16", version=5, eval_seed=2_490_000,
-    env={**_RANDOM, "scenario": "random_separable", "n_uavs": 16,
-         "random_bearing_range_deg": (-10.0, 10.0),
-         "planner": {"deconflict": True, "deconflict_departure_search": "joint",
-                     "deconflict_objective": "sum-then-worst-first",
-                     "deconflict_clear_m": 0.0, "deconflict_retry_swaps": 192,
-                     "deconflict_retry_departure_s": (5.0, 10.0, 15.0, 20.0, 30.0, 45.0, 60.0)}},
-    description="N = 16 from a 20 deg start sector the team can fly apart from, deconflicted "
-                "plan with a retry",
-    tests="separation: a plan that keeps every pair 500 m apart, from starts that allow it "
-          "(one departure turn per UAV can)",
-    why_hard="16 UAVs start in a 20 deg sector and must reach slots 22.5 deg apart on the "
-             "ring, so their paths cross; the starts leave a way apart, often a narrow one, "
-             "and the plan must find it for every pair at once"))
+# v5 (N = 16): v4 with a retry where the searches leave a pair short: four times the swaps,
+# on departure legs of 5-60 s. On 1,000 random_separable teams v4's planner leaves 34 plans
+# short of 500 m; the retry with more swaps alone leaves 5 of 1,000 others, and with these
+# legs 2 of 1,000 more (docs/results/separable_separation.md, on teams neither was tuned on).
+_V4_N16 = TASKS["crowded-n16-v4"]
+register_task(dataclasses.replace(
+    _V4_N16, version=5, eval_seed=2_490_000,
+    env={**_V4_N16.env, "planner": {
+        **_V4_N16.env["planner"], "deconflict_retry_swaps": 192,
+        "deconflict_retry_departure_s": (5.0, 10.0, 15.0, 20.0, 30.0, 45.0, 60.0)}},
+    description=_V4_N16.description + " with a retry"))
 register_task(TaskSpec(
     name="faults", version=0, eval_seed=2_500_000,
     env={**_RANDOM, "fault": "degraded", "fault_time_range_s": (60.0, 180.0),
