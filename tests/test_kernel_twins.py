@@ -51,6 +51,91 @@ def test_projection_kernel_equals_brute_force_on_the_exact_path():
             assert proj.cross[0, i] == pytest.approx(cross_ref, abs=0.05)
 
 
+def _scan_projection(table, pos, s_prev):
+    """``table.project`` by the definition: every sample of the window scanned."""
+    p = table.project(pos, s_prev, scan_only=True)
+    return p.s, p.cross, p.psi
+
+
+def _tables_of_every_geometry():
+    """Reference tables whose paths have lines, arcs of several radii (down to 150 m, where
+    the 1,000 m window holds more than 2.5 rad of arc), the straight extension, and (the
+    last table) Dubins paths joined into more runs than the run arrays first hold (8)."""
+    from uav_coop_env.dubins_path import shortest_path
+    from uav_coop_env.reference import ReferencePath
+
+    rng = np.random.default_rng(3)
+    plan = plan_cooperative(paper_starts(), (0.0, 0.0), design_wind_mps=5.7)
+    tables = [ReferenceTable([list(plan.reference_paths)])]
+    for radius in (150.0, 600.0, 1200.0, 9000.0):
+        paths = []
+        for _ in range(4):
+            start = (*rng.uniform(-8000.0, 8000.0, 2), rng.uniform(-np.pi, np.pi))
+            end = (*rng.uniform(-8000.0, 8000.0, 2), rng.uniform(-np.pi, np.pi))
+            paths.append(ReferencePath((shortest_path(start, end, radius),)))
+        tables.append(ReferenceTable([paths]))
+    joined = []
+    for _ in range(4):
+        poses = [(*rng.uniform(-6000.0, 6000.0, 2), rng.uniform(-np.pi, np.pi))
+                 for _ in range(6)]
+        joined.append(ReferencePath(tuple(shortest_path(a, b, 800.0)
+                                          for a, b in zip(poses, poses[1:], strict=False))))
+    tables.append(ReferenceTable([joined]))
+    return tables
+
+
+def test_projection_by_runs_is_the_full_scan_to_the_bit():
+    # The pruned projection must pick the scan's sample for any point: near the paths, far
+    # from them, at arc centres (where every sample of the arc is equally far), on the
+    # samples themselves, beyond the ends, and not finite.
+    rng = np.random.default_rng(11)
+    for table in _tables_of_every_geometry():
+        starts, kinds, _ = table.runs
+        assert (kinds[0][starts[0][:, :-1] < table.n_samples] < 2).all()  # no run scanned
+        n = table.lengths.shape[1]
+        for trial in range(300):
+            s_true = rng.uniform(-500.0, table.lengths[0] + 4000.0)
+            x, z, psi = (a[0] for a in table.point(s_true[None]))
+            spread = (5.0, 300.0, 3000.0, 30000.0)[trial % 4]
+            pos = np.stack([x, z], -1)[None] + rng.normal(0.0, spread, (1, n, 2))
+            if trial % 7 == 0:  # at the centres of the arcs the window holds
+                kappa = table.curvature(s_true[None])[0]
+                bent = kappa != 0
+                pos[0, bent, 0] = x[bent] - np.sin(psi[bent]) / kappa[bent]
+                pos[0, bent, 1] = z[bent] + np.cos(psi[bent]) / kappa[bent]
+            if trial % 11 == 0:  # exactly on a sample
+                j = np.clip((s_true / table.ds).astype(int), 0, table.n_samples - 1)
+                pos[0, :, 0], pos[0, :, 1] = table.x[0, np.arange(n), j], table.z[
+                    0, np.arange(n), j]
+            if trial == 13:
+                pos[0, 0] = np.nan
+                pos[0, 1] = 1e300
+            s_prev = (s_true + rng.uniform(-800.0, 800.0, n))[None]
+            got = table.project(pos, s_prev)
+            want = _scan_projection(table, pos, s_prev)
+            for a, b in zip((got.s, got.cross, got.psi), want, strict=True):
+                np.testing.assert_array_equal(a, b)
+
+
+def test_a_run_off_its_own_geometry_is_scanned():
+    # A run whose samples do not lie on its line (here: one sample moved 1 cm) is scanned
+    # whole, and the projection is still the scan's.
+    from uav_coop_env._reference_kernel import SCAN
+
+    table = _tables_of_every_geometry()[0]
+    table.z[0, 0, 40] += 0.01
+    table._index_runs(0, 0)
+    starts, kinds, _ = (a[0, 0] for a in table.runs)
+    run = np.searchsorted(starts, 40, side="right") - 1
+    assert kinds[run] == SCAN
+    pos = np.array([[[table.x[0, 0, 40] + 3.0, table.z[0, 0, 40] - 2.0]] * 4])
+    s_prev = np.full((1, 4), 40 * table.ds)
+    got = table.project(pos, s_prev)
+    for a, b in zip((got.s, got.cross, got.psi), _scan_projection(table, pos, s_prev),
+                    strict=True):
+        np.testing.assert_array_equal(a, b)
+
+
 def _numpy_observations(core) -> np.ndarray:
     """``observation.py``'s table, feature by feature, for episode 0."""
     layout = core.layout

@@ -1,5 +1,17 @@
 """Compiled projection of positions onto the sampled reference paths of ``ReferenceTable``
-(the formula is documented there; this is its only implementation)."""
+(the formula is documented there; this is its only implementation).
+
+The projection is defined by a scan: the first sample of least squared distance in the
+window. A reference path is lines and arcs, so the samples fall into runs of constant
+curvature that lie on one line or one circle (``index_runs`` finds them, and checks each
+sample against the run's geometry); on such a run the squared distance to a point has a
+single minimum (a line's is a parabola in the sample index; an arc's, over less than
+2.5 rad, falls to the point's foot on the circle and rises after it, or is monotone), so
+the run's nearest samples are its two ends and the few around the foot point. ``project``
+evaluates only those, with the scan's own arithmetic and its first-index rule on ties, so it
+returns the scan's sample to the bit (``project(..., scan_only=True)`` is the scan, kept as
+its twin; ``tests/test_kernel_twins.py`` holds the two equal).
+"""
 
 from __future__ import annotations
 
@@ -7,44 +19,234 @@ import math
 
 import numpy as np
 from numba import njit
+from numpy.typing import NDArray
+
+#: Run kinds: samples on a line, on a circle, or neither (every sample is scanned).
+LINE, ARC, SCAN = 0, 1, 2
+#: A run whose samples stray further than this from its line or circle is scanned, m.
+GEOMETRY_TOLERANCE_M = 1e-6
+#: Arcs over more than this within the window are scanned (below pi: one minimum), rad.
+MAX_ARC_SPAN_RAD = 2.5
+#: Points this close to an arc's centre are scanned (every sample nearly as far), m; to it
+#: is added 10 GEOMETRY_TOLERANCE_M (R / ds)^2, within which samples 3 apart on a circle of
+#: radius R could differ in distance by less than the samples' own errors allow.
+MIN_CENTRE_DISTANCE_M = 1.0
+#: Samples on each side of the foot point evaluated (the minimum is within one of it).
+FOOT_MARGIN = 3
+#: Windows or runs of at most this many samples are scanned whole.
+SHORT_RUN = 12
 
 
 @njit(cache=True)
-def project(tx_all, tz_all, tpsi_all, rows, ds, pos, s_prev, back, window, out_s, out_cross,
-            out_psi):
+def index_runs(x, z, psi, kappa, ds, starts, kinds, geometry):
+    """Split one sampled path ``(K,)`` into runs of constant curvature (and, on lines,
+    constant heading) and check each against its geometry.
+
+    Writes run r's first sample index to ``starts[r]`` (and ``K`` after the last), its kind
+    (``LINE``, ``ARC`` or ``SCAN``) to ``kinds[r]`` and its geometry to ``geometry[r]``: a
+    line's first sample and direction (x0, z0, u_x, u_z), an arc's centre, signed curvature
+    and the angle of the radius to its first sample (c_x, c_z, kappa, a0). Returns the
+    number of runs, or -1 when ``kinds`` has no room for them (the caller grows it and calls
+    again)."""
+    k = x.shape[0]
+    capacity = kinds.shape[0]
+    n_runs = 0
+    first = 0
+    while first < k:
+        last = first + 1
+        # A line ends where its heading changes too: straight segments joined at a kink
+        # (a turn of zero length between them) are two lines.
+        while last < k and kappa[last] == kappa[first] and (
+                kappa[first] != 0.0 or psi[last] == psi[first]):
+            last += 1
+        if n_runs >= capacity:
+            return -1
+        starts[n_runs] = first
+        kap = kappa[first]
+        g = geometry[n_runs]
+        kind = LINE if kap == 0.0 else ARC
+        if kind == LINE:
+            ux, uz = math.cos(psi[first]), math.sin(psi[first])
+            g[0], g[1], g[2], g[3] = x[first], z[first], ux, uz
+            for q in range(first, last):
+                along = (q - first) * ds
+                ex = x[q] - (x[first] + along * ux)
+                ez = z[q] - (z[first] + along * uz)
+                if not ex * ex + ez * ez <= GEOMETRY_TOLERANCE_M ** 2:
+                    kind = SCAN
+                    break
+        else:
+            # The centre lies 1/kappa along the left normal (-sin psi, cos psi).
+            cx = x[first] - math.sin(psi[first]) / kap
+            cz = z[first] + math.cos(psi[first]) / kap
+            g[0], g[1], g[2] = cx, cz, kap
+            g[3] = math.atan2(z[first] - cz, x[first] - cx)
+            # The radius to each sample, turned by kappa ds from the last (a rotation, no
+            # trigonometry per sample: its rounding drifts by ~1e-9 m over a whole path).
+            c_step, s_step = math.cos(kap * ds), math.sin(kap * ds)
+            rx, rz = x[first] - cx, z[first] - cz
+            for q in range(first, last):
+                ex, ez = x[q] - (cx + rx), z[q] - (cz + rz)
+                if not ex * ex + ez * ez <= GEOMETRY_TOLERANCE_M ** 2:
+                    kind = SCAN
+                    break
+                rx, rz = rx * c_step - rz * s_step, rx * s_step + rz * c_step
+        kinds[n_runs] = kind
+        n_runs += 1
+        first = last
+    starts[n_runs] = k
+    return n_runs
+
+
+@njit(cache=True, inline="always")
+def _consider(px, pz, tx, tz, lo, hi, best, best_d):
+    """The scan's squared distances of samples ``[lo, hi)``, each kept if less than the best
+    so far (or equal at an earlier index: the scan keeps the first minimum)."""
+    for q in range(lo, hi):
+        dx, dz = px - tx[q], pz - tz[q]
+        d = dx * dx + dz * dz
+        if d < best_d or (d == best_d and q < best):
+            best, best_d = q, d
+    return best, best_d
+
+
+@njit(cache=True, inline="always")
+def _wrap(angle):
+    """``angle`` wrapped to [-pi, pi), rad."""
+    return (angle + math.pi) % (2.0 * math.pi) - math.pi
+
+
+@njit(cache=True, inline="always")
+def _around(centre, lo, hi):
+    """Samples within ``FOOT_MARGIN`` of ``centre`` (clamped into the run), as a range."""
+    c = min(max(centre, lo), hi - 1)
+    return max(lo, c - FOOT_MARGIN), min(hi, c + FOOT_MARGIN + 2)
+
+
+@njit(cache=True, inline="always")
+def _nearest_by_runs(px, pz, tx, tz, ds, start, stop, starts, kinds, geometry):
+    """The scan's nearest sample in ``[start, stop)``, from each run's candidates: on a
+    line the samples around the point's foot (clamped into the run); on an arc those around
+    the foot where the point's radius falls within the run's angles, else around the end
+    of least angle to it (both ends where the two are close: the distance grows with the
+    angle, so the ends hold the minimum)."""
+    best, best_d = start, math.inf
+    r = 0
+    while starts[r + 1] <= start:
+        r += 1
+    while starts[r] < stop:
+        first = starts[r]
+        lo, hi = max(first, start), min(starts[r + 1], stop)
+        kind = kinds[r]
+        g = geometry[r]
+        scanned = kind == SCAN or hi - lo <= SHORT_RUN
+        if not scanned and kind == LINE:
+            foot = first + ((px - g[0]) * g[2] + (pz - g[1]) * g[3]) / ds
+            if abs(foot) < 1e15:  # not NaN
+                a, b = _around(int(math.floor(foot)), lo, hi)
+                best, best_d = _consider(px, pz, tx, tz, a, b, best, best_d)
+            else:
+                scanned = True
+        elif not scanned:
+            cx, cz, kap = g[0], g[1], g[2]
+            qx, qz = px - cx, pz - cz
+            turns = 1.0 / (abs(kap) * ds)  # samples a radian: R / ds
+            near = MIN_CENTRE_DISTANCE_M + 10.0 * GEOMETRY_TOLERANCE_M * turns * turns
+            if (hi - lo <= MAX_ARC_SPAN_RAD * turns and qx * qx + qz * qz >= near * near):
+                step = kap * ds  # the radius turns by kappa ds a sample
+                # Angles (rad) from the point's radius to the run's ends, signed along it.
+                to_lo = _wrap(g[3] + step * (lo - first) - math.atan2(qz, qx))
+                to_hi = to_lo + step * (hi - 1 - lo)
+                foot = lo - to_lo / step
+                if lo <= foot <= hi - 1:
+                    a, b = _around(int(math.floor(foot)), lo, hi)
+                    best, best_d = _consider(px, pz, tx, tz, a, b, best, best_d)
+                else:
+                    sep_lo, sep_hi = abs(to_lo), abs(_wrap(to_hi))
+                    margin = 10.0 * abs(step)
+                    if sep_lo <= sep_hi + margin:
+                        a, b = _around(lo, lo, hi)
+                        best, best_d = _consider(px, pz, tx, tz, a, b, best, best_d)
+                    if sep_hi <= sep_lo + margin:
+                        a, b = _around(hi - 1, lo, hi)
+                        best, best_d = _consider(px, pz, tx, tz, a, b, best, best_d)
+            else:
+                scanned = True
+        if scanned:
+            best, best_d = _consider(px, pz, tx, tz, lo, hi, best, best_d)
+        r += 1
+    return best
+
+
+@njit(cache=True, inline="always")
+def _window(s_prev, ds, back, window, k):
+    start = min(max(int(s_prev / ds) - back, 0), max(k - window - 1, 0))
+    return start, min(start + window, k - 1)
+
+
+@njit(cache=True, inline="always")
+def _foot(tx, tz, tpsi, i, best, px, pz, k, ds):
+    """Foot point on the segment (j, j+1) or (j-1, j) that holds the nearest sample:
+    (s, signed cross-track, path heading)."""
+    j = min(best, k - 2)
+    ex, ez = tx[i, j + 1] - tx[i, j], tz[i, j + 1] - tz[i, j]
+    seg2 = max(ex * ex + ez * ez, 1e-12)
+    t = ((px - tx[i, j]) * ex + (pz - tz[i, j]) * ez) / seg2
+    if t < 0.0 and j > 0:
+        j -= 1
+        ex, ez = tx[i, j + 1] - tx[i, j], tz[i, j + 1] - tz[i, j]
+        seg2 = max(ex * ex + ez * ez, 1e-12)
+    rx, rz = px - tx[i, j], pz - tz[i, j]
+    t = min(1.0, max(0.0, (rx * ex + rz * ez) / seg2))
+    return ((j + t) * ds, (ex * rz - ez * rx) / math.sqrt(seg2),
+            tpsi[i, j] + t * (tpsi[i, j + 1] - tpsi[i, j]))
+
+
+@njit(cache=True)
+def _scan(px, pz, row_x, row_z, start, stop):
+    """The first sample of least squared distance in ``[start, stop)`` (``start`` when
+    none is less than infinity)."""
+    best, best_d = start, math.inf
+    for q in range(start, stop):
+        dx, dz = px - row_x[q], pz - row_z[q]
+        d = dx * dx + dz * dz
+        if d < best_d:
+            best_d, best = d, q
+    return best
+
+
+@njit(cache=True)
+def project(tx_all, tz_all, tpsi_all, starts_all, kinds_all, geometry_all, rows, ds, pos,
+            s_prev, back, window, out_s, out_cross, out_psi, scan_only):
     """Project positions onto sampled paths in a window around ``s_prev`` (see
-    ``ReferenceTable.project``): nearest sample, then the foot point on the segment
-    (j, j+1) or (j-1, j) that holds it. Episode b reads stored row ``rows[b]``."""
+    ``ReferenceTable.project``): the scan's nearest sample, found from the runs of
+    ``index_runs`` (module docstring), then the foot point on the segment (j, j+1) or
+    (j-1, j) that holds it. Episode b reads stored row ``rows[b]``. With ``scan_only``
+    every sample of the window is scanned: the definition, which the twin test holds the
+    runs' answer to."""
     nb, nn = s_prev.shape
     k = tx_all.shape[2]
-    buf = np.empty(window + 1)
     for b in range(nb):
-        tx, tz, tpsi = tx_all[rows[b]], tz_all[rows[b]], tpsi_all[rows[b]]
+        row = rows[b]
+        tx, tz, tpsi = tx_all[row], tz_all[row], tpsi_all[row]
         for i in range(nn):
             px, pz = pos[b, i, 0], pos[b, i, 1]
-            start = min(max(int(s_prev[b, i] / ds) - back, 0), max(k - window - 1, 0))
-            stop = min(start + window, k - 1)
-            # Squared distances in one branch-free (vectorised) pass, then the first minimum.
-            row_x, row_z = tx[i, start:stop], tz[i, start:stop]
-            m = stop - start
-            for q in range(m):
-                dx, dz = px - row_x[q], pz - row_z[q]
-                buf[q] = dx * dx + dz * dz
-            best, best_d = 0, math.inf
-            for q in range(m):
-                if buf[q] < best_d:
-                    best_d, best = buf[q], q
-            best += start
-            j = min(best, k - 2)
-            ex, ez = tx[i, j + 1] - tx[i, j], tz[i, j + 1] - tz[i, j]
-            seg2 = max(ex * ex + ez * ez, 1e-12)
-            t = ((px - tx[i, j]) * ex + (pz - tz[i, j]) * ez) / seg2
-            if t < 0.0 and j > 0:
-                j -= 1
-                ex, ez = tx[i, j + 1] - tx[i, j], tz[i, j + 1] - tz[i, j]
-                seg2 = max(ex * ex + ez * ez, 1e-12)
-            rx, rz = px - tx[i, j], pz - tz[i, j]
-            t = min(1.0, max(0.0, (rx * ex + rz * ez) / seg2))
-            out_s[b, i] = (j + t) * ds
-            out_cross[b, i] = (ex * rz - ez * rx) / math.sqrt(seg2)
-            out_psi[b, i] = tpsi[i, j] + t * (tpsi[i, j + 1] - tpsi[i, j])
+            start, stop = _window(s_prev[b, i], ds, back, window, k)
+            if scan_only or stop - start <= SHORT_RUN:
+                best = _scan(px, pz, tx[i], tz[i], start, stop)
+            else:
+                best = _nearest_by_runs(px, pz, tx[i], tz[i], ds, start, stop,
+                                        starts_all[row, i], kinds_all[row, i],
+                                        geometry_all[row, i])
+            out_s[b, i], out_cross[b, i], out_psi[b, i] = _foot(tx, tz, tpsi, i, best, px, pz,
+                                                                k, ds)
+
+
+def empty_runs(shape: tuple[int, ...], capacity: int
+               ) -> tuple[NDArray[np.int64], NDArray[np.int8], NDArray[np.float64]]:
+    """Run arrays for ``shape`` paths with room for ``capacity`` runs each: first sample
+    indices ``shape + (capacity + 1,)``, kinds ``shape + (capacity,)`` (all ``SCAN``) and
+    geometry ``shape + (capacity, 4)``."""
+    return (np.zeros(shape + (capacity + 1,), dtype=np.int64),
+            np.full(shape + (capacity,), SCAN, dtype=np.int8),
+            np.zeros(shape + (capacity, 4)))

@@ -368,8 +368,8 @@ class CoopCore(EpisodeRecords):
         self._settings[4], self._settings[5] = self.max_cycles, t.ds
         n_crash_pairs, n_arrived, w.n_left = bookkeeping(
             w.pos0, pos, w.psi0, w.psi1, self.slots, w.flying, w.actions, w.overload_change,
-            w.t0, self.steps, self._settings, self._weights, t.x, t.z, t.psi, t.rows, t._back,
-            t._window, t.lengths, self.arrival_time, self.arrival_pose, self.collided,
+            w.t0, self.steps, self._settings, self._weights, t.x, t.z, t.psi, *t.runs, t.rows,
+            t._back, t._window, t.lengths, self.arrival_time, self.arrival_pose, self.collided,
             self.ground_velocity, s, cross, path_psi, self.miss_counted, self.last_action,
             self.min_separation, self.max_overload_change, time_s, flags, nearest, eta, team,
             terms, rewards, pair_tau, pair_dist)

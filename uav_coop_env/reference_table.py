@@ -1,9 +1,11 @@
 """Reference paths sampled on a common arc-length grid, for fast batched projection.
 
 At reset each UAV's reference path (planner output) is sampled every ``ds`` metres, past
-its end along the final tangent so all paths share one grid. Each step, every UAV's position
-is projected onto its path in a window around its last along-track position: one gather and
-one argmin over ``(B, N, W)`` arrays, no Python loop over UAVs.
+its end along the final tangent so all paths share one grid, and split into runs of
+constant curvature (lines and arcs). Each step, every UAV's position is projected onto its
+path in a window around its last along-track position: the first nearest sample of the
+window, found from the few samples each run's geometry leaves in question (the same sample
+as a scan of the whole window, ``_reference_kernel``), in one compiled pass.
 """
 
 from __future__ import annotations
@@ -13,7 +15,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
-from uav_coop_env._reference_kernel import project
+from uav_coop_env._reference_kernel import empty_runs, index_runs, project
 from uav_coop_env.reference import ReferencePath
 
 #: Window searched around the last along-track position: this far back and ahead, m.
@@ -66,11 +68,30 @@ class ReferenceTable:
     def _allocate(self, k: int) -> None:
         p, n = self._all_lengths.shape
         self.x, self.z, self.psi, self.kappa = (np.empty((p, n, k)) for _ in range(4))
+        self._runs = empty_runs((p, n), 8)  # see ``runs``
 
     def _sample_row(self, i: int) -> None:
         grid = self.ds * np.arange(self.n_samples)
         for j, path in enumerate(self._paths[i]):  # reset only: once per path
             self.x[i, j], self.z[i, j], self.psi[i, j], self.kappa[i, j] = path.sample(grid)
+            self._index_runs(i, j)
+
+    def _index_runs(self, i: int, j: int) -> None:
+        """Find path (i, j)'s runs, growing the run arrays when it has more than they hold."""
+        while True:
+            starts, kinds, geometry = (a[i, j] for a in self._runs)
+            starts[:] = self.n_samples  # past the last run: no sample
+            if index_runs(self.x[i, j], self.z[i, j], self.psi[i, j], self.kappa[i, j],
+                          self.ds, starts, kinds, geometry) >= 0:
+                return
+            old_starts, old_kinds, old_geometry = self._runs
+            held = old_kinds.shape[2]
+            self._runs = empty_runs(old_kinds.shape[:2], 2 * held)
+            new_starts, new_kinds, new_geometry = self._runs
+            new_starts[:, :, :held + 1] = old_starts
+            new_starts[:, :, held + 1:] = self.n_samples
+            new_kinds[:, :, :held] = old_kinds
+            new_geometry[:, :, :held] = old_geometry
 
     def select(self, rows: NDArray[np.intp]) -> None:
         """Make the table's B episodes rows ``rows`` (B,) of the stored paths: a pool of P
@@ -95,6 +116,13 @@ class ReferenceTable:
         else:
             self._sample_row(i)
         self.lengths = self._all_lengths[self.rows]
+
+    @property
+    def runs(self) -> tuple[NDArray[np.int64], NDArray[np.int8], NDArray[np.float64]]:
+        """Each stored path's runs of constant curvature, as the compiled projection reads
+        them: first sample indices ``(P, N, R + 1)`` (``n_samples`` past the last run),
+        kinds ``(P, N, R)`` and geometry ``(P, N, R, 4)`` (``_reference_kernel.index_runs``)."""
+        return self._runs
 
     @property
     def n_samples(self) -> int:
@@ -122,14 +150,16 @@ class ReferenceTable:
         return tuple(out)
 
     def project(self, pos: NDArray[np.float64], s_prev: NDArray[np.float64],
-                rows: NDArray[np.intp] | None = None) -> Projection:
+                rows: NDArray[np.intp] | None = None, scan_only: bool = False) -> Projection:
         """Project ``(B, N, 2)`` positions onto the paths near ``s_prev`` (B, N): the nearest
         sample in the window, then the foot point on the segment beside it that holds it.
         ``rows`` (default: the selected ones) says which stored row each episode reads, so a
-        subset of episodes can be projected alone."""
+        subset of episodes can be projected alone. ``scan_only`` scans every sample of the
+        window, the definition (the same answer, slower: for tests)."""
         out = [np.empty(s_prev.shape) for _ in range(3)]
         rows = self.rows if rows is None else np.ascontiguousarray(rows, dtype=np.intp)
-        project(self.x, self.z, self.psi, rows, self.ds,
+        project(self.x, self.z, self.psi, *self.runs, rows, self.ds,
                 np.ascontiguousarray(pos, dtype=np.float64),
-                np.ascontiguousarray(s_prev, dtype=np.float64), self._back, self._window, *out)
+                np.ascontiguousarray(s_prev, dtype=np.float64), self._back, self._window,
+                out[0], out[1], out[2], scan_only)
         return Projection(s=out[0], cross=out[1], psi=out[2])
