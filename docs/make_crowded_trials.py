@@ -2,12 +2,12 @@
 the leaderboard's collisions lie.
 
 For every evaluation trial of ``crowded-n8`` and ``crowded-n16``, versions 2 to 4 (and
-``crowded-n16-v5``), and of
+``crowded-n16-v5`` and ``-v6``), and of
 the Table A2 tasks (``random``, ``windy``, ``faults``, ``faults-lost``, ``comms``) in v0,
 the paper's planner, and v1, the deconflicting one (the scenario the environment's reset
 draws for its seed): whether the starts rule 500 m out,
 proven, and whether one constant turn per UAV allows it (``separation.start_verdict``), and
-the plan's closest planned approach; for the v3, v4 and v5 tasks also those of the same planner
+the plan's closest planned approach; for the v3 to v6 tasks also those of the same planner
 with each single objective on the same trials (``PlannerConfig.deconflict_objective``: v2's
 "sum", v3's "worst-first"; v4 takes the better of the two), so that the objectives compare
 on the same starts. Where the leaderboard's runs are on disk
@@ -48,7 +48,7 @@ from uav_coop_env.planning.separation import planned_separation, start_verdict  
 from uav_coop_env.tasks import get_task  # noqa: E402
 
 TASKS = ("crowded-n8-v2", "crowded-n16-v2", "crowded-n8-v3", "crowded-n16-v3", "crowded-n8-v4",
-         "crowded-n16-v4", "crowded-n16-v5",
+         "crowded-n16-v4", "crowded-n16-v5", "crowded-n16-v6",
          *(f"{name}-v{version}" for version in (0, 1)
            for name in ("random", "windy", "faults", "faults-lost", "comms")))
 #: Table 2's safety distance and the environment's collision distance, m.

@@ -11,11 +11,11 @@ second try with four times the swaps where the first leaves a pair short): N = 1
 1,000 further ``random_separable`` scenarios, and N = 4 on the starts of ``random`` itself
 (``random-v1``), where some starts rule 500 m out. And ``crowded-n16-v5``'s planner, whose
 retry also flies departure legs of its own (5-60 s; chosen on the five plans the v1
-retry leaves short), on 1,000 more N = 16 scenarios; and a candidate for the next N = 16
-planner, v5's retry on finer legs, on 1,000 more. The plan's closest planned approach is
-recorded (two UAVs flown along their reference paths at the plan's common pace,
-``separation.planned_separation``). Run from the repository root (about an hour and a
-half on 2 cores, most of it the three N = 16 teams):
+retry leaves short), on 1,000 more N = 16 scenarios; and ``crowded-n16-v6``'s, v5's retry
+on finer legs (chosen on the three plans v5 leaves short), on 1,000 more. The plan's
+closest planned approach is recorded (two UAVs flown along their reference paths at the
+plan's common pace, ``separation.planned_separation``). Run from the repository root
+(about an hour and a half on 2 cores, most of it the three N = 16 teams):
 
     python docs/make_separable_separation.py               # 1,000 scenarios per team
     python docs/make_separable_separation.py --plans 50
@@ -58,11 +58,10 @@ RETRY_FIRST_SEED = 8_001_000
 #: crowded-n16-v5's team: 2,000 on, away from both teams its retry was found on (the
 #: retry's legs of 5-60 s were chosen on the 5 plans the retry team leaves short).
 V5_FIRST_SEED = 8_002_000
-#: A candidate for the next N = 16 planner: v5's retry on legs every 2.5-7.5 s from 5 to
-#: 60 s, chosen on the three plans v5 leaves short (the two of its team here and one of its
-#: evaluation trials), so checked on seeds 1,000 on from v5's.
-FINER_LEGS_S = (5.0, 7.5, 10.0, 12.5, 15.0, 17.5, 20.0, 25.0, 30.0, 37.5, 45.0, 52.5, 60.0)
-CANDIDATE_FIRST_SEED = 8_003_000
+#: crowded-n16-v6's team: v5's retry on legs every 2.5-7.5 s from 5 to 60 s, chosen on the
+#: three plans v5 leaves short (the two of its team here and one of its evaluation trials),
+#: so checked on seeds 1,000 on from v5's.
+V6_FIRST_SEED = 8_003_000
 #: The teams: label -> (task, keywords over it, first seed).
 TEAMS: dict[str, tuple[str, dict[str, Any], int]] = {
     "N = 4, 90 deg sector": ("crowded-n8-v4",
@@ -75,9 +74,8 @@ TEAMS: dict[str, tuple[str, dict[str, Any], int]] = {
     "N = 4, the starts of random (random-v1)": ("random-v1", {}, FIRST_SEED),
     "N = 16, 20 deg sector (crowded-n16-v5: the retry on its own legs)": (
         "crowded-n16-v5", {}, V5_FIRST_SEED),
-    "N = 16, 20 deg sector (a candidate: v5's retry on finer legs)": (
-        "crowded-n16-v5", {"planner": {"deconflict_retry_departure_s": FINER_LEGS_S}},
-        CANDIDATE_FIRST_SEED),
+    "N = 16, 20 deg sector (crowded-n16-v6: v5's retry on finer legs)": (
+        "crowded-n16-v6", {}, V6_FIRST_SEED),
 }
 OUT = ROOT / "docs" / "results" / "separable_separation"
 #: Completed rows between two writes of the JSON.
@@ -176,11 +174,11 @@ def main(argv: list[str] | None = None) -> int:
              "its own (`deconflict_retry_departure_s`: 5, 10, 15, 20, 30, 45 and 60 s, "
              "where the first search flies 10, 20 and 30 s), chosen on the five plans the "
              "v1 retry leaves short, so it is checked on "
-             f"{args.plans} more scenarios (seeds from {V5_FIRST_SEED:,}). A candidate for "
-             "the next N = 16 planner retries on finer legs (5 to 60 s, every 2.5 s to "
-             "20 s, then 25, 30, 37.5, 45, 52.5 and 60 s), chosen on the three plans v5 "
-             "leaves short (two here, one of its evaluation trials), and is checked on "
-             f"{args.plans} more (seeds from {CANDIDATE_FIRST_SEED:,}). "
+             f"{args.plans} more scenarios (seeds from {V5_FIRST_SEED:,}). `crowded-n16-v6`'s "
+             "planner retries on finer legs (5 to 60 s, every 2.5 s to 20 s, then 25, 30, "
+             "37.5, 45, 52.5 and 60 s), chosen on the three plans v5 leaves short (two "
+             f"here, one of its evaluation trials), and is checked on {args.plans} more "
+             f"(seeds from {V6_FIRST_SEED:,}). "
              "A plan's closest approach: two UAVs flown along their reference paths at the "
              "plan's common pace. Regenerate: `python docs/make_separable_separation.py`.", "",
              "| team | scenarios | starts allow 500 m | plans ≥ 500 m | of those where the "

@@ -366,7 +366,7 @@ def test_what_the_crowded_tasks_trials_starts_rule_out():
     published = {"crowded-n8-v2": (41, 44, 46, 0, 0), "crowded-n16-v2": (85, 90, 5, 4, 0),
                  "crowded-n8-v3": (48, 49, 46, 0, 0), "crowded-n16-v3": (93, 94, 3, 1, 0),
                  "crowded-n8-v4": (0, 0, 100, 0, 0), "crowded-n16-v4": (0, 0, 100, 0, 0),
-                 "crowded-n16-v5": (0, 0, 100, 0, 0)}
+                 "crowded-n16-v5": (0, 0, 100, 0, 0), "crowded-n16-v6": (0, 0, 100, 0, 0)}
     for task, expected in published.items():
         config = EnvConfig.from_kwargs(task=task, plant="point_mass")
         speed, r_min = config.vehicle.nominal_speed_mps, config.planner.min_turn_radius_m
@@ -531,3 +531,22 @@ def test_the_retry_on_departure_legs_of_its_own_clears_what_more_swaps_alone_do_
     with pytest.raises(ValueError, match="deconflict_retry_departure_s must be"):
         PlannerConfig(deconflict=True, deconflict_retry_swaps=192,
                       deconflict_retry_departure_s=(0.0,))
+
+
+def test_the_retry_on_finer_legs_clears_the_plans_v5_leaves_short():
+    # docs/results/separable_separation.md: on this N = 16 team crowded-n16-v5's planner
+    # keeps its closest pair 483 m apart; crowded-n16-v6's retry, on legs every 2.5-7.5 s
+    # from 5 to 60 s, keeps every pair 500 m apart (509 m) on a plan to the slots.
+    config = EnvConfig.from_kwargs(task="crowded-n16-v6", plant="point_mass")
+    legs = config.planner.deconflict_retry_departure_s
+    assert legs[0] == 5.0 and legs[-1] == 60.0 and max(np.diff(legs)) == 7.5
+    assert len(legs) > len(EnvConfig.from_kwargs(
+        task="crowded-n16-v5", plant="point_mass").planner.deconflict_retry_departure_s)
+    scenario = draw_scenario(config, np.random.default_rng(8_002_152).spawn(3)[0])
+    plan = plan_for(config, scenario)
+    assert planned_separation(plan).distance_m >= 500.0
+    assert plan.length_spread_m <= config.planner.length_tolerance_m
+    assert sorted(u.slot_index for u in plan.uavs) == list(range(16))
+    for u in plan.uavs:
+        np.testing.assert_allclose(u.path.start, u.start)
+        assert u.path.end[:2] == pytest.approx(u.slot[:2], abs=1e-6)

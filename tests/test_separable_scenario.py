@@ -1,5 +1,5 @@
 """The scenario ``random_separable`` and its tasks (``crowded-n8-v4``, ``crowded-n16-v4``,
-``crowded-n16-v5``): starts that allow the safety distance, and plans that keep it."""
+``-v5`` and ``-v6``): starts that allow the safety distance, and plans that keep it."""
 
 from __future__ import annotations
 
@@ -81,15 +81,16 @@ def test_a_sector_too_narrow_for_the_rule_is_refused_by_name():
 
 
 @pytest.mark.parametrize(("task", "trials"), [("crowded-n8-v4", 4), ("crowded-n16-v4", 2),
-                                               ("crowded-n16-v5", 2)])
+                                               ("crowded-n16-v5", 2), ("crowded-n16-v6", 2)])
 def test_separable_task_plans_keep_every_pair_the_safety_distance(task, trials):
-    # The reduced form of docs/results/crowded_trials.md's v4 and v5 rows (every trial's plan
+    # The reduced form of docs/results/crowded_trials.md's v4, v5 and v6 rows (every trial's plan
     # keeps 500 m); the whole 100 trials are the slow test below.
     _assert_plans_keep_500_m(task, list(get_task(task).eval_seeds)[:trials])
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("task", ["crowded-n8-v4", "crowded-n16-v4", "crowded-n16-v5"])
+@pytest.mark.parametrize("task", ["crowded-n8-v4", "crowded-n16-v4", "crowded-n16-v5",
+                                  "crowded-n16-v6"])
 def test_separable_task_plans_keep_every_pair_the_safety_distance_in_every_trial(task):
     _assert_plans_keep_500_m(task, list(get_task(task).eval_seeds))
 

@@ -44,6 +44,7 @@ PINNED = {
     "crowded-n8-v4": "ad8188ab6fdf",
     "crowded-n16-v4": "258fd50ccf61",
     "crowded-n16-v5": "8a34f7213793",
+    "crowded-n16-v6": "2ea08c2be5ab",
     "faults-v0": "7658260b8da8",
     "faults-lost-v0": "d35224100e27",
     "comms-v0": "518618e77732",
@@ -136,7 +137,7 @@ def test_task_names_resolve_to_the_newest_version_and_errors_name_the_choices():
         newest[TASKS[name].name] = name
     assert task_names() == tuple(newest.values())
     assert get_task("crowded-n8").full_name == "crowded-n8-v4"
-    assert get_task("crowded-n16").full_name == "crowded-n16-v5"
+    assert get_task("crowded-n16").full_name == "crowded-n16-v6"
     with pytest.raises(ValueError, match="windy-v0"):
         get_task("gale")
     with pytest.raises(ValueError, match="task"):

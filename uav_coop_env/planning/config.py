@@ -137,7 +137,7 @@ class PlannerConfig:
     ``deconflict_departure_s``, s, shortest first; empty (the default, and the v1 Table A2
     tasks): the same as the first search's. A pair the first search leaves short just after
     its longest legs end may part on longer ones, and one that meets inside them on shorter
-    ones (``crowded-n16-v5``: 5-60 s)."""
+    ones (``crowded-n16-v5``: 5-60 s; ``crowded-n16-v6``: the same span every 2.5-7.5 s)."""
 
     use_intermediate_point: bool = True
     """Apply the virtual intermediate point of Eq. (4) after the radius step."""
