@@ -305,8 +305,8 @@ register_task(dataclasses.replace(
         **_V4_N16.env["planner"], "deconflict_retry_swaps": 192,
         "deconflict_retry_departure_s": (5.0, 10.0, 15.0, 20.0, 30.0, 45.0, 60.0)}},
     description=_V4_N16.description + " with a retry"))
-# v6 (N = 16): v5 with the retry on finer departure legs (every 2.5 s to 20 s, then every
-# 7.5 s to 60 s). v5 leaves 2 of 1,000 held-out plans and 1 of its 100 evaluation plans
+# v6 (N = 16): v5 with the retry on finer departure legs (every 2.5 s to 20 s, then 25, 30
+# and every 7.5 s to 60 s). v5 leaves 2 of 1,000 held-out plans and 1 of its 100 evaluation plans
 # short of 500 m (483-492 m); these legs were chosen on those three, and on 1,000 teams
 # neither was tuned on every plan keeps 500 m (docs/results/separable_separation.md).
 _V5_N16 = TASKS["crowded-n16-v5"]
