@@ -296,7 +296,7 @@ class DubinsCPSOPolicy(_SwarmPolicy):
         if cfg.curvature_feedforward:
             # The path's own turn along the predicted progress: n = V V0 kappa / g.
             ahead = s[None, :] + spacing * np.arange(h)[:, None]
-            kappa = np.stack([table.curvature(row[None])[0] for row in ahead])
+            kappa = table.curvature(ahead[:, None, :])[:, 0, :]  # (H, N)
             for i, (own, proj) in replanned.items():
                 kappa[:, i] = [own.curvature(np.array([[proj.s[0, 0] + spacing * k]]))[0, 0]
                                for k in range(h)]

@@ -33,6 +33,10 @@ from uav_coop_env.config_fields import bounded, check_declared
 from uav_coop_env.metrics import TRIM_OVERLOAD
 from uav_coop_env.reference_table import Projection, ReferenceTable
 
+#: Where the curvature feed-forward samples the path, in units of half the preview
+#: (``FollowerGains.curvature_preview_s``): ``(9, 1, 1)``, to broadcast over ``(B, N)``.
+_PREVIEW_OFFSETS = np.linspace(-1.0, 1.0, 9)[:, None, None]
+
 #: L1 distance, m: half the smallest turning radius (1 km) tracks its arcs with a small lag
 #: and gives a straight-line response damped at 0.707 (the law's property).
 L1_DISTANCE_M = 500.0
@@ -160,8 +164,7 @@ def vector_field_overload(table: ReferenceTable, proj: Projection,
         psi_ref = proj.psi + wrap_to_pi(table.point(s_ref)[2] - table.point(proj.s)[2])
         along_speed = np.where(near, airspeed, speed_g)
     half = 0.5 * gains.curvature_preview_s * speed_g
-    kappa = np.mean([table.curvature(s_ref + o * half)
-                     for o in np.linspace(-1.0, 1.0, 9)], axis=0)
+    kappa = np.mean(table.curvature(s_ref + _PREVIEW_OFFSETS * half), axis=0)
     scale = np.where(near, gains.terminal_cross_track_scale_m, gains.cross_track_scale_m)
     chi_d = psi_ref - np.deg2rad(gains.approach_angle_deg) * (2 / np.pi) * np.arctan(
         cross / scale)

@@ -129,13 +129,15 @@ class ReferenceTable:
         return self.x.shape[2]
 
     def curvature(self, s: NDArray[np.float64]) -> NDArray[np.float64]:
-        """Signed curvature (1/m) at arc lengths ``s`` (B, N): that of the sample at or
-        before s (curvature is piecewise constant along a Dubins path)."""
+        """Signed curvature (1/m) at arc lengths ``s`` (B, N), or ``(K, B, N)`` (K arc
+        lengths per UAV at once): that of the sample at or before s (curvature is piecewise
+        constant along a Dubins path)."""
         j = np.clip((s / self.ds).astype(np.intp), 0, self.n_samples - 1)
         return self.kappa[self._take(s) + (j,)]
 
     def _take(self, s: NDArray[np.float64]) -> tuple[NDArray[np.intp], NDArray[np.intp]]:
-        return self.rows[:, None], np.arange(s.shape[1])[None, :]
+        """Row and UAV indices for arc lengths ``s`` (..., B, N) (they broadcast)."""
+        return self.rows[:, None], np.arange(s.shape[-1])[None, :]
 
     def point(self, s: NDArray[np.float64]) -> tuple[NDArray[np.float64], ...]:
         """Position and tangent heading at arc lengths ``s`` (B, N), linearly interpolated."""
