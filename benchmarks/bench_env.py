@@ -2,10 +2,11 @@
 
 Run: python benchmarks/bench_env.py [--quick]
 
-Targets: point-mass >= 10,000 env-steps/s, 6-DOF (RK4, and Heun's method: ``six_dof_heun``)
->= 2,500 env-steps/s (N = 4), reset including planning <= 5 ms at N = 4 and <= 20 ms at
-N = 16. PettingZoo's ``performance_benchmark`` runs too, and MPE2's ``simple_spread``
-(N = 4, continuous) beside it when ``mpe2`` is installed.
+Targets: point-mass >= 10,000 env-steps/s, 6-DOF (RK4, Heun's method: ``six_dof_heun``,
+and two-step Adams-Bashforth: ``six_dof_ab2``) >= 2,500 env-steps/s (N = 4), reset
+including planning <= 5 ms at N = 4 and <= 20 ms at N = 16. PettingZoo's
+``performance_benchmark`` runs too, and MPE2's ``simple_spread`` (N = 4, continuous) beside
+it when ``mpe2`` is installed.
 """
 
 from __future__ import annotations
@@ -57,7 +58,8 @@ def main() -> None:
     parser.add_argument("--quick", action="store_true")
     args = parser.parse_args()
     seconds = 1.0 if args.quick else 5.0
-    targets = {"point_mass": 10_000, "six_dof": 2_500, "six_dof_heun": 2_500}
+    targets = {"point_mass": 10_000, "six_dof": 2_500, "six_dof_heun": 2_500,
+               "six_dof_ab2": 2_500}
     for plant in (p for p in targets if p in PLANTS):  # the package measured may predate one
         env = uav_coop_v0.parallel_env(plant=plant)
         rate = steps_per_second(env, seconds)

@@ -12,6 +12,7 @@ Random actions; one torch thread for VMAS; our point mass unless the row says 6-
 | ParallelEnv, point mass | env-steps/s, N = 4 | MPE2 ``simple_spread`` N = 4, continuous | >= 4x |
 | ParallelEnv, 6-DOF | env-steps/s, N = 4 | the same | >= 2x |
 | ParallelEnv, 6-DOF, Heun (``six_dof_heun``) | env-steps/s, N = 4 | the same | >= 2x |
+| ParallelEnv, 6-DOF, Adams-Bashforth (``six_dof_ab2``) | env-steps/s, N = 4 | the same | >= 2x |
 | CoopVecEnv, 256 agents | agent-steps/s | VMAS ``simple_spread``, 4 agents x 64 envs | >= 2x |
 | CoopVecEnv, 4096 agents | agent-steps/s | VMAS, 1024 envs | >= 1x |
 | CoopVecEnv, 16,384 agents (``--large``) | agent-steps/s | VMAS, 4096 envs | >= 1x |
@@ -112,10 +113,12 @@ def main() -> None:
              "VMAS 1024 envs", 1.0),
             ("CoopVecEnv 4096 agents, turbulence + gusts (agent-steps/s)",
              ours_vec(4096, **DISTURBED), ours_vec(4096), "ours without them", 0.5)]
-    if "six_dof_heun" in PLANTS:  # the package measured may predate it (before_after.sh)
-        rows.insert(2, ("ParallelEnv N=4, 6-DOF with Heun's integrator (env-steps/s)",
-                        ours_parallel("six_dof_heun"), mpe2_parallel(),
-                        "MPE2 simple_spread N=4", 2.0))
+    cheaper = (("six_dof_heun", "Heun's integrator"), ("six_dof_ab2", "Adams-Bashforth"))
+    for k, (plant, integrator) in enumerate(c for c in cheaper if c[0] in PLANTS):
+        # (the package measured may predate them: before_after.sh)
+        rows.insert(2 + k, (f"ParallelEnv N=4, 6-DOF with {integrator} (env-steps/s)",
+                            ours_parallel(plant), mpe2_parallel(), "MPE2 simple_spread N=4",
+                            2.0))
     if args.large:
         rows.append(("CoopVecEnv 16384 agents (agent-steps/s)", ours_vec(16384),
                      vmas_vec(4096), "VMAS 4096 envs", 1.0))

@@ -4,12 +4,14 @@ Run: python benchmarks/bench_plants.py [--quick]
 
 Targets: point-mass >= 5,000,000/s at B*N = 4096; 6-DOF >= 100,000/s at 4096 and
 >= 10,000/s at 4 (the ParallelEnv case). Random commands within the limits, calm air; the
-figures include the Python-side validation of every call. "six_dof_heun" is the 6-DOF with
-Heun's integrator instead of RK4.
+figures include the Python-side validation of every call. "six_dof_heun" and "six_dof_ab2"
+are the 6-DOF with Heun's and the two-step Adams-Bashforth integrator instead of RK4.
 
 Then the 6-DOF's accuracy for each integrator and internal step: the largest position
 difference over 12 km of flight (turns both ways at up to the overload limit, speed changes,
-in moderate turbulence) from the same flight integrated by RK4 at 0.0025 s.
+in moderate turbulence) from the same flight integrated by RK4 at 0.0025 s, whose autopilot
+samples at 400 Hz (the targets' measure); and, at 0.01 s, from the same aircraft with its
+100 Hz autopilot integrated by RK4 at 0.0025 s (the integrator's own error).
 """
 
 from __future__ import annotations
@@ -27,8 +29,9 @@ from uav_coop_env.plants import (
     make_plant,
 )
 
-TARGETS = {("point_mass", 4096): 5e6, ("six_dof", 4096): 1e5, ("six_dof", 4): 1e4,
-           ("six_dof_heun", 4096): 1e5, ("six_dof_heun", 4): 1e4}
+TARGETS = {("point_mass", 4096): 5e6,
+           **{(name, bodies): target for name in ("six_dof", "six_dof_heun", "six_dof_ab2")
+              for bodies, target in ((4096, 1e5), (4, 1e4))}}
 
 
 def rate(plant, bodies: int, seconds: float) -> float:
@@ -47,14 +50,17 @@ def rate(plant, bodies: int, seconds: float) -> float:
 
 
 def position_error_m(internal_dt_s: float, integrator: str = "rk4",
-                     reference_dt_s: float = 0.0025, distance_m: float = 12_000.0) -> float:
+                     reference_dt_s: float = 0.0025, distance_m: float = 12_000.0,
+                     reference_autopilot_substeps: int = 1) -> float:
     """Largest distance, over ``distance_m`` of flight of 4 UAVs, between the 6-DOF flown
-    by ``integrator`` at ``internal_dt_s`` and by RK4 at ``reference_dt_s`` (the same
-    commands and air), m."""
+    by ``integrator`` at ``internal_dt_s`` and by RK4 at ``reference_dt_s`` with its
+    autopilot sampled every ``reference_autopilot_substeps`` substeps (the same commands
+    and air), m."""
     from uav_coop_env.disturbances import DisturbanceConfig, DisturbanceModel
 
     plants = [SixDofPlant(SixDofConfig(internal_dt_s=internal_dt_s, integrator=integrator)),
-              SixDofPlant(SixDofConfig(internal_dt_s=reference_dt_s))]
+              SixDofPlant(SixDofConfig(internal_dt_s=reference_dt_s,
+                                       autopilot_substeps=reference_autopilot_substeps))]
     v0, n_max = plants[0].limits.nominal_speed_mps, plants[0].limits.max_overload
     steps = int(distance_m / (v0 * 0.5))
     rng = np.random.default_rng(1)
@@ -85,6 +91,7 @@ def main() -> None:
         "point_mass": PointMassPlant(),
         "six_dof": SixDofPlant(),
         "six_dof_heun": make_plant("six_dof_heun"),
+        "six_dof_ab2": make_plant("six_dof_ab2"),
         "six_dof (internal step 0.02 s)": SixDofPlant(SixDofConfig(internal_dt_s=0.02)),
         "point_mass (internal step 0.1 s)": PointMassPlant(PointMassConfig(internal_dt_s=0.1)),
     }
@@ -95,9 +102,14 @@ def main() -> None:
             target = TARGETS.get((name, bodies))
             note = "" if target is None else f"{target:,.0f} ({r / target:.2f}x)"
             print(f"{name:34s} {bodies:>6d} {r:>15,.0f}  {note}")
-    for integrator, h in (("rk4", 0.01), ("rk4", 0.02), ("heun", 0.01), ("heun", 0.02)):
+    for integrator, h in (("rk4", 0.01), ("rk4", 0.02), ("heun", 0.01), ("heun", 0.02),
+                          ("ab2", 0.01), ("ab2", 0.02)):
         print(f"six_dof, {integrator} at {h:g} s: largest position error over 12 km against "
-              f"RK4 at 0.0025 s: {position_error_m(h, integrator):.3g} m")
+              f"RK4 at 0.0025 s (autopilot at 400 Hz): {position_error_m(h, integrator):.3g} m")
+    for integrator in ("rk4", "heun", "ab2"):
+        error = position_error_m(0.01, integrator, reference_autopilot_substeps=4)
+        print(f"six_dof, {integrator} at 0.01 s: largest position error over 12 km against "
+              f"RK4 at 0.0025 s with the same 100 Hz autopilot: {error:.3g} m")
 
 
 if __name__ == "__main__":

@@ -23,6 +23,8 @@ from uav_coop_env.plants._six_dof_kernel import flow_angles
 LEVEL = SixDofPlant(SixDofConfig(level_flight=True))
 FULL = SixDofPlant(SixDofConfig(level_flight=False))
 HEUN = make_plant("six_dof_heun")  # level flight, Heun's integrator
+AB2 = make_plant("six_dof_ab2")  # level flight, two-step Adams-Bashforth
+FULL_AB2 = SixDofPlant(SixDofConfig(level_flight=False, integrator="ab2"))
 POINT = PointMassPlant()
 
 
@@ -82,8 +84,8 @@ def test_recovers_from_an_upset_to_straight_and_level():
 
 
 # ----- steady turns -------------------------------------------------------------------------
-@pytest.mark.parametrize("plant", [LEVEL, FULL, HEUN, POINT],
-                         ids=["level", "full", "heun", "point_mass"])
+@pytest.mark.parametrize("plant", [LEVEL, FULL, HEUN, AB2, FULL_AB2, POINT],
+                         ids=["level", "full", "heun", "ab2", "full_ab2", "point_mass"])
 @pytest.mark.parametrize("speed", [80.0, 100.0, 120.0])
 @pytest.mark.parametrize("n_z", [0.5, 1.0, -1.0])
 def test_steady_turn_rate_and_radius_match_closed_form(plant, speed, n_z):
@@ -106,12 +108,15 @@ def test_steady_turn_rate_and_radius_match_closed_form(plant, speed, n_z):
 
 
 # ----- step responses -----------------------------------------------------------------------
-@pytest.mark.parametrize("plant", [LEVEL, FULL, HEUN], ids=["level", "full", "heun"])
+@pytest.mark.parametrize("plant", [LEVEL, FULL, HEUN, AB2, FULL_AB2],
+                         ids=["level", "full", "heun", "ab2", "full_ab2"])
 @pytest.mark.parametrize("n_z", [0.5, 1.0, -1.0])
 def test_overload_step_response(plant, n_z):
-    dt = 0.01
+    # Read every substep; AB2's steps of several substeps (a one-substep step of it is a
+    # Heun step), every fifth.
+    dt = 0.05 if plant.config.integrator == "ab2" else 0.01
     s0 = plant.initial_state(np.array([[0.0, 0.0, 0.0]]))
-    hist = _fly(plant, s0, _constant(n_z, 100.0, 1000), dt=dt)[:, 0, 0]
+    hist = _fly(plant, s0, _constant(n_z, 100.0, round(10.0 / dt)), dt=dt)[:, 0, 0]
     n = hist[:, SixDof.N_Z] / n_z
     t = dt * np.arange(1, n.size + 1)
     rise = t[np.argmax(n >= 0.9)]
@@ -122,7 +127,8 @@ def test_overload_step_response(plant, n_z):
     assert tail.mean() == pytest.approx(1.0, abs=0.01)
 
 
-@pytest.mark.parametrize("plant", [LEVEL, HEUN, POINT], ids=["six_dof", "heun", "point_mass"])
+@pytest.mark.parametrize("plant", [LEVEL, HEUN, AB2, POINT],
+                         ids=["six_dof", "heun", "ab2", "point_mass"])
 @pytest.mark.parametrize("target", [80.0, 120.0])
 def test_speed_steps_settle_within_60_s(plant, target):
     s0 = plant.initial_state(np.array([[0.0, 0.0, 0.0]]))
@@ -143,7 +149,8 @@ def test_point_mass_speed_response_is_first_order():
 
 
 # ----- disturbances -------------------------------------------------------------------------
-@pytest.mark.parametrize("plant", [LEVEL, HEUN, POINT], ids=["six_dof", "heun", "point_mass"])
+@pytest.mark.parametrize("plant", [LEVEL, HEUN, AB2, POINT],
+                         ids=["six_dof", "heun", "ab2", "point_mass"])
 def test_constant_wind_displaces_the_track_by_wind_times_time(plant):
     wind = np.array([3.0, -4.0])
     s0 = plant.initial_state(np.array([[0.0, 0.0, 1.0]]))
@@ -156,7 +163,8 @@ def test_constant_wind_displaces_the_track_by_wind_times_time(plant):
     assert windy[lay.V] == pytest.approx(calm[lay.V], abs=1e-6)  # airspeed unaffected
 
 
-@pytest.mark.parametrize("plant", [LEVEL, HEUN, POINT], ids=["six_dof", "heun", "point_mass"])
+@pytest.mark.parametrize("plant", [LEVEL, HEUN, AB2, POINT],
+                         ids=["six_dof", "heun", "ab2", "point_mass"])
 @pytest.mark.parametrize("bias", [0.02, 0.05])
 def test_actuator_bias_scales_the_turn_rate(plant, bias):
     s0 = plant.initial_state(np.array([[0.0, 0.0, 0.0]]))
@@ -192,7 +200,8 @@ def test_six_dof_and_point_mass_paths_agree_within_2_percent():
     assert gap.max() < 0.02 * flown
 
 
-@pytest.mark.parametrize("plant", [LEVEL, FULL, POINT], ids=["level", "full", "point_mass"])
+@pytest.mark.parametrize("plant", [LEVEL, FULL, AB2, POINT],
+                         ids=["level", "full", "ab2", "point_mass"])
 def test_batch_of_8_equals_each_alone(plant):
     rng = np.random.default_rng(1)
     poses = np.column_stack([rng.uniform(-2e4, 2e4, (8, 2)), rng.uniform(0, 6, 8)])
@@ -207,12 +216,9 @@ def test_batch_of_8_equals_each_alone(plant):
         np.testing.assert_allclose(alone[:, 0], together[:, b], atol=1e-9, rtol=0)
 
 
-@pytest.mark.parametrize("level_flight", [True, False])
-def test_heun_is_as_close_to_a_fine_rk4_flight_as_rk4_is(level_flight):
-    """Heun's method at 0.01 s against RK4 at 0.0025 s over 60 s of turns both ways and
-    speed changes in a ramping wind: within a quarter more than RK4 at 0.01 s is (both errors
-    come mostly from sampling the autopilot at 100 Hz), and its own error shrinks with its
-    step (it converges)."""
+def _turning_flight(level_flight: bool):
+    """60 s of turns both ways and speed changes in a ramping wind, 4 UAVs: a function of
+    the plant config's fields that returns the ``(T, 1, 4, 2)`` positions flown."""
     rng = np.random.default_rng(11)
     commands = []
     for _ in range(6):  # 6 legs of 10 s
@@ -223,25 +229,67 @@ def test_heun_is_as_close_to_a_fine_rk4_flight_as_rk4_is(level_flight):
                        np.zeros((1, 4)))
     poses = np.column_stack([np.arange(4) * 3000.0, np.zeros(4), rng.uniform(0, 6, 4)])[None]
 
-    def flown(integrator, h):
-        plant = SixDofPlant(SixDofConfig(level_flight=level_flight, integrator=integrator,
-                                         internal_dt_s=h))
+    def flown(**fields):
+        plant = SixDofPlant(SixDofConfig(level_flight=level_flight, **fields))
         hist = _fly(plant, plant.initial_state(poses), commands, wind)
         return hist[..., [SixDof.X, SixDof.Z]]
 
-    fine = flown("rk4", 0.0025)
+    return flown
 
-    def error(integrator, h):
-        return float(np.hypot(*np.moveaxis(flown(integrator, h) - fine, -1, 0)).max())
 
-    rk4, heun, heun_coarse = error("rk4", 0.01), error("heun", 0.01), error("heun", 0.02)
-    assert 0.0 < heun <= 1.25 * rk4
-    assert heun_coarse > 1.5 * heun
+def _largest_gap(a, b):
+    return float(np.hypot(*np.moveaxis(a - b, -1, 0)).max())
+
+
+@pytest.mark.parametrize(("integrator", "within"), [("heun", 1.25), ("ab2", 1.5)])
+@pytest.mark.parametrize("level_flight", [True, False])
+def test_cheaper_integrators_are_about_as_close_to_a_fine_rk4_flight_as_rk4_is(
+        level_flight, integrator, within):
+    """Heun's and the Adams-Bashforth method at 0.01 s against RK4 at 0.0025 s (its autopilot
+    at 400 Hz) over ``_turning_flight``: within a quarter (Heun) or a half (AB2) more than
+    RK4 at 0.01 s is (the errors come mostly from sampling the autopilot at 100 Hz), and
+    further off at 0.02 s."""
+    flown = _turning_flight(level_flight)
+    fine = flown(integrator="rk4", internal_dt_s=0.0025)
+    rk4 = _largest_gap(flown(integrator="rk4"), fine)
+    cheap = _largest_gap(flown(integrator=integrator), fine)
+    coarse = _largest_gap(flown(integrator=integrator, internal_dt_s=0.02), fine)
+    assert 0.0 < cheap <= within * rk4
+    assert coarse > 1.5 * cheap
+
+
+@pytest.mark.parametrize("level_flight", [True, False])
+def test_integrators_converge_on_the_aircraft_with_its_100_hz_autopilot(level_flight):
+    """The integrators' own error: against the same aircraft and 100 Hz autopilot integrated
+    by RK4 at 0.0025 s (``autopilot_substeps`` = 4), RK4 at 0.01 s is the closest, then Heun,
+    then AB2 (under a metre in 60 s), and halving the step with the autopilot kept at 100 Hz
+    cuts each error by more than 2.5x."""
+    flown = _turning_flight(level_flight)
+    fine = flown(integrator="rk4", internal_dt_s=0.0025, autopilot_substeps=4)
+    errors = {}
+    for integrator in ("rk4", "heun", "ab2"):
+        errors[integrator] = _largest_gap(flown(integrator=integrator), fine)
+        half = _largest_gap(flown(integrator=integrator, internal_dt_s=0.005,
+                                  autopilot_substeps=2), fine)
+        assert half < errors[integrator] / 2.5, integrator
+    assert 0.0 < errors["rk4"] < errors["heun"] < errors["ab2"] < 1.0
+
+
+def test_the_autopilot_period_is_checked():
+    for bad in (0, 101, 2.0, True):
+        with pytest.raises(ValueError, match=r"autopilot_substeps must be an integer in "
+                                             r"\[1, 100\]"):
+            SixDofConfig(autopilot_substeps=bad)
+    plant = SixDofPlant(SixDofConfig(autopilot_substeps=4))
+    s = plant.initial_state(np.zeros((1, 1, 3)))
+    plant.step(s, _constant(0.5, 100.0, 1)[0], dt=0.04)
+    with pytest.raises(ValueError, match="not a whole multiple of the autopilot period"):
+        plant.step(s, _constant(0.5, 100.0, 1)[0], dt=0.05)
 
 
 # ----- robustness -----------------------------------------------------------------------------
-@pytest.mark.parametrize("plant", [LEVEL, FULL, HEUN, POINT],
-                         ids=["level", "full", "heun", "point_mass"])
+@pytest.mark.parametrize("plant", [LEVEL, FULL, HEUN, AB2, FULL_AB2, POINT],
+                         ids=["level", "full", "heun", "ab2", "full_ab2", "point_mass"])
 def test_random_commands_beyond_limits_stay_finite_and_in_envelope(plant):
     rng = np.random.default_rng(2)
     m = 1000
@@ -284,12 +332,14 @@ def test_non_finite_command_names_the_entry(name, index, value, field):
         plant.step(s, cmd)
 
 
-def test_the_heun_plant_is_the_six_dof_with_heun_and_integrators_are_checked():
-    plant = make_plant("six_dof_heun")
+@pytest.mark.parametrize("integrator", ["heun", "ab2"])
+def test_the_cheaper_plants_are_the_six_dof_with_their_integrator(integrator):
+    plant = make_plant(f"six_dof_{integrator}")
     assert isinstance(plant, SixDofPlant)
-    assert plant.config == SixDofConfig(integrator="heun")
+    assert plant.config == SixDofConfig(integrator=integrator)
     assert make_plant("six_dof").config.integrator == "rk4"
-    with pytest.raises(ValueError, match=r"integrator must be one of \('rk4', 'heun'\)"):
+    with pytest.raises(ValueError,
+                       match=r"integrator must be one of \('rk4', 'heun', 'ab2'\); got 'euler'"):
         SixDofConfig(integrator="euler")
 
 

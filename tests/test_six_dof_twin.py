@@ -115,9 +115,11 @@ def numpy_actuator_rates(y, u, p):
     return out
 
 
-def numpy_step(state, command, wind, wind_rate, bias, p, n_sub, h, integrator="rk4"):
-    """One decision step of every body: RK4 (or Heun's method), the autopilot sampled per
-    substep and held."""
+def numpy_step(state, command, wind, wind_rate, bias, p, n_sub, h, integrator="rk4",
+               autopilot_substeps=1):
+    """One decision step of every body: RK4 (or Heun's method, or the two-step
+    Adams-Bashforth method started by a Heun step, its previous slope taken under the input
+    now held), the autopilot sampled every ``autopilot_substeps`` substeps and held."""
     y = state.copy()
     n_cmd = np.clip(command[:, 0], -p[k.I_NMAX], p[k.I_NMAX]) * (1.0 + bias)
     v_cmd = np.clip(command[:, 1], p[k.I_VMIN], p[k.I_VMAX])
@@ -131,8 +133,10 @@ def numpy_step(state, command, wind, wind_rate, bias, p, n_sub, h, integrator="r
         return rigid + numpy_actuator_rates(yy, u, p)
 
     t = 0.0
-    for _ in range(n_sub):
-        for m in range(y.shape[0]):  # the control law, sampled at the substep's start
+    previous = None  # AB2: the last substep's state
+    for i in range(n_sub):
+        # The control law, sampled at the start of every autopilot_substeps-th substep.
+        for m in range(y.shape[0] if i % autopilot_substeps == 0 else 0):
             k.rigid_body(y[m], wind[m] + wind_rate[m] * t, wind_rate[m], rho[m], p, scratch,
                          flow, math.cos(y[m, k.TH]), math.sin(y[m, k.TH]))
             k.autopilot(y[m], flow, n_cmd[m], v_cmd[m], p, u[m],
@@ -140,8 +144,15 @@ def numpy_step(state, command, wind, wind_rate, bias, p, n_sub, h, integrator="r
         nx = k.NX
         k1 = deriv(y, t)
         yt = y.copy()
-        if integrator == "heun":  # the explicit trapezoid
+        if integrator == "ab2" and previous is not None:
+            slope = 1.5 * k1 - 0.5 * deriv(previous, t - h)  # under the input held now
+            previous = y.copy()
+            y[:, :nx] += h * slope
+            t += h
+            continue
+        if integrator in ("heun", "ab2"):  # the explicit trapezoid
             yt[:, :nx] = y[:, :nx] + h * k1
+            previous = y.copy()
             y[:, :nx] += 0.5 * h * (k1 + deriv(yt, t + h))
             t += h
             continue
@@ -156,9 +167,10 @@ def numpy_step(state, command, wind, wind_rate, bias, p, n_sub, h, integrator="r
     return y
 
 
-def _flown_states(level_flight: bool, rng, integrator: str = "rk4"):
+def _flown_states(level_flight: bool, rng, integrator: str = "rk4", autopilot_substeps=1):
     """A batch of states that have manoeuvred: turning, banked, off trim, actuators moving."""
-    plant = SixDofPlant(SixDofConfig(level_flight=level_flight, integrator=integrator))
+    plant = SixDofPlant(SixDofConfig(level_flight=level_flight, integrator=integrator,
+                                     autopilot_substeps=autopilot_substeps))
     n = 12
     poses = np.column_stack([rng.uniform(-5e3, 5e3, (n, 2)), rng.uniform(-np.pi, np.pi, n)])
     state = plant.initial_state(poses[None], speed_mps=rng.uniform(85.0, 115.0, n)[None],
@@ -190,11 +202,13 @@ def test_rigid_body_derivative_equals_the_vector_form(level_flight):
         assert flow[k.F_BETA] == pytest.approx(beta[m], abs=1e-12)
 
 
-@pytest.mark.parametrize("integrator", ["rk4", "heun"])
+@pytest.mark.parametrize(("integrator", "autopilot_substeps"),
+                         [("rk4", 1), ("heun", 1), ("ab2", 1), ("rk4", 5), ("ab2", 5)])
 @pytest.mark.parametrize("level_flight", [True, False])
-def test_compiled_step_equals_the_numpy_integrator(level_flight, integrator):
+def test_compiled_step_equals_the_numpy_integrator(level_flight, integrator,
+                                                   autopilot_substeps):
     rng = np.random.default_rng(7 + level_flight)
-    plant, state = _flown_states(level_flight, rng, integrator)
+    plant, state = _flown_states(level_flight, rng, integrator, autopilot_substeps)
     p = plant._params
     n = len(state)
     command = np.column_stack([rng.uniform(-1.2, 1.2, n), rng.uniform(75.0, 125.0, n)])
@@ -204,7 +218,8 @@ def test_compiled_step_equals_the_numpy_integrator(level_flight, integrator):
     h = plant.config.internal_dt_s
     out = np.empty_like(state)
     k.step_bodies(state, command, wind, wind_rate, bias, p, 50, h, out)
-    twin = numpy_step(state, command, wind, wind_rate, bias, p, 50, h, integrator)
+    twin = numpy_step(state, command, wind, wind_rate, bias, p, 50, h, integrator,
+                      autopilot_substeps)
     # Over 0.5 s of flight: positions to a millimetre, angles to micro-radians.
     np.testing.assert_allclose(out[:, [k.X, k.Z, k.ALT]], twin[:, [k.X, k.Z, k.ALT]],
                                atol=1e-3, rtol=0)

@@ -84,8 +84,9 @@ class EnvConfig:
     starts that one departure turn per UAV keeps ``safety_distance_m`` apart) or a
     ``Scenario``."""
     plant: str = "six_dof"
-    """A name in ``plants.PLANTS``: "six_dof" (paper Eq. (1)/(2)), "six_dof_heun" (the same,
-    a cheaper integrator, ~1.5-1.8x the plant's speed) or "point_mass" (fast)."""
+    """A name in ``plants.PLANTS``: "six_dof" (paper Eq. (1)/(2)), "six_dof_heun" and
+    "six_dof_ab2" (the same, cheaper integrators: ~1.5-1.8x and ~4x the plant's speed) or
+    "point_mass" (fast)."""
     n_uavs: int = bounded(4, 1, 64, integer=True)
     """Team size N (the paper scenario has exactly 4)."""
     max_cycles: int = bounded(1200, 1, 100000, integer=True)

@@ -3,7 +3,8 @@ point-mass model for fast training.
 
 Both take states ``(B, N, columns)`` and ``step(state, command, disturbance, dt)`` with
 ``command[..., :] = (n_z, airspeed_mps)``; ``make_plant(name)`` picks one of ``PLANTS``:
-"six_dof", "six_dof_heun" (the same aircraft, a cheaper integrator) or "point_mass".
+"six_dof", "six_dof_heun" and "six_dof_ab2" (the same aircraft, cheaper integrators) or
+"point_mass".
 """
 
 from __future__ import annotations
@@ -22,6 +23,7 @@ from uav_coop_env.plants.six_dof import (
     SixDofConfig,
     SixDofPlant,
     TrimPoint,
+    ab2_config,
     heun_config,
     trim_level,
 )
@@ -45,9 +47,11 @@ def register_plant(name: str, plant_class: type, config_class: Callable[..., Any
 
 register_plant("six_dof", SixDofPlant, SixDofConfig)
 register_plant("point_mass", PointMassPlant, PointMassConfig)
-#: The 6-DOF with Heun's integrator: ~1.5-1.8x the speed at the same accuracy against a fine
-#: RK4 flight; not the tasks' default (their published results use RK4).
+#: The 6-DOF with cheaper integrators, about as close to a fine RK4 flight as RK4 at the same
+#: step: Heun's method (~1.5-1.8x the speed) and two-step Adams-Bashforth (~4x). Neither is
+#: the tasks' default (their published results use RK4).
 register_plant("six_dof_heun", SixDofPlant, heun_config)
+register_plant("six_dof_ab2", SixDofPlant, ab2_config)
 
 
 def make_plant(name: str, config: Any = None, limits: CommandLimits | None = None) -> Any:

@@ -1,5 +1,6 @@
 """Compiled 6-DOF step: Eq. (1) (and Eq. (2) in level flight), actuators, autopilot, and the
-integrator (RK4, or Heun's second-order method: ``SixDofConfig.integrator``).
+integrator (RK4, Heun's second-order method, or the two-step Adams-Bashforth method:
+``SixDofConfig.integrator``).
 
 Everything here works on one body at a time inside a loop over all B*N bodies, so numba
 keeps the state in registers; the parameter vector is built from the frozen dataclasses by
@@ -31,6 +32,7 @@ import math
 import numpy as np
 from numba import njit
 
+from uav_coop_env.angles import rotate_unit
 from uav_coop_env.atmosphere import GRAVITY_MPS2, isa_density_jit
 from uav_coop_env.plants.layout import SIX_DOF_INTEGRATED, SixDof
 
@@ -50,17 +52,20 @@ PARAM_NAMES = (
     "tau_fin", "fin_rate", "max_aileron", "max_rudder", "max_elevator", "tau_thrust",
     "roll_w", "roll_z", "pitch_w", "pitch_z", "yaw_w", "yaw_z", "speed_gain",
     "alt_gain", "alt_rate_gain", "max_bank", "max_alpha", "n_max", "v_min", "v_max",
-    "level", "heun",
+    "level", "integrator", "autopilot_substeps",
 )
 (I_MASS, I_S, I_L, I_JX, I_JY, I_JZ, I_PMAX, I_CL0, I_CLA, I_CLD, I_ALIN, I_ASTALL, I_CD0,
  I_K, I_CZB, I_CZD, I_MXB, I_MXD, I_MXP, I_MYB, I_MYD, I_MYR, I_MZ0, I_MZA, I_MZD, I_MZQ,
  I_TAUF, I_FRATE, I_DXMAX, I_DYMAX, I_DZMAX, I_TAUP, I_RW, I_RZ, I_PW, I_PZ, I_YW, I_YZ,
- I_KV, I_KH, I_KHD, I_BANK, I_AMAX, I_NMAX, I_VMIN, I_VMAX, I_LEVEL, I_HEUN) = range(
+ I_KV, I_KH, I_KHD, I_BANK, I_AMAX, I_NMAX, I_VMIN, I_VMAX, I_LEVEL, I_INTEGRATOR,
+ I_AP_EVERY) = range(
     len(PARAM_NAMES))
 # What rigid_body hands the autopilot (state-dependent quantities it would otherwise recompute).
 (F_ALPHA, F_BETA, F_SA, F_CA, F_CB, F_SGV, F_CGV, F_CTH, F_STH, F_CP, F_SP, F_CG, F_SG, F_QS,
  F_DRAG) = range(15)
 N_FLOW = 15
+#: Integrator codes (``p[I_INTEGRATOR]``), in the order of ``six_dof.INTEGRATORS``.
+RK4, HEUN, AB2 = 0, 1, 2
 
 
 @njit(cache=True, fastmath=True, inline="always")
@@ -130,13 +135,27 @@ def rigid_body(y, wind, wind_rate, rho, p, out, flow, cth, sth):
         cth: cos of ``y[TH]`` (``path_angle_trig``).
         sth: sin of ``y[TH]``.
     """
-    vel, pv = y[V], y[PV]
-    cpv, spv = math.cos(pv), math.sin(pv)
-    cp, sp = math.cos(y[PITCH]), math.sin(y[PITCH])
-    cg, sg = math.cos(y[ROLL]), math.sin(y[ROLL])
+    rigid_body_at(y, wind, wind_rate, rho, p, out, flow, cth, sth, attitude_trig(y))
+
+
+@njit(cache=True, fastmath=True, inline="always")
+def attitude_trig(y):
+    """``(cos, sin)`` of psi_V, pitch, roll and yaw - psi_V at state row ``y``, as the tuple
+    ``rigid_body_at`` takes."""
+    pv = y[PV]
     d = y[YAW] - pv
-    alpha, beta, sa, ca, sb, cb, sgv, cgv = flow_trig(cth, sth, cp, sp, cg, sg, math.cos(d),
-                                                      math.sin(d))
+    return (math.cos(pv), math.sin(pv), math.cos(y[PITCH]), math.sin(y[PITCH]),
+            math.cos(y[ROLL]), math.sin(y[ROLL]), math.cos(d), math.sin(d))
+
+
+@njit(cache=True, fastmath=True, inline="always")
+def rigid_body_at(y, wind, wind_rate, rho, p, out, flow, cth, sth, trig):
+    """``rigid_body`` with the cosines and sines of the angles given: ``trig`` =
+    ``attitude_trig(y)`` (cos, sin of psi_V, pitch, roll, yaw - psi_V), or the same carried
+    along by the angles' increments (``turn_trig``)."""
+    vel = y[V]
+    cpv, spv, cp, sp, cg, sg, cd, sd = trig
+    alpha, beta, sa, ca, sb, cb, sgv, cgv = flow_trig(cth, sth, cp, sp, cg, sg, cd, sd)
     qs = 0.5 * rho * vel * vel * p[I_S]
     qsl = qs * p[I_L]
     lv = p[I_L] / vel
@@ -306,6 +325,19 @@ def autopilot(y, flow, n_cmd, v_cmd, p, u, level_bank, level_n_total):
 
 
 @njit(cache=True, fastmath=True, inline="always")
+def turn_trig(trig, turn_pv, turn_pitch, turn_roll, turn_d):
+    """``attitude_trig``'s tuple after psi_V, pitch, roll and yaw - psi_V turned by the given
+    increments (rad): each (cos, sin) pair rotated (``angles.rotate_unit``: a series below
+    0.3 rad, round-off close), instead of eight trigonometric calls."""
+    cpv, spv, cp, sp, cg, sg, cd, sd = trig
+    cpv, spv = rotate_unit(cpv, spv, turn_pv)
+    cp, sp = rotate_unit(cp, sp, turn_pitch)
+    cg, sg = rotate_unit(cg, sg, turn_roll)
+    cd, sd = rotate_unit(cd, sd, turn_d)
+    return cpv, spv, cp, sp, cg, sg, cd, sd
+
+
+@njit(cache=True, fastmath=True, inline="always")
 def slope_at(y, yt, k_from, step, t_at, m, wind, wind_rate, u, rho, p, k_out, flow, w, level,
              cth0, sth0):
     """One stage of the integrator for body ``m``: ``k_out`` = the derivative at
@@ -321,10 +353,17 @@ def slope_at(y, yt, k_from, step, t_at, m, wind, wind_rate, u, rho, p, k_out, fl
 
 @njit(cache=True, fastmath=True)
 def step_bodies(state, command, wind, wind_rate, bias, p, n_sub, h, out):
-    """Advance every body one decision step of ``n_sub`` substeps of ``h`` seconds, each an
-    RK4 step or, where ``p[I_HEUN]`` is set, a step of Heun's method (the explicit trapezoid:
-    two derivative evaluations instead of four). The digital autopilot samples the state at
-    the start of each substep and holds its output over it either way.
+    """Advance every body one decision step of ``n_sub`` substeps of ``h`` seconds by the
+    integrator ``p[I_INTEGRATOR]``: RK4; Heun's method (the explicit trapezoid: two
+    derivative evaluations a substep instead of four); or the two-step Adams-Bashforth method
+    (AB2: y += h (3/2 f_i - 1/2 f_(i-1)), one evaluation a substep, the first substep a Heun
+    step since it has no previous slope; the servos' and throttle's part of f_(i-1) is taken
+    at the autopilot output now held, so the extrapolation does not run across the jump of
+    that output; the cosines and sines of the attitude angles are carried from substep to
+    substep by rotating them through each increment, so its evaluations take no
+    trigonometric call for them). The digital autopilot samples the state at the start of
+    every ``p[I_AP_EVERY]``-th substep (every one by default) and holds its output until the
+    next sample, in every case; ``n_sub`` must be a whole multiple of that.
 
     Args:
         state: ``(M, NS)`` states (SixDof layout).
@@ -346,9 +385,12 @@ def step_bodies(state, command, wind, wind_rate, bias, p, n_sub, h, out):
     k4 = np.empty(nx)
     u = np.empty(4)
     w = np.empty(3)
+    kp = np.empty(nx)  # AB2: the previous substep's slope
+    y_prev = np.empty(state.shape[1])  # AB2: the previous substep's state
     flow = np.empty(N_FLOW)
     level = p[I_LEVEL] > 0.5
-    heun = p[I_HEUN] > 0.5
+    integrator = int(p[I_INTEGRATOR])
+    autopilot_every = int(p[I_AP_EVERY])
     for m in range(state.shape[0]):
         for j in range(state.shape[1]):
             y[j] = state[m, j]
@@ -360,20 +402,37 @@ def step_bodies(state, command, wind, wind_rate, bias, p, n_sub, h, out):
         cth0, sth0 = math.cos(y[TH]), math.sin(y[TH])
         level_bank, level_n_total = turn_demand(n_cmd, 1.0, p[I_BANK])
         t = 0.0
-        for _ in range(n_sub):
+        trig = attitude_trig(y)
+        for i in range(n_sub):
             for j in range(3):
                 w[j] = wind[m, j] + wind_rate[m, j] * t
-            # The digital autopilot samples the state once per substep and holds its output;
-            # it reuses the first stage's trigonometry (same state).
+            # The digital autopilot samples the state and holds its output; it reuses the
+            # first stage's trigonometry (same state).
             cth, sth = path_angle_trig(y, level, cth0, sth0)
-            rigid_body(y, w, wind_rate[m], rho, p, k1, flow, cth, sth)
-            autopilot(y, flow, n_cmd, v_cmd, p, u, level_bank, level_n_total)
+            if integrator != AB2 or i == 1:  # AB2 carries them from its second substep on
+                trig = attitude_trig(y)
+            rigid_body_at(y, w, wind_rate[m], rho, p, k1, flow, cth, sth, trig)
+            if i % autopilot_every == 0:
+                autopilot(y, flow, n_cmd, v_cmd, p, u, level_bank, level_n_total)
             actuator_rates(y, u, p, k1)
-            if heun:  # the explicit trapezoid: the slope at the Euler predictor, averaged
+            if integrator == AB2 and i > 0:
+                actuator_rates(y_prev, u, p, kp)  # the previous slope under the input held now
+                turn_pv = h * (1.5 * k1[PV] - 0.5 * kp[PV])
+                turn_yaw = h * (1.5 * k1[YAW] - 0.5 * kp[YAW])
+                trig = turn_trig(trig, turn_pv, h * (1.5 * k1[PITCH] - 0.5 * kp[PITCH]),
+                                 h * (1.5 * k1[ROLL] - 0.5 * kp[ROLL]), turn_yaw - turn_pv)
+                for j in range(nx):
+                    y_prev[j] = y[j]
+                    y[j] += h * (1.5 * k1[j] - 0.5 * kp[j])
+                    kp[j] = k1[j]
+            elif integrator != RK4:  # Heun (and AB2's first substep): the explicit trapezoid,
+                # the slope at the Euler predictor averaged with the slope at the start
                 slope_at(y, yt, k1, h, t + h, m, wind, wind_rate, u, rho, p, k2, flow, w,
                          level, cth0, sth0)
                 for j in range(nx):
+                    y_prev[j] = y[j]
                     y[j] += 0.5 * h * (k1[j] + k2[j])
+                    kp[j] = k1[j]
             else:  # RK4
                 slope_at(y, yt, k1, 0.5 * h, t + 0.5 * h, m, wind, wind_rate, u, rho, p, k2,
                          flow, w, level, cth0, sth0)

@@ -15,6 +15,7 @@ from numpy.typing import ArrayLike, NDArray
 import uav_coop_env.plants._six_dof_kernel as kernel
 from uav_coop_env.atmosphere import GRAVITY_MPS2, isa_density
 from uav_coop_env.config_fields import require_positive
+from uav_coop_env.disturbances.sample import Disturbance
 from uav_coop_env.plants.aero import AeroModel
 from uav_coop_env.plants.base import BatchedPlant, CommandLimits
 from uav_coop_env.plants.layout import SixDof
@@ -72,8 +73,9 @@ class AutopilotGains:
         require_positive(self)
 
 
-#: The 6-DOF plant's integrators (``SixDofConfig.integrator``).
-INTEGRATORS = ("rk4", "heun")
+#: The 6-DOF plant's integrators (``SixDofConfig.integrator``) and their kernel codes.
+INTEGRATOR_CODES = {"rk4": kernel.RK4, "heun": kernel.HEUN, "ab2": kernel.AB2}
+INTEGRATORS = tuple(INTEGRATOR_CODES)
 
 
 @dataclass(frozen=True)
@@ -88,21 +90,36 @@ class SixDofConfig:
     """Eq. (2), the paper's simulated mode: theta = 0 and altitude constant. False: the full
     Eq. (1) with altitude held by the autopilot."""
     internal_dt_s: float = 0.01
-    """Integrator substep, s, which is also the autopilot's sample period (it samples the
-    state once per substep and holds its output); a decision step must be a whole multiple
-    of it."""
+    """Integrator substep, s, which is also the autopilot's sample period unless
+    ``autopilot_substeps`` says otherwise (it samples the state and holds its output); a
+    decision step must be a whole multiple of it."""
     integrator: str = "rk4"
     """"rk4" (classical Runge-Kutta, four derivative evaluations a substep; what every
-    published 6-DOF result used) or "heun" (Heun's second-order method, two evaluations:
-    ~1.5-1.8x the plant's speed, and at 0.01 s as close to a 0.0025 s RK4 flight as RK4 at
-    0.01 s is, because sampling the autopilot at 100 Hz, not the integrator, sets that
-    error; ``docs/speed.md``). The plant ``"six_dof_heun"`` is this plant with "heun"."""
+    published 6-DOF result used), "heun" (Heun's second-order method, two evaluations:
+    ~1.5-1.8x the plant's speed) or "ab2" (the two-step Adams-Bashforth method, one
+    evaluation a substep and no trigonometric call for the attitude: ~4x the plant's speed).
+    At 0.01 s all three stay about as close to a 0.0025 s RK4 flight (whose autopilot runs at
+    400 Hz) as each other, because sampling the autopilot at 100 Hz, not the integrator,
+    sets most of that error; against the same 100 Hz aircraft integrated finely, RK4 is
+    closest, then Heun, then AB2 (``docs/speed.md``). The plants ``"six_dof_heun"`` and
+    ``"six_dof_ab2"`` are this plant with "heun" and "ab2"."""
+    autopilot_substeps: int = 1
+    """The autopilot samples the state every this many substeps and holds its output in
+    between (its period is ``autopilot_substeps * internal_dt_s``); a decision step must be
+    a whole multiple of that period. Above 1 only to integrate the aircraft more finely than
+    its autopilot is sampled, as the accuracy reference of ``benchmarks/bench_plants.py``
+    does (RK4 at 0.0025 s with the autopilot at 100 Hz: 4)."""
 
     def __post_init__(self) -> None:
         if not 1e-4 <= self.internal_dt_s <= 0.05:
             raise ValueError(f"internal_dt_s must be in [1e-4, 0.05] s; got {self.internal_dt_s}")
         if self.integrator not in INTEGRATORS:
             raise ValueError(f"integrator must be one of {INTEGRATORS}; got {self.integrator!r}")
+        if (isinstance(self.autopilot_substeps, bool)
+                or not isinstance(self.autopilot_substeps, int | np.integer)
+                or not 1 <= self.autopilot_substeps <= 100):
+            raise ValueError("autopilot_substeps must be an integer in [1, 100]; got "
+                             f"{self.autopilot_substeps!r}")
 
 
 def pack_parameters(config: SixDofConfig) -> NDArray[np.float64]:
@@ -131,7 +148,8 @@ def pack_parameters(config: SixDofConfig) -> NDArray[np.float64]:
         "alt_rate_gain": ap.altitude_rate_gain_per_s, "max_bank": np.deg2rad(ap.max_bank_deg),
         "max_alpha": np.deg2rad(ap.max_alpha_deg), "n_max": lim.max_overload,
         "v_min": v_min, "v_max": v_max, "level": 1.0 if config.level_flight else 0.0,
-        "heun": 1.0 if config.integrator == "heun" else 0.0,
+        "integrator": float(INTEGRATOR_CODES[config.integrator]),
+        "autopilot_substeps": float(config.autopilot_substeps),
     }
     return np.array([float(values[name]) for name in kernel.PARAM_NAMES])
 
@@ -180,6 +198,12 @@ def heun_config(**fields: Any) -> SixDofConfig:
     return SixDofConfig(**{"integrator": "heun", **fields})
 
 
+def ab2_config(**fields: Any) -> SixDofConfig:
+    """A ``SixDofConfig`` with the two-step Adams-Bashforth integrator (the config of the
+    ``"six_dof_ab2"`` plant); ``fields`` as for ``SixDofConfig``."""
+    return SixDofConfig(**{"integrator": "ab2", **fields})
+
+
 class SixDofPlant(BatchedPlant):
     """Batched 6-DOF plant (paper Eq. (1)/(2)). State layout: ``layout.SixDof``."""
 
@@ -192,6 +216,15 @@ class SixDofPlant(BatchedPlant):
         if not isinstance(self.config, SixDofConfig):
             raise TypeError(f"config must be a SixDofConfig; got {type(config).__name__}")
         self._params = pack_parameters(self.config)
+
+    def step_trusted(self, state: NDArray[np.float64], command: NDArray[np.float64],
+                     disturbance: Disturbance, n_sub: int) -> NDArray[np.float64]:
+        """``BatchedPlant.step_trusted``; ``n_sub`` must hold whole autopilot periods."""
+        if n_sub % self.config.autopilot_substeps:
+            raise ValueError(
+                f"a decision step of {n_sub} substeps is not a whole multiple of the autopilot "
+                f"period of autopilot_substeps = {self.config.autopilot_substeps} substeps")
+        return super().step_trusted(state, command, disturbance, n_sub)
 
     def initial_state(self, poses: ArrayLike, speed_mps: ArrayLike | None = None,
                       altitude_m: ArrayLike | None = None) -> NDArray[np.float64]:
