@@ -216,6 +216,9 @@ class SixDofPlant(BatchedPlant):
         if not isinstance(self.config, SixDofConfig):
             raise TypeError(f"config must be a SixDofConfig; got {type(config).__name__}")
         self._params = pack_parameters(self.config)
+        #: Trims of one speed and altitude (the usual reset: every UAV at V0 and one height),
+        #: by (speed m/s, altitude m); the aero model is frozen, so a trim never changes.
+        self._trims: dict[tuple[float, float], TrimPoint] = {}
 
     def step_trusted(self, state: NDArray[np.float64], command: NDArray[np.float64],
                      disturbance: Disturbance, n_sub: int) -> NDArray[np.float64]:
@@ -243,7 +246,12 @@ class SixDofPlant(BatchedPlant):
         h = np.broadcast_to(self.config.limits.altitude_m if altitude_m is None else altitude_m,
                             shape).astype(np.float64)
         if (v == v.flat[0]).all() and (h == h.flat[0]).all():  # one trim serves all (usual)
-            trim = trim_level(self.config.aero, v.flat[:1], h.flat[:1])
+            key = (float(v.flat[0]), float(h.flat[0]))
+            if key not in self._trims:
+                if len(self._trims) >= 64:  # a sweep over many speeds: keep the memory bounded
+                    self._trims.clear()
+                self._trims[key] = trim_level(self.config.aero, v.flat[:1], h.flat[:1])
+            trim = self._trims[key]
         else:
             trim = trim_level(self.config.aero, v, h)
         s = np.zeros(shape + (len(SixDof),))
