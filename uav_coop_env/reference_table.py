@@ -67,7 +67,11 @@ class ReferenceTable:
 
     def _allocate(self, k: int) -> None:
         p, n = self._all_lengths.shape
-        self.x, self.z, self.psi, self.kappa = (np.empty((p, n, k)) for _ in range(4))
+        # One array, a sample's x, z, psi and kappa side by side (32 bytes): the projection
+        # reads a few samples around each UAV's foot in a table far larger than the cache,
+        # and so finds all four of a sample in one cache line instead of four.
+        samples = np.empty((p, n, k, 4))
+        self.x, self.z, self.psi, self.kappa = (samples[..., c] for c in range(4))
         self._runs = empty_runs((p, n), 8)  # see ``runs``
 
     def _sample_row(self, i: int) -> None:
