@@ -7,7 +7,8 @@
 # Run from the repository root, in a venv with the bench extra and pyswarms
 # (pip install torch==2.13.0 && pip install -e ".[bench]" pyswarms):
 #     bash benchmarks/before_after.sh OLD_COMMIT NEW_COMMIT > docs/results/speed_before_after.txt
-# Each commit is checked out into a temporary worktree (removed at the end).
+# Each commit is checked out into a temporary worktree (removed at the end). With ONLY=peers
+# in the environment only the peers benchmark runs (a few minutes instead of ~30).
 set -uo pipefail
 here=$(pwd)
 py=${PYTHON:-python}
@@ -29,6 +30,7 @@ for round in 1 2; do
         echo "=================== $tree, round $round"
         PYTHONPATH=$tmp/$tree $py "$here/benchmarks/bench_peers.py" --repeats 3 --large 2>&1 \
             | grep "^|\|medians"
+        [ "${ONLY:-}" = peers ] && continue
         echo "--- bench_env"
         PYTHONPATH=$tmp/$tree $py "$here/benchmarks/bench_env.py" 2>&1
         echo "--- bench_planners"
