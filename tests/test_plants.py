@@ -277,7 +277,7 @@ def test_integrators_converge_on_the_aircraft_with_its_100_hz_autopilot(level_fl
 
 def test_the_autopilot_period_is_checked():
     for bad in (0, 101, 2.0, True):
-        with pytest.raises(ValueError, match=r"autopilot_substeps must be an integer in "
+        with pytest.raises(ValueError, match=r"autopilot_substeps must be (an int )?in "
                                              r"\[1, 100\]"):
             SixDofConfig(autopilot_substeps=bad)
     plant = SixDofPlant(SixDofConfig(autopilot_substeps=4))

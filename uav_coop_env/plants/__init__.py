@@ -23,8 +23,7 @@ from uav_coop_env.plants.six_dof import (
     SixDofConfig,
     SixDofPlant,
     TrimPoint,
-    ab2_config,
-    heun_config,
+    integrator_config,
     trim_level,
 )
 
@@ -50,8 +49,8 @@ register_plant("point_mass", PointMassPlant, PointMassConfig)
 #: The 6-DOF with cheaper integrators, about as close to a fine RK4 flight as RK4 at the same
 #: step: Heun's method (~1.5-1.8x the speed) and two-step Adams-Bashforth (~4x). Neither is
 #: the tasks' default (their published results use RK4).
-register_plant("six_dof_heun", SixDofPlant, heun_config)
-register_plant("six_dof_ab2", SixDofPlant, ab2_config)
+for _integrator in ("heun", "ab2"):
+    register_plant(f"six_dof_{_integrator}", SixDofPlant, integrator_config(_integrator))
 
 
 def make_plant(name: str, config: Any = None, limits: CommandLimits | None = None) -> Any:

@@ -409,7 +409,7 @@ def step_bodies(state, command, wind, wind_rate, bias, p, n_sub, h, out):
             # The digital autopilot samples the state and holds its output; it reuses the
             # first stage's trigonometry (same state).
             cth, sth = path_angle_trig(y, level, cth0, sth0)
-            if integrator != AB2 or i == 1:  # AB2 carries them from its second substep on
+            if i > 0 and (integrator != AB2 or i == 1):  # AB2 carries them from then on
                 trig = attitude_trig(y)
             rigid_body_at(y, w, wind_rate[m], rho, p, k1, flow, cth, sth, trig)
             if i % autopilot_every == 0:
@@ -429,10 +429,12 @@ def step_bodies(state, command, wind, wind_rate, bias, p, n_sub, h, out):
                 # the slope at the Euler predictor averaged with the slope at the start
                 slope_at(y, yt, k1, h, t + h, m, wind, wind_rate, u, rho, p, k2, flow, w,
                          level, cth0, sth0)
+                if integrator == AB2:  # what its next substep extrapolates from
+                    for j in range(nx):
+                        y_prev[j] = y[j]
+                        kp[j] = k1[j]
                 for j in range(nx):
-                    y_prev[j] = y[j]
                     y[j] += 0.5 * h * (k1[j] + k2[j])
-                    kp[j] = k1[j]
             else:  # RK4
                 slope_at(y, yt, k1, 0.5 * h, t + 0.5 * h, m, wind, wind_rate, u, rho, p, k2,
                          flow, w, level, cth0, sth0)

@@ -6,6 +6,7 @@ dataclasses (one source for every number), trims the initial state and validates
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -14,7 +15,7 @@ from numpy.typing import ArrayLike, NDArray
 
 import uav_coop_env.plants._six_dof_kernel as kernel
 from uav_coop_env.atmosphere import GRAVITY_MPS2, isa_density
-from uav_coop_env.config_fields import require_positive
+from uav_coop_env.config_fields import bounded, check_declared, one_of, require_positive
 from uav_coop_env.disturbances.sample import Disturbance
 from uav_coop_env.plants.aero import AeroModel
 from uav_coop_env.plants.base import BatchedPlant, CommandLimits
@@ -93,7 +94,7 @@ class SixDofConfig:
     """Integrator substep, s, which is also the autopilot's sample period unless
     ``autopilot_substeps`` says otherwise (it samples the state and holds its output); a
     decision step must be a whole multiple of it."""
-    integrator: str = "rk4"
+    integrator: str = one_of("rk4", INTEGRATORS)
     """"rk4" (classical Runge-Kutta, four derivative evaluations a substep; what every
     published 6-DOF result used), "heun" (Heun's second-order method, two evaluations:
     ~1.5-1.8x the plant's speed) or "ab2" (the two-step Adams-Bashforth method, one
@@ -103,7 +104,7 @@ class SixDofConfig:
     sets most of that error; against the same 100 Hz aircraft integrated finely, RK4 is
     closest, then Heun, then AB2 (``docs/speed.md``). The plants ``"six_dof_heun"`` and
     ``"six_dof_ab2"`` are this plant with "heun" and "ab2"."""
-    autopilot_substeps: int = 1
+    autopilot_substeps: int = bounded(1, 1, 100, integer=True)
     """The autopilot samples the state every this many substeps and holds its output in
     between (its period is ``autopilot_substeps * internal_dt_s``); a decision step must be
     a whole multiple of that period. Above 1 only to integrate the aircraft more finely than
@@ -113,13 +114,7 @@ class SixDofConfig:
     def __post_init__(self) -> None:
         if not 1e-4 <= self.internal_dt_s <= 0.05:
             raise ValueError(f"internal_dt_s must be in [1e-4, 0.05] s; got {self.internal_dt_s}")
-        if self.integrator not in INTEGRATORS:
-            raise ValueError(f"integrator must be one of {INTEGRATORS}; got {self.integrator!r}")
-        if (isinstance(self.autopilot_substeps, bool)
-                or not isinstance(self.autopilot_substeps, int | np.integer)
-                or not 1 <= self.autopilot_substeps <= 100):
-            raise ValueError("autopilot_substeps must be an integer in [1, 100]; got "
-                             f"{self.autopilot_substeps!r}")
+        check_declared(self)  # integrator, autopilot_substeps
 
 
 def pack_parameters(config: SixDofConfig) -> NDArray[np.float64]:
@@ -192,16 +187,14 @@ def trim_level(aero: AeroModel, speed_mps: ArrayLike, altitude_m: ArrayLike) -> 
                      thrust_n=thrust, elevator_rad=elevator)
 
 
-def heun_config(**fields: Any) -> SixDofConfig:
-    """A ``SixDofConfig`` with Heun's integrator (the config of the ``"six_dof_heun"``
-    plant); ``fields`` as for ``SixDofConfig``."""
-    return SixDofConfig(**{"integrator": "heun", **fields})
+def integrator_config(integrator: str) -> Callable[..., SixDofConfig]:
+    """The config maker of the plant ``"six_dof_<integrator>"``: ``SixDofConfig`` with that
+    integrator, the other fields as given."""
 
+    def config(**fields: Any) -> SixDofConfig:
+        return SixDofConfig(**{"integrator": integrator, **fields})
 
-def ab2_config(**fields: Any) -> SixDofConfig:
-    """A ``SixDofConfig`` with the two-step Adams-Bashforth integrator (the config of the
-    ``"six_dof_ab2"`` plant); ``fields`` as for ``SixDofConfig``."""
-    return SixDofConfig(**{"integrator": "ab2", **fields})
+    return config
 
 
 class SixDofPlant(BatchedPlant):
