@@ -65,9 +65,13 @@ def _predict(xt, q, pos, v_end, psi_end, slot_dist, slot_psi, slot_bearing):  # 
     the results are the same to the bit), and the loops over particles vectorise.
 
     ``xt`` is the particles transposed, (2N, P). Writes ``pos`` (H, N, 2, P), and per (N, P):
-    ``v_end``, ``psi_end``, ``slot_dist`` (the closest predicted approach to the slot),
-    ``slot_psi`` (heading there) and, for terminal UAVs, ``slot_bearing`` (bearing from there
-    to the ring centre)."""
+    ``v_end``, ``psi_end`` and, in the rows of terminal UAVs only (the others' are left as
+    they were: the cost does not read them), ``slot_dist`` (the closest predicted approach to
+    the slot), ``slot_psi`` (heading there) and ``slot_bearing`` (bearing from there to the
+    ring centre).
+
+    The exact branch of ``rotate_unit`` (turns over 0.3 rad a step) is only looked for when
+    the overload limit and the slowest speed allow such a turn at all."""
     (pose, speed, wind, dt, horizon, v_min, v_max, n_max, target, tangent, heading_weight,
      flying, feedforward, safety, collision, separation_weight, spread_weight, crash_penalty,
      t_end, slots, centre, terminal) = q
@@ -79,6 +83,8 @@ def _predict(xt, q, pos, v_end, psi_end, slot_dist, slot_psi, slot_bearing):  # 
     slot_x, slot_z = np.empty(n_p), np.empty(n_p)
     wx, wz = wind[0], wind[1]
     for i in range(n_uav):
+        # (written so that a speed of zero or below, or NaN, also counts as possible)
+        exact_possible = not dt * G * n_max <= 0.29 * min(v_min, speed[i])
         c0, s0 = math.cos(pose[i, 2]), math.sin(pose[i, 2])
         c[:], s[:], psi[:] = c0, s0, pose[i, 2]
         v[:], px[:], pz[:] = speed[i], pose[i, 0], pose[i, 1]
@@ -86,6 +92,7 @@ def _predict(xt, q, pos, v_end, psi_end, slot_dist, slot_psi, slot_bearing):  # 
         slot_x[:], slot_z[:] = pose[i, 0], pose[i, 1]
         sx, sz = slots[i, 0], slots[i, 1]
         overload, rate, at_psi = xt[i], xt[n_uav + i], slot_psi[i]
+        track = terminal[i]
         for k in range(horizon):
             ff = feedforward[k, i]
             for p in range(n_p):
@@ -102,30 +109,33 @@ def _predict(xt, q, pos, v_end, psi_end, slot_dist, slot_psi, slot_bearing):  # 
                 s_new[p] = s[p] * cos_a + c[p] * sin_a
             # rotate_unit's exact branch, where it applies (a separate pass: a max reduction in
             # the loop above would keep it from vectorising).
-            for p in range(n_p):
-                if abs(turn[p]) > 0.3:
-                    c_new[p], s_new[p] = rotate_unit(c[p], s[p], turn[p])
+            if exact_possible:
+                for p in range(n_p):
+                    if abs(turn[p]) > 0.3:
+                        c_new[p], s_new[p] = rotate_unit(c[p], s[p], turn[p])
             row_x, row_z = pos[k, i, 0], pos[k, i, 1]
             for p in range(n_p):
                 cp, sp, vp = c_new[p], s_new[p], v[p]
                 c[p], s[p] = cp, sp
-                psi_p = psi[p] + turn[p]
-                psi[p] = psi_p
+                psi[p] = psi[p] + turn[p]
                 x_p = px[p] + dt * (vp * cp + wx)
                 z_p = pz[p] + dt * (vp * sp + wz)
                 px[p], pz[p] = x_p, z_p
                 v[p] = min(v_max, max(v_min, vp + dt * rate[p]))
                 row_x[p], row_z[p] = x_p, z_p
-                d2 = (x_p - sx) ** 2 + (z_p - sz) ** 2
-                better = d2 < best2[p]
-                best2[p] = d2 if better else best2[p]
-                at_psi[p] = psi_p if better else at_psi[p]
-                slot_x[p] = x_p if better else slot_x[p]
-                slot_z[p] = z_p if better else slot_z[p]
+            if track:  # the closest approach to the slot so far
+                for p in range(n_p):
+                    x_p, z_p = px[p], pz[p]
+                    d2 = (x_p - sx) ** 2 + (z_p - sz) ** 2
+                    better = d2 < best2[p]
+                    best2[p] = d2 if better else best2[p]
+                    at_psi[p] = psi[p] if better else at_psi[p]
+                    slot_x[p] = x_p if better else slot_x[p]
+                    slot_z[p] = z_p if better else slot_z[p]
         v_end[i, :], psi_end[i, :] = v, psi
-        slot_dist[i, :] = np.sqrt(best2)
-        if terminal[i]:  # one atan2 per UAV, at its predicted closest approach
+        if track:  # one atan2 per UAV, at its predicted closest approach
             for p in range(n_p):
+                slot_dist[i, p] = math.sqrt(best2[p])
                 slot_bearing[i, p] = math.atan2(centre[1] - slot_z[p], centre[0] - slot_x[p])
 
 

@@ -96,15 +96,18 @@ def move(gen, x, v, chaos, pbest, gbest, low, high, params, xi):
     fresh = gen.random((p, d))
     out = np.empty_like(x)
     for i in range(p):
+        crossing = cross[i] < cross_p
+        mate = pbest[partner[i]]
         for j in range(d):
             v[i, j] = w * v[i, j] + c1 * r1[i, j] * (pbest[i, j] - x[i, j]) + \
                 c2 * r2[i, j] * (gbest[j] - x[i, j])
             chaos[i, j] = mu * chaos[i, j] * (1.0 - chaos[i, j])
             y = x[i, j] + v[i, j] + xi * (chaos[i, j] - 0.5) * span[j]
-            if cross[i] < cross_p and take[i, j] < 0.5:
-                y = pbest[partner[i], j]
-            if mutate[i, j] < mut_p:
-                y = low[j] + fresh[i, j] * span[j]
+            # Both alternatives computed and selected, not branched on: the coin flips are
+            # random, so branches on them mispredict half the time.
+            mated, redrawn = mate[j], low[j] + fresh[i, j] * span[j]
+            y = mated if crossing & (take[i, j] < 0.5) else y
+            y = redrawn if mutate[i, j] < mut_p else y
             out[i, j] = min(high[j], max(low[j], y))
     return out
 

@@ -159,6 +159,8 @@ class _SwarmPolicy:
         self._last: np.ndarray | None = None
         #: ``(N, 3)`` terminal slot poses of the episode's plan (read once, not every step).
         self._slots = np.array([u.slot for u in env.plan.uavs])
+        #: The plan's common arrival time, s (the plan adds up its paths' lengths to give it).
+        self._planned_arrival_s = env.plan.arrival_time_s
 
     def _bounds(self, env: Any, window: float | None, offset: np.ndarray | None,
                 speed_cap: np.ndarray | None = None):
@@ -252,7 +254,7 @@ class DubinsCPSOPolicy(_SwarmPolicy):
         t = env.time_s
         progress = env.path_progress.s.copy()
         lengths = env.reference_table.lengths[0].copy()
-        arrival = env.plan.arrival_time_s if self._retimed is None else self._retimed[1]
+        arrival = self._planned_arrival_s if self._retimed is None else self._retimed[1]
         v0 = env.limits.nominal_speed_mps
         for i, (table, proj) in replanned.items():
             progress[i], lengths[i] = float(proj.s[0, 0]), float(table.lengths[0, 0])
@@ -279,7 +281,7 @@ class DubinsCPSOPolicy(_SwarmPolicy):
             # planner makes them; a path left shorter is flown a little slower).
             if self._retimed is None:
                 lengths = table.lengths[0]
-                target_s = lengths * (env.time_s + h * dt) / env.plan.arrival_time_s
+                target_s = lengths * (env.time_s + h * dt) / self._planned_arrival_s
             else:
                 t_r, arrival, progress, lengths = self._retimed
                 share = (env.time_s + h * dt - t_r) / max(arrival - t_r, dt)

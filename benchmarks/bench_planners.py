@@ -4,7 +4,9 @@ Run: python benchmarks/bench_planners.py [--quick]
 
 Target: Dubins-CPSO (100 particles x 10 generations, joint over the team) <= 0.2 ms
 per decision step, PSO the same budget. ``pyswarms.single.GlobalBestPSO`` on the Dubins-CPSO
-fitness is timed beside them when pyswarms is installed.
+fitness is timed beside them when pyswarms is installed, and so is our compiled swarm alone
+on the same problem (without the policy's own work around it: the bounds, the reference
+waypoints, the re-planner, the actions), which is what the ratio compares.
 """
 
 from __future__ import annotations
@@ -20,10 +22,14 @@ from uav_coop_env import uav_coop_v0
 
 
 def per_decision_ms(name: str, steps: int) -> float:
+    """Mean wall time of ``policy.act`` over ``steps`` decisions of the paper scenario, ms,
+    after one untimed decision (the first call of a compiled kernel in a process loads it
+    from numba's cache: ~40 ms, which would add 2 ms to a 20-step mean)."""
     env = uav_coop_v0.parallel_env(plant="point_mass", action_mode="absolute")
     obs, _ = env.reset(seed=0)
     policy = POLICIES[name]()
     policy.reset(env, 0)
+    obs, *_ = env.step(policy.act(obs, env))
     total = 0.0
     for _ in range(steps):
         t0 = time.perf_counter()
@@ -49,14 +55,18 @@ def main() -> None:
         print("pyswarms: not installed (measured here before: ~2 ms per 2-D 100 x 10 decision "
               "for one agent)")
     else:
+        theirs = pyswarms_ms(pyswarms, steps)
+        ours = optimiser_ms(steps)
         print(f"pyswarms.single.GlobalBestPSO, 100 x 10 on the same compiled Dubins-CPSO cost: "
-              f"{pyswarms_ms(pyswarms, steps):.3f} ms per decision step")
+              f"{theirs:.3f} ms per decision step")
+        print(f"ours, the optimiser alone (optimise_team, 100 x 10, CPSO swarm) on the same "
+              f"problem: {ours:.3f} ms; pyswarms / ours: {theirs / ours:.1f}x (target 10x)")
 
 
-def pyswarms_ms(pyswarms, steps: int) -> float:
-    """GlobalBestPSO with the same budget on the Dubins-CPSO team cost of the paper scenario's
-    first decision (the cost is compiled; pyswarms' own loop is numpy)."""
-    from baselines._team_kernel import CPSO, TeamProblem, team_cost
+def first_decision_problem():
+    """The Dubins-CPSO team problem of the paper scenario's first decision and its bounds
+    (overload +-1, speed rate +-1.5 m/s^2): what both optimisers below solve."""
+    from baselines._team_kernel import CPSO, TeamProblem
 
     env = uav_coop_v0.parallel_env(plant="point_mass", action_mode="absolute")
     env.reset(seed=0)
@@ -72,6 +82,36 @@ def pyswarms_ms(pyswarms, steps: int) -> float:
         np.zeros(2), np.zeros(n, bool)))
     bounds = (np.concatenate([np.full(n, -1.0), np.full(n, -1.5)]),
               np.concatenate([np.full(n, 1.0), np.full(n, 1.5)]))
+    return args, bounds
+
+
+def optimiser_ms(steps: int) -> float:
+    """Our compiled swarm (Dubins-CPSO's configuration) on ``first_decision_problem``."""
+    from baselines._team_kernel import optimise_team
+    from baselines.swarm import SwarmConfig
+
+    (mode, problem), (low, high) = first_decision_problem()
+    config, rng = SwarmConfig(), np.random.default_rng(0)
+    seeds = np.zeros((0, low.size))
+
+    def solve():
+        return optimise_team(rng, low, high, config.particles, config.generations,
+                             config.as_array(), seeds, mode, problem)
+
+    solve()  # loads the compiled kernel
+    t0 = time.perf_counter()
+    for _ in range(steps):
+        solve()
+    return 1e3 * (time.perf_counter() - t0) / steps
+
+
+def pyswarms_ms(pyswarms, steps: int) -> float:
+    """GlobalBestPSO with the same budget on the Dubins-CPSO team cost of
+    ``first_decision_problem`` (the cost is compiled; pyswarms' own loop is numpy)."""
+    from baselines._team_kernel import team_cost
+
+    args, bounds = first_decision_problem()
+    n = bounds[0].size // 2
     opt_args = {"c1": 1.5, "c2": 1.5, "w": 0.7}
     cost = lambda x: team_cost(np.ascontiguousarray(x), *args)  # noqa: E731
     cost(np.zeros((2, 2 * n)))

@@ -217,16 +217,21 @@ def _numpy_team_cost(x, mode, pose, speed, wind, dt, h, v_min, v_max, n_max, tar
     return cost + crash * ((d < collision) & pair).any(axis=(1, 2))
 
 
+# n_max = 30 (no aircraft's, a check of the arithmetic): turns of up to 2 rad a step, where
+# the kernel's series would be far off, so its exact rotation (above 0.3 rad a step) must be
+# taken for those particles.
+@pytest.mark.parametrize("n_max", [1.0, 30.0])
 @pytest.mark.parametrize("mode", [0, 1])
-def test_compiled_team_cost_matches_numpy(mode):
+def test_compiled_team_cost_matches_numpy(mode, n_max):
     from baselines._team_kernel import TeamProblem, team_cost
 
     rng = np.random.default_rng(mode)
     n, p, h = 4, 64, 10
     pose = np.column_stack([rng.uniform(-800, 800, (n, 2)), rng.uniform(-3, 3, n)])
     speed = rng.uniform(85, 115, n)
-    x = np.column_stack([rng.uniform(-1, 1, (p, n)), rng.uniform(-1.5, 1.5, (p, n))])
-    args = (pose, speed, np.array([3.0, -2.0]), 0.5, h, 80.0, 120.0, 1.0,
+    x = np.column_stack([rng.uniform(-1.2 * n_max, 1.2 * n_max, (p, n)),
+                         rng.uniform(-1.5, 1.5, (p, n))])
+    args = (pose, speed, np.array([3.0, -2.0]), 0.5, h, 80.0, 120.0, n_max,
             rng.uniform(-1000, 1000, (n, 2)), rng.uniform(-3, 3, n), rng.uniform(0, 300, n),
             np.array([True, True, False, True]), rng.uniform(-0.3, 0.3, (h, n)), 500.0, 50.0,
             200.0, 100.0, 1e6, 12.0,

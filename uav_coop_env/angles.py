@@ -50,7 +50,11 @@ def wrap_to_pi(angle: ArrayLike) -> NDArray[np.float64]:
 def wrap_scalar_to_pi(angle: float) -> float:
     """``wrap_to_pi`` for one float, for compiled kernels (Python's ``%`` is a floor modulo,
     as ``np.mod``)."""
-    return (angle + math.pi) % (2.0 * math.pi) - math.pi
+    shifted = angle + math.pi
+    # Inside one turn the modulo returns its argument exactly, so skipping the library call
+    # there gives the same result to the bit, and the common case of a small angle is cheap.
+    inside = 0.0 <= shifted < 2.0 * math.pi
+    return (shifted if inside else shifted % (2.0 * math.pi)) - math.pi
 
 
 @njit(cache=True, inline="always")
