@@ -390,3 +390,23 @@ def test_command_kernels_equal_the_numpy_mapping_to_the_bit(mode):
     held_ref = np.where(flying[..., None], cmd, last)
     assert np.array_equal(held, held_ref)
     assert np.array_equal(change, np.where(flying, np.abs(held_ref[..., 0] - last[..., 0]), 0.0))
+
+
+def test_compiled_angle_wrap_equals_numpy_to_the_bit():
+    """``wrap_scalar_to_pi`` (compiled kernels' wrap, with its shortcut inside one turn)
+    against numpy's ``wrap_to_pi``: the same float, sign of zero included, at the edges of
+    the shortcut (+-pi and one ulp inside), far outside it, and at inf and NaN."""
+    from uav_coop_env.angles import wrap_scalar_to_pi, wrap_to_pi
+
+    rng = np.random.default_rng(0)
+    edges = [math.pi, -math.pi, np.nextafter(math.pi, 0.0), np.nextafter(-math.pi, 0.0),
+             np.nextafter(math.pi, 4.0), np.nextafter(-math.pi, -4.0), 0.0, -0.0,
+             2.0 * math.pi, -2.0 * math.pi, 3.0 * math.pi, 1e300, -1e-300, math.inf,
+             -math.inf, math.nan]
+    angles = np.concatenate([rng.uniform(-4.0, 4.0, 20_000), rng.uniform(-1e4, 1e4, 2_000),
+                             edges])
+    with np.errstate(invalid="ignore"):
+        expected = wrap_to_pi(angles)
+    got = np.array([wrap_scalar_to_pi(float(a)) for a in angles])
+    np.testing.assert_array_equal(got, expected)
+    assert np.array_equal(np.signbit(got), np.signbit(expected))
