@@ -70,3 +70,34 @@ def test_dubins_sampling_equals_the_numpy_formula_to_the_bit(word):
             np.testing.assert_array_equal(got, ref)
         grid = s[:50].reshape(5, 10)  # any shape in, that shape out
         assert all(a.shape == (5, 10) for a in path.sample(grid))
+
+
+@pytest.mark.parametrize("n_segments", [1, 2, 3])
+def test_grid_sampling_of_a_reference_path_equals_its_sample_to_the_bit(n_segments):
+    """``ReferencePath.sample_grid`` (the reset's compiled pass over the table's grid)
+    against ``ReferencePath.sample`` on the same grid: chains of Dubins paths joined end to
+    end, zero-length pieces and whole zero-length paths among them, a start heading stored
+    wrapped (so a heading offset), and a grid running past the end."""
+    from uav_coop_env.reference import ReferencePath
+
+    rng = np.random.default_rng(n_segments)
+    for trial in range(12):
+        segments, start = [], tuple(float(v) for v in rng.uniform(-2e4, 2e4, 3))
+        for k in range(n_segments):
+            lengths = rng.uniform(0.0, 3000.0, 3)
+            if trial % 3 == 0:
+                lengths[rng.integers(3)] = 0.0
+            if trial == 6 and k == 0 and n_segments > 1:
+                lengths[:] = 0.0  # a path of zero length: its joint is its successor's
+            seg = DubinsPath(WORDS[rng.integers(len(WORDS))], tuple(float(v) for v in lengths),
+                             float(rng.uniform(500, 3000)), start)
+            segments.append(seg)
+            x, z, psi = seg.end
+            start = (x, z, psi - 2.0 * np.pi * rng.integers(-1, 2))  # stored wrapped, maybe
+        path = ReferencePath(tuple(segments))
+        ds = float(rng.choice([5.0, 2.5, 7.3]))
+        k = int((path.length + 3000.0) / ds) + 1
+        out = np.empty((k, 6))[:, 1:5]  # a strided view, as well as a table row
+        path.sample_grid(ds, out)
+        for c, want in enumerate(path.sample(ds * np.arange(k))):
+            np.testing.assert_array_equal(out[:, c], want)

@@ -79,3 +79,33 @@ def segment_poses(x, z, psi, lengths, curvatures, out):
     for k in range(3):
         out[k + 1, 0], out[k + 1, 1], out[k + 1, 2] = _advance(
             out[k, 0], out[k, 1], out[k, 2], lengths[k], curvatures[k])
+
+
+@njit(cache=True)
+def sample_grid(starts, bounds, curvatures, joints, offsets, ds, out):
+    """Samples ``k = 0 .. K-1`` of a chain of S Dubins paths flown end to end (a
+    ``ReferencePath``) at arc lengths ``ds * k``, into ``out`` (K, 4) as (x, z, psi, kappa).
+
+    ``starts`` (S, 4, 3), ``bounds`` (S, 4) and ``curvatures`` (S, 3) are each path's
+    (``sample_path``); ``joints`` (S + 1,) the arc lengths where each path starts and the
+    last ends; ``offsets`` (S,) what each path's heading gets added to stay continuous. A
+    sample belongs to the last path that starts at or before it (a path of zero length
+    gets none), the first path's line runs on before the start and the last's past the end:
+    ``ReferencePath.sample`` on a sorted grid, sample for sample and to the bit."""
+    n_paths, n_samples = starts.shape[0], out.shape[0]
+    first = 0
+    for m in range(n_paths):
+        last = n_samples
+        if m + 1 < n_paths:  # the first sample at or past the next path's start
+            last = first
+            while last < n_samples and ds * last < joints[m + 1]:
+                last += 1
+        if last > first:
+            local = np.empty(last - first)
+            for k in range(first, last):
+                local[k - first] = ds * k - joints[m]
+            sample_path(starts[m], bounds[m], curvatures[m], local, out[first:last, 0],
+                        out[first:last, 1], out[first:last, 2], out[first:last, 3])
+            for k in range(first, last):
+                out[k, 2] += offsets[m]
+        first = last

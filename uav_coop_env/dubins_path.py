@@ -94,7 +94,7 @@ class DubinsPath:
         x, z, psi = self.start
         segment_poses(float(x), float(z), float(psi),
                       np.asarray(self.segment_lengths, dtype=np.float64),
-                      self._curvature_array, poses)
+                      self.curvature_array, poses)
         return poses
 
     def sample(self, s: ArrayLike) -> tuple[NDArray[np.float64], ...]:
@@ -114,16 +114,17 @@ class DubinsPath:
             raise ValueError("s must be finite arc lengths in metres")
         flat = np.ascontiguousarray(s).ravel()
         out = [np.empty(flat.shape) for _ in range(4)]
-        sample_path(self.segment_starts, self._bounds, self._curvature_array, flat, *out)
+        sample_path(self.segment_starts, self.segment_bounds, self.curvature_array, flat, *out)
         return tuple(o.reshape(s.shape) for o in out)
 
     @cached_property
-    def _bounds(self) -> NDArray[np.float64]:
+    def segment_bounds(self) -> NDArray[np.float64]:
         """``(4,)`` arc lengths at the segments' starts and at the end, m."""
         return np.cumsum((0.0,) + tuple(self.segment_lengths))
 
     @cached_property
-    def _curvature_array(self) -> NDArray[np.float64]:
+    def curvature_array(self) -> NDArray[np.float64]:
+        """``(3,)`` float64 ``curvatures``, 1/m (for the compiled samplers)."""
         return np.asarray(self.curvatures, dtype=np.float64)
 
 

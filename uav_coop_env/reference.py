@@ -13,6 +13,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from uav_coop_env._path_kernel import sample_grid
 from uav_coop_env.angles import wrap_to_pi
 from uav_coop_env.dubins_path import DubinsPath
 
@@ -94,6 +95,22 @@ class ReferencePath:
                 x, z, psi, kappa = seg.sample(s[mask] - bounds[k])
                 out[0][mask], out[1][mask], out[2][mask], out[3][mask] = x, z, psi + offset, kappa
         return tuple(out)
+
+    def sample_grid(self, ds: float, out: NDArray[np.float64]) -> None:
+        """Write ``sample(ds * arange(K))`` into ``out`` ``(K, 4)``, a sample's (x, z, psi,
+        curvature) per row, in one compiled pass (a reset samples every path so, on the
+        reference table's grid); the same samples to the bit.
+
+        Args:
+            ds: grid spacing, m, > 0.
+            out: ``(K, 4)`` float64 array, written in place (its rows may be any stride).
+        """
+        segs = self.segments
+        sample_grid(np.array([seg.segment_starts for seg in segs]),
+                    np.array([seg.segment_bounds for seg in segs]),
+                    np.array([seg.curvature_array for seg in segs]),
+                    np.cumsum([0.0] + [seg.length for seg in segs]),
+                    np.array(self._heading_offsets()), float(ds), out)
 
     def _heading_offsets(self) -> list[float]:
         """Per segment, what to add to its own heading so that psi stays continuous.

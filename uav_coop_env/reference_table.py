@@ -70,14 +70,13 @@ class ReferenceTable:
         # One array, a sample's x, z, psi and kappa side by side (32 bytes): the projection
         # reads a few samples around each UAV's foot in a table far larger than the cache,
         # and so finds all four of a sample in one cache line instead of four.
-        samples = np.empty((p, n, k, 4))
-        self.x, self.z, self.psi, self.kappa = (samples[..., c] for c in range(4))
+        self._samples = np.empty((p, n, k, 4))
+        self.x, self.z, self.psi, self.kappa = (self._samples[..., c] for c in range(4))
         self._runs = empty_runs((p, n), 8)  # see ``runs``
 
     def _sample_row(self, i: int) -> None:
-        grid = self.ds * np.arange(self.n_samples)
         for j, path in enumerate(self._paths[i]):  # reset only: once per path
-            self.x[i, j], self.z[i, j], self.psi[i, j], self.kappa[i, j] = path.sample(grid)
+            path.sample_grid(self.ds, self._samples[i, j])
             self._index_runs(i, j)
 
     def _index_runs(self, i: int, j: int) -> None:
