@@ -14,7 +14,12 @@ from uav_coop_env.planning import PlannerConfig, plan_cooperative
 from uav_coop_env.planning.assignment import hungarian, min_variance_assignments
 from uav_coop_env.planning.intermediate import min_variance_selection
 from uav_coop_env.planning.radius import optimise_turn_radii
-from uav_coop_env.planning.slots import candidate_ring_radii, choose_terminal_slots, ring_slots
+from uav_coop_env.planning.slots import (
+    candidate_ring_radii,
+    choose_terminal_slots,
+    ring_slots,
+    slot_candidates,
+)
 from uav_coop_env.scenarios import paper_starts, random_starts
 
 
@@ -51,6 +56,37 @@ def test_slot_search_matches_brute_force():
             best = min(best, float(np.var(lens)))
     assert choice.variance_m2 == pytest.approx(best, rel=1e-9, abs=1e-6)
     np.testing.assert_allclose(np.var(choice.lengths_m), choice.variance_m2)
+
+
+@pytest.mark.parametrize(("count", "separation_deg"), [(8, 5.0), (16, 5.0), (40, 3.0)])
+def test_slot_alternatives_are_the_greedy_picks_of_the_brute_force_ranking(count,
+                                                                           separation_deg):
+    """The alternatives are the ring rotations ranked by their best assignment's length
+    variance (plain loops over rotations and permutations), taken best first and skipping
+    any within ``separation_deg`` of one already taken (modulo the 2 pi / N symmetry; the
+    separations are off the 2 deg grid, so no gap sits on the boundary)."""
+    n = 3
+    starts = random_starts(n, np.random.default_rng(6), bearing_range_deg=(-150, 150))
+    cfg = PlannerConfig(ring_rotation_step_deg=2.0)
+    rotations = np.arange(0.0, 120.0 - 1e-9, 2.0)
+    variances = []
+    for rot in rotations:
+        slots = ring_slots(n, cfg.terminal_radius_m, np.deg2rad(rot))
+        variances.append(min(
+            float(np.var([shortest_path(starts[i], slots[perm[i]], cfg.min_turn_radius_m).length
+                          for i in range(n)])) for perm in itertools.permutations(range(n))))
+    taken: list[float] = []
+    for k in sorted(range(rotations.size), key=lambda k: variances[k]):
+        gaps = [abs((n * (rotations[k] - t) + 180.0) % 360.0 - 180.0) / n for t in taken]
+        if all(g >= separation_deg for g in gaps):
+            taken.append(float(rotations[k]))
+        if len(taken) == count:
+            break
+    got = slot_candidates(starts, np.zeros(2), cfg, count, separation_deg)
+    np.testing.assert_allclose(np.degrees([c.rotation_rad for c in got]), taken, atol=1e-9)
+    np.testing.assert_allclose([c.variance_m2 for c in got],
+                               sorted(variances[int(round(t / 2.0))] for t in taken),
+                               rtol=1e-9, atol=1e-6)
 
 
 def test_annulus_search_never_worse_than_any_fixed_radius():
