@@ -112,6 +112,57 @@ def test_hungarian_is_optimal(n):
         assert cost[np.arange(n), perm].sum() == pytest.approx(brute)
 
 
+def _textbook_hungarian(cost):
+    """The shortest-augmenting-path Hungarian method in its plain form (every column tested
+    in every scan, branches on the comparisons), in Python."""
+    n = cost.shape[0]
+    u, v = [0.0] * (n + 1), [0.0] * (n + 1)
+    owner, came_from = [0] * (n + 1), [0] * (n + 1)
+    for row in range(1, n + 1):
+        owner[0], col = row, 0
+        min_reduced, visited = [math.inf] * (n + 1), [False] * (n + 1)
+        while True:
+            visited[col] = True
+            r, delta, next_col = owner[col], math.inf, 0
+            for j in range(1, n + 1):
+                if not visited[j]:
+                    reduced = float(cost[r - 1, j - 1]) - u[r] - v[j]
+                    if reduced < min_reduced[j]:
+                        min_reduced[j], came_from[j] = reduced, col
+                    if min_reduced[j] < delta:
+                        delta, next_col = min_reduced[j], j
+            for j in range(n + 1):
+                if visited[j]:
+                    u[owner[j]] += delta
+                    v[j] -= delta
+                else:
+                    min_reduced[j] -= delta
+            col = next_col
+            if owner[col] == 0:
+                break
+        while col != 0:
+            owner[col] = owner[came_from[col]]
+            col = came_from[col]
+    result = [0] * n
+    for j in range(1, n + 1):
+        result[owner[j] - 1] = j - 1
+    return result
+
+
+def test_hungarian_equals_its_textbook_form_ties_included():
+    """The compiled method (its scan over a list of unvisited columns, minima by selects)
+    returns the plain form's assignment, also where several are optimal (small integer
+    costs: many ties) and on the squared deviations the iterated search feeds it."""
+    rng = np.random.default_rng(11)
+    for trial in range(400):
+        n = int(rng.integers(1, 13))
+        if trial % 2:
+            cost = rng.integers(0, 4, (n, n)).astype(float)
+        else:
+            cost = (rng.uniform(2000.0, 9000.0, (n, n)) - rng.uniform(2000.0, 9000.0)) ** 2
+        assert hungarian(cost).tolist() == _textbook_hungarian(cost)
+
+
 def test_exact_assignment_is_the_brute_force_optimum():
     rng = np.random.default_rng(2)
     lengths = rng.uniform(2e4, 3e4, (10, 5, 5))

@@ -33,7 +33,11 @@ def hungarian(cost: NDArray[np.float64]) -> NDArray[np.int64]:
     a random plan takes 23.9 ms at N = 8 and 33.4 ms at N = 16, against 14.5 and 28.8 ms.
 
     Shortest augmenting paths with row/column potentials: each row is added in turn and the
-    potentials are shifted by the smallest reduced cost until a free column is reached.
+    potentials are shifted by the smallest reduced cost until a free column is reached. The
+    columns not yet visited are kept in a list in increasing order (the scan then skips the
+    visited ones without testing each), and the scan's two running minima are selects, not
+    branches (the comparisons depend on the data, so branches would often mispredict): the
+    same arithmetic in the same order as the plain form, and the same first minimum on ties.
 
     Args:
         cost: ``(n, n)`` finite costs.
@@ -47,33 +51,43 @@ def hungarian(cost: NDArray[np.float64]) -> NDArray[np.int64]:
     owner = np.zeros(n + 1, dtype=np.int64)  # owner[j]: row (1-based) holding column j; 0 free
     came_from = np.zeros(n + 1, dtype=np.int64)
     min_reduced = np.empty(n + 1)
-    visited = np.empty(n + 1, dtype=np.bool_)
+    unvisited = np.empty(n, dtype=np.int64)  # columns (1-based) not visited, increasing
+    visited = np.empty(n + 1, dtype=np.int64)  # columns visited, column 0 first
     for row in range(1, n + 1):
         owner[0] = row
         col = 0
         min_reduced[:] = math.inf
-        visited[:] = False
+        n_unvisited, n_visited = n, 0
+        for k in range(n):
+            unvisited[k] = k + 1
         while True:
-            visited[col] = True
+            visited[n_visited] = col
+            n_visited += 1
             r = owner[col]
+            u_r, cost_r = u[r], cost[r - 1]
             delta = math.inf
-            next_col = 0
-            for j in range(1, n + 1):
-                if not visited[j]:
-                    reduced = cost[r - 1, j - 1] - u[r] - v[j]
-                    if reduced < min_reduced[j]:
-                        min_reduced[j] = reduced
-                        came_from[j] = col
-                    if min_reduced[j] < delta:
-                        delta = min_reduced[j]
-                        next_col = j
-            for j in range(n + 1):
-                if visited[j]:
-                    u[owner[j]] += delta
-                    v[j] -= delta
-                else:
-                    min_reduced[j] -= delta
-            col = next_col
+            nearest = 0  # position in ``unvisited`` of the column of least reduced cost
+            for k in range(n_unvisited):
+                j = unvisited[k]
+                reduced = cost_r[j - 1] - u_r - v[j]
+                least = min_reduced[j]
+                lower = reduced < least
+                least = reduced if lower else least
+                min_reduced[j] = least
+                came_from[j] = col if lower else came_from[j]
+                closer = least < delta
+                delta = least if closer else delta
+                nearest = k if closer else nearest
+            for k in range(n_visited):
+                j = visited[k]
+                u[owner[j]] += delta
+                v[j] -= delta
+            for k in range(n_unvisited):
+                min_reduced[unvisited[k]] -= delta
+            col = unvisited[nearest]
+            for k in range(nearest, n_unvisited - 1):  # visited now: out of the list
+                unvisited[k] = unvisited[k + 1]
+            n_unvisited -= 1
             if owner[col] == 0:
                 break
         while col != 0:  # flip the augmenting path
