@@ -92,11 +92,11 @@ def optimiser_ms(steps: int) -> float:
 
     (mode, problem), (low, high) = first_decision_problem()
     config, rng = SwarmConfig(), np.random.default_rng(0)
-    seeds = np.zeros((0, low.size))
+    params, seeds = config.as_array(), np.zeros((0, low.size))
 
     def solve():
-        return optimise_team(rng, low, high, config.particles, config.generations,
-                             config.as_array(), seeds, mode, problem)
+        return optimise_team(rng, low, high, config.particles, config.generations, params,
+                             seeds, mode, problem)
 
     solve()  # loads the compiled kernel
     t0 = time.perf_counter()

@@ -91,7 +91,7 @@ def sample_grid(starts, bounds, curvatures, joints, offsets, ds, out):
     last ends; ``offsets`` (S,) what each path's heading gets added to stay continuous. A
     sample belongs to the last path that starts at or before it (a path of zero length
     gets none), the first path's line runs on before the start and the last's past the end:
-    ``ReferencePath.sample`` on a sorted grid, sample for sample and to the bit."""
+    ``ReferencePath.sample`` at those arc lengths, sample for sample and to the bit."""
     n_paths, n_samples = starts.shape[0], out.shape[0]
     first = 0
     for m in range(n_paths):

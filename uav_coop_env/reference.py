@@ -76,17 +76,7 @@ class ReferencePath:
         bounds = np.cumsum([0.0] + [seg.length for seg in self.segments])
         out = [np.empty(s.shape) for _ in range(4)]
         pieces = zip(self.segments, self._heading_offsets(), strict=True)
-        if s.ndim == 1 and s.size > 1 and (s[1:] >= s[:-1]).all():
-            # Sorted (a table's grid): each segment's samples are one run, found by bisection,
-            # the same samples the masks below would pick.
-            edges = [0, *np.searchsorted(s, bounds[1:-1], side="left").tolist(), s.size]
-            for k, (seg, offset) in enumerate(pieces):
-                lo, hi = edges[k], edges[k + 1]
-                if hi > lo:
-                    x, z, psi, kappa = seg.sample(s[lo:hi] - bounds[k])
-                    out[0][lo:hi], out[1][lo:hi], out[3][lo:hi] = x, z, kappa
-                    out[2][lo:hi] = psi + offset
-            return tuple(out)
+        # (the table's grid is sampled by ``sample_grid``, compiled, to the same samples)
         index = np.clip(np.searchsorted(bounds, s, side="right") - 1, 0,
                         len(self.segments) - 1)
         for k, (seg, offset) in enumerate(pieces):

@@ -148,15 +148,15 @@ def slot_candidates(starts: NDArray[np.float64], target: NDArray[np.float64],
     # Alternatives differ in rotation (a ring turned by 1 deg plans almost the same paths):
     # a candidate is open while its rotation is far enough from every one picked so far
     # (each pick closes its neighbours, in one array operation).
-    open_ = np.ones(n_cand, dtype=bool)
+    still_open = np.ones(n_cand, dtype=bool)
     for c in np.argsort(variances, kind="stable").tolist():
-        if not open_[c]:
+        if not still_open[c]:
             continue
         picked.append(c)
         if len(picked) == count:
             break
         gap = np.degrees(np.abs(wrap_to_pi(n * (rot_flat - rot_flat[c]))))
-        open_ &= gap / n >= min_separation_deg
+        still_open &= gap / n >= min_separation_deg
     return [SlotChoice(ring_radius_m=float(rad_flat[c]), rotation_rad=float(rot_flat[c]),
                        slots=slots[c], assignment=perms[c],
                        lengths_m=lengths[c, np.arange(n), perms[c]],
