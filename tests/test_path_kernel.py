@@ -68,8 +68,13 @@ def test_dubins_sampling_equals_the_numpy_formula_to_the_bit(word):
         np.testing.assert_array_equal(path.segment_starts, starts)
         for got, ref in zip(path.sample(s), want, strict=True):
             np.testing.assert_array_equal(got, ref)
+        one_by_one = np.array([path.pose_at(float(v)) for v in s[:404]])  # random and bounds
+        np.testing.assert_array_equal(one_by_one, np.column_stack(want)[:404])
+        assert path.end == tuple(float(v) for v in one_by_one[-1, :3])  # the last bound
         grid = s[:50].reshape(5, 10)  # any shape in, that shape out
         assert all(a.shape == (5, 10) for a in path.sample(grid))
+    with pytest.raises(ValueError, match="finite"):
+        path.pose_at(float("nan"))
 
 
 @pytest.mark.parametrize("n_segments", [1, 2, 3])

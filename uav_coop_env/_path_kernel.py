@@ -41,6 +41,22 @@ def advance_poses(x, z, psi, length, curvature, out_x, out_z, out_psi):
         out_x[k], out_z[k], out_psi[k] = _advance(x[k], z[k], psi[k], length[k], curvature[k])
 
 
+@njit(cache=True, inline="always")
+def _locate(bounds, sk):
+    """``(o, local, kappa)`` for arc length ``sk``: which pose of ``starts`` to advance from,
+    how far, and at what curvature (before the start and past the end the path goes on
+    straight along the nearest end's tangent)."""
+    # numpy.searchsorted(bounds, sk, side="right") - 1, clipped to a segment.
+    seg = -1
+    for q in range(4):
+        if bounds[q] <= sk:
+            seg = q
+    seg = min(max(seg, 0), 2)
+    if sk > bounds[3]:
+        return 3, sk - bounds[3], -1
+    return seg, sk - bounds[seg], (-1 if sk < 0.0 else seg)
+
+
 @njit(cache=True)
 def sample_path(starts, bounds, curvatures, s, out_x, out_z, out_psi, out_kappa):
     """Pose and curvature of one Dubins path at 1-D arc lengths ``s``.
@@ -48,27 +64,28 @@ def sample_path(starts, bounds, curvatures, s, out_x, out_z, out_psi, out_kappa)
     ``starts`` (4, 3): the poses at the start of each segment and at the end; ``bounds``
     (4,): the arc lengths there; ``curvatures`` (3,). Before the start and past the end the
     path goes on straight along the nearest end's tangent (curvature 0)."""
-    end = bounds[3]
     # The sine and cosine of each segment's start heading, once (not once per sample).
     sin0, cos0 = np.empty(4), np.empty(4)
     for o in range(4):
         sin0[o], cos0[o] = math.sin(starts[o, 2]), math.cos(starts[o, 2])
     for k in range(s.shape[0]):
-        sk = s[k]
-        # numpy.searchsorted(bounds, sk, side="right") - 1, clipped to a segment.
-        seg = -1
-        for q in range(4):
-            if bounds[q] <= sk:
-                seg = q
-        seg = min(max(seg, 0), 2)
-        if sk > end:
-            o, local, kappa = 3, sk - end, 0.0
-        else:
-            o, local = seg, sk - bounds[seg]
-            kappa = 0.0 if sk < 0.0 else curvatures[seg]
+        o, local, curved = _locate(bounds, s[k])
+        kappa = 0.0 if curved < 0 else curvatures[curved]
         out_x[k], out_z[k], out_psi[k] = _advance_from(starts[o, 0], starts[o, 1], starts[o, 2],
                                                        sin0[o], cos0[o], local, kappa)
         out_kappa[k] = kappa
+
+
+@njit(cache=True)
+def pose_at(starts, bounds, curvatures, s):
+    """``sample_path`` at one arc length ``s``: ``(x, z, psi, kappa)`` as floats, the same to
+    the bit (one call, for a caller that wants one point)."""
+    o, local, curved = _locate(bounds, s)
+    kappa = 0.0 if curved < 0 else curvatures[curved]
+    psi = starts[o, 2]
+    x, z, psi_end = _advance_from(starts[o, 0], starts[o, 1], psi, math.sin(psi), math.cos(psi),
+                                  local, kappa)
+    return x, z, psi_end, kappa
 
 
 @njit(cache=True)

@@ -183,6 +183,21 @@ def word_segments(q0: NDArray[np.float64], q1: NDArray[np.float64],
     return seg
 
 
+def word_segments_compiled(q0: NDArray[np.float64], q1: NDArray[np.float64],
+                           radius: NDArray[np.float64]) -> NDArray[np.float64]:
+    """``word_segments`` by its compiled twin ``_dubins_kernel.exact_word_segments`` (the same
+    operations in the same order), or by itself when numba's JIT is off. Same arguments and
+    result; what the paths a plan keeps are built from (a few microseconds, not hundreds)."""
+    if jit_disabled():
+        return word_segments(q0, q1, radius)
+    from uav_coop_env._dubins_kernel import exact_word_segments
+
+    seg = np.empty((len(WORDS), q0.shape[0], 3))
+    exact_word_segments(np.ascontiguousarray(q0), np.ascontiguousarray(q1),
+                        np.ascontiguousarray(radius), seg)
+    return seg
+
+
 def _paper_word_codes(q0: NDArray[np.float64], q1: NDArray[np.float64]) -> NDArray[np.intp]:
     """The paper's Table 1 word for each pair, from the quadrants of alpha and beta.
 
@@ -268,6 +283,45 @@ def shortest_length_codes(q0s: ArrayLike, q1s: ArrayLike, radii: ArrayLike,
     seg = word_segments(q0, q1, radius)
     codes = choose_words(seg, q0, q1, words)
     return seg[codes, np.arange(q0.shape[0])].sum(axis=1), codes
+
+
+def all_pairs_lengths(q0: NDArray[np.float64], q1: NDArray[np.float64], radius: float,
+                      words: WordSelection) -> NDArray[np.float64]:
+    """Shortest length from every start to every goal of every set, for validated inputs:
+    ``(N, 3)`` starts, ``(C, G, 3)`` goal sets, one radius (m); returns ``(C, N, G)`` m.
+    The lengths of ``shortest_length_codes`` pair by pair (compiled: each pose's sine and
+    cosine taken once; without the JIT, that function on the broadcast pairs)."""
+    c, g, n = q1.shape[0], q1.shape[1], q0.shape[0]
+    if jit_disabled():
+        p0 = np.broadcast_to(q0[None, :, None, :], (c, n, g, 3)).reshape(-1, 3)
+        p1 = np.broadcast_to(q1[:, None, :, :], (c, n, g, 3)).reshape(-1, 3)
+        return shortest_length_codes(p0, p1, radius, words)[0].reshape(c, n, g)
+    from uav_coop_env._dubins_kernel import all_pairs_kernel
+
+    allowed, paper = kernel_word_args(words)
+    lengths = np.empty((c, n, g))
+    all_pairs_kernel(np.ascontiguousarray(q0), np.ascontiguousarray(q1), float(radius),
+                     allowed, paper, lengths)
+    return lengths
+
+
+def radius_grid_lengths(q0: NDArray[np.float64], q1: NDArray[np.float64],
+                        radii: NDArray[np.float64], words: WordSelection) -> NDArray[np.float64]:
+    """Shortest length of each pair at each radius, for validated inputs: ``(N, 3)`` starts
+    and goals, ``(K,)`` radii (m); returns ``(N, K)`` m. The lengths of
+    ``shortest_length_codes`` pair by pair (compiled: each pair's sines and cosines taken
+    once; without the JIT, that function on the repeated pairs)."""
+    n, k = q0.shape[0], radii.shape[0]
+    if jit_disabled():
+        return shortest_length_codes(np.repeat(q0, k, axis=0), np.repeat(q1, k, axis=0),
+                                     np.tile(radii, n), words)[0].reshape(n, k)
+    from uav_coop_env._dubins_kernel import radius_grid_kernel
+
+    allowed, paper = kernel_word_args(words)
+    lengths = np.empty((n, k))
+    radius_grid_kernel(np.ascontiguousarray(q0), np.ascontiguousarray(q1),
+                       np.ascontiguousarray(radii, dtype=np.float64), allowed, paper, lengths)
+    return lengths
 
 
 def kernel_word_args(words: WordSelection) -> tuple[NDArray[np.bool_], bool]:

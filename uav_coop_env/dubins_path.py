@@ -5,20 +5,21 @@ words and lengths is ``dubins.py``.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from functools import cached_property
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from uav_coop_env._path_kernel import advance_poses, sample_path, segment_poses
+from uav_coop_env._path_kernel import advance_poses, pose_at, sample_path, segment_poses
 from uav_coop_env.dubins import (
     WORDS,
     WordSelection,
     as_pose_array,
     as_radii,
     choose_words,
-    word_segments,
+    word_segments_compiled,
 )
 
 
@@ -62,10 +63,11 @@ class DubinsPath:
     def __post_init__(self) -> None:
         if self.word not in WORDS:
             raise ValueError(f"word must be one of {WORDS}; got {self.word!r}")
-        if not (np.isfinite(self.radius) and self.radius > 0):
+        # (math.isfinite: a plan builds thousands of these, and numpy's scalar calls cost µs)
+        if not (math.isfinite(self.radius) and self.radius > 0):
             raise ValueError(f"radius must be finite and > 0 m; got {self.radius}")
         if len(self.segment_lengths) != 3 or not all(
-                np.isfinite(v) and v >= 0 for v in self.segment_lengths):
+                math.isfinite(v) and v >= 0 for v in self.segment_lengths):
             raise ValueError("segment_lengths must be three finite lengths >= 0 m; got "
                              f"{self.segment_lengths}")
 
@@ -80,11 +82,19 @@ class DubinsPath:
         sign = {"L": 1.0, "R": -1.0, "S": 0.0}
         return tuple(sign[c] / self.radius for c in self.word)  # type: ignore[return-value]
 
-    @property
+    @cached_property
     def end(self) -> tuple[float, float, float]:
-        """Pose at the end of the path, ``(x_m, z_m, psi_rad)``; psi is not wrapped."""
-        x, z, psi, _ = self.sample(np.array([self.length]))
-        return float(x[0]), float(z[0]), float(psi[0])
+        """Pose at the end of the path, ``(x_m, z_m, psi_rad)``; psi is not wrapped (computed
+        once: the path is frozen)."""
+        x, z, psi, _ = self.pose_at(self.length)
+        return x, z, psi
+
+    def pose_at(self, s: float) -> tuple[float, float, float, float]:
+        """``sample`` at one finite arc length ``s`` (m), as floats ``(x_m, z_m, psi_rad,
+        curvature_per_m)``: the same values, in one compiled call (no arrays)."""
+        if not math.isfinite(s):
+            raise ValueError(f"s must be a finite arc length in metres; got {s}")
+        return pose_at(self.segment_starts, self.segment_bounds, self.curvature_array, float(s))
 
     @cached_property
     def segment_starts(self) -> NDArray[np.float64]:
@@ -153,7 +163,7 @@ def shortest_path(q0: ArrayLike, q1: ArrayLike, radius: float,
     if p0.shape[0] != 1 or p1.shape[0] != 1:
         raise ValueError("shortest_path takes one pose pair; use shortest_lengths for many")
     r = as_radii(radius, 1)
-    seg = word_segments(p0, p1, r)
+    seg = word_segments_compiled(p0, p1, r)
     code = int(choose_words(seg, p0, p1, words)[0])
     return _path_from(p0[0], r[0], code, seg[code, 0])
 
@@ -179,7 +189,7 @@ def shortest_paths(q0s: ArrayLike, q1s: ArrayLike, radii: ArrayLike,
     if p0.shape != p1.shape:
         raise ValueError(f"q0s and q1s must have the same shape; got {p0.shape} and {p1.shape}")
     r = as_radii(radii, p0.shape[0])
-    seg = word_segments(p0, p1, r)
+    seg = word_segments_compiled(p0, p1, r)
     codes = choose_words(seg, p0, p1, words)
     return [_path_from(p0[k], r[k], int(code), seg[code, k]) for k, code in enumerate(codes)]
 
@@ -197,7 +207,7 @@ def path_of_word(q0: ArrayLike, q1: ArrayLike, radius: float, word: str) -> Dubi
     p1 = as_pose_array(q1, "q1")
     r = as_radii(radius, 1)
     code = WORDS.index(word)
-    seg = word_segments(p0, p1, r)[code, 0]
+    seg = word_segments_compiled(p0, p1, r)[code, 0]
     if not np.isfinite(seg).all():
         raise ValueError(f"word {word} has no path from {p0[0].tolist()} to {p1[0].tolist()} "
                          f"with radius {r[0]} m")

@@ -8,13 +8,14 @@ arc-length sampling of the whole thing, which this class provides.
 from __future__ import annotations
 
 import itertools
+import math
 from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from uav_coop_env._path_kernel import sample_grid
-from uav_coop_env.angles import wrap_to_pi
 from uav_coop_env.dubins_path import DubinsPath
 
 
@@ -32,10 +33,10 @@ class ReferencePath:
         if not self.segments:
             raise ValueError("segments must hold at least one DubinsPath")
         for k in range(1, len(self.segments)):
-            end = np.array(self.segments[k - 1].end)
-            start = np.array(self.segments[k].start)
-            gap = float(np.hypot(*(end[:2] - start[:2])))
-            turn = float(abs(wrap_to_pi(end[2] - start[2])))
+            end = self.segments[k - 1].end
+            start = self.segments[k].start
+            gap = math.hypot(end[0] - start[0], end[1] - start[1])
+            turn = abs((end[2] - start[2] + math.pi) % (2.0 * math.pi) - math.pi)
             if gap > 1e-6 or turn > 1e-9:
                 raise ValueError(f"segment {k} starts {gap:.3g} m / {turn:.3g} rad away from "
                                  f"the end of segment {k - 1}")
@@ -75,7 +76,7 @@ class ReferencePath:
         s = np.asarray(s, dtype=np.float64)
         bounds = np.cumsum([0.0] + [seg.length for seg in self.segments])
         out = [np.empty(s.shape) for _ in range(4)]
-        pieces = zip(self.segments, self._heading_offsets(), strict=True)
+        pieces = zip(self.segments, self._heading_offsets, strict=True)
         # (the table's grid is sampled by ``sample_grid``, compiled, to the same samples)
         index = np.clip(np.searchsorted(bounds, s, side="right") - 1, 0,
                         len(self.segments) - 1)
@@ -100,15 +101,17 @@ class ReferencePath:
                     np.array([seg.segment_bounds for seg in segs]),
                     np.array([seg.curvature_array for seg in segs]),
                     np.cumsum([0.0] + [seg.length for seg in segs]),
-                    np.array(self._heading_offsets()), float(ds), out)
+                    np.array(self._heading_offsets), float(ds), out)
 
-    def _heading_offsets(self) -> list[float]:
+    @cached_property
+    def _heading_offsets(self) -> tuple[float, ...]:
         """Per segment, what to add to its own heading so that psi stays continuous.
 
         A segment's start heading may be stored wrapped (e.g. 350 deg where the previous one
-        ended at -10 deg); the offset carries the turn flown so far across the joint.
+        ended at -10 deg); the offset carries the turn flown so far across the joint
+        (computed once: the path is frozen).
         """
         offsets = [0.0]
         for prev, seg in itertools.pairwise(self.segments):
             offsets.append(offsets[-1] + prev.end[2] - seg.start[2])
-        return offsets
+        return tuple(offsets)

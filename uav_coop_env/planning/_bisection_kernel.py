@@ -7,10 +7,12 @@ on a few pairs, so at reset the round trips, not the geometry, were the cost.
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 from numba import njit
 
-from uav_coop_env._dubins_kernel import shortest_kernel
+from uav_coop_env._dubins_kernel import shortest_kernel, split_length
 
 
 @njit(cache=True)
@@ -64,21 +66,16 @@ def bisect_headings(starts, midpoints, goals, radii, lo, hi, lo_below, target, a
         steps: bisection steps.
     """
     m = starts.shape[0]
-    mid = np.empty((m, 3))
-    first = np.empty(m)
-    second = np.empty(m)
-    codes = np.empty(m, dtype=np.intp)
+    unit = np.empty(6)
+    sc_start, sc_goal = np.empty(2), np.empty(2)
     for k in range(m):
-        mid[k, 0] = midpoints[k, 0]
-        mid[k, 1] = midpoints[k, 1]
-    for _ in range(steps):
-        for k in range(m):
-            mid[k, 2] = 0.5 * (lo[k] + hi[k])
-        shortest_kernel(starts, mid, radii, allowed, paper, first, codes)
-        shortest_kernel(mid, goals, radii, allowed, paper, second, codes)
-        for k in range(m):
-            below = first[k] + second[k] <= target
-            if below == lo_below[k]:
-                lo[k] = mid[k, 2]
+        sc_start[0], sc_start[1] = math.sin(starts[k, 2]), math.cos(starts[k, 2])
+        sc_goal[0], sc_goal[1] = math.sin(goals[k, 2]), math.cos(goals[k, 2])
+        for _ in range(steps):
+            h = 0.5 * (lo[k] + hi[k])
+            length = split_length(starts[k], midpoints[k], h, math.sin(h), math.cos(h),
+                                  goals[k], sc_start, sc_goal, radii[k], allowed, paper, unit)
+            if (length <= target) == lo_below[k]:
+                lo[k] = h
             else:
-                hi[k] = mid[k, 2]
+                hi[k] = h

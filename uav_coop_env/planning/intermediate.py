@@ -76,8 +76,26 @@ def split_lengths(starts: NDArray[np.float64], midpoints: NDArray[np.float64],
         words: Dubins word selection.
 
     Returns:
-        ``(N, K)`` lengths start -> (midpoint, heading) -> goal, m.
+        ``(N, K)`` lengths start -> (midpoint, heading) -> goal, m (compiled,
+        ``_dubins_kernel.split_kernel``, unless the JIT is off: the same lengths).
     """
+    if jit_disabled():
+        return split_lengths_by_pairs(starts, midpoints, goals, radii, headings, words)
+    from uav_coop_env._dubins_kernel import split_kernel
+
+    allowed, paper = kernel_word_args(words)
+    lengths = np.empty(headings.shape)
+    s, m, g, r, h = (np.ascontiguousarray(a, dtype=np.float64)
+                     for a in (starts, midpoints, goals, radii, headings))
+    split_kernel(s, m, g, r, h, allowed, paper, lengths)
+    return lengths
+
+
+def split_lengths_by_pairs(starts: NDArray[np.float64], midpoints: NDArray[np.float64],
+                           goals: NDArray[np.float64], radii: NDArray[np.float64],
+                           headings: NDArray[np.float64], words: str) -> NDArray[np.float64]:
+    """``split_lengths`` as both halves of every candidate in one batch of
+    ``shortest_length_codes`` (its reference, and its path without the JIT)."""
     n, k = headings.shape
     poses = np.empty((n, k, 3))
     poses[..., :2] = midpoints[:, None, :]

@@ -133,9 +133,9 @@ def _pose(q: NDArray[np.float64]) -> tuple[float, float, float]:
 
 def _midpoints(paths) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
     """``(N, 2)`` midpoint positions (by arc length) and ``(N,)`` tangent headings there."""
-    samples = [p.sample(np.array([0.5 * p.length])) for p in paths]
-    positions = np.array([[x[0], z[0]] for x, z, _, _ in samples])
-    tangents = np.mod(np.array([psi[0] for _, _, psi, _ in samples]), 2.0 * np.pi)
+    samples = np.array([p.pose_at(0.5 * p.length)[:3] for p in paths])
+    positions = samples[:, :2]
+    tangents = np.mod(samples[:, 2], 2.0 * np.pi)
     return positions, tangents
 
 

@@ -14,7 +14,12 @@ import numpy as np
 from numpy.typing import NDArray
 
 from uav_coop_env.atmosphere import GRAVITY_MPS2
-from uav_coop_env.dubins import jit_disabled, kernel_word_args, shortest_length_codes
+from uav_coop_env.dubins import (
+    jit_disabled,
+    kernel_word_args,
+    radius_grid_lengths,
+    shortest_length_codes,
+)
 from uav_coop_env.limits import flyable_radius_m
 from uav_coop_env.planning.config import PlannerConfig
 
@@ -63,9 +68,7 @@ def optimise_turn_radii(starts: NDArray[np.float64], goals: NDArray[np.float64],
     r_min, r_max = config.min_turn_radius_m, config.max_turn_radius_m
     grid = np.arange(r_min, r_max, config.turn_radius_step_m)
     grid = np.append(grid, r_max) if grid.size == 0 or grid[-1] < r_max else grid
-    k = grid.size
-    grid_len = _lengths(np.repeat(starts, k, axis=0), np.repeat(goals, k, axis=0),
-                        np.tile(grid, n), config.words).reshape(n, k)
+    grid_len = radius_grid_lengths(starts, goals, grid, config.words)
     target = grid_len[:, 0].max()
     tol = config.length_tolerance_m
 

@@ -14,7 +14,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from uav_coop_env.angles import TWO_PI, wrap_to_pi
-from uav_coop_env.dubins import shortest_length_codes
+from uav_coop_env.dubins import all_pairs_lengths, shortest_length_codes
 from uav_coop_env.planning.assignment import min_variance_assignments
 from uav_coop_env.planning.config import PlannerConfig
 
@@ -138,10 +138,7 @@ def slot_candidates(starts: NDArray[np.float64], target: NDArray[np.float64],
     rot_grid, rad_grid = np.meshgrid(rotations, radii, indexing="ij")
     slots = ring_slots(n, rad_grid.ravel(), rot_grid.ravel(), target)  # (C, N, 3)
     n_cand = slots.shape[0]
-    q0 = np.broadcast_to(starts[None, :, None, :], (n_cand, n, n, 3)).reshape(-1, 3)
-    q1 = np.broadcast_to(slots[:, None, :, :], (n_cand, n, n, 3)).reshape(-1, 3)
-    lengths, _ = shortest_length_codes(q0, q1, config.min_turn_radius_m, config.words)
-    lengths = lengths.reshape(n_cand, n, n)
+    lengths = all_pairs_lengths(starts, slots, config.min_turn_radius_m, config.words)
     perms, variances = min_variance_assignments(lengths, config.exact_assignment_max_n)
     rot_flat, rad_flat = rot_grid.ravel(), rad_grid.ravel()
     picked: list[int] = []
