@@ -47,3 +47,16 @@ def test_heading_bisection_compiled_equals_numpy(words):
     np.testing.assert_array_equal(got[0], ref[0])
     np.testing.assert_array_equal(got[1], ref[1])
     assert (ref[0] != lo).any() and (ref[1] != hi).any()  # both ends moved somewhere
+
+
+def test_the_selection_median_equals_numpys_to_the_bit():
+    """``intermediate._median`` (one partition, not numpy's wrapper) against ``np.median``:
+    odd and even counts, ties, and signed zeros (where the partition's layout shows)."""
+    rng = np.random.default_rng(3)
+    for trial in range(600):
+        values = rng.normal(size=(int(rng.integers(1, 17)), int(rng.integers(1, 362))))
+        values *= 10.0 ** rng.uniform(-3.0, 5.0)
+        if trial % 3 == 0:
+            values = np.round(values)  # many ties, +0.0 and -0.0 among them
+        want = np.float64(np.median(values))
+        assert np.float64(intermediate._median(values)).tobytes() == want.tobytes()

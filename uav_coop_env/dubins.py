@@ -79,11 +79,12 @@ def as_radii(radius: ArrayLike, m: int) -> NDArray[np.float64]:
         arr = np.asarray(radius, dtype=np.float64)
     except (TypeError, ValueError) as exc:
         raise TypeError(f"radius must be numeric metres; got {radius!r}") from exc
-    try:
-        arr = np.broadcast_to(arr, (m,))
-    except ValueError as exc:
-        raise ValueError(f"radius must be a scalar or have shape ({m},); got shape "
-                         f"{arr.shape}") from exc
+    if arr.shape != (m,):  # (broadcast_to costs more than the rest of the checks together)
+        try:
+            arr = np.broadcast_to(arr, (m,))
+        except ValueError as exc:
+            raise ValueError(f"radius must be a scalar or have shape ({m},); got shape "
+                             f"{arr.shape}") from exc
     if not (np.isfinite(arr).all() and (arr > 0).all()):
         bad = arr[~(np.isfinite(arr) & (arr > 0))][0]
         raise ValueError(f"radius must be finite and > 0 m; got {bad}")

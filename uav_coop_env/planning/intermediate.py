@@ -21,6 +21,20 @@ _BISECTION_STEPS = 50
 REFINE_TOLERANCE_M = 1e-6
 
 
+def _median(values: NDArray[np.float64]) -> float:
+    """``np.median(values)`` to the bit, by the partition numpy's takes (its wrapper costs
+    more than the partition): the middle value, or the mean of the two middle values of an
+    even count, with the last position partitioned too (numpy's check for NaN), which
+    decides where equal values such as -0.0 and 0.0 land; the mean, as numpy's, sums from
+    +0.0 (so a median of -0.0 is +0.0)."""
+    flat = values.ravel()
+    half, last = flat.size // 2, flat.size - 1
+    if flat.size % 2:
+        return float(0.0 + np.partition(flat, (half, last))[half])
+    middle = np.partition(flat, (half - 1, half, last))
+    return float((0.0 + middle[half - 1] + middle[half]) / 2.0)
+
+
 def min_variance_selection(values: NDArray[np.float64]) -> tuple[NDArray[np.intp], float]:
     """Pick one value per row so that the variance of the picks is smallest (exact).
 
@@ -44,7 +58,7 @@ def min_variance_selection(values: NDArray[np.float64]) -> tuple[NDArray[np.intp
     n, k = values.shape
     order = np.argsort(values, axis=1, kind="stable")
     v = np.take_along_axis(values, order, axis=1)
-    v = v - np.median(v)
+    v = v - _median(v)
     if k == 1:
         return np.zeros(n, dtype=np.intp), float(values[:, 0].var())
     breaks = 0.5 * (v[:, 1:] + v[:, :-1]).ravel()
