@@ -191,7 +191,12 @@ def shortest_paths(q0s: ArrayLike, q1s: ArrayLike, radii: ArrayLike,
     r = as_radii(radii, p0.shape[0])
     seg = word_segments_compiled(p0, p1, r)
     codes = choose_words(seg, p0, p1, words)
-    return [_path_from(p0[k], r[k], int(code), seg[code, k]) for k, code in enumerate(codes)]
+    # As Python floats in one go (per-element numpy scalars cost more than the paths).
+    chosen = seg[codes, np.arange(codes.size)].tolist()
+    return [DubinsPath(word=WORDS[code], segment_lengths=(a, b, c), radius=radius,
+                       start=(x, z, psi))
+            for code, (a, b, c), radius, (x, z, psi)
+            in zip(codes.tolist(), chosen, r.tolist(), p0.tolist(), strict=True)]
 
 
 def path_of_word(q0: ArrayLike, q1: ArrayLike, radius: float, word: str) -> DubinsPath:
