@@ -143,8 +143,9 @@ class CoopVecEnv(VecEnv):
         rewards = np.where(flying, res.rewards, 0.0)
         ended = res.terminated | res.truncated
         dones = ended | ~flying
+        # A fresh array each step: the agents that ended take their copies below, then the
+        # ones no longer flying read zeros, in place (np.where would copy every agent's).
         obs = res.observations
-        out = np.where(core.active[..., None], obs, 0.0).astype(np.float32)
         self._returns += rewards
         self._lengths += flying
         self._steps_total += self.num_envs
@@ -164,6 +165,7 @@ class CoopVecEnv(VecEnv):
             else:
                 info["terminal_observation"] = zeros
                 info["padding"] = True
+        obs[~core.active] = 0.0
         team_done = np.flatnonzero(~core.active.any(axis=1))
         if team_done.size:
             for b in team_done.tolist():
@@ -173,10 +175,10 @@ class CoopVecEnv(VecEnv):
                 infos[b * n]["is_success"] = metrics["success"]
             core.reset_episodes(team_done, [self._team_rngs[b].spawn(1)[0]
                                             for b in team_done.tolist()])
-            out[team_done] = core.observations_of(team_done)
+            obs[team_done] = core.observations_of(team_done)
             self._returns[team_done] = 0.0
             self._lengths[team_done] = 0
-        return (out.reshape(self.num_envs, -1), rewards.reshape(-1).astype(np.float32),
+        return (obs.reshape(self.num_envs, -1), rewards.reshape(-1).astype(np.float32),
                 dones.reshape(-1), infos)
 
     @property
