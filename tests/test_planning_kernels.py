@@ -51,7 +51,7 @@ def test_heading_bisection_compiled_equals_numpy(words):
 
 def test_the_selection_median_equals_numpys_to_the_bit():
     """``intermediate._median`` (one partition, not numpy's wrapper) against ``np.median``:
-    odd and even counts, ties, and signed zeros (where the partition's layout shows)."""
+    odd and even counts, ties, and signed zeros (where the mean's +0.0 start shows)."""
     rng = np.random.default_rng(3)
     for trial in range(600):
         values = rng.normal(size=(int(rng.integers(1, 17)), int(rng.integers(1, 362))))

@@ -22,16 +22,14 @@ REFINE_TOLERANCE_M = 1e-6
 
 
 def _median(values: NDArray[np.float64]) -> float:
-    """``np.median(values)`` to the bit, by the partition numpy's takes (its wrapper costs
-    more than the partition): the middle value, or the mean of the two middle values of an
-    even count, with the last position partitioned too (numpy's check for NaN), which
-    decides where equal values such as -0.0 and 0.0 land; the mean, as numpy's, sums from
-    +0.0 (so a median of -0.0 is +0.0)."""
+    """``np.median(values)`` to the bit, by one partition (numpy's wrapper costs more than
+    the partition): the middle value, or the mean of the two middle values of an even count,
+    the mean taken as numpy's is, summed from +0.0 (so a median of -0.0 is +0.0)."""
     flat = values.ravel()
-    half, last = flat.size // 2, flat.size - 1
+    half = flat.size // 2
     if flat.size % 2:
-        return float(0.0 + np.partition(flat, (half, last))[half])
-    middle = np.partition(flat, (half - 1, half, last))
+        return float(0.0 + np.partition(flat, half)[half])
+    middle = np.partition(flat, (half - 1, half))
     return float((0.0 + middle[half - 1] + middle[half]) / 2.0)
 
 
