@@ -394,9 +394,10 @@ def test_command_kernels_equal_the_numpy_mapping_to_the_bit(mode):
 
 def test_compiled_angle_wrap_equals_numpy_to_the_bit():
     """``wrap_scalar_to_pi`` (compiled kernels' wrap, with its shortcut inside one turn)
-    against numpy's ``wrap_to_pi``: the same float, sign of zero included, at the edges of
-    the shortcut (+-pi and one ulp inside), far outside it, and at inf and NaN."""
-    from uav_coop_env.angles import wrap_scalar_to_pi, wrap_to_pi
+    against numpy's ``wrap_to_pi``, and ``mod_2pi_scalar`` against ``mod_2pi``: the same
+    float, sign of zero included, at the edges of the shortcut (+-pi and one ulp inside),
+    far outside it, and at inf and NaN."""
+    from uav_coop_env.angles import mod_2pi, mod_2pi_scalar, wrap_scalar_to_pi, wrap_to_pi
 
     rng = np.random.default_rng(0)
     edges = [math.pi, -math.pi, np.nextafter(math.pi, 0.0), np.nextafter(-math.pi, 0.0),
@@ -408,5 +409,11 @@ def test_compiled_angle_wrap_equals_numpy_to_the_bit():
     with np.errstate(invalid="ignore"):
         expected = wrap_to_pi(angles)
     got = np.array([wrap_scalar_to_pi(float(a)) for a in angles])
+    np.testing.assert_array_equal(got, expected)
+    assert np.array_equal(np.signbit(got), np.signbit(expected))
+    # mod_2pi's scalar twin (the exact Dubins segments' wrap), on the same angles
+    with np.errstate(invalid="ignore"):
+        expected = mod_2pi(angles)
+    got = np.array([mod_2pi_scalar(float(a)) for a in angles])
     np.testing.assert_array_equal(got, expected)
     assert np.array_equal(np.signbit(got), np.signbit(expected))

@@ -21,7 +21,7 @@ import math
 import numpy as np
 from numba import njit
 
-from uav_coop_env.angles import ARC_SNAP_RAD, TWO_PI
+from uav_coop_env.angles import ARC_SNAP_RAD, TWO_PI, mod_2pi_scalar
 
 # The tolerances are the numpy reference's (one definition; dubins.py imports this module
 # only when a kernel is first called).
@@ -252,25 +252,11 @@ def split_kernel(starts, midpoints, goals, radii, headings, allowed, paper, leng
 # --------------------------------------------------------------------------------------------
 # The exact twin: ``dubins.word_segments`` operation for operation, for the paths a plan keeps
 # --------------------------------------------------------------------------------------------
-@njit(cache=True, inline="always")
-def _mod_2pi_as_numpy(a: float) -> float:
-    """``angles.mod_2pi`` of one float, to the bit (Python's float ``%`` is ``np.mod``'s
-    floor modulo: the same ``fmod`` and the same sign fix, signed zero included)."""
-    wrapped = a % TWO_PI
-    return 0.0 if wrapped > TWO_PI - ARC_SNAP_RAD else wrapped
-
-
-@njit(cache=True, inline="always")
-def _sum3(a: float, b: float, c: float) -> float:
-    # numpy sums a last axis of three left to right; the word choices compare these sums.
-    return (a + b) + c
-
-
 @njit(cache=True)
 def exact_word_segments(q0, q1, radius, seg):
     """``dubins.word_segments`` compiled, with the same operations in the same order, so the
     same bits wherever numpy's ``sin``, ``cos``, ``arctan2``, ``arccos`` and ``sqrt`` are the
-    C library's (``tests/test_dubins.py`` holds it to the reference).
+    C library's (``tests/test_dubins_kernels.py`` holds it to the reference).
 
     ``shortest_kernel`` is faster but arranged differently (it agrees to 1e-9 m); the paths a
     plan keeps come from this one, so that plans do not move with the backend.
@@ -296,20 +282,20 @@ def exact_word_segments(q0, q1, radius, seg):
         for w in range(6):
             for j in range(3):
                 seg[w, m, j] = math.inf
-        seg[_LSL, m, 0] = _mod_2pi_as_numpy(phi_ll - psi0)
+        seg[_LSL, m, 0] = mod_2pi_scalar(phi_ll - psi0)
         seg[_LSL, m, 1] = d_ll
-        seg[_LSL, m, 2] = _mod_2pi_as_numpy(psi1 - phi_ll)
-        seg[_RSR, m, 0] = _mod_2pi_as_numpy(psi0 - phi_rr)
+        seg[_LSL, m, 2] = mod_2pi_scalar(psi1 - phi_ll)
+        seg[_RSR, m, 0] = mod_2pi_scalar(psi0 - phi_rr)
         seg[_RSR, m, 1] = d_rr
-        seg[_RSR, m, 2] = _mod_2pi_as_numpy(phi_rr - psi1)
+        seg[_RSR, m, 2] = mod_2pi_scalar(phi_rr - psi1)
         for row in (_LSR, _RSL):
             dist, phi, sense = (d_lr, phi_lr, 1.0) if row == _LSR else (d_rl, phi_rl, -1.0)
             if dist * dist >= 4.0 - TANGENCY_TOL:
                 straight = math.sqrt(max(dist * dist - 4.0, 0.0))
                 theta = phi + sense * math.atan2(2.0, straight)
-                seg[row, m, 0] = _mod_2pi_as_numpy(sense * (theta - psi0))
+                seg[row, m, 0] = mod_2pi_scalar(sense * (theta - psi0))
                 seg[row, m, 1] = straight
-                seg[row, m, 2] = _mod_2pi_as_numpy(sense * (theta - psi1))
+                seg[row, m, 2] = mod_2pi_scalar(sense * (theta - psi1))
         for row in (_RLR, _LRL):
             dist, phi, sense = (d_rr, phi_rr, -1.0) if row == _RLR else (d_ll, phi_ll, 1.0)
             if dist <= 4.0 + TANGENCY_TOL:
@@ -318,10 +304,11 @@ def exact_word_segments(q0, q1, radius, seg):
                 for side in (1.0, -1.0):
                     theta1 = phi + side * half_apex + sense * _HALF_PI
                     theta2 = phi - side * half_apex - sense * _HALF_PI
-                    a0 = _mod_2pi_as_numpy(sense * (theta1 - psi0))
-                    a1 = _mod_2pi_as_numpy(-sense * (theta2 - theta1))
-                    a2 = _mod_2pi_as_numpy(sense * (psi1 - theta2))
-                    if _sum3(a0, a1, a2) < _sum3(b0, b1, b2):
+                    a0 = mod_2pi_scalar(sense * (theta1 - psi0))
+                    a1 = mod_2pi_scalar(-sense * (theta2 - theta1))
+                    a2 = mod_2pi_scalar(sense * (psi1 - theta2))
+                    # (numpy sums a last axis of three left to right)
+                    if (a0 + a1) + a2 < (b0 + b1) + b2:
                         b0, b1, b2 = a0, a1, a2
                 seg[row, m, 0], seg[row, m, 1], seg[row, m, 2] = b0, b1, b2
         for w in range(6):

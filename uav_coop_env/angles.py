@@ -47,6 +47,14 @@ def wrap_to_pi(angle: ArrayLike) -> NDArray[np.float64]:
 
 
 @njit(cache=True, inline="always")
+def mod_2pi_scalar(angle: float) -> float:
+    """``mod_2pi`` for one float, for compiled kernels, to the bit (Python's float ``%`` is
+    ``np.mod``'s floor modulo: the same ``fmod`` and sign fix, signed zero included)."""
+    wrapped = angle % TWO_PI
+    return 0.0 if wrapped > TWO_PI - ARC_SNAP_RAD else wrapped
+
+
+@njit(cache=True, inline="always")
 def wrap_scalar_to_pi(angle: float) -> float:
     """``wrap_to_pi`` for one float, for compiled kernels (Python's ``%`` is a floor modulo,
     as ``np.mod``)."""
