@@ -55,16 +55,43 @@ class TeamProblem(NamedTuple):
     terminal: np.ndarray        #: (N,) bool: UAVs in the terminal phase
 
 
+# The reciprocals of the series' divisors (``angles.rotate_unit``), for the fast kernel.
+_S6, _S20, _S42, _S72 = 1.0 / 6.0, 1.0 / 20.0, 1.0 / 42.0, 1.0 / 72.0
+_C12, _C30, _C56, _C90 = 1.0 / 12.0, 1.0 / 30.0, 1.0 / 56.0, 1.0 / 90.0
+
+
+@njit(cache=True, inline="always")
+def _turn_series(a, fast):
+    """``(sin a, cos a)`` by ``rotate_unit``'s series (|a| <= 0.3 rad): its divisions by
+    constants, or with ``fast`` multiplications by their reciprocals (other last bits)."""
+    a2 = a * a
+    if fast:
+        return (a * (1.0 - a2 * _S6 * (1.0 - a2 * _S20 * (1.0 - a2 * _S42 * (1.0 - a2 * _S72)))),
+                1.0 - a2 * 0.5 * (1.0 - a2 * _C12 * (1.0 - a2 * _C30 * (
+                    1.0 - a2 * _C56 * (1.0 - a2 * _C90)))))
+    return (a * (1.0 - a2 / 6.0 * (1.0 - a2 / 20.0 * (1.0 - a2 / 42.0 * (1.0 - a2 / 72.0)))),
+            1.0 - a2 / 2.0 * (1.0 - a2 / 12.0 * (1.0 - a2 / 30.0 * (
+                1.0 - a2 / 56.0 * (1.0 - a2 / 90.0)))))
+
+
+@njit(cache=True, inline="always")
+def _distance(dx, dz, fast):
+    """``hypot(dx, dz)``, or with ``fast`` ``sqrt(dx^2 + dz^2)`` (no library call; other
+    last bits)."""
+    return math.sqrt(dx * dx + dz * dz) if fast else math.hypot(dx, dz)
+
+
 # error_model="numpy": a float division without the zero check that raises
 # ZeroDivisionError (speeds are >= v_min > 0); that check is a branch that stops the particle
 # loops from vectorising.
-@njit(cache=True, error_model="numpy")
-def _predict(xt, q, pos, v_end, psi_end, slot_dist, slot_psi, slot_bearing):  # noqa: C901
+@njit(cache=True, error_model="numpy", inline="always")
+def _predict(xt, q, pos, v_end, psi_end, slot_dist, slot_psi, slot_bearing, fast):  # noqa: C901
     """Fly every particle's decision over the horizon (module docstring), particles in the
     innermost loop: each particle's arithmetic is the scalar model's, in the same order (so
     the results are the same to the bit), and the loops over particles vectorise.
 
-    ``xt`` is the particles transposed, (2N, P). Writes ``pos`` (H, N, 2, P), and per (N, P):
+    ``xt`` is the particles transposed, (2N, P); ``fast`` is the fast kernel's arithmetic
+    (``_turn_series``). Writes ``pos`` (H, N, 2, P), and per (N, P):
     ``v_end``, ``psi_end`` and, in the rows of terminal UAVs only (the others' are left as
     they were: the cost does not read them), ``slot_dist`` (the closest predicted approach to
     the slot), ``slot_psi`` (heading there) and ``slot_bearing`` (bearing from there to the
@@ -99,12 +126,8 @@ def _predict(xt, q, pos, v_end, psi_end, slot_dist, slot_psi, slot_bearing):  # 
                 n_k = min(n_max, max(-n_max, overload[p] + ff))
                 a = dt * G * n_k / v[p]
                 turn[p] = a
-                # rotate_unit's series branch, written out so the loop stays call-free.
-                a2 = a * a
-                sin_a = a * (1.0 - a2 / 6.0 * (1.0 - a2 / 20.0 * (1.0 - a2 / 42.0
-                                                                  * (1.0 - a2 / 72.0))))
-                cos_a = 1.0 - a2 / 2.0 * (1.0 - a2 / 12.0 * (1.0 - a2 / 30.0 * (
-                    1.0 - a2 / 56.0 * (1.0 - a2 / 90.0))))
+                # rotate_unit's series branch, inlined so the loop stays call-free.
+                sin_a, cos_a = _turn_series(a, fast)
                 c_new[p] = c[p] * cos_a - s[p] * sin_a
                 s_new[p] = s[p] * cos_a + c[p] * sin_a
             # rotate_unit's exact branch, where it applies (a separate pass: a max reduction in
@@ -140,7 +163,7 @@ def _predict(xt, q, pos, v_end, psi_end, slot_dist, slot_psi, slot_bearing):  # 
 
 
 @njit(cache=True, error_model="numpy")
-def team_cost(x, mode, q):  # noqa: C901 (one compiled pass: splitting it costs calls in the hot loop)
+def team_cost(x, mode, q):
     """``(P,)`` cost of particles ``x`` ``(P, 2N)`` = (overloads, speed rates) for the
     ``TeamProblem`` ``q``; each predicted step's overload (decision + feed-forward) is limited
     to ``n_max`` as the plant does. Dubins-CPSO UAVs flagged ``terminal`` are scored as the
@@ -148,18 +171,33 @@ def team_cost(x, mode, q):  # noqa: C901 (one compiled pass: splitting it costs 
     plus ``heading_weight`` times the heading error at that moment, measured (as the metric
     does) against the bearing from that predicted point to the ring centre ``centre`` (2,),
     instead of the distance to the waypoint."""
+    return team_cost_of_columns(np.ascontiguousarray(x.T), mode, q, False)
+
+
+@njit(cache=True, error_model="numpy")
+def team_cost_of_columns(xt, mode, q, fast):
+    """``team_cost`` of the particles as columns, ``xt`` ``(2N, P)``; ``fast``: the fast
+    kernel's arithmetic (``_turn_series``, ``_distance``)."""
+    # Each branch inlines the body with a constant switch, which the compiler folds: a
+    # switch read inside the particle loops would keep them from vectorising.
+    if fast:
+        return _team_cost_body(xt, mode, q, True)
+    return _team_cost_body(xt, mode, q, False)
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def _team_cost_body(xt, mode, q, fast):  # noqa: C901 (one compiled pass: splitting it costs calls in the hot loop)
     (pose, speed, wind, dt, horizon, v_min, v_max, n_max, target, tangent, heading_weight,
      flying, feedforward, safety, collision, separation_weight, spread_weight, crash_penalty,
      t_end, slots, centre, terminal) = q
-    n_p, d = x.shape
+    d, n_p = xt.shape
     n_uav = d // 2
     out = np.empty(n_p)
     pos = np.empty((horizon, n_uav, 2, n_p))
     v_end, psi_end = np.empty((n_uav, n_p)), np.empty((n_uav, n_p))
     slot_dist, slot_psi = np.empty((n_uav, n_p)), np.empty((n_uav, n_p))
     slot_bearing = np.empty((n_uav, n_p))
-    _predict(np.ascontiguousarray(x.T), q, pos, v_end, psi_end, slot_dist, slot_psi,
-             slot_bearing)
+    _predict(xt, q, pos, v_end, psi_end, slot_dist, slot_psi, slot_bearing, fast)
     n_fly = 0
     for i in range(n_uav):
         n_fly += flying[i]
@@ -180,8 +218,8 @@ def team_cost(x, mode, q):  # noqa: C901 (one compiled pass: splitting it costs 
                         miss = slot_dist[i, p]
                         err = wrap_scalar_to_pi(slot_psi[i, p] - slot_bearing[i, p])
                     else:
-                        miss = math.hypot(pos[last, i, 0, p] - target[i, 0],
-                                          pos[last, i, 1, p] - target[i, 1])
+                        miss = _distance(pos[last, i, 0, p] - target[i, 0],
+                                         pos[last, i, 1, p] - target[i, 1], fast)
                         err = wrap_scalar_to_pi(psi_end[i, p] - tangent[i])
                     cost[p] += (miss + heading_weight[i] * abs(err)
                                 + abs(v_end[i, p] - mean_v[p])) / n_fly
@@ -190,8 +228,8 @@ def team_cost(x, mode, q):  # noqa: C901 (one compiled pass: splitting it costs 
         for i in range(n_uav):
             if flying[i]:
                 for p in range(n_p):
-                    dist = math.hypot(pos[last, i, 0, p] - target[i, 0],
-                                      pos[last, i, 1, p] - target[i, 1])
+                    dist = _distance(pos[last, i, 0, p] - target[i, 0],
+                                     pos[last, i, 1, p] - target[i, 1], fast)
                     eta = t_end + dist / v_end[i, p]
                     lo[p], hi[p] = min(lo[p], eta), max(hi[p], eta)
                     cost[p] += dist / n_fly
@@ -219,6 +257,26 @@ def team_cost(x, mode, q):  # noqa: C901 (one compiled pass: splitting it costs 
     for p in range(n_p):
         out[p] = cost[p] + (crash_penalty if crash[p] else 0.0)
     return out
+
+
+@njit(cache=True)
+def swarm_bounds(speed, last, window, offset, speed_cap, n_max, v_min, max_rate, dt):
+    """``(low, high)``, each ``(2N,)`` (overloads, then speed rates), of one decision's
+    search box: overloads within ``n_max`` and, where ``window`` is not NaN, within
+    ``window`` of the ``(N,)`` ``last`` commands, less the ``(N,)`` ``offset`` (a
+    feed-forward the decision rides on); speed rates within ``max_rate`` (m/s^2) and such
+    that a step of ``dt`` s keeps the ``(N,)`` ``speed`` between ``v_min`` and the ``(N,)``
+    ``speed_cap`` (m/s)."""
+    n = speed.size
+    low, high = np.empty(2 * n), np.empty(2 * n)
+    for i in range(n):
+        lo, hi = -n_max, n_max
+        if window == window:
+            lo, hi = max(lo, last[i] - window), min(hi, last[i] + window)
+        low[i], high[i] = lo - offset[i], hi - offset[i]
+        low[n + i] = max(-max_rate, (v_min - speed[i]) / dt)
+        high[n + i] = min(max_rate, (speed_cap[i] - speed[i]) / dt)
+    return low, high
 
 
 @njit(cache=True)

@@ -7,7 +7,7 @@ from typing import Any
 
 from baselines.guidance import DubinsPolicy, GuidancePolicy
 from baselines.learned import SHIPPED_MODELS, LearnedPolicy, is_learned, resolve_model
-from baselines.swarm_policies import DubinsCPSOPolicy, PSOPolicy
+from baselines.swarm_policies import PURE_PSO, DubinsCPSOPolicy, PSOPolicy, SwarmPlannerConfig
 
 #: The one list of scripted policies: name -> constructor (no arguments). The harness, the
 #: CLI help and the docs read it. Learned ones are named by ``learned.SHIPPED_MODELS`` (the
@@ -33,6 +33,10 @@ register_policy("dubins", DubinsPolicy)
 register_policy("guidance", GuidancePolicy)
 register_policy("pso", PSOPolicy)
 register_policy("dubins-cpso", DubinsCPSOPolicy)
+# The same planners decided by the fast kernel (``SwarmPlannerConfig.kernel``): other draws
+# and last bits, so other decisions, and names of their own.
+register_policy("pso-fast", lambda: PSOPolicy(SwarmPlannerConfig(swarm=PURE_PSO, kernel="fast")))
+register_policy("dubins-cpso-fast", lambda: DubinsCPSOPolicy(SwarmPlannerConfig(kernel="fast")))
 
 
 def make_policy(name: str, load: bool = True) -> Any:

@@ -43,18 +43,23 @@ to go.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
 
-from baselines._team_kernel import CPSO, PSO, TeamProblem, optimise_team
+from baselines._fast_team_kernel import optimise_team_fast
+from baselines._team_kernel import CPSO, PSO, TeamProblem, optimise_team, swarm_bounds
 from baselines.policy import actions_from_commands
 from baselines.replan import AuthorityReplanner, ReplanConfig
 from baselines.swarm import SwarmConfig
 from uav_coop_env.atmosphere import GRAVITY_MPS2
 from uav_coop_env.config_fields import check_range, require_positive
 from uav_coop_env.metrics import TRIM_OVERLOAD
+
+#: The compiled swarms a planner can decide with (``SwarmPlannerConfig.kernel``).
+KERNELS = ("exact", "fast")
 
 #: Speed-loop gain of the plants' autothrottle (1/s): a commanded rate a is obtained by
 #: commanding the airspeed V + a / K_V.
@@ -134,6 +139,15 @@ class SwarmPlannerConfig:
     t + H dt (its path length L times (t + H dt) / T, T the planned common arrival), so it
     does."""
 
+    kernel: str = "exact"
+    """Which compiled swarm decides. "exact" (default): ``_team_kernel``, which draws from the
+    policy's ``numpy.random.Generator`` itself; every published Dubins-CPSO and PSO figure
+    comes from it. "fast": ``_fast_team_kernel``, the same swarm, model and cost with
+    counter-based draws (one key a decision from that Generator) and its arithmetic
+    rearranged, ~2x faster; it decides differently for the same seed (other draws, other
+    last bits), so its figures are its own (registered as "dubins-cpso-fast" and
+    "pso-fast")."""
+
     replan: ReplanConfig = field(default_factory=ReplanConfig)
     """Dubins-CPSO: re-plan a UAV whose turn authority dropped (``baselines.replan``, as
     Guidance does) and re-time the team's schedule around its new path."""
@@ -143,6 +157,8 @@ class SwarmPlannerConfig:
                                 "collision_distance_m", "spread_weight_m_per_s", "crash_penalty",
                                 "max_overload_change", "horizon_steps"))
         check_range("separation_weight", self.separation_weight, 0.0, 1e9)
+        if self.kernel not in KERNELS:
+            raise ValueError(f"kernel must be one of {KERNELS}; got {self.kernel!r}")
         if self.schedule not in ("time", "position"):
             raise ValueError(f"schedule must be 'time' or 'position'; got {self.schedule!r}")
 
@@ -153,6 +169,8 @@ class _SwarmPolicy:
 
     def __init__(self, config: SwarmPlannerConfig | None = None) -> None:
         self.config = SwarmPlannerConfig() if config is None else config
+        if self.config.kernel == "fast":  # its decisions are its own: so is its name
+            self.name = f"{type(self).name}-fast"
 
     def reset(self, env: Any, seed: int | None = None) -> None:
         self.rng = np.random.default_rng(seed)
@@ -164,26 +182,19 @@ class _SwarmPolicy:
 
     def _bounds(self, env: Any, window: float | None, offset: np.ndarray | None,
                 speed_cap: np.ndarray | None = None):
+        """The decision's search box (``_team_kernel.swarm_bounds``); the window is around
+        the previous command, from the first step on (the episode starts from trim)."""
         lim = env.limits
         n_uav = len(env.possible_agents)
-        v = env.airspeeds
-        dt = env.unwrapped.config.dt
         v_min, v_max = lim.speed_range_mps
-        a = self.config.max_speed_rate_mps2
-        low_n = np.full(n_uav, -lim.max_overload)
-        high_n = np.full(n_uav, lim.max_overload)
-        if window is not None:
-            # From the first step on: the episode starts from the trim command.
-            last = (np.full(n_uav, TRIM_OVERLOAD) if self._last is None
-                    else self._last[:n_uav])
-            low_n = np.maximum(low_n, last - window)
-            high_n = np.minimum(high_n, last + window)
-        if offset is not None:  # the decision is an offset on top of a feed-forward
-            low_n, high_n = low_n - offset, high_n - offset
-        low_a = np.maximum(-a, (v_min - v) / dt)
-        cap = v_max if speed_cap is None else speed_cap
-        high_a = np.minimum(a, (cap - v) / dt)
-        return np.concatenate([low_n, low_a]), np.concatenate([high_n, high_a])
+        last = (np.full(n_uav, TRIM_OVERLOAD) if self._last is None
+                else np.ascontiguousarray(self._last[:n_uav]))
+        return swarm_bounds(
+            env.airspeeds, last, math.nan if window is None else float(window),
+            np.zeros(n_uav) if offset is None else offset,
+            np.full(n_uav, v_max) if speed_cap is None else speed_cap,
+            float(lim.max_overload), float(v_min), float(self.config.max_speed_rate_mps2),
+            float(env.unwrapped.config.dt))
 
     def _solve(self, env: Any, target: np.ndarray, tangent: np.ndarray,
                heading_weight: np.ndarray,
@@ -217,8 +228,13 @@ class _SwarmPolicy:
             crash_penalty=float(cfg.crash_penalty), t_end=float(t_end),
             slots=self._slots,
             centre=np.asarray(env.scenario.target, dtype=float), terminal=terminal)
-        best, _ = optimise_team(self.rng, low, high, cfg.swarm.particles, cfg.swarm.generations,
-                                cfg.swarm.as_array(), seeds, self._mode, problem)
+        budget = (cfg.swarm.particles, cfg.swarm.generations, cfg.swarm.as_array(), seeds,
+                  self._mode, problem)
+        if cfg.kernel == "fast":
+            key = int(self.rng.integers(0, 2**63 - 1))
+            best, _ = optimise_team_fast(key, low, high, *budget)
+        else:
+            best, _ = optimise_team(self.rng, low, high, *budget)
         command = best.copy()
         if offset is not None:
             command[:n_uav] += offset

@@ -5,8 +5,9 @@ Run: python benchmarks/bench_planners.py [--quick]
 Target: Dubins-CPSO (100 particles x 10 generations, joint over the team) <= 0.2 ms
 per decision step, PSO the same budget. ``pyswarms.single.GlobalBestPSO`` on the Dubins-CPSO
 fitness is timed beside them when pyswarms is installed, and so is our compiled swarm alone
-on the same problem (without the policy's own work around it: the bounds, the reference
-waypoints, the re-planner, the actions), which is what the ratio compares.
+(its exact kernel and its fast one, ``SwarmPlannerConfig.kernel``) on the same problem
+(without the policy's own work around it: the bounds, the reference waypoints, the
+re-planner, the actions), which is what the ratio compares.
 """
 
 from __future__ import annotations
@@ -45,10 +46,10 @@ def main() -> None:
     parser.add_argument("--quick", action="store_true")
     args = parser.parse_args()
     steps = 20 if args.quick else 100
-    for name in ("dubins", "guidance", "pso", "dubins-cpso"):
+    for name in ("dubins", "guidance", "pso", "dubins-cpso", "pso-fast", "dubins-cpso-fast"):
         ms = per_decision_ms(name, steps)
-        note = " (target 0.2 ms)" if name in ("pso", "dubins-cpso") else ""
-        print(f"{name:12s} {ms:8.3f} ms per decision step, 4 UAVs{note}")
+        note = " (target 0.2 ms)" if "pso" in name else ""
+        print(f"{name:16s} {ms:8.3f} ms per decision step, 4 UAVs{note}")
     try:
         import pyswarms
     except ImportError:
@@ -56,11 +57,13 @@ def main() -> None:
               "for one agent)")
     else:
         theirs = pyswarms_ms(pyswarms, steps)
-        ours = optimiser_ms(steps)
         print(f"pyswarms.single.GlobalBestPSO, 100 x 10 on the same compiled Dubins-CPSO cost: "
               f"{theirs:.3f} ms per decision step")
-        print(f"ours, the optimiser alone (optimise_team, 100 x 10, CPSO swarm) on the same "
-              f"problem: {ours:.3f} ms; pyswarms / ours: {theirs / ours:.1f}x (target 10x)")
+        for kernel, function in (("exact", "optimise_team"), ("fast", "optimise_team_fast")):
+            ours = optimiser_ms(steps, kernel)
+            print(f"ours, the optimiser alone ({function}, 100 x 10, CPSO swarm, {kernel} "
+                  f"kernel) on the same problem: {ours:.3f} ms; pyswarms / ours: "
+                  f"{theirs / ours:.1f}x (target 10x)")
 
 
 def first_decision_problem():
@@ -85,18 +88,23 @@ def first_decision_problem():
     return args, bounds
 
 
-def optimiser_ms(steps: int) -> float:
-    """Our compiled swarm (Dubins-CPSO's configuration) on ``first_decision_problem``."""
+def optimiser_ms(steps: int, kernel: str = "exact") -> float:
+    """Our compiled swarm (Dubins-CPSO's configuration) on ``first_decision_problem``, by
+    the exact or the fast kernel (``SwarmPlannerConfig.kernel``; the fast one draws a new
+    key from the same Generator for each decision, as the policy does)."""
+    from baselines._fast_team_kernel import optimise_team_fast
     from baselines._team_kernel import optimise_team
     from baselines.swarm import SwarmConfig
 
     (mode, problem), (low, high) = first_decision_problem()
     config, rng = SwarmConfig(), np.random.default_rng(0)
-    params, seeds = config.as_array(), np.zeros((0, low.size))
+    budget = (config.particles, config.generations, config.as_array(),
+              np.zeros((0, low.size)), mode, problem)
 
     def solve():
-        return optimise_team(rng, low, high, config.particles, config.generations, params,
-                             seeds, mode, problem)
+        if kernel == "fast":
+            return optimise_team_fast(int(rng.integers(0, 2**63 - 1)), low, high, *budget)
+        return optimise_team(rng, low, high, *budget)
 
     solve()  # loads the compiled kernel
     t0 = time.perf_counter()

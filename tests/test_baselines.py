@@ -11,6 +11,7 @@ import baselines.evaluate as ev
 from baselines.evaluate import EvalConfig, evaluate, run_episode
 from baselines.guidance import DubinsPolicy, FollowerGains, GuidanceConfig, GuidancePolicy
 from baselines.policy import Policy
+from tests.swarm_oracle import numpy_team_cost, random_team_problem
 from uav_coop_env import uav_coop_v0
 from uav_coop_env.atmosphere import GRAVITY_MPS2
 
@@ -146,7 +147,7 @@ def test_eval_config_validation(kwargs, match):
         EvalConfig(**kwargs)
 
 
-@pytest.mark.parametrize("name", ["pso", "dubins-cpso"])
+@pytest.mark.parametrize("name", ["pso", "dubins-cpso", "pso-fast", "dubins-cpso-fast"])
 def test_swarm_planners_respect_limits_and_replay(name):
     from baselines.evaluate import POLICIES
 
@@ -165,56 +166,12 @@ def test_swarm_planners_respect_limits_and_replay(name):
 
     env, first = fly(4)
     _assert_commands_within_limits(env)
-    if name == "dubins-cpso":  # its search window bounds the command change per step
+    if name.startswith("dubins-cpso"):  # its search window bounds the command change per step
         assert env.unwrapped.episode_metrics["max_command_overload_change"] <= 0.4 + 1e-6
     _, second = fly(4)
     np.testing.assert_array_equal(first, second)
     _, other = fly(5)
     assert not np.array_equal(first[:5], other[:5])
-
-
-def _numpy_team_cost(x, mode, pose, speed, wind, dt, h, v_min, v_max, n_max, target, tangent,
-                     hw, flying, ff, safety, collision, sep_w, spread_w, crash, t_end, slots,
-                     centre, terminal):
-    """Plain numpy oracle of ``_team_kernel.team_cost`` (same model, written independently)."""
-    n = pose.shape[0]
-    turn_cmd, rate = x[:, :n], x[:, n:]
-    psi = np.broadcast_to(pose[:, 2], turn_cmd.shape).copy()
-    v = np.broadcast_to(speed, turn_cmd.shape).copy()
-    px = np.broadcast_to(pose[:, 0], turn_cmd.shape).copy()
-    pz = np.broadcast_to(pose[:, 1], turn_cmd.shape).copy()
-    path, headings = [], []
-    for k in range(h):
-        psi = psi + dt * 9.80665 * np.clip(turn_cmd + ff[k], -n_max, n_max) / v
-        px = px + dt * (v * np.cos(psi) + wind[0])
-        pz = pz + dt * (v * np.sin(psi) + wind[1])
-        v = np.clip(v + dt * rate, v_min, v_max)
-        path.append(np.stack([px, pz], -1))
-        headings.append(psi)
-    path, headings = np.array(path), np.array(headings)  # (H, P, N, 2), (H, P, N)
-    end = path[-1]
-    f = flying
-    if mode == 0:
-        miss = np.linalg.norm(end - target, axis=-1)
-        err = np.mod(psi - tangent + np.pi, 2 * np.pi) - np.pi  # hw: (N,) weights
-        to_slot = np.linalg.norm(path - slots[:, :2], axis=-1)  # (H, P, N)
-        k = np.argmin(to_slot, axis=0)
-        at = np.take_along_axis(headings, k[None], 0)[0]
-        where = np.take_along_axis(path, k[None, ..., None], 0)[0]  # (P, N, 2)
-        bearing = np.arctan2(centre[1] - where[..., 1], centre[0] - where[..., 0])
-        slot_err = np.mod(at - bearing + np.pi, 2 * np.pi) - np.pi
-        miss = np.where(terminal, to_slot.min(axis=0), miss)
-        err = np.where(terminal, slot_err, err)
-        mean_v = v[:, f].mean(axis=1, keepdims=True)
-        cost = (miss + hw * np.abs(err) + np.abs(v - mean_v))[:, f].mean(axis=1)
-    else:
-        dist = np.linalg.norm(end - target, axis=-1)
-        eta = t_end + dist / v
-        cost = dist[:, f].mean(axis=1) + spread_w * np.ptp(eta[:, f], axis=1)
-    d = np.linalg.norm(path[:, :, :, None] - path[:, :, None, :], axis=-1).min(axis=0)
-    pair = f[:, None] & f[None, :] & ~np.eye(n, dtype=bool)
-    cost = cost + sep_w * (np.clip(1 - d / safety, 0, None) ** 2 * pair).sum(axis=(1, 2))
-    return cost + crash * ((d < collision) & pair).any(axis=(1, 2))
 
 
 # n_max = 30 (no aircraft's, a check of the arithmetic): turns of up to 2 rad a step, where
@@ -225,21 +182,32 @@ def _numpy_team_cost(x, mode, pose, speed, wind, dt, h, v_min, v_max, n_max, tar
 def test_compiled_team_cost_matches_numpy(mode, n_max):
     from baselines._team_kernel import TeamProblem, team_cost
 
-    rng = np.random.default_rng(mode)
-    n, p, h = 4, 64, 10
-    pose = np.column_stack([rng.uniform(-800, 800, (n, 2)), rng.uniform(-3, 3, n)])
-    speed = rng.uniform(85, 115, n)
-    x = np.column_stack([rng.uniform(-1.2 * n_max, 1.2 * n_max, (p, n)),
-                         rng.uniform(-1.5, 1.5, (p, n))])
-    args = (pose, speed, np.array([3.0, -2.0]), 0.5, h, 80.0, 120.0, n_max,
-            rng.uniform(-1000, 1000, (n, 2)), rng.uniform(-3, 3, n), rng.uniform(0, 300, n),
-            np.array([True, True, False, True]), rng.uniform(-0.3, 0.3, (h, n)), 500.0, 50.0,
-            200.0, 100.0, 1e6, 12.0,
-            np.column_stack([rng.uniform(-600, 600, (n, 2)), rng.uniform(-3, 3, n)]),
-            np.array([150.0, -90.0]), np.array([True, False, True, False]))
+    x, args = random_team_problem(np.random.default_rng(mode), n_max)
     np.testing.assert_allclose(team_cost(x, mode, TeamProblem(*args)),
-                               _numpy_team_cost(x, mode, *args),
+                               numpy_team_cost(x, mode, *args),
                                rtol=1e-9, atol=1e-6)
+
+
+@pytest.mark.parametrize("window", [None, 0.4])
+@pytest.mark.parametrize("offset", [False, True])
+def test_swarm_bounds_match_numpy(window, offset):
+    from baselines._team_kernel import swarm_bounds
+
+    rng = np.random.default_rng(7)
+    n, n_max, v_min, rate, dt = 5, 1.2, 80.0, 1.5, 0.5
+    speed, last = rng.uniform(79, 121, n), rng.uniform(-1.5, 1.5, n)
+    ff, cap = rng.uniform(-0.3, 0.3, n), rng.uniform(100, 120, n)
+    low_n, high_n = np.full(n, -n_max), np.full(n, n_max)
+    if window is not None:
+        low_n, high_n = np.maximum(low_n, last - window), np.minimum(high_n, last + window)
+    if offset:
+        low_n, high_n = low_n - ff, high_n - ff
+    want = (np.r_[low_n, np.maximum(-rate, (v_min - speed) / dt)],
+            np.r_[high_n, np.minimum(rate, (cap - speed) / dt)])
+    got = swarm_bounds(speed, last, np.nan if window is None else window,
+                       ff if offset else np.zeros(n), cap, n_max, v_min, rate, dt)
+    for a, b in zip(got, want, strict=True):
+        np.testing.assert_array_equal(a, b)
 
 
 def _cpso_paper_metrics(plant):
@@ -258,6 +226,12 @@ def _assert_paper_cpso_bounds(row):
 
 def test_dubins_cpso_meets_the_paper_bounds_point_mass():
     _assert_paper_cpso_bounds(_cpso_paper_metrics("point_mass"))
+
+
+def test_fast_kernel_dubins_cpso_meets_the_paper_bounds_point_mass():
+    """The fast kernel decides differently, but it is the same planner: Table 3's bounds."""
+    row, _ = run_episode("dubins-cpso-fast", "paper", "point_mass", 0)
+    _assert_paper_cpso_bounds(row)
 
 
 @pytest.mark.slow

@@ -19,7 +19,8 @@ def _run(script: str) -> str:
 
 
 def test_bench_planners_runs():
-    assert "dubins-cpso" in _run("bench_planners.py")
+    out = _run("bench_planners.py")
+    assert "dubins-cpso-fast" in out and "pyswarms" in out
 
 
 def test_bench_vecenv_runs():

@@ -117,6 +117,30 @@ def test_projection_by_runs_is_the_full_scan_to_the_bit():
                 np.testing.assert_array_equal(a, b)
 
 
+def test_point_kernel_is_its_numpy_form_to_the_bit():
+    # The compiled interpolation against point_numpy on every table geometry, with arc
+    # lengths before the start, beyond the end, infinite and on the samples themselves, on
+    # a table of several episodes (rows picked out of order); NaN is refused by both.
+    rng = np.random.default_rng(12)
+    for table in _tables_of_every_geometry():
+        n = table.lengths.shape[1]
+        table.select(np.zeros(5, dtype=np.intp))  # five episodes on the one stored row
+        for trial in range(40):
+            s = rng.uniform(-500.0, table.lengths.max() + 4000.0, (5, n))
+            if trial % 5 == 0:
+                s[0, 0], s[1, -1] = np.inf, -np.inf
+            if trial % 3 == 0:
+                s[2] = np.round(s[2] / table.ds) * table.ds
+            got, want = table.point(s), table.point_numpy(s)
+            for a, b in zip(got, want, strict=True):
+                np.testing.assert_array_equal(a, b)
+        s[3, 0] = np.nan
+        with pytest.raises(ValueError, match="must not be NaN"):
+            table.point(s)
+        with pytest.raises(ValueError, match="must not be NaN"):
+            table.point(s[None])  # the numpy path
+
+
 def test_a_run_off_its_own_geometry_is_scanned():
     # A run whose samples do not lie on its line (here: one sample moved 1 cm) is scanned
     # whole, and the projection is still the scan's.

@@ -1,5 +1,6 @@
 """Compiled projection of positions onto the sampled reference paths of ``ReferenceTable``
-(the formula is documented there; this is its only implementation).
+(the formula is documented there; this is its only implementation), and the compiled twin
+of ``ReferenceTable.point``'s interpolation (``interpolate``).
 
 The projection is defined by a scan: the first sample of least squared distance in the
 window. A reference path is lines and arcs, so the samples fall into runs of constant
@@ -35,6 +36,29 @@ MIN_CENTRE_DISTANCE_M = 1.0
 FOOT_MARGIN = 3
 #: Windows or runs of at most this many samples are scanned whole.
 SHORT_RUN = 12
+
+
+@njit(cache=True)
+def interpolate(samples, rows, ds, s, out_x, out_z, out_psi):
+    """``ReferenceTable.point`` for ``(B, N)`` arc lengths ``s`` (episode b reads stored row
+    ``rows[b]`` of ``samples`` ``(P, N, K, 4)``: x, z, psi, kappa): the same operations in the
+    same order as its numpy form, so the same bits. Writes the three ``(B, N)`` outputs.
+    Raises ValueError on a NaN arc length (numpy's form would index with garbage)."""
+    b_count, n = s.shape
+    top = samples.shape[2] - 1.000001
+    for b in range(b_count):
+        row = rows[b]
+        for k in range(n):
+            f = s[b, k] / ds
+            if f != f:
+                raise ValueError("ReferenceTable.point: arc lengths must not be NaN")
+            f = min(max(f, 0.0), top)  # np.clip: the maximum, then the minimum
+            j = int(f)
+            w = f - j
+            lo, hi = samples[row, k, j], samples[row, k, j + 1]
+            out_x[b, k] = lo[0] + w * (hi[0] - lo[0])
+            out_z[b, k] = lo[1] + w * (hi[1] - lo[1])
+            out_psi[b, k] = lo[2] + w * (hi[2] - lo[2])
 
 
 @njit(cache=True)

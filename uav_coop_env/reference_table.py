@@ -15,7 +15,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
-from uav_coop_env._reference_kernel import empty_runs, index_runs, project
+from uav_coop_env._reference_kernel import empty_runs, index_runs, interpolate, project
 from uav_coop_env.reference import ReferencePath
 
 #: Window searched around the last along-track position: this far back and ahead, m.
@@ -143,7 +143,22 @@ class ReferenceTable:
         return self.rows[:, None], np.arange(s.shape[-1])[None, :]
 
     def point(self, s: NDArray[np.float64]) -> tuple[NDArray[np.float64], ...]:
-        """Position and tangent heading at arc lengths ``s`` (B, N), linearly interpolated."""
+        """Position and tangent heading at arc lengths ``s`` (B, N), linearly interpolated
+        (clipped to the sampled range); ValueError on NaN. One compiled pass
+        (``_reference_kernel.interpolate``) where ``s`` is one arc length per episode and
+        UAV, else ``point_numpy``: the same bits."""
+        s = np.asarray(s, dtype=np.float64)
+        if s.ndim == 2 and s.shape == (self.rows.size, self.x.shape[1]):
+            out = [np.empty(s.shape) for _ in range(3)]
+            interpolate(self._samples, self.rows, self.ds, s, out[0], out[1], out[2])
+            return tuple(out)
+        if np.isnan(s).any():
+            raise ValueError("ReferenceTable.point: arc lengths must not be NaN")
+        return self.point_numpy(s)
+
+    def point_numpy(self, s: NDArray[np.float64]) -> tuple[NDArray[np.float64], ...]:
+        """``point``'s definition in numpy, for any ``s`` (..., B, N) that broadcasts
+        against the episodes and UAVs."""
         f = np.clip(s / self.ds, 0.0, self.n_samples - 1.000001)
         j = f.astype(np.intp)
         w = f - j
