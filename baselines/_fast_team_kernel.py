@@ -7,12 +7,16 @@ What differs from the exact kernel, and why each is faster:
 
 - **Counter-based draws.** Each random number is a hash of its own index, the SplitMix64
   finaliser of ``key + counter * GAMMA`` (Steele, Lea & Flood 2014: the SplitMix64 stream
-  is exactly that sequence), its top 53 bits scaled into [0, 1). ``key`` comes from the
-  policy's ``numpy.random.Generator``, one draw per decision, so an episode still replays
-  from its seed. The counter of a draw names what it is for (generation, stream, coordinate,
-  particle: ``draw_counter``), so the loops draw as they go (no arrays of draws) and skip
-  the draws an operator with probability 0 would not use (pure PSO: 2 streams of 7). The
-  exact kernel's draws go through numba's ``Generator`` one call at a time (~2.7 ns each).
+  is exactly that sequence). ``key`` comes from the policy's ``numpy.random.Generator``, one
+  draw per decision, so an episode still replays from its seed. The counter of a draw names
+  what it is for (generation, stream, coordinate, particle: ``draw_counter``), so the loops
+  draw as they go (no arrays of draws) and skip the draws an operator with probability 0
+  would not use (pure PSO: the velocity's alone). One 64-bit draw serves two uniforms of 32
+  bits where that resolution is plenty (``uniform_pair``: the velocity update's two
+  coefficients, the crossover's and the mutation's coins, whether a particle crosses and
+  with whom, a first position and its chaos state); a mutation's fresh value takes 53 bits
+  (``uniform``). The exact kernel's ~4,200 draws a generation go through numba's
+  ``Generator`` one call at a time (~2.7 ns each); these are ~1,700 hashes (~2 ns each).
 - **Multiplications by the series' reciprocal constants** instead of divisions by them in the
   heading's turn (``angles.rotate_unit``'s series), and ``sqrt(dx^2 + dz^2)`` instead of
   ``hypot`` for the distances to the targets: each differs in the last bit. The cost is the
@@ -40,17 +44,23 @@ _MIX1 = np.uint64(0xBF58476D1CE4E5B9)
 _MIX2 = np.uint64(0x94D049BB133111EB)
 _TO_UNIT = 2.0 ** -53
 
+_TO_HALF = 2.0 ** -32
+_LOW_HALF = np.uint64(0xFFFFFFFF)
+
 #: Random streams of a generation (``draw_counter``'s ``stream``): per coordinate and
-#: particle, then per particle (coordinate 0).
-R1, R2, TAKE, MUTATE, FRESH, CROSS, PARTNER = range(7)
-#: The first swarm's streams (generation 0).
-START, CHAOS = 0, 1
-STREAMS = 7
+#: particle the velocity update's two coefficients (one draw: ``uniform_pair``), the
+#: crossover's coin and the mutation's (one draw), and a mutation's fresh value; per particle
+#: (coordinate 0) whether it crosses and with whom (one draw).
+VELOCITY, TAKE_MUTATE, FRESH, CROSS_PARTNER = range(4)
+#: The first swarm's stream (generation 0): a particle's coordinate and its chaos state
+#: (one draw).
+START = 0
+STREAMS = 4
 
 @njit(cache=True, inline="always")
 def draw_counter(generation, stream, coordinate, particle, dims, particles):
     """The index of one draw: generation (0 = the first swarm, k + 1 = the k-th move),
-    stream (``R1`` ... ``PARTNER``, or ``START`` and ``CHAOS``), coordinate and particle."""
+    stream (``VELOCITY`` ... ``CROSS_PARTNER``, or ``START``), coordinate and particle."""
     return ((generation * STREAMS + stream) * dims + coordinate) * particles + particle + 1
 
 
@@ -68,7 +78,18 @@ def splitmix64(key, counter):
 def uniform(key, counter):
     """The draw ``counter`` of the stream ``key``, uniform in [0, 1): the top 53 bits of
     ``splitmix64``, as numpy turns a 64-bit draw into a double."""
-    return float(splitmix64(key, counter) >> np.uint64(11)) * _TO_UNIT
+    # Through a signed integer (exact: the 53 bits fit), whose conversion is one instruction
+    # where an unsigned 64-bit one is a branch and two.
+    return float(np.int64(splitmix64(key, counter) >> np.uint64(11))) * _TO_UNIT
+
+
+@njit(cache=True, inline="always")
+def uniform_pair(key, counter):
+    """Two draws uniform in [0, 1) from draw ``counter`` of the stream ``key``: its high and
+    its low 32 bits (resolution 2^-32: enough for coefficients and coins)."""
+    z = splitmix64(key, counter)
+    return (float(np.int64(z >> np.uint64(32))) * _TO_HALF,
+            float(np.int64(z & _LOW_HALF)) * _TO_HALF)
 
 
 @njit(cache=True)
@@ -81,8 +102,8 @@ def initial_swarm(key, low, high, particles, seeds):
     for j in range(d):
         span = high[j] - low[j]
         for i in range(particles):
-            x[j, i] = low[j] + uniform(key, draw_counter(0, START, j, i, d, particles)) * span
-            chaos[j, i] = 0.05 + 0.9 * uniform(key, draw_counter(0, CHAOS, j, i, d, particles))
+            u_x, u_chaos = uniform_pair(key, draw_counter(0, START, j, i, d, particles))
+            x[j, i], chaos[j, i] = low[j] + u_x * span, 0.05 + 0.9 * u_chaos
         for k in range(min(seeds.shape[0], particles)):
             x[j, k] = min(high[j], max(low[j], seeds[k, j]))
     return x, np.zeros((d, particles)), chaos
@@ -99,25 +120,25 @@ def move_swarm(key, generation, x, v, chaos, pbest, gbest, low, high, params, xi
     partner = np.zeros(p, dtype=np.int64)
     if cross_p > 0.0:
         for i in range(p):
-            crossing[i] = uniform(key, draw_counter(generation, CROSS, 0, i, d, p)) < cross_p
-            partner[i] = int(uniform(key, draw_counter(generation, PARTNER, 0, i, d, p)) * p)
+            u_cross, u_partner = uniform_pair(key, draw_counter(generation, CROSS_PARTNER, 0, i,
+                                                                d, p))
+            crossing[i], partner[i] = u_cross < cross_p, int(u_partner * p)
     for j in range(d):
         lo, hi, span, best = low[j], high[j], high[j] - low[j], gbest[j]
         for i in range(p):
-            r1 = uniform(key, draw_counter(generation, R1, j, i, d, p))
-            r2 = uniform(key, draw_counter(generation, R2, j, i, d, p))
+            r1, r2 = uniform_pair(key, draw_counter(generation, VELOCITY, j, i, d, p))
             xj = x[j, i]
             vj = w * v[j, i] + c1 * r1 * (pbest[j, i] - xj) + c2 * r2 * (best - xj)
             cj = mu * chaos[j, i] * (1.0 - chaos[j, i])
             v[j, i], chaos[j, i] = vj, cj
             x[j, i] = xj + vj + xi * (cj - 0.5) * span
-        if cross_p > 0.0:
+        if cross_p > 0.0 or mut_p > 0.0:
             for i in range(p):
-                if crossing[i] and uniform(key, draw_counter(generation, TAKE, j, i, d, p)) < 0.5:
+                u_take, u_mutate = uniform_pair(key, draw_counter(generation, TAKE_MUTATE, j, i,
+                                                                  d, p))
+                if crossing[i] and u_take < 0.5:
                     x[j, i] = pbest[j, partner[i]]
-        if mut_p > 0.0:
-            for i in range(p):
-                if uniform(key, draw_counter(generation, MUTATE, j, i, d, p)) < mut_p:
+                if u_mutate < mut_p:
                     x[j, i] = lo + uniform(key, draw_counter(generation, FRESH, j, i, d, p)) * span
         for i in range(p):
             x[j, i] = min(hi, max(lo, x[j, i]))

@@ -65,29 +65,36 @@ def test_fast_cost_matches_the_oracle(mode, n_max):
         numpy_team_cost(x, mode, *args), rtol=1e-9, atol=1e-6)
 
 
-def _numpy_uniform(key: int, counters: np.ndarray) -> np.ndarray:
+def _numpy_splitmix64(key: int, counters: np.ndarray) -> np.ndarray:
     z = np.uint64(key) + counters.astype(np.uint64) * np.uint64(0x9E3779B97F4A7C15)
     z = (z ^ (z >> np.uint64(30))) * np.uint64(0xBF58476D1CE4E5B9)
     z = (z ^ (z >> np.uint64(27))) * np.uint64(0x94D049BB133111EB)
-    z = z ^ (z >> np.uint64(31))
-    return (z >> np.uint64(11)).astype(float) * 2.0**-53
+    return z ^ (z >> np.uint64(31))
 
 
 def _numpy_fast_optimise(key, low, high, particles, generations, params, seeds, mode, args):
     """The fast kernel's optimiser in numpy, the swarm coordinates-first ``(D, P)``: the
-    draw of generation g (0: the first swarm), stream s, coordinate j and particle i is the
-    counter ((g * 7 + s) * D + j) * P + i + 1; the per-particle streams (crossing 5,
-    partner 6) use coordinate 0."""
+    draw of generation g (0: the first swarm), stream s, coordinate j and particle i is
+    SplitMix64's output number ((g * 4 + s) * D + j) * P + i + 1. Streams: 0 the velocity's
+    two coefficients (generation 0: the first position and chaos state), 1 the crossover's
+    and the mutation's coins, 2 a mutation's fresh value, 3 (coordinate 0) whether a
+    particle crosses and with whom; a pair is the draw's high and low 32 bits, a single
+    value its top 53."""
     d, p = low.size, particles
     w, c1, c2, cross_p, mut_p, xi0, mu = params
     span = (high - low)[:, None]
 
-    def draws(g, stream):  # (D, P)
+    def raw(g, stream):  # (D, P)
         j, i = np.arange(d)[:, None], np.arange(p)[None, :]
-        return _numpy_uniform(key, ((g * 7 + stream) * d + j) * p + i + 1)
+        return _numpy_splitmix64(key, ((g * 4 + stream) * d + j) * p + i + 1)
 
-    x = low[:, None] + draws(0, 0) * span
-    chaos = 0.05 + 0.9 * draws(0, 1)
+    def pair(g, stream):
+        z = raw(g, stream)
+        return ((z >> np.uint64(32)).astype(float) * 2.0**-32,
+                (z & np.uint64(0xFFFFFFFF)).astype(float) * 2.0**-32)
+
+    start, start_chaos = pair(0, 0)
+    x, chaos = low[:, None] + start * span, 0.05 + 0.9 * start_chaos
     x[:, :len(seeds)] = np.clip(seeds.T, low[:, None], high[:, None])
     v = np.zeros_like(x)
 
@@ -99,15 +106,17 @@ def _numpy_fast_optimise(key, low, high, particles, generations, params, seeds, 
     for k in range(generations):
         g, xi = k + 1, xi0 * (1.0 - k / generations)
         gbest = pbest[:, best][:, None]
-        v = w * v + c1 * draws(g, 0) * (pbest - x) + c2 * draws(g, 1) * (gbest - x)
+        r1, r2 = pair(g, 0)
+        v = w * v + c1 * r1 * (pbest - x) + c2 * r2 * (gbest - x)
         chaos = mu * chaos * (1.0 - chaos)
         y = x + v + xi * (chaos - 0.5) * span
+        take, mutate = pair(g, 1)
         if cross_p > 0:
-            crossing = draws(g, 5)[0] < cross_p
-            partner = (draws(g, 6)[0] * p).astype(int)
-            y = np.where(crossing[None, :] & (draws(g, 2) < 0.5), pbest[:, partner], y)
-        if mut_p > 0:
-            y = np.where(draws(g, 3) < mut_p, low[:, None] + draws(g, 4) * span, y)
+            u_cross, u_partner = (a[0] for a in pair(g, 3))
+            crossing, partner = u_cross < cross_p, (u_partner * p).astype(int)
+            y = np.where(crossing[None, :] & (take < 0.5), pbest[:, partner], y)
+        fresh = (raw(g, 2) >> np.uint64(11)).astype(float) * 2.0**-53
+        y = np.where(mutate < mut_p, low[:, None] + fresh * span, y)
         x = np.clip(y, low[:, None], high[:, None])
         c = cost(x)
         better = c < pbest_cost
