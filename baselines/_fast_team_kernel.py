@@ -136,8 +136,10 @@ def move_swarm(key, generation, x, v, chaos, pbest, gbest, low, high, params, xi
             for i in range(p):
                 u_take, u_mutate = uniform_pair(key, draw_counter(generation, TAKE_MUTATE, j, i,
                                                                   d, p))
-                if crossing[i] and u_take < 0.5:
-                    x[j, i] = pbest[j, partner[i]]
+                # A select, not a branch: the coins are random, so a branch on them would
+                # mispredict often (a mutation is rare enough to branch on).
+                mated = pbest[j, partner[i]]
+                x[j, i] = mated if crossing[i] & (u_take < 0.5) else x[j, i]
                 if u_mutate < mut_p:
                     x[j, i] = lo + uniform(key, draw_counter(generation, FRESH, j, i, d, p)) * span
         for i in range(p):
@@ -149,11 +151,14 @@ def keep_best_swarm(x, cost, pbest, pbest_cost):
     """Update the ``(D, P)`` personal bests in place; returns the best particle's index (the
     first of equal costs, as ``swarm.keep_best``)."""
     d, p = x.shape
+    # Selects, not branches: whether a particle improves is close to a coin flip.
+    better = np.empty(p, dtype=np.bool_)
     for i in range(p):
-        if cost[i] < pbest_cost[i]:
-            pbest_cost[i] = cost[i]
-            for j in range(d):
-                pbest[j, i] = x[j, i]
+        better[i] = cost[i] < pbest_cost[i]
+        pbest_cost[i] = cost[i] if better[i] else pbest_cost[i]
+    for j in range(d):
+        for i in range(p):
+            pbest[j, i] = x[j, i] if better[i] else pbest[j, i]
     best = 0
     for i in range(1, p):
         if pbest_cost[i] < pbest_cost[best]:
