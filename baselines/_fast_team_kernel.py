@@ -1,5 +1,5 @@
 """The swarm planners' fast kernel (``SwarmPlannerConfig(kernel="fast")``): the same swarm,
-model and cost as ``_team_kernel``, decided ~2x faster, but with other random draws and
+model and cost as ``_team_kernel``, optimised ~1.8x faster, but with other random draws and
 round-off, so its decisions differ from the exact kernel's (whose decisions every published
 Dubins-CPSO and PSO figure comes from).
 

@@ -144,9 +144,9 @@ class SwarmPlannerConfig:
     policy's ``numpy.random.Generator`` itself; every published Dubins-CPSO and PSO figure
     comes from it. "fast": ``_fast_team_kernel``, the same swarm, model and cost with
     counter-based draws (one key a decision from that Generator) and its arithmetic
-    rearranged, ~2x faster; it decides differently for the same seed (other draws, other
-    last bits), so its figures are its own (registered as "dubins-cpso-fast" and
-    "pso-fast")."""
+    rearranged, its optimiser ~1.8x faster (the decision ~1.6x); it decides differently for
+    the same seed (other draws, other last bits), so its figures are its own (registered as
+    "dubins-cpso-fast" and "pso-fast")."""
 
     replan: ReplanConfig = field(default_factory=ReplanConfig)
     """Dubins-CPSO: re-plan a UAV whose turn authority dropped (``baselines.replan``, as
