@@ -7,7 +7,9 @@ error < 1e-10 below 0.1 rad), so the prediction needs no trigonometric call per 
 Particles are the innermost loop (the arrays are laid out particle-last) and each particle's
 arithmetic is the scalar model's in the same order, so the loops vectorise and the costs are
 the same to the bit as a particle-at-a-time loop (whole episodes reproduce exactly).
-``tests/test_baselines.py`` checks it against a plain numpy implementation.
+``tests/test_baselines.py`` checks it against a plain numpy implementation
+(``tests/swarm_oracle.py``). The same loop, with its ``fast`` switch on
+(``team_cost_of_columns``), is the fast kernel's cost (``_fast_team_kernel``).
 """
 
 from __future__ import annotations
