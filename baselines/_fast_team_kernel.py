@@ -43,7 +43,7 @@ GAMMA = np.uint64(0x9E3779B97F4A7C15)
 _MIX1 = np.uint64(0xBF58476D1CE4E5B9)
 _MIX2 = np.uint64(0x94D049BB133111EB)
 _TO_UNIT = 2.0 ** -53
-
+#: A 32-bit half of a draw: its scale into [0, 1) and the low half's mask.
 _TO_HALF = 2.0 ** -32
 _LOW_HALF = np.uint64(0xFFFFFFFF)
 
@@ -56,6 +56,7 @@ VELOCITY, TAKE_MUTATE, FRESH, CROSS_PARTNER = range(4)
 #: (one draw).
 START = 0
 STREAMS = 4
+
 
 @njit(cache=True, inline="always")
 def draw_counter(generation, stream, coordinate, particle, dims, particles):
