@@ -304,7 +304,7 @@ class DubinsCPSOPolicy(_SwarmPolicy):
                 target_s = progress + (lengths - progress) * share
         else:  # the paper's: H waypoints past the nearest one
             target_s = (np.round(s / spacing) + h) * spacing
-        wx, wz, wpsi = (v[0].copy() for v in table.point(target_s[None]))
+        wx, wz, wpsi = (v[0] for v in table.point(target_s[None]))  # new arrays
         for i, (own, proj) in replanned.items():  # a re-planned UAV aims along its new path
             aim = target_s[i] if cfg.schedule == "time" else (
                 (np.round(proj.s[0, 0] / spacing) + h) * spacing)

@@ -36,6 +36,8 @@ MIN_CENTRE_DISTANCE_M = 1.0
 FOOT_MARGIN = 3
 #: Windows or runs of at most this many samples are scanned whole.
 SHORT_RUN = 12
+#: ``ReferenceTable.point``'s error for a NaN arc length (the compiled and the numpy path).
+NAN_ARC_LENGTH = "ReferenceTable.point: arc lengths must not be NaN"
 
 
 @njit(cache=True)
@@ -51,7 +53,7 @@ def interpolate(samples, rows, ds, s, out_x, out_z, out_psi):
         for k in range(n):
             f = s[b, k] / ds
             if f != f:
-                raise ValueError("ReferenceTable.point: arc lengths must not be NaN")
+                raise ValueError(NAN_ARC_LENGTH)
             f = min(max(f, 0.0), top)  # np.clip: the maximum, then the minimum
             j = int(f)
             w = f - j
@@ -123,11 +125,12 @@ def index_runs(x, z, psi, kappa, ds, starts, kinds, geometry):
 
 
 @njit(cache=True, inline="always")
-def _consider(px, pz, tx, tz, lo, hi, best, best_d):
-    """The scan's squared distances of samples ``[lo, hi)``, each kept if less than the best
-    so far (or equal at an earlier index: the scan keeps the first minimum)."""
+def _consider(px, pz, tx, tz, row, i, lo, hi, best, best_d):
+    """The scan's squared distances of samples ``[lo, hi)`` of path ``(row, i)``, each kept
+    if less than the best so far (or equal at an earlier index: the scan keeps the first
+    minimum)."""
     for q in range(lo, hi):
-        dx, dz = px - tx[q], pz - tz[q]
+        dx, dz = px - tx[row, i, q], pz - tz[row, i, q]
         d = dx * dx + dz * dz
         if d < best_d or (d == best_d and q < best):
             best, best_d = q, d
@@ -136,8 +139,10 @@ def _consider(px, pz, tx, tz, lo, hi, best, best_d):
 
 @njit(cache=True, inline="always")
 def _wrap(angle):
-    """``angle`` wrapped to [-pi, pi), rad."""
-    return (angle + math.pi) % (2.0 * math.pi) - math.pi
+    """``angle`` wrapped to [-pi, pi) (to rounding), rad. A floor, not Python's ``%``,
+    which numba computes through ``fmod``: only which samples are evaluated depends on it,
+    never the answer (their margins are samples wide)."""
+    return angle - 2.0 * math.pi * math.floor((angle + math.pi) * (0.5 / math.pi))
 
 
 @njit(cache=True, inline="always")
@@ -148,56 +153,59 @@ def _around(centre, lo, hi):
 
 
 @njit(cache=True, inline="always")
-def _nearest_by_runs(px, pz, tx, tz, ds, start, stop, starts, kinds, geometry):
-    """The scan's nearest sample in ``[start, stop)``, from each run's candidates: on a
+def _nearest_by_runs(px, pz, tx, tz, row, i, ds, start, stop, starts, kinds, geometry):
+    """The scan's nearest sample in ``[start, stop)`` of path ``(row, i)``, from each run's
+    candidates (every array is indexed by the path, not sliced: a view costs reference
+    counts; with ``_wrap``'s floor, 2.9 ms against 2.5 ms a projection of 16,384 UAVs): on a
     line the samples around the point's foot (clamped into the run); on an arc those around
     the foot where the point's radius falls within the run's angles, else around the end
     of least angle to it (both ends where the two are close: the distance grows with the
     angle, so the ends hold the minimum)."""
     best, best_d = start, math.inf
     r = 0
-    while starts[r + 1] <= start:
+    while starts[row, i, r + 1] <= start:
         r += 1
-    while starts[r] < stop:
-        first = starts[r]
-        lo, hi = max(first, start), min(starts[r + 1], stop)
-        kind = kinds[r]
-        g = geometry[r]
+    while starts[row, i, r] < stop:
+        first = starts[row, i, r]
+        lo, hi = max(first, start), min(starts[row, i, r + 1], stop)
+        kind = kinds[row, i, r]
+        g0, g1 = geometry[row, i, r, 0], geometry[row, i, r, 1]
+        g2, g3 = geometry[row, i, r, 2], geometry[row, i, r, 3]
         scanned = kind == SCAN or hi - lo <= SHORT_RUN
         if not scanned and kind == LINE:
-            foot = first + ((px - g[0]) * g[2] + (pz - g[1]) * g[3]) / ds
+            foot = first + ((px - g0) * g2 + (pz - g1) * g3) / ds
             if abs(foot) < 1e15:  # not NaN
                 a, b = _around(int(math.floor(foot)), lo, hi)
-                best, best_d = _consider(px, pz, tx, tz, a, b, best, best_d)
+                best, best_d = _consider(px, pz, tx, tz, row, i, a, b, best, best_d)
             else:
                 scanned = True
         elif not scanned:
-            cx, cz, kap = g[0], g[1], g[2]
+            cx, cz, kap = g0, g1, g2
             qx, qz = px - cx, pz - cz
             turns = 1.0 / (abs(kap) * ds)  # samples a radian: R / ds
             near = MIN_CENTRE_DISTANCE_M + 10.0 * GEOMETRY_TOLERANCE_M * turns * turns
             if (hi - lo <= MAX_ARC_SPAN_RAD * turns and qx * qx + qz * qz >= near * near):
                 step = kap * ds  # the radius turns by kappa ds a sample
                 # Angles (rad) from the point's radius to the run's ends, signed along it.
-                to_lo = _wrap(g[3] + step * (lo - first) - math.atan2(qz, qx))
+                to_lo = _wrap(g3 + step * (lo - first) - math.atan2(qz, qx))
                 to_hi = to_lo + step * (hi - 1 - lo)
                 foot = lo - to_lo / step
                 if lo <= foot <= hi - 1:
                     a, b = _around(int(math.floor(foot)), lo, hi)
-                    best, best_d = _consider(px, pz, tx, tz, a, b, best, best_d)
+                    best, best_d = _consider(px, pz, tx, tz, row, i, a, b, best, best_d)
                 else:
                     sep_lo, sep_hi = abs(to_lo), abs(_wrap(to_hi))
                     margin = 10.0 * abs(step)
                     if sep_lo <= sep_hi + margin:
                         a, b = _around(lo, lo, hi)
-                        best, best_d = _consider(px, pz, tx, tz, a, b, best, best_d)
+                        best, best_d = _consider(px, pz, tx, tz, row, i, a, b, best, best_d)
                     if sep_hi <= sep_lo + margin:
                         a, b = _around(hi - 1, lo, hi)
-                        best, best_d = _consider(px, pz, tx, tz, a, b, best, best_d)
+                        best, best_d = _consider(px, pz, tx, tz, row, i, a, b, best, best_d)
             else:
                 scanned = True
         if scanned:
-            best, best_d = _consider(px, pz, tx, tz, lo, hi, best, best_d)
+            best, best_d = _consider(px, pz, tx, tz, row, i, lo, hi, best, best_d)
         r += 1
     return best
 
@@ -209,30 +217,30 @@ def _window(s_prev, ds, back, window, k):
 
 
 @njit(cache=True, inline="always")
-def _foot(tx, tz, tpsi, i, best, px, pz, k, ds):
-    """Foot point on the segment (j, j+1) or (j-1, j) that holds the nearest sample:
-    (s, signed cross-track, path heading)."""
+def _foot(tx, tz, tpsi, row, i, best, px, pz, k, ds):
+    """Foot point on the segment (j, j+1) or (j-1, j) of path ``(row, i)`` that holds the
+    nearest sample: (s, signed cross-track, path heading)."""
     j = min(best, k - 2)
-    ex, ez = tx[i, j + 1] - tx[i, j], tz[i, j + 1] - tz[i, j]
+    ex, ez = tx[row, i, j + 1] - tx[row, i, j], tz[row, i, j + 1] - tz[row, i, j]
     seg2 = max(ex * ex + ez * ez, 1e-12)
-    t = ((px - tx[i, j]) * ex + (pz - tz[i, j]) * ez) / seg2
+    t = ((px - tx[row, i, j]) * ex + (pz - tz[row, i, j]) * ez) / seg2
     if t < 0.0 and j > 0:
         j -= 1
-        ex, ez = tx[i, j + 1] - tx[i, j], tz[i, j + 1] - tz[i, j]
+        ex, ez = tx[row, i, j + 1] - tx[row, i, j], tz[row, i, j + 1] - tz[row, i, j]
         seg2 = max(ex * ex + ez * ez, 1e-12)
-    rx, rz = px - tx[i, j], pz - tz[i, j]
+    rx, rz = px - tx[row, i, j], pz - tz[row, i, j]
     t = min(1.0, max(0.0, (rx * ex + rz * ez) / seg2))
     return ((j + t) * ds, (ex * rz - ez * rx) / math.sqrt(seg2),
-            tpsi[i, j] + t * (tpsi[i, j + 1] - tpsi[i, j]))
+            tpsi[row, i, j] + t * (tpsi[row, i, j + 1] - tpsi[row, i, j]))
 
 
 @njit(cache=True)
-def _scan(px, pz, row_x, row_z, start, stop):
-    """The first sample of least squared distance in ``[start, stop)`` (``start`` when
-    none is less than infinity)."""
+def _scan(px, pz, tx, tz, row, i, start, stop):
+    """The first sample of path ``(row, i)`` of least squared distance in ``[start, stop)``
+    (``start`` when none is less than infinity)."""
     best, best_d = start, math.inf
     for q in range(start, stop):
-        dx, dz = px - row_x[q], pz - row_z[q]
+        dx, dz = px - tx[row, i, q], pz - tz[row, i, q]
         d = dx * dx + dz * dz
         if d < best_d:
             best_d, best = d, q
@@ -252,18 +260,16 @@ def project(tx_all, tz_all, tpsi_all, starts_all, kinds_all, geometry_all, rows,
     k = tx_all.shape[2]
     for b in range(nb):
         row = rows[b]
-        tx, tz, tpsi = tx_all[row], tz_all[row], tpsi_all[row]
         for i in range(nn):
             px, pz = pos[b, i, 0], pos[b, i, 1]
             start, stop = _window(s_prev[b, i], ds, back, window, k)
             if scan_only or stop - start <= SHORT_RUN:
-                best = _scan(px, pz, tx[i], tz[i], start, stop)
+                best = _scan(px, pz, tx_all, tz_all, row, i, start, stop)
             else:
-                best = _nearest_by_runs(px, pz, tx[i], tz[i], ds, start, stop,
-                                        starts_all[row, i], kinds_all[row, i],
-                                        geometry_all[row, i])
-            out_s[b, i], out_cross[b, i], out_psi[b, i] = _foot(tx, tz, tpsi, i, best, px, pz,
-                                                                k, ds)
+                best = _nearest_by_runs(px, pz, tx_all, tz_all, row, i, ds, start, stop,
+                                        starts_all, kinds_all, geometry_all)
+            out_s[b, i], out_cross[b, i], out_psi[b, i] = _foot(tx_all, tz_all, tpsi_all, row,
+                                                                i, best, px, pz, k, ds)
 
 
 def empty_runs(shape: tuple[int, ...], capacity: int

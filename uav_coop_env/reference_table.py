@@ -15,7 +15,13 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
-from uav_coop_env._reference_kernel import empty_runs, index_runs, interpolate, project
+from uav_coop_env._reference_kernel import (
+    NAN_ARC_LENGTH,
+    empty_runs,
+    index_runs,
+    interpolate,
+    project,
+)
 from uav_coop_env.reference import ReferencePath
 
 #: Window searched around the last along-track position: this far back and ahead, m.
@@ -153,7 +159,7 @@ class ReferenceTable:
             interpolate(self._samples, self.rows, self.ds, s, out[0], out[1], out[2])
             return tuple(out)
         if np.isnan(s).any():
-            raise ValueError("ReferenceTable.point: arc lengths must not be NaN")
+            raise ValueError(NAN_ARC_LENGTH)
         return self.point_numpy(s)
 
     def point_numpy(self, s: NDArray[np.float64]) -> tuple[NDArray[np.float64], ...]:
