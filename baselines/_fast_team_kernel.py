@@ -148,12 +148,12 @@ def move_swarm(key, generation, x, v, chaos, pbest, gbest, low, high, params, xi
 
 
 @njit(cache=True)
-def keep_best_swarm(x, cost, pbest, pbest_cost):
+def keep_best_swarm(x, cost, pbest, pbest_cost, better):
     """Update the ``(D, P)`` personal bests in place; returns the best particle's index (the
-    first of equal costs, as ``swarm.keep_best``)."""
+    first of equal costs, as ``swarm.keep_best``). ``better`` ``(P,)`` bool is scratch (the
+    caller's, one for every generation)."""
     d, p = x.shape
     # Selects, not branches: whether a particle improves is close to a coin flip.
-    better = np.empty(p, dtype=np.bool_)
     for i in range(p):
         better[i] = cost[i] < pbest_cost[i]
         pbest_cost[i] = cost[i] if better[i] else pbest_cost[i]
@@ -185,9 +185,10 @@ def optimise_team_fast(key, low, high, particles, generations, params, seeds, mo
     pbest_cost = fast_team_cost(x, mode, q)
     g = np.argmin(pbest_cost)
     gbest = pbest[:, g].copy()
+    better = np.empty(x.shape[1], dtype=np.bool_)
     for k in range(generations):
         xi = params[5] * (1.0 - k / generations)
         move_swarm(key, k + 1, x, v, chaos, pbest, gbest, low, high, params, xi)
-        g = keep_best_swarm(x, fast_team_cost(x, mode, q), pbest, pbest_cost)
+        g = keep_best_swarm(x, fast_team_cost(x, mode, q), pbest, pbest_cost, better)
         gbest[:] = pbest[:, g]
     return gbest.copy(), pbest_cost[g]
