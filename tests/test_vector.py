@@ -115,6 +115,20 @@ def test_vecenv_outputs_have_sb3_types_and_stay_in_bounds():
         assert all(space.contains(o) for o in obs)
 
 
+def test_each_sub_env_gets_an_info_dict_of_its_own_every_step():
+    """SB3 wrappers write into the infos of some sub-envs (VecNormalize, VecMonitor): a
+    write must reach that sub-env's info only, and never the next step's."""
+    vec = CoopVecEnv(n_teams=2, seed=0, plan_pool=2, scenario="random", plant="point_mass")
+    vec.reset()
+    actions = np.zeros((8, 2), dtype=np.float32)
+    first = vec.step(actions)[3]
+    assert len({id(info) for info in first}) == 8
+    first[0]["written"] = True
+    second = vec.step(actions)[3]
+    assert all("written" not in info for info in first[1:] + second)
+    assert not {id(info) for info in first} & {id(info) for info in second}
+
+
 def test_pool_episodes_draw_fresh_wind_and_bias():
     vec = CoopVecEnv(n_teams=6, seed=1, plan_pool=2, scenario="random", plant="point_mass")
     vec.reset()

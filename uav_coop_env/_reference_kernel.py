@@ -156,7 +156,7 @@ def _around(centre, lo, hi):
 def _nearest_by_runs(px, pz, tx, tz, row, i, ds, start, stop, starts, kinds, geometry):
     """The scan's nearest sample in ``[start, stop)`` of path ``(row, i)``, from each run's
     candidates (every array is indexed by the path, not sliced: a view costs reference
-    counts; with ``_wrap``'s floor, 2.9 ms against 2.5 ms a projection of 16,384 UAVs): on a
+    counts, per UAV and run): on a
     line the samples around the point's foot (clamped into the run); on an arc those around
     the foot where the point's radius falls within the run's angles, else around the end
     of least angle to it (both ends where the two are close: the distance grows with the
