@@ -21,7 +21,7 @@ import numpy as np
 from numba import njit
 
 from baselines.swarm import initial, keep_best, move
-from uav_coop_env.angles import rotate_unit, wrap_scalar_to_pi
+from uav_coop_env.angles import rotate_unit, small_turn, wrap_scalar_to_pi
 from uav_coop_env.atmosphere import GRAVITY_MPS2 as G
 
 CPSO, PSO = 0, 1
@@ -57,20 +57,14 @@ class TeamProblem(NamedTuple):
     terminal: np.ndarray        #: (N,) bool: UAVs in the terminal phase
 
 
-# The reciprocals of the series' divisors (``angles.rotate_unit``), for the fast kernel.
-_S6, _S20, _S42, _S72 = 1.0 / 6.0, 1.0 / 20.0, 1.0 / 42.0, 1.0 / 72.0
-_C12, _C30, _C56, _C90 = 1.0 / 12.0, 1.0 / 30.0, 1.0 / 56.0, 1.0 / 90.0
-
-
 @njit(cache=True, inline="always")
 def _turn_series(a, fast):
     """``(sin a, cos a)`` by ``rotate_unit``'s series (|a| <= 0.3 rad): its divisions by
-    constants, or with ``fast`` multiplications by their reciprocals (other last bits)."""
-    a2 = a * a
+    constants, or with ``fast`` multiplications by their reciprocals (``angles.small_turn``:
+    other last bits)."""
     if fast:
-        return (a * (1.0 - a2 * _S6 * (1.0 - a2 * _S20 * (1.0 - a2 * _S42 * (1.0 - a2 * _S72)))),
-                1.0 - a2 * 0.5 * (1.0 - a2 * _C12 * (1.0 - a2 * _C30 * (
-                    1.0 - a2 * _C56 * (1.0 - a2 * _C90)))))
+        return small_turn(a)
+    a2 = a * a
     return (a * (1.0 - a2 / 6.0 * (1.0 - a2 / 20.0 * (1.0 - a2 / 42.0 * (1.0 - a2 / 72.0)))),
             1.0 - a2 / 2.0 * (1.0 - a2 / 12.0 * (1.0 - a2 / 30.0 * (
                 1.0 - a2 / 56.0 * (1.0 - a2 / 90.0)))))

@@ -286,6 +286,39 @@ def test_point_mass_kernel_equals_its_equations_in_numpy():
         state = got
 
 
+def test_point_mass_batch_equals_its_bodies_one_at_a_time_to_the_bit():
+    """``step_bodies`` integrates bodies in SIMD chunks with the series turn and redoes a
+    body that turned over ``SMALL_TURN_RAD`` alone: every body's state must be
+    ``step_one_body``'s, whatever its place in a chunk (150 bodies: two full chunks and a
+    part), turning little or much."""
+    from uav_coop_env.angles import SMALL_TURN_RAD
+    from uav_coop_env.plants import make_plant
+    from uav_coop_env.plants.layout import PointMass as L
+    from uav_coop_env.plants.point_mass import step_bodies, step_one_body
+
+    plant = make_plant("point_mass")
+    rng = np.random.default_rng(11)
+    m = 150
+    state = plant.initial_state(
+        np.column_stack([rng.uniform(-1e4, 1e4, (m, 2)), rng.uniform(-4, 4, m)])[None])[0]
+    # Far below the envelope's 80 m/s, so that some turn over 0.3 rad within one step.
+    state[:, L.V], state[:, L.N_Z] = rng.uniform(14, 40, m), rng.uniform(-1.2, 1.2, m)
+    command = np.column_stack([rng.uniform(-1.5, 1.5, m), rng.uniform(10, 45, m)])
+    wind = np.column_stack([rng.uniform(-8, 8, (m, 2)), np.zeros(m)])
+    rate = np.column_stack([rng.uniform(-1, 1, (m, 2)), np.zeros(m)])
+    bias = rng.uniform(0, 0.1, m)
+    for n_sub in (1, 2, 4):
+        batch, alone = np.empty_like(state), np.empty_like(state)
+        step_bodies(state, command, wind, rate, bias, plant._params, n_sub, 0.5, batch)
+        for k in range(m):
+            step_one_body(state, command, wind, rate, bias, plant._params, n_sub, 0.5, k,
+                          alone)
+        np.testing.assert_array_equal(batch, alone)
+        turned = np.abs(batch[:, L.PSI_V] - state[:, L.PSI_V])
+        if n_sub >= 2:  # both cases are there: the exact redo is exercised too
+            assert (turned > SMALL_TURN_RAD).any() and (turned < SMALL_TURN_RAD).any()
+
+
 def _numpy_bookkeeping(core, w):
     """What ``CoopCore._bookkeep`` computes, written out in numpy (``events.detect_events``,
     ``rewards.reward_terms`` and the progress rules of ``core.py``), on copies."""

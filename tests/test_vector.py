@@ -192,3 +192,31 @@ def test_same_seed_same_experience_across_processes():
                               check=True, env={**os.environ, "PYTHONHASHSEED": seed}
                               ).stdout.strip() for seed in ("1", "2")}
     assert len(digests) == 1 and len(next(iter(digests))) == 64
+
+
+def test_episode_infos_and_padding_fraction_tally_the_steps():
+    """An agent's ``infos[k]["episode"]`` (what SB3's Monitor reads) is the sum of the
+    rewards it was given and the count of the steps it flew; ``padding_fraction`` is the
+    share of padding steps handed out."""
+    vec = CoopVecEnv(n_teams=2, seed=5, scenario=near_scenario(), plant="point_mass",
+                     action_mode="residual", max_cycles=300)
+    vec.reset()
+    totals, lengths = np.zeros(vec.num_envs), np.zeros(vec.num_envs, dtype=int)
+    padding = steps = finished = 0
+    for _ in range(320):
+        _, rew, done, infos = vec.step(np.zeros((vec.num_envs, 2), dtype=np.float32))
+        steps += vec.num_envs
+        for k, info in enumerate(infos):
+            if info.get("padding"):
+                padding += 1
+                assert rew[k] == 0.0
+                continue
+            totals[k] += rew[k]
+            lengths[k] += 1
+            if done[k]:
+                assert info["episode"]["l"] == lengths[k]
+                assert info["episode"]["r"] == pytest.approx(totals[k], rel=1e-5, abs=1e-4)
+                totals[k], lengths[k] = 0.0, 0
+                finished += 1
+    assert finished >= 8 and padding >= 1
+    assert vec.padding_fraction == padding / steps

@@ -214,3 +214,50 @@ def settle_states(new_state, state, flying, x_col, z_col, psi_col, settled, pos,
             pos[b, i, 0], pos[b, i, 1] = settled[b, i, x_col], settled[b, i, z_col]
             psi[b, i] = settled[b, i, psi_col]
     return first_bad
+
+
+@njit(cache=True)
+def first_nonfinite_row(values):
+    """The first row of ``values`` ``(M, K)`` holding a NaN or an infinity, or -1 (one pass,
+    no temporary arrays: the VecEnv checks every step's actions with it)."""
+    for m in range(values.shape[0]):
+        for k in range(values.shape[1]):
+            if not math.isfinite(values[m, k]):
+                return m
+    return -1
+
+
+@njit(cache=True)
+def vector_step_tally(flying, step_rewards, ended, returns, lengths, rewards, dones):
+    """A ``CoopVecEnv`` step's sub-env outputs from the core's, all ``(B, N)``: ``rewards``
+    (float32) the step's reward where the agent flew, else 0; ``dones`` where it ended this
+    step or had already (a padding step); the episode ``returns`` and ``lengths`` advanced in
+    place. Returns how many of the steps were padding."""
+    padding = 0
+    for b in range(flying.shape[0]):
+        for i in range(flying.shape[1]):
+            if flying[b, i]:
+                r = step_rewards[b, i]
+                lengths[b, i] += 1
+                dones[b, i] = ended[b, i]
+            else:
+                r = 0.0
+                padding += 1
+                dones[b, i] = True
+            returns[b, i] += r  # + 0.0 too, as the sum of every step's reward (signed zeros)
+            rewards[b, i] = r
+    return padding
+
+
+@njit(cache=True)
+def zero_inactive(obs, active, team_done):
+    """Zero the ``(B, N, obs)`` observations of agents no longer ``active`` ``(B, N)``, in
+    place; ``team_done`` ``(B,)`` gets whether no agent of the team is."""
+    for b in range(active.shape[0]):
+        anyone = False
+        for i in range(active.shape[1]):
+            if active[b, i]:
+                anyone = True
+            else:
+                obs[b, i, :] = 0.0
+        team_done[b] = not anyone

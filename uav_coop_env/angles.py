@@ -65,6 +65,29 @@ def wrap_scalar_to_pi(angle: float) -> float:
     return (shifted if inside else shifted % (2.0 * math.pi)) - math.pi
 
 
+# The reciprocals of the series' divisors, for ``small_turn`` (multiplying by them is
+# cheaper than dividing, and vectorises to more lanes a cycle).
+_S6, _S20, _S42, _S72 = 1.0 / 6.0, 1.0 / 20.0, 1.0 / 42.0, 1.0 / 72.0
+_C12, _C30, _C56, _C90 = 1.0 / 12.0, 1.0 / 30.0, 1.0 / 56.0, 1.0 / 90.0
+
+
+@njit(cache=True, inline="always")
+def small_turn(angle: float) -> tuple[float, float]:
+    """``(sin, cos)`` of a small ``angle`` (rad) by the Taylor series to the 9th and 10th
+    power, multiplying by the reciprocals of the divisors: error < 1e-12 at 0.3 rad, at
+    round-off below 0.1 rad. No branch and no library call, so loops of it vectorise; the
+    caller keeps to ``|angle| <= SMALL_TURN_RAD`` (``rotate_unit`` divides instead, other last
+    bits)."""
+    a2 = angle * angle
+    return (angle * (1.0 - a2 * _S6 * (1.0 - a2 * _S20 * (1.0 - a2 * _S42 * (1.0 - a2 * _S72)))),
+            1.0 - a2 * 0.5 * (1.0 - a2 * _C12 * (1.0 - a2 * _C30 * (
+                1.0 - a2 * _C56 * (1.0 - a2 * _C90)))))
+
+
+#: Largest turn ``small_turn`` is used for, rad (``rotate_unit``'s switch too).
+SMALL_TURN_RAD = 0.3
+
+
 @njit(cache=True, inline="always")
 def rotate_unit(c0: float, s0: float, angle: float) -> tuple[float, float]:
     """``(cos, sin)`` of ``psi0 + angle`` from ``c0 = cos psi0``, ``s0 = sin psi0``.

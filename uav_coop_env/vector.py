@@ -45,6 +45,7 @@ except ImportError as err:  # pragma: no cover - exercised only without the extr
                       "pip install 'uav_coop_env[train]'") from err
 
 import uav_coop_env.registration  # noqa: F401  (importing any face registers the Gymnasium ids)
+from uav_coop_env._env_kernels import first_nonfinite_row, vector_step_tally, zero_inactive
 from uav_coop_env.action_mapping import numeric_actions
 from uav_coop_env.core import CoopCore
 from uav_coop_env.env_config import EnvConfig
@@ -129,9 +130,8 @@ class CoopVecEnv(VecEnv):
         a = numeric_actions(actions, "actions")
         if a.shape != (self.num_envs, 2):
             raise ValueError(f"actions must have shape ({self.num_envs}, 2); got {a.shape}")
-        bad = ~np.isfinite(a).all(axis=1)
-        if bad.any():
-            k = int(np.flatnonzero(bad)[0])
+        k = first_nonfinite_row(a)
+        if k >= 0:
             raise ValueError(f"action of sub-env {k} (team {k // self.n_agents}, "
                              f"{self.possible_agents[k % self.n_agents]}) must be finite; "
                              f"got {a[k].tolist()}")
@@ -144,24 +144,24 @@ class CoopVecEnv(VecEnv):
         flying = core.active.copy()
         res = core.step(self._actions.reshape(self.n_teams, n, 2))
         self._actions = None
-        rewards = np.where(flying, res.rewards, 0.0)
-        ended = res.terminated | res.truncated
-        dones = ended | ~flying
+        rewards = np.empty((self.n_teams, n), dtype=np.float32)
+        dones = np.empty((self.n_teams, n), dtype=bool)
+        self._steps_padding += vector_step_tally(flying, res.rewards,
+                                                 res.terminated | res.truncated,
+                                                 self._returns, self._lengths, rewards, dones)
+        self._steps_total += self.num_envs
         # A fresh array each step: the agents that ended take their copies below, then the
         # ones no longer flying read zeros, in place (np.where would copy every agent's).
         obs = res.observations
-        self._returns += rewards
-        self._lengths += flying
-        self._steps_total += self.num_envs
-        self._steps_padding += int((~flying).sum())
 
         # A new dict per sub-env (SB3 wrappers write into some), made by copying an empty
         # one: ~20 % cheaper than a comprehension of literals at 16,384 sub-envs.
         infos: list[dict[str, Any]] = [*map(dict.copy, repeat(_NO_INFO, self.num_envs))]
         zeros = np.zeros(obs.shape[2], dtype=np.float32)
         elapsed = round(time.perf_counter() - self._started, 6)
-        for b, i in zip(*np.nonzero(dones), strict=True):
-            info = infos[b * n + i]
+        for k in np.flatnonzero(dones).tolist():
+            b, i = divmod(k, n)
+            info = infos[k]
             if flying[b, i]:
                 info["terminal_observation"] = obs[b, i].copy()
                 if res.truncated[b, i]:
@@ -171,8 +171,9 @@ class CoopVecEnv(VecEnv):
             else:
                 info["terminal_observation"] = zeros
                 info["padding"] = True
-        obs[~core.active] = 0.0
-        team_done = np.flatnonzero(~core.active.any(axis=1))
+        ended_teams = np.empty(self.n_teams, dtype=bool)
+        zero_inactive(obs, core.active, ended_teams)
+        team_done = np.flatnonzero(ended_teams)
         if team_done.size:
             for b in team_done.tolist():
                 metrics = finite_or_none(core.online_metrics(b))  # no NaN in infos
@@ -184,8 +185,7 @@ class CoopVecEnv(VecEnv):
             obs[team_done] = core.observations_of(team_done)
             self._returns[team_done] = 0.0
             self._lengths[team_done] = 0
-        return (obs.reshape(self.num_envs, -1), rewards.reshape(-1).astype(np.float32),
-                dones.reshape(-1), infos)
+        return obs.reshape(self.num_envs, -1), rewards.reshape(-1), dones.reshape(-1), infos
 
     @property
     def padding_fraction(self) -> float:
