@@ -38,6 +38,8 @@ _AHEAD_STEPS = 32
 #: to draw, s: far above the rounding of a clock summed over a flight.
 _END_MARGIN_S = 1e-6
 #: A gust's arrays: the batch's name, the model's.
+#: Which episodes a step is for: all of them (``slice(None)``) or ``(K,)`` indices.
+Episodes = slice | NDArray[np.intp]
 _GUST_ARRAYS = (("start", "_gust_start"), ("duration", "_gust_duration"), ("amp", "_gust_amp"),
                 ("dir", "_gust_dir"))
 
@@ -99,66 +101,77 @@ class EpisodeDisturbances:
         self._next_row[e] = self._rows[e] = 0
 
     # ------------------------------------------------------------------------------------
-    def _draw_ahead(self, e: int) -> None:
-        """Refill episode e's normals: every step before the first at which one of its gusts
-        can end, and that step (its normals come before its gust draw)."""
-        steps = _AHEAD_STEPS
+    def _draw_ahead(self, episodes: NDArray[np.intp]) -> None:
+        """Refill the normals of ``episodes`` (whose buffers are used up): for each, every
+        step before the first at which one of its gusts can end, and that step (its normals
+        come before its gust draw)."""
+        steps = np.full(len(episodes), _AHEAD_STEPS)
         if self._gust_on:
-            end = float((self._gust["start"][e] + self._gust["duration"][e]).min())
+            end = (self._gust["start"][episodes] + self._gust["duration"][episodes]).min(axis=1)
             # The steps k = 0, 1, ... after now end at time_s + (k + 1) dt; those with
             # (k + 1) dt <= end - time_s - margin cannot see a gust end.
-            clear = int((end - self.time_s[e] - _END_MARGIN_S) // self.dt)
-            steps = min(steps, max(clear, 0) + 1)
-        rng = self._models[e]._rng  # type: ignore[union-attr]
-        self._ahead[e, :steps] = rng.standard_normal((steps, self._width))
-        self._next_row[e], self._rows[e] = 0, steps
+            clear = (end - self.time_s[episodes] - _END_MARGIN_S) // self.dt
+            steps = np.minimum(steps, np.maximum(clear, 0).astype(np.intp) + 1)
+        for e, rows in zip(episodes.tolist(), steps.tolist(), strict=True):
+            # Straight into the buffer's rows (C-contiguous): the same normals, in the same
+            # order, as a fresh array of that shape.
+            self._models[e]._rng.standard_normal(out=self._ahead[e, :rows])  # type: ignore[union-attr]
+        self._next_row[episodes], self._rows[episodes] = 0, steps
 
-    def _noise(self, idx: NDArray[np.intp]) -> list[NDArray[np.float64]]:
-        """This step's normals of episodes ``idx``, split per filter ``(len(idx), N, n_k)``."""
-        for e in idx[self._next_row[idx] >= self._rows[idx]].tolist():
-            self._draw_ahead(e)
-        flat = self._ahead[idx, self._next_row[idx]]
-        self._next_row[idx] += 1
+    def _noise(self, sel: Episodes, rows: NDArray[np.intp]) -> list[NDArray[np.float64]]:
+        """This step's normals of the episodes ``sel`` (``rows``: the same as indices),
+        split per filter ``(len(rows), N, n_k)``."""
+        used_up = rows[self._next_row[sel] >= self._rows[sel]]
+        if used_up.size:
+            self._draw_ahead(used_up)
+        flat = self._ahead[rows, self._next_row[sel]]
+        self._next_row[sel] += 1
         parts, at = [], 0
         for state in self._states:
             size = state.shape[1] * state.shape[2]
-            parts.append(flat[:, at:at + size].reshape(len(idx), *state.shape[1:]))
+            parts.append(flat[:, at:at + size].reshape(len(rows), *state.shape[1:]))
             at += size
         return parts
 
-    def _advance(self, idx: NDArray[np.intp]) -> None:
-        self.time_s[idx] += self.dt
+    def _advance(self, sel: Episodes, rows: NDArray[np.intp]) -> None:
+        self.time_s[sel] += self.dt
         if self._filters:
-            for k, noise in enumerate(self._noise(idx)):
-                self._states[k][idx] = filter_step(self._states[k][idx], self._filters[k],
+            for k, noise in enumerate(self._noise(sel, rows)):
+                self._states[k][sel] = filter_step(self._states[k][sel], self._filters[k],
                                                    noise)
         if self._gust_on:
             g = self._gust
-            ended = self.time_s[idx, None] > g["start"][idx] + g["duration"][idx]
+            ended = self.time_s[sel, None] > g["start"][sel] + g["duration"][sel]
             for row in np.flatnonzero(ended.any(axis=1)).tolist():
-                model = self._models[int(idx[row])]
+                model = self._models[int(rows[row])]
                 assert model is not None
                 model._next_gusts(ended[row][None])  # writes into this batch's rows
 
-    def _wind_at_now(self, idx: NDArray[np.intp]) -> NDArray[np.float64]:
-        wind = np.zeros((len(idx),) + self._current.shape[1:])
-        wind[..., :2] = self._mean_wind[idx, None, :]
+    def _wind_at_now(self, sel: Episodes, count: int) -> NDArray[np.float64]:
+        wind = np.zeros((count,) + self._current.shape[1:])
+        wind[..., :2] = self._mean_wind[sel, None, :]
         if self._filters:
-            add_turbulence(wind, [s[idx] for s in self._states], self._filters, self.sigma_mps,
-                           self._axes[idx, 0, None], self._axes[idx, 1, None])
+            add_turbulence(wind, [s[sel] for s in self._states], self._filters, self.sigma_mps,
+                           self._axes[sel, 0, None], self._axes[sel, 1, None])
         if self._gust_on:
             g = self._gust
-            add_gusts(wind, self.time_s[idx, None], g["start"][idx], g["duration"][idx],
-                      g["amp"][idx], g["dir"][idx])
+            add_gusts(wind, self.time_s[sel, None], g["start"][sel], g["duration"][sel],
+                      g["amp"][sel], g["dir"][sel])
         return wind
 
     def step(self, idx: NDArray[np.intp] | None = None) -> Disturbance:
         """The next decision step's disturbance of episodes ``idx`` (default: all), in
         their order: wind at the step's start, its rate, the bias."""
-        idx = np.arange(len(self.time_s)) if idx is None else np.asarray(idx, dtype=np.intp)
-        start = self._current[idx]
-        self._advance(idx)
-        now = self._wind_at_now(idx)
-        self._current[idx] = now
+        if idx is None:  # every episode (each step): slices, views instead of copies
+            rows = np.arange(len(self.time_s))
+            self._advance(slice(None), rows)
+            start, now = self._current, self._wind_at_now(slice(None), len(rows))
+            self._current = now  # a new array: ``start`` is handed out, never written again
+        else:
+            rows = np.asarray(idx, dtype=np.intp)
+            start = self._current[rows]
+            self._advance(rows, rows)
+            now = self._wind_at_now(rows, len(rows))
+            self._current[rows] = now
         return Disturbance(wind_mps=start, wind_rate_mps2=(now - start) / self.dt,
-                           overload_bias=self.overload_bias[idx])
+                           overload_bias=self.overload_bias[rows])
