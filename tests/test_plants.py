@@ -352,6 +352,17 @@ def test_bad_inputs_raise():
         LEVEL.step(s, cmd[:, :1])
     with pytest.raises(ValueError, match="state must have shape"):
         LEVEL.step(s[..., :5], cmd)
+    for plant in (LEVEL, make_plant("point_mass")):
+        good = plant.initial_state(np.zeros((1, 2, 3)))
+        bad = good.copy()
+        bad[0, 1, 0] = np.nan
+        with pytest.raises(ValueError, match=r"state\[0, 1, 0\] .* of UAV 1 in episode 0\) "
+                                             r"is nan; states must be finite"):
+            plant.step(bad, cmd)
+        stopped = good.copy()
+        stopped[0, 0, plant.layout.V] = 0.0
+        with pytest.raises(ValueError, match="airspeed of UAV 0 in episode 0 is 0.0 m/s"):
+            plant.step(stopped, cmd)
     with pytest.raises(ValueError, match="wind_mps"):
         LEVEL.step(s, cmd, Disturbance(np.zeros((1, 3, 3)), np.zeros((1, 2, 3)), np.zeros((1, 2))))
     with pytest.raises(ValueError, match="plant must be one of"):

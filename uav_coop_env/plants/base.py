@@ -126,6 +126,15 @@ class BatchedPlant:
             The new state (a new array).
         """
         s = check_state(state, len(self.layout), self.name)
+        if not np.isfinite(s).all():
+            b, n, k = (int(i) for i in np.argwhere(~np.isfinite(s))[0])
+            raise ValueError(f"state[{b}, {n}, {k}] ({self.state_names[k]} of UAV {n} in "
+                             f"episode {b}) is {s[b, n, k]}; states must be finite")
+        v = self.airspeeds(s)
+        if not (v > 0.0).all():  # the turn rate g n / V divides by it
+            b, n = (int(i) for i in np.argwhere(~(v > 0.0))[0])
+            raise ValueError(f"airspeed of UAV {n} in episode {b} is {v[b, n]} m/s; it must "
+                             f"be > 0")
         shape = s.shape[:2]
         cmd = check_command(command, shape)
         d = check_disturbance(disturbance, shape)
