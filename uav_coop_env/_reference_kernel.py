@@ -22,6 +22,8 @@ import numpy as np
 from numba import njit
 from numpy.typing import NDArray
 
+from uav_coop_env._prefetch import prefetch
+
 #: Run kinds: samples on a line, on a circle, or neither (every sample is scanned).
 LINE, ARC, SCAN = 0, 1, 2
 #: A run whose samples stray further than this from its line or circle is scanned, m.
@@ -247,6 +249,13 @@ def _scan(px, pz, tx, tz, row, i, start, stop):
     return best
 
 
+#: How many UAVs ahead ``project`` asks for a UAV's table lines, and how many samples past
+#: its previous arc length (where a UAV flying its path finds its foot next): far enough
+#: that the lines arrive while the UAVs between are projected (~0.1 us each).
+PREFETCH_AHEAD = 4
+PREFETCH_SAMPLES = 8
+
+
 @njit(cache=True)
 def project(tx_all, tz_all, tpsi_all, starts_all, kinds_all, geometry_all, rows, ds, pos,
             s_prev, back, window, out_s, out_cross, out_psi, scan_only):
@@ -258,9 +267,26 @@ def project(tx_all, tz_all, tpsi_all, starts_all, kinds_all, geometry_all, rows,
     runs' answer to."""
     nb, nn = s_prev.shape
     k = tx_all.shape[2]
+    # The UAV PREFETCH_AHEAD after this one, (episode, UAV), stepped along with it.
+    ahead_b, ahead_i = divmod(PREFETCH_AHEAD, nn)
     for b in range(nb):
         row = rows[b]
         for i in range(nn):
+            if ahead_b < nb:
+                # Its samples near its previous arc length and its first runs: the lines it
+                # reads first (``_prefetch.prefetch``, which changes no result).
+                ahead_row = rows[ahead_b]
+                at = s_prev[ahead_b, ahead_i] / ds + PREFETCH_SAMPLES
+                q = int(min(at, k - 1.0)) if at >= 0.0 else 0  # (NaN: 0)
+                prefetch(tx_all, (ahead_row, ahead_i, q))
+                prefetch(tz_all, (ahead_row, ahead_i, q))
+                prefetch(tpsi_all, (ahead_row, ahead_i, q))
+                prefetch(starts_all, (ahead_row, ahead_i, 0))
+                prefetch(kinds_all, (ahead_row, ahead_i, 0))
+                prefetch(geometry_all, (ahead_row, ahead_i, 0, 0))
+                ahead_i += 1
+                if ahead_i == nn:
+                    ahead_b, ahead_i = ahead_b + 1, 0
             px, pz = pos[b, i, 0], pos[b, i, 1]
             start, stop = _window(s_prev[b, i], ds, back, window, k)
             if scan_only or stop - start <= SHORT_RUN:
