@@ -51,7 +51,7 @@ def test_bench_memory_runs():
 def test_bench_projection_runs():
     # Small: 64 agents, a few steps. The script itself checks that both projections agree.
     out = subprocess.run([sys.executable, str(ROOT / "benchmarks" / "bench_projection.py"),
-                          "--agents", "64", "--steps", "20", "--repeats", "2"],
+                          "--agents", "64", "--steps", "20", "--repeats", "2", "--flush"],
                          capture_output=True, text=True, timeout=600, cwd=ROOT)
     assert out.returncode == 0, out.stderr[-2000:]
     assert "| 64 |" in out.stdout
