@@ -16,8 +16,10 @@ Integration is RK4. Every stage needs cos/sin of a heading within a fraction of 
 the step's start heading; they come from one sin/cos per decision step rotated by that small
 angle with Taylor series (``angles.small_turn``: error < 1e-12 below 0.3 rad; a larger turn
 within one decision step is done exactly), so the step has no other transcendental calls.
-The arithmetic is plain IEEE (no fast-math), so a state is the same to the bit on every CPU,
-and the loop over bodies runs in SIMD lanes (``step_bodies``).
+The arithmetic is plain IEEE (no fast-math: no multiply-adds fused or terms reordered by
+the compiler, so the bits do not depend on the CPU's instruction set; the start heading's
+cos and sin are the C library's), and the loop over bodies runs in SIMD lanes
+(``step_bodies``).
 """
 
 from __future__ import annotations
@@ -163,8 +165,8 @@ def step_bodies(state, command, wind, wind_rate, bias, p, n_sub, h, out):
     library calls), integrated with the series for every turn in a loop that vectorises,
     written back; a body whose heading turned more than ``SMALL_TURN_RAD`` within the step
     is integrated again alone with the exact turn (``step_one_body``). Every body's state is
-    therefore ``step_one_body``'s to the bit (IEEE arithmetic in one order, no fast-math:
-    the same on every CPU), whatever the chunking."""
+    therefore ``step_one_body``'s to the bit (IEEE arithmetic in one order, no fast-math),
+    whatever the chunking."""
     total = state.shape[0]
     rates = (p[0], p[1], p[2], p[3])
     c0, s0, n_target, v_target = (np.empty(_CHUNK), np.empty(_CHUNK), np.empty(_CHUNK),
