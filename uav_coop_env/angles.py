@@ -98,7 +98,7 @@ def rotate_unit(c0: float, s0: float, angle: float) -> tuple[float, float]:
     angle addition is done exactly. The result stays on the unit circle to the series' error,
     so headings do not drift in magnitude over long flights.
     """
-    if abs(angle) > 0.3:
+    if abs(angle) > SMALL_TURN_RAD:
         ca, sa = math.cos(angle), math.sin(angle)
         return c0 * ca - s0 * sa, s0 * ca + c0 * sa
     a2 = angle * angle

@@ -37,9 +37,9 @@ _AHEAD_STEPS = 32
 #: How much sooner than its computed end a gust is taken to end when deciding how far ahead
 #: to draw, s: far above the rounding of a clock summed over a flight.
 _END_MARGIN_S = 1e-6
-#: A gust's arrays: the batch's name, the model's.
 #: Which episodes a step is for: all of them (``slice(None)``) or ``(K,)`` indices.
 Episodes = slice | NDArray[np.intp]
+#: A gust's arrays: the batch's name, the model's.
 _GUST_ARRAYS = (("start", "_gust_start"), ("duration", "_gust_duration"), ("amp", "_gust_amp"),
                 ("dir", "_gust_dir"))
 
