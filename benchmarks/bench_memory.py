@@ -55,8 +55,12 @@ def evaluate_memory(trials: int) -> None:
     done = threading.Event()
 
     def sample() -> None:
+        # One sample at the start and one at the end besides the periodic ones, so a short
+        # run (one under the period) still has its figures.
+        samples.append(resident_mib())
         while not done.wait(0.5):
             samples.append(resident_mib())
+        samples.append(resident_mib())
 
     sampler = threading.Thread(target=sample, daemon=True)
     with tempfile.TemporaryDirectory() as out:
