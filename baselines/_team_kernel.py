@@ -21,7 +21,7 @@ import numpy as np
 from numba import njit
 
 from baselines.swarm import initial, keep_best, move
-from uav_coop_env.angles import rotate_unit, small_turn, wrap_scalar_to_pi
+from uav_coop_env.angles import rotate_unit, small_turn, wrap_to_pi_into
 from uav_coop_env.atmosphere import GRAVITY_MPS2 as G
 
 CPSO, PSO = 0, 1
@@ -77,6 +77,21 @@ def _distance(dx, dz, fast):
     return math.sqrt(dx * dx + dz * dz) if fast else math.hypot(dx, dz)
 
 
+@njit(cache=True, inline="always")
+def _track_slot(px, pz, psi, sx, sz, best2, at_psi, slot_x, slot_z):
+    """The closest approach to the slot (sx, sz) so far: where the particles' positions
+    ``px``, ``pz`` (P,) are nearer than ``best2`` (squared, m^2), it and the heading and the
+    position there (``at_psi``, ``slot_x``, ``slot_z``) take the new values."""
+    for p in range(px.shape[0]):
+        x_p, z_p = px[p], pz[p]
+        d2 = (x_p - sx) ** 2 + (z_p - sz) ** 2
+        better = d2 < best2[p]
+        best2[p] = d2 if better else best2[p]
+        at_psi[p] = psi[p] if better else at_psi[p]
+        slot_x[p] = x_p if better else slot_x[p]
+        slot_z[p] = z_p if better else slot_z[p]
+
+
 # error_model="numpy": a float division without the zero check that raises
 # ZeroDivisionError (speeds are >= v_min > 0); that check is a branch that stops the particle
 # loops from vectorising.
@@ -118,6 +133,26 @@ def _predict(xt, q, pos, v_end, psi_end, slot_dist, slot_psi, slot_bearing, fast
         track = terminal[i]
         for k in range(horizon):
             ff = feedforward[k, i]
+            row_x, row_z = pos[k, i, 0], pos[k, i, 1]
+            if not exact_possible:
+                # The turn and the move below in one pass (the same arithmetic per particle):
+                # one loop's overhead a step instead of two.
+                for p in range(n_p):
+                    n_k = min(n_max, max(-n_max, overload[p] + ff))
+                    vp = v[p]
+                    a = dt * G * n_k / vp
+                    sin_a, cos_a = _turn_series(a, fast)
+                    cp, sp = c[p] * cos_a - s[p] * sin_a, s[p] * cos_a + c[p] * sin_a
+                    c[p], s[p] = cp, sp
+                    psi[p] = psi[p] + a
+                    x_p = px[p] + dt * (vp * cp + wx)
+                    z_p = pz[p] + dt * (vp * sp + wz)
+                    px[p], pz[p] = x_p, z_p
+                    v[p] = min(v_max, max(v_min, vp + dt * rate[p]))
+                    row_x[p], row_z[p] = x_p, z_p
+                if track:
+                    _track_slot(px, pz, psi, sx, sz, best2, at_psi, slot_x, slot_z)
+                continue
             for p in range(n_p):
                 n_k = min(n_max, max(-n_max, overload[p] + ff))
                 a = dt * G * n_k / v[p]
@@ -126,13 +161,11 @@ def _predict(xt, q, pos, v_end, psi_end, slot_dist, slot_psi, slot_bearing, fast
                 sin_a, cos_a = _turn_series(a, fast)
                 c_new[p] = c[p] * cos_a - s[p] * sin_a
                 s_new[p] = s[p] * cos_a + c[p] * sin_a
-            # rotate_unit's exact branch, where it applies (a separate pass: a max reduction in
-            # the loop above would keep it from vectorising).
-            if exact_possible:
-                for p in range(n_p):
-                    if abs(turn[p]) > 0.3:
-                        c_new[p], s_new[p] = rotate_unit(c[p], s[p], turn[p])
-            row_x, row_z = pos[k, i, 0], pos[k, i, 1]
+            # rotate_unit's exact branch where it applies (a separate pass: a max reduction in
+            # the loop above would keep it from vectorising), then the move.
+            for p in range(n_p):
+                if abs(turn[p]) > 0.3:
+                    c_new[p], s_new[p] = rotate_unit(c[p], s[p], turn[p])
             for p in range(n_p):
                 cp, sp, vp = c_new[p], s_new[p], v[p]
                 c[p], s[p] = cp, sp
@@ -142,15 +175,8 @@ def _predict(xt, q, pos, v_end, psi_end, slot_dist, slot_psi, slot_bearing, fast
                 px[p], pz[p] = x_p, z_p
                 v[p] = min(v_max, max(v_min, vp + dt * rate[p]))
                 row_x[p], row_z[p] = x_p, z_p
-            if track:  # the closest approach to the slot so far
-                for p in range(n_p):
-                    x_p, z_p = px[p], pz[p]
-                    d2 = (x_p - sx) ** 2 + (z_p - sz) ** 2
-                    better = d2 < best2[p]
-                    best2[p] = d2 if better else best2[p]
-                    at_psi[p] = psi[p] if better else at_psi[p]
-                    slot_x[p] = x_p if better else slot_x[p]
-                    slot_z[p] = z_p if better else slot_z[p]
+            if track:
+                _track_slot(px, pz, psi, sx, sz, best2, at_psi, slot_x, slot_z)
         v_end[i, :], psi_end[i, :] = v, psi
         if track:  # one atan2 per UAV, at its predicted closest approach
             for p in range(n_p):
@@ -207,17 +233,25 @@ def _team_cost_body(xt, mode, q, fast):  # noqa: C901 (one compiled pass: splitt
             if flying[i]:
                 for p in range(n_p):
                     mean_v[p] += v_end[i, p] / n_fly
+        # Each UAV's misses and raw heading errors, their wraps, then the sum: three loops
+        # that vectorise (a wrap inside the sum's loop, a branch, would keep it scalar).
+        miss, raw, err = np.empty(n_p), np.empty(n_p), np.empty(n_p)
         for i in range(n_uav):
             if flying[i]:
+                if terminal[i]:
+                    for p in range(n_p):
+                        miss[p] = slot_dist[i, p]
+                        raw[p] = slot_psi[i, p] - slot_bearing[i, p]
+                else:
+                    tx, tz, tangent_i = target[i, 0], target[i, 1], tangent[i]
+                    for p in range(n_p):
+                        miss[p] = _distance(pos[last, i, 0, p] - tx, pos[last, i, 1, p] - tz,
+                                            fast)
+                        raw[p] = psi_end[i, p] - tangent_i
+                wrap_to_pi_into(raw, err)
+                weight = heading_weight[i]
                 for p in range(n_p):
-                    if terminal[i]:
-                        miss = slot_dist[i, p]
-                        err = wrap_scalar_to_pi(slot_psi[i, p] - slot_bearing[i, p])
-                    else:
-                        miss = _distance(pos[last, i, 0, p] - target[i, 0],
-                                         pos[last, i, 1, p] - target[i, 1], fast)
-                        err = wrap_scalar_to_pi(psi_end[i, p] - tangent[i])
-                    cost[p] += (miss + heading_weight[i] * abs(err)
+                    cost[p] += (miss[p] + weight * abs(err[p])
                                 + abs(v_end[i, p] - mean_v[p])) / n_fly
     else:
         lo, hi = np.full(n_p, math.inf), np.full(n_p, -math.inf)

@@ -9,8 +9,10 @@ import math
 
 import numpy as np
 import pytest
+from numba import njit
 
 from uav_coop_env import uav_coop_v0
+from uav_coop_env.angles import wrap_to_pi_into
 from uav_coop_env.planning import plan_cooperative
 from uav_coop_env.reference_table import ReferenceTable
 from uav_coop_env.scenarios import paper_starts
@@ -449,11 +451,17 @@ def test_command_kernels_equal_the_numpy_mapping_to_the_bit(mode):
     assert np.array_equal(change, np.where(flying, np.abs(held_ref[..., 0] - last[..., 0]), 0.0))
 
 
+@njit(cache=True)
+def _wrap_array(angles, out):
+    """``angles.wrap_to_pi_into`` (inlined where it is used) as a compiled call."""
+    wrap_to_pi_into(angles, out)
+
+
 def test_compiled_angle_wrap_equals_numpy_to_the_bit():
-    """``wrap_scalar_to_pi`` (compiled kernels' wrap, with its shortcut inside one turn)
-    against numpy's ``wrap_to_pi``, and ``mod_2pi_scalar`` against ``mod_2pi``: the same
-    float, sign of zero included, at the edges of the shortcut (+-pi and one ulp inside),
-    far outside it, and at inf and NaN."""
+    """``wrap_scalar_to_pi`` (compiled kernels' wrap, with its shortcut inside one turn) and
+    its array form ``wrap_to_pi_into`` against numpy's ``wrap_to_pi``, and
+    ``mod_2pi_scalar`` against ``mod_2pi``: the same float, sign of zero included, at the
+    edges of the shortcut (+-pi and one ulp inside), far outside it, and at inf and NaN."""
     from uav_coop_env.angles import mod_2pi, mod_2pi_scalar, wrap_scalar_to_pi, wrap_to_pi
 
     rng = np.random.default_rng(0)
@@ -468,6 +476,16 @@ def test_compiled_angle_wrap_equals_numpy_to_the_bit():
     got = np.array([wrap_scalar_to_pi(float(a)) for a in angles])
     np.testing.assert_array_equal(got, expected)
     assert np.array_equal(np.signbit(got), np.signbit(expected))
+    # Its array form (the swarm cost's), on arrays all inside one turn (its first pass
+    # alone) and with values outside (both passes)
+    inside = rng.uniform(-3.0, 3.0, 1_000)
+    for batch in (inside, angles, np.append(inside, 7.0)):
+        out = np.full(batch.shape, 99.0)
+        _wrap_array(batch, out)
+        with np.errstate(invalid="ignore"):
+            reference = wrap_to_pi(batch)
+        np.testing.assert_array_equal(out, reference)
+        assert np.array_equal(np.signbit(out), np.signbit(reference))
     # mod_2pi's scalar twin (the exact Dubins segments' wrap), on the same angles
     with np.errstate(invalid="ignore"):
         expected = mod_2pi(angles)

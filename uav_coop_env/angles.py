@@ -65,6 +65,22 @@ def wrap_scalar_to_pi(angle: float) -> float:
     return (shifted if inside else shifted % (2.0 * math.pi)) - math.pi
 
 
+@njit(cache=True, inline="always")
+def wrap_to_pi_into(angles, out) -> None:
+    """``wrap_scalar_to_pi`` of each of the ``(K,)`` ``angles`` (rad) into ``out`` ``(K,)``,
+    to the bit, in a loop that vectorises: one pass takes every value as inside one turn
+    (``wrap_scalar_to_pi``'s cheap case, no branch) and counts those that are not, and only
+    when there are any a second pass wraps each by ``wrap_scalar_to_pi`` itself."""
+    outside = 0
+    for k in range(angles.shape[0]):
+        shifted = angles[k] + math.pi
+        outside += not (0.0 <= shifted < 2.0 * math.pi)  # (NaN counts as outside)
+        out[k] = shifted - math.pi
+    if outside:
+        for k in range(angles.shape[0]):
+            out[k] = wrap_scalar_to_pi(angles[k])
+
+
 # The reciprocals of the series' divisors, for ``small_turn`` (multiplying by them is
 # cheaper than dividing, and vectorises to more lanes a cycle).
 _S6, _S20, _S42, _S72 = 1.0 / 6.0, 1.0 / 20.0, 1.0 / 42.0, 1.0 / 72.0
