@@ -8,7 +8,8 @@
 # (pip install torch==2.13.0 && pip install -e ".[bench]" pyswarms):
 #     bash benchmarks/before_after.sh OLD_COMMIT NEW_COMMIT > docs/results/speed_before_after.txt
 # Each commit is checked out into a temporary worktree (removed at the end). With ONLY=peers
-# in the environment only the peers benchmark runs (a few minutes instead of ~30).
+# in the environment only the peers benchmark runs (a few minutes instead of ~30); with
+# ONLY=planners only each commit's bench_planners.py (a minute or two).
 set -uo pipefail
 here=$(pwd)
 py=${PYTHON:-python}
@@ -28,6 +29,10 @@ done
 for round in 1 2; do
     for tree in old new; do
         echo "=================== $tree, round $round"
+        if [ "${ONLY:-}" = planners ]; then
+            PYTHONPATH=$tmp/$tree $py "$tmp/$tree/benchmarks/bench_planners.py" --quick 2>&1
+            continue
+        fi
         PYTHONPATH=$tmp/$tree $py "$here/benchmarks/bench_peers.py" --repeats 3 --large 2>&1 \
             | grep "^|\|medians"
         [ "${ONLY:-}" = peers ] && continue
