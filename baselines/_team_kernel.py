@@ -136,7 +136,9 @@ def _predict(xt, q, pos, v_end, psi_end, slot_dist, slot_psi, slot_bearing, fast
             row_x, row_z = pos[k, i, 0], pos[k, i, 1]
             if not exact_possible:
                 # The turn and the move below in one pass (the same arithmetic per particle):
-                # one loop's overhead a step instead of two.
+                # one loop's overhead a step instead of two. The move is written out in both
+                # (an inlined helper that writes the arrays kept these loops from vectorising:
+                # an evaluation took 3x as long).
                 for p in range(n_p):
                     n_k = min(n_max, max(-n_max, overload[p] + ff))
                     vp = v[p]
