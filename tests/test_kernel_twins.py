@@ -12,6 +12,7 @@ import pytest
 from numba import njit
 
 from uav_coop_env import uav_coop_v0
+from uav_coop_env._reference_kernel import KIND
 from uav_coop_env.angles import wrap_to_pi_into
 from uav_coop_env.planning import plan_cooperative
 from uav_coop_env.reference_table import ReferenceTable
@@ -92,8 +93,9 @@ def test_projection_by_runs_is_the_full_scan_to_the_bit():
     # samples themselves, beyond the ends, and not finite.
     rng = np.random.default_rng(11)
     for table in _tables_of_every_geometry():
-        starts, kinds, _ = table.runs
-        assert (kinds[0][starts[0][:, :-1] < table.n_samples] < 2).all()  # no run scanned
+        starts, records = table.runs
+        kinds = records[0][..., KIND]
+        assert (kinds[starts[0][:, :-1] < table.n_samples] < 2).all()  # no run scanned
         n = table.lengths.shape[1]
         for trial in range(300):
             s_true = rng.uniform(-500.0, table.lengths[0] + 4000.0)
@@ -151,9 +153,9 @@ def test_a_run_off_its_own_geometry_is_scanned():
     table = _tables_of_every_geometry()[0]
     table.z[0, 0, 40] += 0.01
     table._index_runs(0, 0)
-    starts, kinds, _ = (a[0, 0] for a in table.runs)
+    starts, records = (a[0, 0] for a in table.runs)
     run = np.searchsorted(starts, 40, side="right") - 1
-    assert kinds[run] == SCAN
+    assert records[run, KIND] == SCAN
     pos = np.array([[[table.x[0, 0, 40] + 3.0, table.z[0, 0, 40] - 2.0]] * 4])
     s_prev = np.full((1, 4), 40 * table.ds)
     got = table.project(pos, s_prev)

@@ -26,6 +26,10 @@ from uav_coop_env._prefetch import prefetch
 
 #: Run kinds: samples on a line, on a circle, or neither (every sample is scanned).
 LINE, ARC, SCAN = 0, 1, 2
+#: A run's record: its geometry (4 values, ``index_runs``), then its kind (as a float), side
+#: by side, so the projection reads both from one cache line of a table far larger than the
+#: cache.
+KIND, RECORD_SIZE = 4, 5
 #: A run whose samples stray further than this from its line or circle is scanned, m.
 GEOMETRY_TOLERANCE_M = 1e-6
 #: Arcs over more than this within the window are scanned (below pi: one minimum), rad.
@@ -66,18 +70,18 @@ def interpolate(samples, rows, ds, s, out_x, out_z, out_psi):
 
 
 @njit(cache=True)
-def index_runs(x, z, psi, kappa, ds, starts, kinds, geometry):
+def index_runs(x, z, psi, kappa, ds, starts, records):
     """Split one sampled path ``(K,)`` into runs of constant curvature (and, on lines,
     constant heading) and check each against its geometry.
 
-    Writes run r's first sample index to ``starts[r]`` (and ``K`` after the last), its kind
-    (``LINE``, ``ARC`` or ``SCAN``) to ``kinds[r]`` and its geometry to ``geometry[r]``: a
-    line's first sample and direction (x0, z0, u_x, u_z), an arc's centre, signed curvature
-    and the angle of the radius to its first sample (c_x, c_z, kappa, a0). Returns the
-    number of runs, or -1 when ``kinds`` has no room for them (the caller grows it and calls
-    again)."""
+    Writes run r's first sample index to ``starts[r]`` (and ``K`` after the last), and its
+    record ``records[r]`` ``(RECORD_SIZE,)``: its geometry, a line's first sample and
+    direction (x0, z0, u_x, u_z) or an arc's centre, signed curvature and the angle of the
+    radius to its first sample (c_x, c_z, kappa, a0), then at ``KIND`` its kind (``LINE``,
+    ``ARC`` or ``SCAN``). Returns the number of runs, or -1 when ``records`` has no room for
+    them (the caller grows it and calls again)."""
     k = x.shape[0]
-    capacity = kinds.shape[0]
+    capacity = records.shape[0]
     n_runs = 0
     first = 0
     while first < k:
@@ -91,7 +95,7 @@ def index_runs(x, z, psi, kappa, ds, starts, kinds, geometry):
             return -1
         starts[n_runs] = first
         kap = kappa[first]
-        g = geometry[n_runs]
+        g = records[n_runs]
         kind = LINE if kap == 0.0 else ARC
         if kind == LINE:
             ux, uz = math.cos(psi[first]), math.sin(psi[first])
@@ -119,7 +123,7 @@ def index_runs(x, z, psi, kappa, ds, starts, kinds, geometry):
                     kind = SCAN
                     break
                 rx, rz = rx * c_step - rz * s_step, rx * s_step + rz * c_step
-        kinds[n_runs] = kind
+        g[KIND] = kind
         n_runs += 1
         first = last
     starts[n_runs] = k
@@ -155,7 +159,7 @@ def _around(centre, lo, hi):
 
 
 @njit(cache=True, inline="always")
-def _nearest_by_runs(px, pz, tx, tz, row, i, ds, start, stop, starts, kinds, geometry):
+def _nearest_by_runs(px, pz, tx, tz, row, i, ds, start, stop, starts, records):
     """The scan's nearest sample in ``[start, stop)`` of path ``(row, i)``, from each run's
     candidates (every array is indexed by the path, not sliced: a view costs reference
     counts, per UAV and run): on a
@@ -170,9 +174,9 @@ def _nearest_by_runs(px, pz, tx, tz, row, i, ds, start, stop, starts, kinds, geo
     while starts[row, i, r] < stop:
         first = starts[row, i, r]
         lo, hi = max(first, start), min(starts[row, i, r + 1], stop)
-        kind = kinds[row, i, r]
-        g0, g1 = geometry[row, i, r, 0], geometry[row, i, r, 1]
-        g2, g3 = geometry[row, i, r, 2], geometry[row, i, r, 3]
+        kind = int(records[row, i, r, KIND])
+        g0, g1 = records[row, i, r, 0], records[row, i, r, 1]
+        g2, g3 = records[row, i, r, 2], records[row, i, r, 3]
         scanned = kind == SCAN or hi - lo <= SHORT_RUN
         if not scanned and kind == LINE:
             foot = first + ((px - g0) * g2 + (pz - g1) * g3) / ds
@@ -257,8 +261,8 @@ PREFETCH_SAMPLES = 8
 
 
 @njit(cache=True)
-def project(tx_all, tz_all, tpsi_all, starts_all, kinds_all, geometry_all, rows, ds, pos,
-            s_prev, back, window, out_s, out_cross, out_psi, scan_only):
+def project(tx_all, tz_all, tpsi_all, starts_all, records_all, rows, ds, pos, s_prev, back,
+            window, out_s, out_cross, out_psi, scan_only):
     """Project positions onto sampled paths in a window around ``s_prev`` (see
     ``ReferenceTable.project``): the scan's nearest sample, found from the runs of
     ``index_runs`` (module docstring), then the foot point on the segment (j, j+1) or
@@ -282,8 +286,7 @@ def project(tx_all, tz_all, tpsi_all, starts_all, kinds_all, geometry_all, rows,
                 prefetch(tz_all, (ahead_row, ahead_i, q))
                 prefetch(tpsi_all, (ahead_row, ahead_i, q))
                 prefetch(starts_all, (ahead_row, ahead_i, 0))
-                prefetch(kinds_all, (ahead_row, ahead_i, 0))
-                prefetch(geometry_all, (ahead_row, ahead_i, 0, 0))
+                prefetch(records_all, (ahead_row, ahead_i, 0, 0))
                 ahead_i += 1
                 if ahead_i == nn:
                     ahead_b, ahead_i = ahead_b + 1, 0
@@ -293,16 +296,16 @@ def project(tx_all, tz_all, tpsi_all, starts_all, kinds_all, geometry_all, rows,
                 best = _scan(px, pz, tx_all, tz_all, row, i, start, stop)
             else:
                 best = _nearest_by_runs(px, pz, tx_all, tz_all, row, i, ds, start, stop,
-                                        starts_all, kinds_all, geometry_all)
+                                        starts_all, records_all)
             out_s[b, i], out_cross[b, i], out_psi[b, i] = _foot(tx_all, tz_all, tpsi_all, row,
                                                                 i, best, px, pz, k, ds)
 
 
 def empty_runs(shape: tuple[int, ...], capacity: int
-               ) -> tuple[NDArray[np.int64], NDArray[np.int8], NDArray[np.float64]]:
+               ) -> tuple[NDArray[np.int64], NDArray[np.float64]]:
     """Run arrays for ``shape`` paths with room for ``capacity`` runs each: first sample
-    indices ``shape + (capacity + 1,)``, kinds ``shape + (capacity,)`` (all ``SCAN``) and
-    geometry ``shape + (capacity, 4)``."""
-    return (np.zeros(shape + (capacity + 1,), dtype=np.int64),
-            np.full(shape + (capacity,), SCAN, dtype=np.int8),
-            np.zeros(shape + (capacity, 4)))
+    indices ``shape + (capacity + 1,)`` and records ``shape + (capacity, RECORD_SIZE)``
+    (``index_runs``; every kind ``SCAN``, every geometry 0)."""
+    records = np.zeros(shape + (capacity, RECORD_SIZE))
+    records[..., KIND] = SCAN
+    return np.zeros(shape + (capacity + 1,), dtype=np.int64), records

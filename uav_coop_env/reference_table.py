@@ -88,19 +88,18 @@ class ReferenceTable:
     def _index_runs(self, i: int, j: int) -> None:
         """Find path (i, j)'s runs, growing the run arrays when it has more than they hold."""
         while True:
-            starts, kinds, geometry = (a[i, j] for a in self._runs)
+            starts, records = (a[i, j] for a in self._runs)
             starts[:] = self.n_samples  # past the last run: no sample
             if index_runs(self.x[i, j], self.z[i, j], self.psi[i, j], self.kappa[i, j],
-                          self.ds, starts, kinds, geometry) >= 0:
+                          self.ds, starts, records) >= 0:
                 return
-            old_starts, old_kinds, old_geometry = self._runs
-            held = old_kinds.shape[2]
-            self._runs = empty_runs(old_kinds.shape[:2], 2 * held)
-            new_starts, new_kinds, new_geometry = self._runs
+            old_starts, old_records = self._runs
+            held = old_records.shape[2]
+            self._runs = empty_runs(old_records.shape[:2], 2 * held)
+            new_starts, new_records = self._runs
             new_starts[:, :, :held + 1] = old_starts
             new_starts[:, :, held + 1:] = self.n_samples
-            new_kinds[:, :, :held] = old_kinds
-            new_geometry[:, :, :held] = old_geometry
+            new_records[:, :, :held] = old_records
 
     def select(self, rows: NDArray[np.intp]) -> None:
         """Make the table's B episodes rows ``rows`` (B,) of the stored paths: a pool of P
@@ -127,10 +126,10 @@ class ReferenceTable:
         self.lengths = self._all_lengths[self.rows]
 
     @property
-    def runs(self) -> tuple[NDArray[np.int64], NDArray[np.int8], NDArray[np.float64]]:
+    def runs(self) -> tuple[NDArray[np.int64], NDArray[np.float64]]:
         """Each stored path's runs of constant curvature, as the compiled projection reads
-        them: first sample indices ``(P, N, R + 1)`` (``n_samples`` past the last run),
-        kinds ``(P, N, R)`` and geometry ``(P, N, R, 4)`` (``_reference_kernel.index_runs``)."""
+        them: first sample indices ``(P, N, R + 1)`` (``n_samples`` past the last run) and
+        records ``(P, N, R, RECORD_SIZE)``, geometry and kind (``_reference_kernel.index_runs``)."""
         return self._runs
 
     @property
