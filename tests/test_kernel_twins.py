@@ -12,7 +12,7 @@ import pytest
 from numba import njit
 
 from uav_coop_env import uav_coop_v0
-from uav_coop_env._reference_kernel import KIND
+from uav_coop_env._reference_kernel import KIND, ROUGH_ATAN2_ERROR_RAD, rough_atan2
 from uav_coop_env.angles import wrap_to_pi_into
 from uav_coop_env.planning import plan_cooperative
 from uav_coop_env.reference_table import ReferenceTable
@@ -143,6 +143,25 @@ def test_point_kernel_is_its_numpy_form_to_the_bit():
             table.point(s)
         with pytest.raises(ValueError, match="must not be NaN"):
             table.point(s[None])  # the numpy path
+
+
+@njit(cache=True)
+def _rough_atan2(y, x):
+    """``_reference_kernel.rough_atan2`` (inlined where it is used) as a compiled call."""
+    return rough_atan2(y, x)
+
+
+def test_the_projections_rough_arctangent_is_within_its_bound():
+    # Its error against math.atan2 over magnitudes from 1e-3 to 1e5 m, every octant and the
+    # axes, within ROUGH_ATAN2_ERROR_RAD (far below a sample's angle, which is what the
+    # projection needs); NaN stays NaN.
+    rng = np.random.default_rng(13)
+    points = rng.normal(size=(100_000, 2)) * 10.0 ** rng.uniform(-3.0, 5.0, (100_000, 1))
+    axes = [(0.0, 1.0), (1.0, 0.0), (0.0, -1.0), (-1.0, 0.0), (1.0, 1.0), (-1.0, -1.0),
+            (0.0, 0.0), (1e-300, -1.0)]
+    worst = max(abs(_rough_atan2(y, x) - math.atan2(y, x)) for y, x in [*points, *axes])
+    assert worst <= ROUGH_ATAN2_ERROR_RAD < 2e-8
+    assert math.isnan(_rough_atan2(math.nan, 1.0)) and math.isnan(_rough_atan2(1.0, math.nan))
 
 
 def test_a_run_off_its_own_geometry_is_scanned():

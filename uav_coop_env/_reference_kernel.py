@@ -151,6 +151,40 @@ def _wrap(angle):
     return angle - 2.0 * math.pi * math.floor((angle + math.pi) * (0.5 / math.pi))
 
 
+#: Odd Taylor coefficients of atan (1, -1/3, 1/5, ...) to a^15, for ``rough_atan2``.
+_ATAN_TERMS = (1.0, -1.0 / 3.0, 1.0 / 5.0, -1.0 / 7.0, 1.0 / 9.0, -1.0 / 11.0, 1.0 / 13.0,
+               -1.0 / 15.0)
+_TAN_PI_8 = math.sqrt(2.0) - 1.0
+#: ``rough_atan2``'s largest error, rad: the first term of the series left out, a^17 / 17
+#: at a = tan(pi / 8), ~1.8e-8 (a test holds it to that).
+ROUGH_ATAN2_ERROR_RAD = _TAN_PI_8 ** 17 / 17.0
+
+
+@njit(cache=True, inline="always")
+def rough_atan2(y, x):
+    """``atan2(y, x)`` within ``ROUGH_ATAN2_ERROR_RAD``, without a library call: the ratio
+    of the smaller to the larger magnitude, taken below tan(pi/8) by a quarter-turn shift
+    where it is above, then the series to a^15, then the octant. The projection uses it
+    only to choose which samples to evaluate; their margins are samples wide (a sample
+    spans ds / R rad, ~5e-4 rad on an arc of 9 km), so no answer depends on its error.
+    NaN in, NaN out."""
+    if x != x or y != y:
+        return math.nan
+    ax, ay = abs(x), abs(y)
+    big, small = max(ax, ay), min(ax, ay)
+    a = small / big if big > 0.0 else 0.0
+    shift = a > _TAN_PI_8  # atan a = pi/4 + atan((a - 1) / (a + 1))
+    a = (a - 1.0) / (a + 1.0) if shift else a
+    a2 = a * a
+    series = _ATAN_TERMS[7]
+    for k in range(6, -1, -1):
+        series = series * a2 + _ATAN_TERMS[k]
+    angle = a * series + (0.25 * math.pi if shift else 0.0)
+    angle = 0.5 * math.pi - angle if ay > ax else angle
+    angle = math.pi - angle if x < 0.0 else angle
+    return -angle if y < 0.0 else angle
+
+
 @njit(cache=True, inline="always")
 def _around(centre, lo, hi):
     """Samples within ``FOOT_MARGIN`` of ``centre`` (clamped into the run), as a range."""
@@ -193,7 +227,7 @@ def _nearest_by_runs(px, pz, tx, tz, row, i, ds, start, stop, starts, records):
             if (hi - lo <= MAX_ARC_SPAN_RAD * turns and qx * qx + qz * qz >= near * near):
                 step = kap * ds  # the radius turns by kappa ds a sample
                 # Angles (rad) from the point's radius to the run's ends, signed along it.
-                to_lo = _wrap(g3 + step * (lo - first) - math.atan2(qz, qx))
+                to_lo = _wrap(g3 + step * (lo - first) - rough_atan2(qz, qx))
                 to_hi = to_lo + step * (hi - 1 - lo)
                 foot = lo - to_lo / step
                 if lo <= foot <= hi - 1:
