@@ -316,9 +316,9 @@ def project(tx_all, tz_all, tpsi_all, starts_all, records_all, rows, ds, pos, s_
                 ahead_row = rows[ahead_b]
                 at = s_prev[ahead_b, ahead_i] / ds + PREFETCH_SAMPLES
                 q = int(min(at, k - 1.0)) if at >= 0.0 else 0  # (NaN: 0)
+                # (One hint for the three: in ReferenceTable's layout a sample's x, z and psi
+                # share a cache line, and hints for the same line cost time for nothing.)
                 prefetch(tx_all, (ahead_row, ahead_i, q))
-                prefetch(tz_all, (ahead_row, ahead_i, q))
-                prefetch(tpsi_all, (ahead_row, ahead_i, q))
                 prefetch(starts_all, (ahead_row, ahead_i, 0))
                 prefetch(records_all, (ahead_row, ahead_i, 0, 0))
                 ahead_i += 1
