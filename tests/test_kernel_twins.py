@@ -248,6 +248,10 @@ def test_observation_kernel_equals_the_feature_table(n_neighbors):
             np.testing.assert_allclose(got, _numpy_observations(core), atol=2e-6)
     core.proj.cross[0, 0] = 1e6  # a clipped feature stays at its bound in both
     np.testing.assert_allclose(core.observations()[0], _numpy_observations(core), atol=2e-6)
+    core.pos[0, 1] = core.slots[0, 1, :2]  # on its slot: bearing 0, as atan2(0, 0)
+    got = core.observations()[0]
+    assert np.isfinite(got).all()
+    np.testing.assert_allclose(got, _numpy_observations(core), atol=2e-6)
 
 
 def _numpy_point_mass_step(state, command, wind, wind_rate, bias, config, dt):

@@ -35,9 +35,19 @@ _BEARING, _RANGE, _SLOT_ERR = BASE_INDEX["slot_bearing"], BASE_INDEX["slot_range
 _LAST, _TIME = BASE_INDEX["last_action"], BASE_INDEX["time"]
 
 
+@njit(cache=True, inline="always")
+def _bearing_from_heading(dx, dz, cos_psi, sin_psi):
+    """(|d|, sin, cos) of (atan2(dz, dx) - psi), the bearing of the vector d seen from heading
+    psi, by the angle-difference identities; a zero d has bearing 0, as atan2(0, 0)."""
+    norm = math.sqrt(dx * dx + dz * dz)
+    if norm > 0.0:
+        return norm, (dz * cos_psi - dx * sin_psi) / norm, (dx * cos_psi + dz * sin_psi) / norm
+    return norm, -sin_psi, cos_psi
+
+
 @njit(cache=True)
 def observations(out, low, high, v0, state, psi_col, v_col, s, cross, path_psi, lengths, slots,
-                 pos, ground_vel, eta, team, last_action, steps, max_cycles, n_neighbors,
+                 slot_unit, pos, ground_vel, eta, team, last_action, steps, max_cycles, n_neighbors,
                  nb_pos, nb_vel, nb_active, nb_link, clipped, clip_counts):
     """Fill ``out`` (B, N, obs) in the order of ``ObservationLayout`` and clip finite values
     to the bounds; returns -1, or where the first non-finite feature is, as the flat index
@@ -45,6 +55,7 @@ def observations(out, low, high, v0, state, psi_col, v_col, s, cross, path_psi, 
 
     Heading and airspeed are read from the plant ``state`` (B, N, S) at columns ``psi_col``
     and ``v_col``; the time feature is min(steps / max_cycles, 1) (``steps`` (B,)).
+    ``slot_unit`` (B, N, 2) is (cos, sin) of each slot's heading ``slots[..., 2]``.
     ``team`` (B, N) is each receiver's team mean ETA, or (B, 1) where one mean serves the
     whole team; the teammates are seen as ``nb_pos``, ``nb_vel`` (B, N, 2) and
     ``nb_active`` (B, N) say (their messages, ``comms.py``), and only where
@@ -67,8 +78,6 @@ def observations(out, low, high, v0, state, psi_col, v_col, s, cross, path_psi, 
             ch, sh = math.cos(h), math.sin(h)
             rel = h - path_psi[b, i]
             bx, bz = slots[b, i, 0] - pos[b, i, 0], slots[b, i, 1] - pos[b, i, 1]
-            bearing = math.atan2(bz, bx) - h
-            slot_err = slots[b, i, 2] - h
             o[_SPEED] = state[b, i, v_col] / v0 - 1.0
             o[_HEADING], o[_HEADING + 1] = math.sin(rel), math.cos(rel)
             o[_CROSS] = cross[b, i] / CROSS_TRACK_SCALE_M
@@ -76,9 +85,13 @@ def observations(out, low, high, v0, state, psi_col, v_col, s, cross, path_psi, 
             o[_TO_GO] = (lengths[b, i] - s[b, i]) / DISTANCE_SCALE_M
             mean = team[b, i] if per_agent_team else team[b, 0]
             o[_TIMING] = (eta[b, i] - mean) / TIMING_SCALE_S
-            o[_BEARING], o[_BEARING + 1] = math.sin(bearing), math.cos(bearing)
-            o[_RANGE] = math.sqrt(bx * bx + bz * bz) / DISTANCE_SCALE_M
-            o[_SLOT_ERR], o[_SLOT_ERR + 1] = math.sin(slot_err), math.cos(slot_err)
+            # sin, cos of (bearing - psi) and of (slot heading - psi) by the angle-difference
+            # identities, from the unit vectors: no atan2 and two sincos fewer an agent (a
+            # third of the kernel's time); the same float32 features but at round-off.
+            dist_to_slot, o[_BEARING], o[_BEARING + 1] = _bearing_from_heading(bx, bz, ch, sh)
+            o[_RANGE] = dist_to_slot / DISTANCE_SCALE_M
+            cs, ss = slot_unit[b, i, 0], slot_unit[b, i, 1]
+            o[_SLOT_ERR], o[_SLOT_ERR + 1] = ss * ch - cs * sh, cs * ch + ss * sh
             o[_LAST], o[_LAST + 1] = last_action[b, i, 0], last_action[b, i, 1]
             o[_TIME] = time_frac
             # K nearest flying teammates, nearest first (stable for ties: lower index first).

@@ -10,6 +10,8 @@ bit for bit whatever it is batched with).
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 from numpy.typing import NDArray
 
@@ -155,6 +157,8 @@ class CoopCore(EpisodeRecords):
         #: ``(B, 2)`` each episode's mean wind (``Scenario.mean_wind_mps``), m/s.
         self.mean_wind = np.zeros((b, 2))
         self.slots = np.empty((b, n, 3))
+        #: ``(B, N, 2)`` (cos, sin) of each slot's heading ``slots[..., 2]`` (observations).
+        self.slot_unit = np.empty((b, n, 2))
         self.planned_arrival_s = np.empty(b)
         self.bias = np.empty((b, n))
         self.state = self.plant.initial_state(np.stack([s.starts for s in self.scenarios]))
@@ -217,6 +221,9 @@ class CoopCore(EpisodeRecords):
             self.targets[e] = self.scenarios[e].target
             self.mean_wind[e] = self.scenarios[e].mean_wind_mps
             self.slots[e] = [u.slot for u in self.plans[e].uavs]
+            # math's cos/sin, the kernels' libm (numpy's SIMD ones may differ in a last bit)
+            self.slot_unit[e] = [(math.cos(u.slot[2]), math.sin(u.slot[2]))
+                                 for u in self.plans[e].uavs]
             self.planned_arrival_s[e] = self.plans[e].arrival_time_s
         part = self._winds.step(idx)  # the first step's disturbance
         self._disturbance.wind_mps[idx] = part.wind_mps

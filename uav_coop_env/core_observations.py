@@ -68,7 +68,8 @@ def build_observations(core: CoopCore, sel: slice | NDArray[np.intp], eta: NDArr
     layout = core.plant.layout
     bad = observations(out, low, high, core.limits.nominal_speed_mps, c(core.state),
                        int(layout.PSI_V), int(layout.V), c(core.proj.s), c(core.proj.cross),
-                       c(core.proj.psi), c(core.table.lengths), c(core.slots), pos, vel, eta,
+                       c(core.proj.psi), c(core.table.lengths), c(core.slots),
+                       c(core.slot_unit), pos, vel, eta,
                        per_agent_team, c(core.last_action), c(core.steps), core.max_cycles,
                        core.layout.n_neighbors, nb_pos, nb_vel, nb_active, link, clipped,
                        core.clip_counts)
