@@ -312,3 +312,22 @@ def test_reset_tolerates_unknown_options_and_max_cycles_attribute():
     _, _, _, trunc, infos = env.step(_acts(env))
     assert all(trunc.values()) and env.agents == []
     assert env.unwrapped.episode_metrics is not None
+
+
+def test_episode_metrics_exist_from_the_end_until_the_next_reset():
+    """They are computed on first reading, from the record of the episode that ended."""
+    env = uav_coop_v0.parallel_env(**FAST, max_cycles=3)
+    env.reset(seed=4)
+    assert env.unwrapped.episode_metrics is None
+    for _ in range(3):
+        assert env.unwrapped.episode_metrics is None
+        env.step(_acts(env))
+    assert env.agents == []
+    expected = env.unwrapped.core.metrics(0)
+    got = env.unwrapped.episode_metrics
+    assert got.keys() == expected.keys()
+    assert all(got[k] == expected[k] or (got[k] != got[k] and expected[k] != expected[k])
+               for k in got)  # NaN (undefined) in both, or equal
+    assert env.unwrapped.episode_metrics is got  # computed once
+    env.reset(seed=5)
+    assert env.unwrapped.episode_metrics is None

@@ -82,6 +82,13 @@ class CoopCore(EpisodeRecords):
         self.limits = limits
         self.layout = ObservationLayout(config.n_neighbors)
         self._n_sub = substeps(config.dt, self.plant.config.internal_dt_s)
+        # Plain ints and floats read at every step (attribute chains and IntEnum conversions
+        # cost a microsecond or two a step at N = 4).
+        pl = self.plant.layout
+        self._columns = (int(pl.X), int(pl.Z), int(pl.PSI_V), int(pl.V))
+        v_min, v_max = limits.speed_range_mps
+        self._command_limits = (*config.residual_scale, limits.max_overload,
+                                limits.nominal_speed_mps, v_min, v_max)
         self._obs_bounds = self.layout.bounds()
         self._obs_size = self.layout.size
         self.max_cycles = config.max_cycles
@@ -292,13 +299,10 @@ class CoopCore(EpisodeRecords):
         a = np.asarray(actions, dtype=np.float64)
         nominal = (self.nominal_command().reshape(-1, 2)
                    if self.config.action_mode == "residual" else _NO_NOMINAL)
-        clipped, cmd = np.empty(a.shape), np.empty(a.shape)
-        v_min, v_max = self.limits.speed_range_mps
-        scale_n, scale_v = self.config.residual_scale
-        step_commands(a.reshape(-1, 2), nominal, scale_n, scale_v, self.limits.max_overload,
-                      self.limits.nominal_speed_mps, v_min, v_max, clipped.reshape(-1, 2),
-                      cmd.reshape(-1, 2))
-        return clipped, cmd
+        m = a.shape[0] * a.shape[1]
+        clipped, cmd = np.empty((m, 2)), np.empty((m, 2))
+        step_commands(a.reshape(m, 2), nominal, *self._command_limits, clipped, cmd)
+        return clipped.reshape(a.shape), cmd.reshape(a.shape)
 
     # ----- step ----------------------------------------------------------------------------
     def step(self, actions: NDArray[np.float64]) -> StepResult:
@@ -318,8 +322,11 @@ class CoopCore(EpisodeRecords):
         # Observations take the team mean over agents still flying (or arrived); it equals the
         # step's unless someone left by collision or truncation.
         obs = self.observations() if w.n_left else self.observations(w.eta, w.team)
-        return StepResult(obs, rewards, terms, w.arrived | w.collided | w.lost, w.truncated,
-                          w.arrived, w.collided, w.lost)
+        terminated = w.arrived | w.collided
+        if self.config.fault != "none":  # else nobody is lost (one array operation less)
+            terminated |= w.lost
+        return StepResult(obs, rewards, terms, terminated, w.truncated, w.arrived, w.collided,
+                          w.lost)
 
     def _advance(self, actions: NDArray[np.float64]) -> StepWork:
         """Actions -> commands (held for agents that left) -> the plant, one decision step."""
@@ -336,19 +343,19 @@ class CoopCore(EpisodeRecords):
         held_commands(flying, np.ascontiguousarray(cmd), self.last_command, held,
                       overload_change)
         cmd = held
-        psi0 = self.plant.headings(self.state)  # the state array is replaced, not mutated
+        x_col, z_col, psi_col, _ = self._columns
+        psi0 = self.state[:, :, psi_col]  # the state array is replaced, not mutated
         new_state = self.plant.step_trusted(self.state, cmd, disturbance, self._n_sub)
         settled = np.empty(new_state.shape)
         pos1, psi1 = np.empty(self.pos.shape), np.empty(flying.shape)
-        layout = self.plant.layout
-        bad = settle_states(new_state, self.state, flying, int(layout.X), int(layout.Z),
-                            int(layout.PSI_V), settled, pos1, psi1)
+        bad = settle_states(new_state, self.state, flying, x_col, z_col, psi_col, settled,
+                            pos1, psi1)
         self.state = settled
         if bad >= 0:
             check_finite_state(self.state, self.plant, self.steps)  # raises, naming it
-        return StepWork(actions=actions, cmd=cmd, flying=flying, lost=lost_now,
-                        overload_change=overload_change, psi0=psi0, psi1=psi1, pos0=self.pos,
-                        pos1=pos1, t0=self.time_s)
+        # Positional (in StepWork's field order): keywords cost a fifth of a microsecond.
+        return StepWork(actions, cmd, flying, lost_now, overload_change, psi0, psi1, self.pos,
+                        pos1, self.time_s)
 
     def _bookkeep(self, w: StepWork) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
         """Everything the step changes after the plant, in one compiled pass
@@ -388,7 +395,7 @@ class CoopCore(EpisodeRecords):
         w.arrived, w.collided, w.truncated, w.missed, active = flags
         w.s_prev, w.nearest, w.eta, w.team = self.proj.s, nearest, eta, team
         self.time_s, self.pos, self.active = time_s, pos, active.copy()
-        self.proj = Projection(s=s, cross=cross, psi=path_psi)
+        self.proj = Projection(s, cross, path_psi)  # positional: s, cross, psi
         self.last_command = w.cmd
         if n_arrived:  # the heading-error term needs the arrival's heading error
             heading = self.terminal_heading_errors_deg()
@@ -401,7 +408,7 @@ class CoopCore(EpisodeRecords):
     def _record_step(self, w: StepWork) -> None:
         if self.record:
             self._record.append(float(self.time_s[0]), self.pos, w.psi1,
-                                self.plant.airspeeds(self.state), w.cmd, w.flying)
+                                self.state[:, :, self._columns[3]], w.cmd, w.flying)
 
     # ----- derived quantities ----------------------------------------------------------------
     def expected_arrival(self, episodes: NDArray[np.intp] | slice = slice(None)

@@ -48,16 +48,18 @@ def build_observations(core: CoopCore, sel: slice | NDArray[np.intp], eta: NDArr
             agent's mean is over the messages it has, ``comms.py``).
     """
     every = isinstance(sel, slice) and sel == slice(None)
-
-    def c(a: NDArray) -> NDArray:
-        # The whole batch is passed as it is (the kernel reads any layout): this runs every
-        # step, and each copy costs a microsecond at N = 4.
-        return a if every else np.ascontiguousarray(a[sel])
-
+    # The whole batch is passed as it is (the kernel reads any layout): this runs every step,
+    # and each copy costs a microsecond at N = 4.
+    arrays = (core.state, core.proj.s, core.proj.cross, core.proj.psi, core.table.lengths,
+              core.slots, core.slot_unit, core.pos, core.ground_velocity, core.last_action,
+              core.steps, core.active)
+    if not every:
+        arrays = tuple(np.ascontiguousarray(a[sel]) for a in arrays)
+    state, s, cross, path_psi, lengths, slots, slot_unit, pos, vel, last_action, steps, \
+        active = arrays
     rows, n = eta.shape[0], core.n
-    pos, vel = c(core.pos), c(core.ground_velocity)
     if core.comms is None:  # every teammate as it is now
-        nb_pos, nb_vel, nb_active = pos, vel, c(core.active)
+        nb_pos, nb_vel, nb_active = pos, vel, active
         link, per_agent_team = _EVERYONE, team[:, None]
     else:
         nb_pos, nb_vel, msg_eta, nb_active, msg_known, link = core.comms.received(sel)
@@ -65,12 +67,10 @@ def build_observations(core: CoopCore, sel: slice | NDArray[np.intp], eta: NDArr
     out = np.empty((rows, n, core._obs_size), dtype=np.float32)
     clipped = core.obs_clipped if every else np.empty((rows, n), dtype=np.int32)
     low, high = core._obs_bounds
-    layout = core.plant.layout
-    bad = observations(out, low, high, core.limits.nominal_speed_mps, c(core.state),
-                       int(layout.PSI_V), int(layout.V), c(core.proj.s), c(core.proj.cross),
-                       c(core.proj.psi), c(core.table.lengths), c(core.slots),
-                       c(core.slot_unit), pos, vel, eta,
-                       per_agent_team, c(core.last_action), c(core.steps), core.max_cycles,
+    _, _, psi_col, v_col = core._columns
+    bad = observations(out, low, high, core.limits.nominal_speed_mps, state, psi_col, v_col,
+                       s, cross, path_psi, lengths, slots, slot_unit, pos, vel, eta,
+                       per_agent_team, last_action, steps, core.max_cycles,
                        core.layout.n_neighbors, nb_pos, nb_vel, nb_active, link, clipped,
                        core.clip_counts)
     if bad >= 0:

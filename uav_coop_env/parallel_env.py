@@ -49,6 +49,7 @@ import numpy as np
 from gymnasium import spaces
 from pettingzoo import ParallelEnv
 
+from uav_coop_env._env_kernels import first_nonfinite_row
 from uav_coop_env.action_mapping import numeric_actions
 from uav_coop_env.core import CoopCore
 from uav_coop_env.env_config import EnvConfig
@@ -103,7 +104,8 @@ class raw_env(ParallelEnv):  # noqa: N801, D101 (PettingZoo naming; its __doc__ 
                                       dtype=np.float32)
         self._np_random: np.random.Generator | None = None
         self._renderer = None
-        self.episode_metrics: dict[str, float] | None = None
+        self._episode_metrics: dict[str, float] | None = None
+        self._metrics_due = False  # the episode ended and its metrics are not computed yet
         self._obs = None
 
     # PettingZoo asks for these by agent; they are built once (an lru_cache would keep
@@ -223,13 +225,23 @@ class raw_env(ParallelEnv):  # noqa: N801, D101 (PettingZoo naming; its __doc__ 
         self.core.max_cycles = self.max_cycles = self._checked_max_cycles()
         obs = self.core.reset([self._np_random.spawn(1)[0]])[0]
         self.agents = list(self.possible_agents)
-        self.episode_metrics = None
+        self._episode_metrics, self._metrics_due = None, False
         self._obs = obs
         observations = {a: obs[i] for i, a in enumerate(self.agents)}
         n = len(self.possible_agents)
         nobody = [False] * n
         infos = self._infos(self.agents, [[0.0] * len(TERMS)] * n, nobody, nobody, nobody)
         return observations, infos
+
+    @property
+    def episode_metrics(self) -> dict[str, float] | None:
+        """The ended episode's metrics (``metrics.episode_metrics``: over the UAVs not lost;
+        spread and heading NaN unless every one of them arrived); None before its end and
+        after the next reset. Computed on first reading (a few milliseconds from the record),
+        so a loop that never reads them does not pay for them."""
+        if self._metrics_due:
+            self._episode_metrics, self._metrics_due = self.core.metrics(0), False
+        return self._episode_metrics
 
     def _infos(self, agents: list[str], term_rows: list[list[float]], arrived: list[bool],
                collided: list[bool], lost: list[bool]) -> dict[str, dict[str, Any]]:
@@ -250,7 +262,9 @@ class raw_env(ParallelEnv):  # noqa: N801, D101 (PettingZoo naming; its __doc__ 
                 "planned_arrival_s": planned, "overload_bias": bias[i],
                 "observation_clipped": clipped[i],
             }
-            info.update(zip(_REWARD_KEYS, term_rows[i], strict=True))
+            # No strict= (the row is len(TERMS) long by construction): a keyword argument
+            # to zip costs a fifth of the info, which is built for every agent at every step.
+            info.update(zip(_REWARD_KEYS, term_rows[i]))  # noqa: B905
             if full:
                 info["reward_terms"] = dict(zip(TERMS, term_rows[i], strict=True))
                 if arrived[i]:
@@ -279,11 +293,11 @@ class raw_env(ParallelEnv):  # noqa: N801, D101 (PettingZoo naming; its __doc__ 
     def _action_array(self, actions: dict) -> np.ndarray:
         if not isinstance(actions, dict):
             raise TypeError(f"actions must be a dict agent -> action; got {type(actions).__name__}")
-        arr = np.zeros((1, len(self.possible_agents), 2))
         fast = self._checked_together(actions)
+        if fast is not None and len(fast) == len(self.possible_agents):
+            return fast[None]  # everyone flies: in their order
+        arr = np.zeros((1, len(self.possible_agents), 2))
         if fast is not None:
-            if len(fast) == len(self.possible_agents):  # everyone flies: in their order
-                return fast[None]
             arr[0, [self._index[a] for a in self.agents]] = fast
             return arr
         for agent, action in actions.items():
@@ -309,16 +323,17 @@ class raw_env(ParallelEnv):  # noqa: N801, D101 (PettingZoo naming; its __doc__ 
         except KeyError:
             return None
         # Numeric arrays only: stacked together, booleans or strings would become numbers.
-        if not all(type(v) is np.ndarray and v.dtype.kind in "iuf" for v in values):
-            return None
+        # (A loop, and the compiled finiteness check: this runs at every step.)
+        for v in values:
+            if type(v) is not np.ndarray or v.dtype.kind not in "iuf":
+                return None
         try:
-            batch = np.asarray(values)
+            batch = np.array(values, dtype=np.float64)
         except ValueError:  # arrays of different shapes
             return None
-        if batch.dtype.kind not in "iuf" or batch.shape != (len(self.agents), 2) \
-                or not np.isfinite(batch).all():
+        if batch.shape != (len(self.agents), 2) or first_nonfinite_row(batch) >= 0:
             return None
-        return batch.astype(np.float64, copy=False)
+        return batch
 
     def step(self, actions: dict):
         if not self.agents:
@@ -329,23 +344,26 @@ class raw_env(ParallelEnv):  # noqa: N801, D101 (PettingZoo naming; its __doc__ 
         res = self.core.step(arr)
         obs = res.observations[0]
         self._obs = obs
-        ended = res.terminated[0] | res.truncated[0]
         observations, rewards, terms, truncs = {}, {}, {}, {}
-        # One conversion to Python floats/bools per array (SB3/RLlib want Python scalars).
-        reward_list = res.rewards[0].tolist()
+        # One conversion to Python floats/bools per array (SB3/RLlib want Python scalars),
+        # and the rows as views made at once: this runs at every step.
+        obs_rows, reward_list = list(obs), res.rewards[0].tolist()
         term_list, trunc_list = res.terminated[0].tolist(), res.truncated[0].tolist()
         term_rows = res.terms[:, 0, :].T.tolist()  # per agent, in TERMS order
+        staying = []
         for agent in self.agents:
             i = self._index[agent]
-            observations[agent] = obs[i]
+            observations[agent] = obs_rows[i]
             rewards[agent] = reward_list[i]
             terms[agent] = term_list[i]
             truncs[agent] = trunc_list[i]
+            if not (term_list[i] or trunc_list[i]):
+                staying.append(agent)
         infos = self._infos(self.agents, term_rows, res.arrived[0].tolist(),
                             res.collided[0].tolist(), res.lost[0].tolist())
-        self.agents = [a for a in self.agents if not ended[self._index[a]]]
+        self.agents = staying
         if not self.agents:
-            self.episode_metrics = self.core.metrics(0)
+            self._metrics_due = True
             if self.config.info_level == "full":
                 for info in infos.values():
                     info["episode_metrics"] = finite_or_none(self.episode_metrics)

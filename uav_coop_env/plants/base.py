@@ -143,17 +143,17 @@ class BatchedPlant:
     def step_trusted(self, state: NDArray[np.float64], command: NDArray[np.float64],
                      disturbance: Disturbance, n_sub: int) -> NDArray[np.float64]:
         """``step`` without input validation, for callers that built the inputs themselves
-        (the environment core); ``n_sub`` internal steps of ``config.internal_dt_s``."""
-        flat = np.ascontiguousarray(state.reshape(-1, state.shape[2]))
-        out = np.empty(flat.shape)
+        (the environment core: float64 arrays); ``n_sub`` internal steps of
+        ``config.internal_dt_s``."""
+        m = state.shape[0] * state.shape[1]
+        out = np.empty(state.shape)
         d = disturbance
-        # Array methods, not the np.reshape wrapper: this runs every step.
-        self._kernel(flat, np.ascontiguousarray(command.reshape(-1, 2)),
-                     np.ascontiguousarray(d.wind_mps.reshape(-1, 3), dtype=np.float64),
-                     np.ascontiguousarray(d.wind_rate_mps2.reshape(-1, 3), dtype=np.float64),
-                     np.ascontiguousarray(d.overload_bias.reshape(-1), dtype=np.float64),
-                     self._params, n_sub, self.config.internal_dt_s, out)
-        return out.reshape(state.shape)
+        # Reshaped views (copies only where an array is not contiguous; the kernel reads any
+        # layout), array methods rather than np.reshape: this runs every step.
+        self._kernel(state.reshape(m, -1), command.reshape(m, 2), d.wind_mps.reshape(m, 3),
+                     d.wind_rate_mps2.reshape(m, 3), d.overload_bias.reshape(m),
+                     self._params, n_sub, self.config.internal_dt_s, out.reshape(m, -1))
+        return out
 
     # Reported quantities, in the plane conventions of docs/design.md -------------------------
     def positions(self, state: NDArray[np.float64]) -> NDArray[np.float64]:
