@@ -35,11 +35,18 @@ GEOMETRY_TOLERANCE_M = 1e-6
 #: Arcs over more than this within the window are scanned (below pi: one minimum), rad.
 MAX_ARC_SPAN_RAD = 2.5
 #: Points this close to an arc's centre are scanned (every sample nearly as far), m; to it
-#: is added 10 GEOMETRY_TOLERANCE_M (R / ds)^2, within which samples 3 apart on a circle of
-#: radius R could differ in distance by less than the samples' own errors allow.
+#: is added 10 GEOMETRY_TOLERANCE_M (R / ds)^2, about 9 times the distance within which a
+#: sample just outside the margin below could be as near as one beside the foot, given the
+#: samples' own errors (next comment).
 MIN_CENTRE_DISTANCE_M = 1.0
-#: Samples on each side of the foot point evaluated (the minimum is within one of it).
-FOOT_MARGIN = 3
+#: Samples on each side of the foot point's two neighbours evaluated (the minimum is one of
+#: those two). A sample outside is (1 + FOOT_MARGIN) ds or more from the foot, the nearer
+#: neighbour ds / 2 or less: on a line their squared distances differ by at least
+#: 3.75 ds^2 (94 m^2 at ds = 5 m), on an arc of radius R, seen from r off its centre, by at
+#: least 3.75 r ds^2 / R; a sample's error of GEOMETRY_TOLERANCE_M moves a squared distance
+#: by 2 d GEOMETRY_TOLERANCE_M, under 0.1 m^2 at d = 30 km, and the arc's bound holds for
+#: r above ~1.1 GEOMETRY_TOLERANCE_M (R / ds)^2.
+FOOT_MARGIN = 1
 #: Windows or runs of at most this many samples are scanned whole.
 SHORT_RUN = 12
 #: ``ReferenceTable.point``'s error for a NaN arc length (the compiled and the numpy path).
