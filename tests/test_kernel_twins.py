@@ -517,3 +517,31 @@ def test_compiled_angle_wrap_equals_numpy_to_the_bit():
     got = np.array([mod_2pi_scalar(float(a)) for a in angles])
     np.testing.assert_array_equal(got, expected)
     assert np.array_equal(np.signbit(got), np.signbit(expected))
+
+
+def test_the_projections_four_sample_tournament_is_the_scans_rule():
+    """``_consider`` on the usual four candidates (branch-free) keeps what the scan keeps:
+    the first least squared distance, never a NaN, an earlier best on a tie; over every
+    pattern of ties, infinities and NaNs among the four, after any best so far."""
+    from itertools import product
+
+    from uav_coop_env._reference_kernel import _consider
+
+    def scan_rule(d, lo, best, best_d):
+        for q, value in enumerate(d, start=lo):
+            if value < best_d or (value == best_d and q < best):
+                best, best_d = q, value
+        return best, best_d
+
+    values = (1.0, 4.0, math.inf, math.nan)  # squares of 1, 2, inf, NaN: exact
+    lo = 10
+    for pattern in product(values, repeat=4):
+        # Sample q of a path lies sqrt(d) from the origin, so its squared distance is d.
+        tx = np.zeros((1, 1, lo + 4))
+        tz = np.zeros((1, 1, lo + 4))
+        tx[0, 0, lo:] = np.sqrt(pattern)
+        for best, best_d in ((3, math.inf), (3, 4.0), (3, 1.0), (12, 1.0), (3, 0.25)):
+            got = _consider(0.0, 0.0, tx, tz, 0, 0, lo, lo + 4, best, best_d)
+            want = scan_rule(pattern, lo, best, best_d)
+            assert got[0] == want[0], (pattern, best, best_d)
+            assert got[1] == want[1] or (got[1] != got[1] and want[1] != want[1])

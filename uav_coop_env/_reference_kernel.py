@@ -138,10 +138,30 @@ def index_runs(x, z, psi, kappa, ds, starts, records):
 
 
 @njit(cache=True, inline="always")
+def _squared_distance(px, pz, tx, tz, row, i, q):
+    """The scan's squared distance from (px, pz) to sample ``q`` of path ``(row, i)``."""
+    dx, dz = px - tx[row, i, q], pz - tz[row, i, q]
+    return dx * dx + dz * dz
+
+
+@njit(cache=True, inline="always")
 def _consider(px, pz, tx, tz, row, i, lo, hi, best, best_d):
     """The scan's squared distances of samples ``[lo, hi)`` of path ``(row, i)``, each kept
     if less than the best so far (or equal at an earlier index: the scan keeps the first
     minimum)."""
+    if hi - lo == 4:  # the usual candidates (FOOT_MARGIN = 1): a tournament, no branches
+        d0 = _squared_distance(px, pz, tx, tz, row, i, lo)
+        d1 = _squared_distance(px, pz, tx, tz, row, i, lo + 1)
+        d2 = _squared_distance(px, pz, tx, tz, row, i, lo + 2)
+        d3 = _squared_distance(px, pz, tx, tz, row, i, lo + 3)
+        # The later of two only where strictly nearer, or where the earlier is NaN: the
+        # scan's first minimum, which a NaN never is (it loses every comparison).
+        q01, d01 = (lo + 1, d1) if d1 < d0 or d0 != d0 else (lo, d0)
+        q23, d23 = (lo + 3, d3) if d3 < d2 or d2 != d2 else (lo + 2, d2)
+        q, d = (q23, d23) if d23 < d01 or d01 != d01 else (q01, d01)
+        if d < best_d or (d == best_d and q < best):
+            return q, d
+        return best, best_d
     for q in range(lo, hi):
         dx, dz = px - tx[row, i, q], pz - tz[row, i, q]
         d = dx * dx + dz * dz
