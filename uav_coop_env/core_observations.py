@@ -50,9 +50,10 @@ def build_observations(core: CoopCore, sel: slice | NDArray[np.intp], eta: NDArr
     every = isinstance(sel, slice) and sel == slice(None)
     # The whole batch is passed as it is (the kernel reads any layout): this runs every step,
     # and each copy costs a microsecond at N = 4.
-    arrays = (core.state, core.proj.s, core.proj.cross, core.proj.psi, core.table.lengths,
-              core.slots, core.slot_unit, core.pos, core.ground_velocity, core.last_action,
-              core.steps, core.active)
+    arrays: tuple[NDArray, ...] = (
+        core.state, core.proj.s, core.proj.cross, core.proj.psi, core.table.lengths,
+        core.slots, core.slot_unit, core.pos, core.ground_velocity, core.last_action,
+        core.steps, core.active)
     if not every:
         arrays = tuple(np.ascontiguousarray(a[sel]) for a in arrays)
     state, s, cross, path_psi, lengths, slots, slot_unit, pos, vel, last_action, steps, \

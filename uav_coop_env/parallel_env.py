@@ -363,10 +363,12 @@ class raw_env(ParallelEnv):  # noqa: N801, D101 (PettingZoo naming; its __doc__ 
                             res.collided[0].tolist(), res.lost[0].tolist())
         self.agents = staying
         if not self.agents:
-            self._metrics_due = True
+            self._metrics_due = True  # computed when read, unless the infos carry them now
             if self.config.info_level == "full":
+                metrics = self.core.metrics(0)
+                self._episode_metrics, self._metrics_due = metrics, False
                 for info in infos.values():
-                    info["episode_metrics"] = finite_or_none(self.episode_metrics)
+                    info["episode_metrics"] = finite_or_none(metrics)
         if self.render_mode == "human":
             self.render()
         return observations, rewards, terms, truncs, infos
