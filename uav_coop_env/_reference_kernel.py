@@ -163,8 +163,7 @@ def _consider(px, pz, tx, tz, row, i, lo, hi, best, best_d):
             return q, d
         return best, best_d
     for q in range(lo, hi):
-        dx, dz = px - tx[row, i, q], pz - tz[row, i, q]
-        d = dx * dx + dz * dz
+        d = _squared_distance(px, pz, tx, tz, row, i, q)
         if d < best_d or (d == best_d and q < best):
             best, best_d = q, d
     return best, best_d
@@ -307,8 +306,7 @@ def _scan(px, pz, tx, tz, row, i, start, stop):
     (``start`` when none is less than infinity)."""
     best, best_d = start, math.inf
     for q in range(start, stop):
-        dx, dz = px - tx[row, i, q], pz - tz[row, i, q]
-        d = dx * dx + dz * dz
+        d = _squared_distance(px, pz, tx, tz, row, i, q)
         if d < best_d:
             best_d, best = d, q
     return best
