@@ -12,7 +12,7 @@ import pytest
 from numba import njit
 
 from uav_coop_env import uav_coop_v0
-from uav_coop_env._reference_kernel import KIND, ROUGH_ATAN2_ERROR_RAD, rough_atan2
+from uav_coop_env._reference_kernel import KIND, ROUGH_ATAN2_ERROR_RAD, project, rough_atan2
 from uav_coop_env.angles import wrap_to_pi_into
 from uav_coop_env.planning import plan_cooperative
 from uav_coop_env.reference_table import ReferenceTable
@@ -119,6 +119,32 @@ def test_projection_by_runs_is_the_full_scan_to_the_bit():
             want = _scan_projection(table, pos, s_prev)
             for a, b in zip((got.s, got.cross, got.psi), want, strict=True):
                 np.testing.assert_array_equal(a, b)
+
+
+def test_the_projections_prefetch_hint_changes_no_answer():
+    # The step hands the projection each UAV's arc length a step earlier, from which it
+    # extrapolates where to prefetch: any value there, stale, absurd or not finite, must
+    # leave every answer as it is. Several episodes, so the hints run ahead across them.
+    rng = np.random.default_rng(5)
+    table = _tables_of_every_geometry()[-1]
+    table.select(np.zeros(6, dtype=np.intp))
+    b, n = table.lengths.shape
+    s_prev = rng.uniform(-100.0, table.lengths.max() + 2000.0, (b, n))
+    x, z, _ = table.point(s_prev)
+    pos = np.stack([x, z], -1) + rng.normal(0.0, 400.0, (b, n, 2))
+
+    def projected(s_earlier):
+        out = [np.empty((b, n)) for _ in range(3)]
+        project(table.x, table.z, table.psi, *table.runs, table.rows, table.ds, pos, s_prev,
+                s_earlier, table._back, table._window, *out, False)
+        return out
+
+    want = projected(s_prev)
+    np.testing.assert_array_equal(want[0], table.project(pos, s_prev).s)
+    for s_earlier in (s_prev - 30.0, np.full((b, n), np.nan), np.full((b, n), -1e300),
+                      np.full((b, n), 1e300), rng.uniform(-1e6, 1e6, (b, n))):
+        for got, expected in zip(projected(np.ascontiguousarray(s_earlier)), want, strict=True):
+            np.testing.assert_array_equal(got, expected)
 
 
 def test_point_kernel_is_its_numpy_form_to_the_bit():

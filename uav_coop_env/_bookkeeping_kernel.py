@@ -90,7 +90,7 @@ def team_means(eta, known, out):
 @njit(cache=True)
 def bookkeeping(pos0, pos1, psi0, psi1, slots, flying, actions, overload_change, t0, steps,
                 settings, weights, tx, tz, tpsi, run_starts, run_records, rows, back, window,
-                lengths,
+                lengths, s_earlier,
                 arrival_time, arrival_pose, collided_ever, ground_velocity, s, cross,
                 path_psi, miss_counted, last_action, min_separation, max_overload_change,
                 time_s, flags, nearest, eta, team, terms, rewards, pair_tau, pair_dist):
@@ -105,7 +105,8 @@ def bookkeeping(pos0, pos1, psi0, psi1, slots, flying, actions, overload_change,
     use (progress, cross_track, timing, smoothness, separation, arrival_bonus,
     arrival_spread, heading_error, collision, miss); the path table (``tx``, ``tz``,
     ``tpsi`` (P, N, K), its runs ``run_starts`` and ``run_records`` (``ReferenceTable.runs``),
-    ``rows`` (B,), ``back``, ``window``) and ``lengths``.
+    ``rows`` (B,), ``back``, ``window``) and ``lengths``; ``s_earlier`` the arc lengths
+    a step before ``s`` (the projection's prefetch hints, ``_reference_kernel.project``).
 
     ``s`` holds the along-track positions before the step and gets those after (``cross``,
     ``path_psi`` with them). The heading-error reward term is left at 0: it needs the
@@ -127,8 +128,8 @@ def bookkeeping(pos0, pos1, psi0, psi1, slots, flying, actions, overload_change,
     slot_dist = np.empty((nb, nn))
     step_events(pos0, pos1, slots, flying, slot_tau, slot_dist, pair_tau, pair_dist)
     s_prev = s.copy()
-    project(tx, tz, tpsi, run_starts, run_records, rows, ds, pos1, s_prev, back, window, s,
-            cross, path_psi, False)
+    project(tx, tz, tpsi, run_starts, run_records, rows, ds, pos1, s_prev, s_earlier, back,
+            window, s, cross, path_psi, False)
     n_crash_pairs, n_arrived, n_left = 0, 0, 0
     for b in range(nb):
         time_s[b] = t0[b] + dt

@@ -312,22 +312,28 @@ def _scan(px, pz, tx, tz, row, i, start, stop):
     return best
 
 
-#: How many UAVs ahead ``project`` asks for a UAV's table lines, and how many samples past
-#: its previous arc length (where a UAV flying its path finds its foot next): far enough
-#: that the lines arrive while the UAVs between are projected (~0.1 us each).
+#: How many UAVs ahead ``project`` asks for a UAV's table lines (far enough that they
+#: arrive while the UAVs between are projected, ~0.1 us each), and how many samples before
+#: the extrapolated foot it asks for, and after it plus two (the candidates run from one
+#: before the foot's sample to two after, and the extrapolation is within a sample for 99 %
+#: of UAVs).
+#: Tuned in random flight at 16,384 agents, where the UAVs of the episodes that share a
+#: pool row have spread along it and nearly every UAV's samples are a cache miss.
 PREFETCH_AHEAD = 4
-PREFETCH_SAMPLES = 8
+PREFETCH_SAMPLES = 2
 
 
 @njit(cache=True)
-def project(tx_all, tz_all, tpsi_all, starts_all, records_all, rows, ds, pos, s_prev, back,
-            window, out_s, out_cross, out_psi, scan_only):
+def project(tx_all, tz_all, tpsi_all, starts_all, records_all, rows, ds, pos, s_prev,
+            s_earlier, back, window, out_s, out_cross, out_psi, scan_only):
     """Project positions onto sampled paths in a window around ``s_prev`` (see
     ``ReferenceTable.project``): the scan's nearest sample, found from the runs of
     ``index_runs`` (module docstring), then the foot point on the segment (j, j+1) or
-    (j-1, j) that holds it. Episode b reads stored row ``rows[b]``. With ``scan_only``
-    every sample of the window is scanned: the definition, which the twin test holds the
-    runs' answer to."""
+    (j-1, j) that holds it. Episode b reads stored row ``rows[b]``. ``s_earlier`` (B, N),
+    the arc lengths a step before ``s_prev``, serves only the prefetch hints (extrapolated
+    from the two: where the foot will be); pass ``s_prev`` where there is none. With
+    ``scan_only`` every sample of the window is scanned: the definition, which the twin
+    test holds the runs' answer to."""
     nb, nn = s_prev.shape
     k = tx_all.shape[2]
     # The UAV PREFETCH_AHEAD after this one, (episode, UAV), stepped along with it.
@@ -336,14 +342,17 @@ def project(tx_all, tz_all, tpsi_all, starts_all, records_all, rows, ds, pos, s_
         row = rows[b]
         for i in range(nn):
             if ahead_b < nb:
-                # Its samples near its previous arc length and its first runs: the lines it
-                # reads first (``_prefetch.prefetch``, which changes no result).
+                # The lines it reads first (``_prefetch.prefetch``, which changes no result):
+                # its samples around where its foot will be, extrapolated from its last two
+                # arc lengths (within a sample for 99 % of UAVs, even in random flight), and
+                # its first runs. One hint a line: in ReferenceTable's layout a sample's x, z
+                # and psi share a cache line, two samples a line, and hints for the same
+                # line cost time for nothing.
                 ahead_row = rows[ahead_b]
-                at = s_prev[ahead_b, ahead_i] / ds + PREFETCH_SAMPLES
+                at = (2.0 * s_prev[ahead_b, ahead_i] - s_earlier[ahead_b, ahead_i]) / ds
                 q = int(min(at, k - 1.0)) if at >= 0.0 else 0  # (NaN: 0)
-                # (One hint for the three: in ReferenceTable's layout a sample's x, z and psi
-                # share a cache line, and hints for the same line cost time for nothing.)
-                prefetch(tx_all, (ahead_row, ahead_i, q))
+                for offset in range(-PREFETCH_SAMPLES, PREFETCH_SAMPLES + 3, 2):
+                    prefetch(tx_all, (ahead_row, ahead_i, min(max(q + offset, 0), k - 1)))
                 prefetch(starts_all, (ahead_row, ahead_i, 0))
                 prefetch(records_all, (ahead_row, ahead_i, 0, 0))
                 ahead_i += 1

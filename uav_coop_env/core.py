@@ -187,6 +187,10 @@ class CoopCore(EpisodeRecords):
         self.pos = np.zeros((b, n, 2))
         self.ground_velocity = np.zeros((b, n, 2))
         self.proj = Projection(np.zeros((b, n)), np.zeros((b, n)), np.zeros((b, n)))
+        # The arc lengths a step before ``proj.s``: the projection extrapolates the two to
+        # where each UAV's foot will be and asks for those samples early (a hint only: after
+        # a reset it is stale, and nothing but the speed depends on it).
+        self._s_earlier = self.proj.s
         self._collisions: list[list[tuple[float, int, int, float]]] = [[] for _ in range(b)]
         self.clip_counts[:] = 0
         self.obs_clipped[:] = 0
@@ -383,8 +387,9 @@ class CoopCore(EpisodeRecords):
         n_crash_pairs, n_arrived, w.n_left = bookkeeping(
             w.pos0, pos, w.psi0, w.psi1, self.slots, w.flying, w.actions, w.overload_change,
             w.t0, self.steps, self._settings, self._weights, t.x, t.z, t.psi, *t.runs, t.rows,
-            t._back, t._window, t.lengths, self.arrival_time, self.arrival_pose, self.collided,
-            self.ground_velocity, s, cross, path_psi, self.miss_counted, self.last_action,
+            t._back, t._window, t.lengths, self._s_earlier, self.arrival_time,
+            self.arrival_pose, self.collided, self.ground_velocity, s, cross, path_psi,
+            self.miss_counted, self.last_action,
             self.min_separation, self.max_overload_change, time_s, flags, nearest, eta, team,
             terms, rewards, pair_tau, pair_dist)
         if n_crash_pairs:  # every pair closer than the collision distance, as events.py logs
@@ -394,6 +399,7 @@ class CoopCore(EpisodeRecords):
                                             float(pair_dist[e, i, j])))
         w.arrived, w.collided, w.truncated, w.missed, active = flags
         w.s_prev, w.nearest, w.eta, w.team = self.proj.s, nearest, eta, team
+        self._s_earlier = self.proj.s  # (read by the next step's prefetch hints only)
         self.time_s, self.pos, self.active = time_s, pos, active.copy()
         self.proj = Projection(s, cross, path_psi)  # positional: s, cross, psi
         self.last_command = w.cmd

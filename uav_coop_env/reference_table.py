@@ -183,8 +183,8 @@ class ReferenceTable:
         window, the definition (the same answer, slower: for tests)."""
         out = [np.empty(s_prev.shape) for _ in range(3)]
         rows = self.rows if rows is None else np.ascontiguousarray(rows, dtype=np.intp)
+        s_prev = np.ascontiguousarray(s_prev, dtype=np.float64)
         project(self.x, self.z, self.psi, *self.runs, rows, self.ds,
-                np.ascontiguousarray(pos, dtype=np.float64),
-                np.ascontiguousarray(s_prev, dtype=np.float64), self._back, self._window,
-                out[0], out[1], out[2], scan_only)
+                np.ascontiguousarray(pos, dtype=np.float64), s_prev, s_prev, self._back,
+                self._window, out[0], out[1], out[2], scan_only)
         return Projection(s=out[0], cross=out[1], psi=out[2])
