@@ -103,7 +103,7 @@ def test_a_non_finite_observation_raises_naming_the_agent_and_feature():
         core.observations()
     env.reset(seed=0)
     core.proj.cross[0, 1] = np.inf
-    with pytest.raises(FloatingPointError, match=r"uav_1.*'cross_track'"):
+    with pytest.raises(FloatingPointError, match=r"uav_1.*'cross_track' is inf"):  # not clipped
         core.observations()
 
 
@@ -128,5 +128,9 @@ def test_clipped_features_are_counted_not_hidden():
     assert obs[0, 1, k] == env.observation_space("uav_1").high[k]
     assert core.obs_clipped[0].tolist() == [0, 1, 0, 0]
     assert core.clip_counts[k] == 1 and core.clip_counts.sum() == 1
+    core.proj.cross[0, 2] = -50_000.0  # and below the lower bound, on another agent
+    obs = core.observations()
+    assert obs[0, 2, k] == env.observation_space("uav_2").low[k]
+    assert core.obs_clipped[0].tolist() == [0, 1, 1, 0] and core.clip_counts[k] == 3
     _, infos = env.reset(seed=0)
     assert core.clip_counts.sum() == 0 and infos["uav_1"]["observation_clipped"] == 0

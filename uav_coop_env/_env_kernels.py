@@ -121,20 +121,27 @@ def observations(out, low, high, v0, state, psi_col, v_col, s, cross, path_psi, 
                 else:
                     for q in range(NEIGHBOUR_SIZE):
                         o[base + q] = 0.0
-            n_clipped, bad = 0, -1
+            # The clip, with no branch on where a value falls: under random flight the
+            # cross-track error alone is clipped for over half the agents, in no order, and
+            # the branches' mispredictions cost more than the selects.
+            n_clipped, n_bad = 0, 0
             for q in range(o.shape[0]):
                 x = o[q]
-                if not math.isfinite(x):
-                    if bad < 0:
+                lo, hi = low[q], high[q]
+                finite = abs(x) < math.inf
+                below = finite & (x < lo)
+                above = finite & (x > hi)
+                o[q] = lo if below else (hi if above else x)
+                hit = below | above
+                n_clipped += hit
+                clip_counts[q] += hit
+                n_bad += not finite
+            bad = -1
+            if n_bad:
+                for q in range(o.shape[0]):
+                    if not math.isfinite(o[q]):
                         bad = q
-                elif x < low[q]:
-                    o[q] = low[q]
-                    n_clipped += 1
-                    clip_counts[q] += 1
-                elif x > high[q]:
-                    o[q] = high[q]
-                    n_clipped += 1
-                    clip_counts[q] += 1
+                        break
             clipped[b, i] = n_clipped
             if bad >= 0 and first_bad < 0:
                 first_bad = (b * nn + i) * o.shape[0] + bad
