@@ -14,6 +14,7 @@ import math
 import numpy as np
 from numba import njit
 
+from uav_coop_env._sincos_kernel import sincos_into
 from uav_coop_env.observation import (
     BASE_INDEX,
     BASE_SIZE,
@@ -46,6 +47,24 @@ def _bearing_from_heading(dx, dz, cos_psi, sin_psi):
 
 
 @njit(cache=True)
+def _heading_sincos(state, psi_col, path_psi):
+    """The cos and sin of each agent's heading (``state[..., psi_col]``, (B, N)) at ``2 m`` and
+    of its heading relative to the path (minus ``path_psi``) at ``2 m + 1``, for agent
+    ``m = b N + i``: in one vectorised pass (``_sincos_kernel``), where one library call
+    at a time cost a third of the observation kernel. Returns ``(cosines, sines)``."""
+    nb, nn = path_psi.shape
+    angles = np.empty(2 * nb * nn)
+    for b in range(nb):
+        for i in range(nn):
+            h = state[b, i, psi_col]
+            angles[2 * (b * nn + i)] = h
+            angles[2 * (b * nn + i) + 1] = h - path_psi[b, i]
+    cosines, sines = np.empty(2 * nb * nn), np.empty(2 * nb * nn)
+    sincos_into(angles, cosines, sines)
+    return cosines, sines
+
+
+@njit(cache=True)
 def observations(out, low, high, v0, state, psi_col, v_col, s, cross, path_psi, lengths, slots,
                  slot_unit, pos, ground_vel, eta, team, last_action, steps, max_cycles, n_neighbors,
                  nb_pos, nb_vel, nb_active, nb_link, clipped, clip_counts):
@@ -70,16 +89,16 @@ def observations(out, low, high, v0, state, psi_col, v_col, s, cross, path_psi, 
     taken = np.zeros(nn, dtype=np.bool_)
     dist = np.empty(nn)
     first_bad = -1
+    cosines, sines = _heading_sincos(state, psi_col, path_psi)
     for b in range(nb):
         time_frac = min(steps[b] / max_cycles, 1.0)
         for i in range(nn):
             o = out[b, i]
-            h = state[b, i, psi_col]
-            ch, sh = math.cos(h), math.sin(h)
-            rel = h - path_psi[b, i]
+            m = 2 * (b * nn + i)
+            ch, sh = cosines[m], sines[m]
             bx, bz = slots[b, i, 0] - pos[b, i, 0], slots[b, i, 1] - pos[b, i, 1]
             o[_SPEED] = state[b, i, v_col] / v0 - 1.0
-            o[_HEADING], o[_HEADING + 1] = math.sin(rel), math.cos(rel)
+            o[_HEADING], o[_HEADING + 1] = sines[m + 1], cosines[m + 1]
             o[_CROSS] = cross[b, i] / CROSS_TRACK_SCALE_M
             o[_PROGRESS] = s[b, i] / lengths[b, i]
             o[_TO_GO] = (lengths[b, i] - s[b, i]) / DISTANCE_SCALE_M
