@@ -159,18 +159,20 @@ class CoopVecEnv(VecEnv):
         infos: list[dict[str, Any]] = [*map(dict.copy, repeat(_NO_INFO, self.num_envs))]
         zeros = np.zeros(obs.shape[2], dtype=np.float32)
         elapsed = round(time.perf_counter() - self._started, 6)
-        for k in np.flatnonzero(dones).tolist():
+        ended = np.flatnonzero(dones)
+        was_flying = flying.reshape(-1)[ended]
+        # Padding (agents that had ended before): most of the ends in a long run, so sorted
+        # out by one array operation and given their dicts whole.
+        for k in ended[~was_flying].tolist():
+            infos[k] = {"terminal_observation": zeros, "padding": True}
+        for k in ended[was_flying].tolist():
             b, i = divmod(k, n)
             info = infos[k]
-            if flying[b, i]:
-                info["terminal_observation"] = obs[b, i].copy()
-                if res.truncated[b, i]:
-                    info["TimeLimit.truncated"] = True
-                info["episode"] = {"r": float(self._returns[b, i]),
-                                   "l": int(self._lengths[b, i]), "t": elapsed}
-            else:
-                info["terminal_observation"] = zeros
-                info["padding"] = True
+            info["terminal_observation"] = obs[b, i].copy()
+            if res.truncated[b, i]:
+                info["TimeLimit.truncated"] = True
+            info["episode"] = {"r": float(self._returns[b, i]),
+                               "l": int(self._lengths[b, i]), "t": elapsed}
         ended_teams = np.empty(self.n_teams, dtype=bool)
         zero_inactive(obs, core.active, ended_teams)
         team_done = np.flatnonzero(ended_teams)
