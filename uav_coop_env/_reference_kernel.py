@@ -198,9 +198,11 @@ def rough_atan2(y, x):
         return math.nan
     ax, ay = abs(x), abs(y)
     big, small = max(ax, ay), min(ax, ay)
-    a = small / big if big > 0.0 else 0.0
-    shift = a > _TAN_PI_8  # atan a = pi/4 + atan((a - 1) / (a + 1))
-    a = (a - 1.0) / (a + 1.0) if shift else a
+    # atan(s / b) = pi/4 + atan((s - b) / (s + b)) above tan(pi/8): one division either way
+    # (it is on the projection's longest chain of dependent operations).
+    shift = small > _TAN_PI_8 * big
+    numerator, denominator = (small - big, small + big) if shift else (small, big)
+    a = numerator / denominator if denominator > 0.0 else 0.0
     a2 = a * a
     series = _ATAN_TERMS[7]
     for k in range(6, -1, -1):
@@ -228,6 +230,7 @@ def _nearest_by_runs(px, pz, tx, tz, row, i, ds, start, stop, starts, records):
     of least angle to it (both ends where the two are close: the distance grows with the
     angle, so the ends hold the minimum)."""
     best, best_d = start, math.inf
+    per_ds = 1.0 / ds
     r = 0
     while starts[row, i, r + 1] <= start:
         r += 1
@@ -239,7 +242,7 @@ def _nearest_by_runs(px, pz, tx, tz, row, i, ds, start, stop, starts, records):
         g2, g3 = records[row, i, r, 2], records[row, i, r, 3]
         scanned = kind == SCAN or hi - lo <= SHORT_RUN
         if not scanned and kind == LINE:
-            foot = first + ((px - g0) * g2 + (pz - g1) * g3) / ds
+            foot = first + ((px - g0) * g2 + (pz - g1) * g3) * per_ds
             if abs(foot) < 1e15:  # not NaN
                 a, b = _around(int(math.floor(foot)), lo, hi)
                 best, best_d = _consider(px, pz, tx, tz, row, i, a, b, best, best_d)
@@ -248,14 +251,17 @@ def _nearest_by_runs(px, pz, tx, tz, row, i, ds, start, stop, starts, records):
         elif not scanned:
             cx, cz, kap = g0, g1, g2
             qx, qz = px - cx, pz - cz
-            turns = 1.0 / (abs(kap) * ds)  # samples a radian: R / ds
+            # (The divisions by the run's numbers alone run beside the arctangent, not
+            # after it: only which samples are evaluated depends on their rounding.)
+            step = kap * ds  # the radius turns by kappa ds a sample
+            per_step = 1.0 / step
+            turns = abs(per_step)  # samples a radian: R / ds
             near = MIN_CENTRE_DISTANCE_M + 10.0 * GEOMETRY_TOLERANCE_M * turns * turns
             if (hi - lo <= MAX_ARC_SPAN_RAD * turns and qx * qx + qz * qz >= near * near):
-                step = kap * ds  # the radius turns by kappa ds a sample
                 # Angles (rad) from the point's radius to the run's ends, signed along it.
                 to_lo = _wrap(g3 + step * (lo - first) - rough_atan2(qz, qx))
                 to_hi = to_lo + step * (hi - 1 - lo)
-                foot = lo - to_lo / step
+                foot = lo - to_lo * per_step
                 if lo <= foot <= hi - 1:
                     a, b = _around(int(math.floor(foot)), lo, hi)
                     best, best_d = _consider(px, pz, tx, tz, row, i, a, b, best, best_d)
