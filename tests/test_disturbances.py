@@ -14,6 +14,7 @@ from uav_coop_env.disturbances import (
     dryden_parameters,
 )
 from uav_coop_env.disturbances.dryden import discretise, expm
+from uav_coop_env.disturbances.model import gust_draws, next_gusts_into, rows_times
 
 DT = 0.5
 
@@ -130,3 +131,41 @@ def test_config_validation(kwargs, match):
 def test_rng_must_be_a_generator():
     with pytest.raises(TypeError, match="Generator"):
         DisturbanceModel(DisturbanceConfig(), 1, 1, 42)
+
+
+def test_the_filters_products_are_numpys_stacked_products_to_the_bit():
+    # rows_times does each (B, N, n) product as one 2-D one (five times faster): the winds of
+    # every result ever run came from numpy's stacked product, so it must give its numbers.
+    rng = np.random.default_rng(21)
+    for n in (1, 2, 3):
+        for batch in (1, 7, 1024):
+            a = rng.normal(size=(batch + 2, 4, n))[1:-1]  # a slice, as the batch steps one
+            m, v = rng.normal(size=(n, n)), rng.normal(size=n)
+            for got, want in ((rows_times(a, m.T), a @ m.T), (rows_times(a, v), a @ v)):
+                assert got.shape == want.shape
+                np.testing.assert_array_equal(got, want)
+
+
+def test_the_gusts_draws_are_the_generators_uniform_draws_to_the_bit():
+    # A gust's wait, amplitude, length and direction come from exponential(k) and one
+    # random(3 k), which must give the numbers that exponential(k) and three calls of
+    # uniform(low, high, k) gave (every result with gusts was drawn so).
+    gusts = GustConfig(rate_per_min=1.5)
+    airspeed = DisturbanceConfig().turbulence_airspeed_mps
+    for seed in range(50):
+        k = 1 + seed % 5
+        old, new = np.random.default_rng(seed), np.random.default_rng(seed)
+        last_end = np.random.default_rng(seed + 100).uniform(0.0, 300.0, k)
+        want_start = last_end + old.exponential(60.0 / gusts.rate_per_min, k)
+        want = (old.uniform(*gusts.amplitude_mps, k),
+                2.0 * old.uniform(*gusts.half_length_m, k) / airspeed,
+                old.uniform(0.0, 2.0 * np.pi, k))
+        start, duration = last_end.copy(), np.zeros(k)
+        amplitude, direction = np.zeros(k), np.zeros(k)
+        wait, uniforms = gust_draws(new, k, gusts.rate_per_min)
+        next_gusts_into(start, duration, amplitude, direction, np.ones(k, dtype=bool), wait,
+                        uniforms, gusts, airspeed)
+        np.testing.assert_array_equal(start, want_start)
+        for got, expected in zip((amplitude, duration, direction), want, strict=True):
+            np.testing.assert_array_equal(got, expected)
+        assert new.random() == old.random()  # and the generator is left where it was

@@ -28,6 +28,8 @@ from uav_coop_env.disturbances.model import (
     add_gusts,
     add_turbulence,
     filter_step,
+    gust_draws,
+    next_gusts_into,
 )
 from uav_coop_env.disturbances.sample import Disturbance
 
@@ -63,6 +65,8 @@ class EpisodeDisturbances:
         self._filters = list(template._filters)
         self.sigma_mps = template.sigma_mps
         self._gust_rate = template.config.gusts.rate_per_min
+        self._gusts = template.config.gusts
+        self._gust_airspeed_mps = template.config.turbulence_airspeed_mps
         self._gust_on = template._gust_on
         b, n = batch, n_uavs
         self.time_s = np.zeros(b)
@@ -92,8 +96,9 @@ class EpisodeDisturbances:
         for k, state in enumerate(model._states):
             self._states[k][e] = state[0]
         if self._gust_on:
-            # The model keeps drawing episode e's gusts (``_next_gusts``), into views of the
-            # batch's rows: one rule for the draws, written once.
+            # The model's gust arrays become views of the batch's rows, so its state stays
+            # the batch's; the batch draws episode e's next gusts from the model's generator
+            # by the model's rule (``gust_draws``, ``next_gusts_into``), written once.
             for key, name in _GUST_ARRAYS:
                 self._gust[key][e] = getattr(model, name)[0]
                 setattr(model, name, self._gust[key][e:e + 1])
@@ -141,11 +146,24 @@ class EpisodeDisturbances:
                                                    noise)
         if self._gust_on:
             g = self._gust
-            ended = self.time_s[sel, None] > g["start"][sel] + g["duration"][sel]
-            for row in np.flatnonzero(ended.any(axis=1)).tolist():
-                model = self._models[int(rows[row])]
-                assert model is not None
-                model._next_gusts(ended[row][None])  # writes into this batch's rows
+            ended = np.zeros(self.time_s.shape + g["start"].shape[1:], dtype=bool)
+            ended[sel] = self.time_s[sel, None] > g["start"][sel] + g["duration"][sel]
+            counts = np.count_nonzero(ended, axis=1)
+            episodes = np.flatnonzero(counts)
+            if episodes.size:
+                # Each episode's draws from its own generator, as its model draws them
+                # (``gust_draws``), in episode order, which is ``ended``'s order; then the
+                # gusts of them all at once (``next_gusts_into``, the model's rule).
+                waits, uniforms = [], []
+                for e, k in zip(episodes.tolist(), counts[episodes].tolist(), strict=True):
+                    model = self._models[e]
+                    assert model is not None
+                    wait, u = gust_draws(model._rng, k, self._gust_rate)
+                    waits.append(wait)
+                    uniforms.append(u)
+                next_gusts_into(g["start"], g["duration"], g["amp"], g["dir"], ended,
+                                np.concatenate(waits), np.concatenate(uniforms, axis=1),
+                                self._gusts, self._gust_airspeed_mps)
 
     def _wind_at_now(self, sel: Episodes, count: int) -> NDArray[np.float64]:
         wind = np.zeros((count,) + self._current.shape[1:])

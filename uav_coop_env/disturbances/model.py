@@ -110,10 +110,50 @@ def turbulence_filters(severity: str, altitude_m: float, airspeed_mps: float, dt
     return sigma, filters
 
 
+def _uniform(u: NDArray[np.float64], low: float, high: float) -> NDArray[np.float64]:
+    """``Generator.uniform(low, high)``'s numbers from its ``random()`` draws ``u``: the same
+    operations (``low + (high - low) * u``), so the same bits."""
+    return low + (high - low) * u
+
+
+def gust_draws(rng: np.random.Generator, k: int, rate_per_min: float
+               ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """The random numbers of k UAVs' next gusts, in the order they are drawn: the Poisson
+    waits before them, s ``(k,)``, then the uniforms of their amplitudes, half-lengths and
+    directions ``(3, k)``. Numpy's ``uniform(low, high, k)`` is ``low + (high - low)`` times
+    k of ``random()``, so one call of 3 k gives the numbers three calls of k gave (a test
+    holds it), in a third of the calls."""
+    wait = rng.exponential(60.0 / rate_per_min, k)
+    return wait, rng.random(3 * k).reshape(3, k)
+
+
+def next_gusts_into(start: NDArray[np.float64], duration: NDArray[np.float64],
+                    amplitude: NDArray[np.float64], direction: NDArray[np.float64],
+                    ended: NDArray[np.bool_], wait: NDArray[np.float64],
+                    uniforms: NDArray[np.float64], gusts: GustConfig, airspeed_mps: float
+                    ) -> None:
+    """Give every UAV whose gust has passed (``ended``, the arrays' shape) its next one, in
+    place: it starts ``wait`` after the last ended, with the amplitude, length (flown through
+    at ``airspeed_mps``) and direction of ``uniforms`` (``gust_draws``, in ``ended``'s
+    order)."""
+    start[ended] = (start + duration)[ended] + wait
+    amplitude[ended] = _uniform(uniforms[0], *gusts.amplitude_mps)
+    duration[ended] = 2.0 * _uniform(uniforms[1], *gusts.half_length_m) / airspeed_mps
+    direction[ended] = _uniform(uniforms[2], 0.0, 2.0 * np.pi)
+
+
+def rows_times(a: NDArray[np.float64], m: NDArray[np.float64]) -> NDArray[np.float64]:
+    """``a @ m`` for ``a`` ``(..., n)`` and ``m`` ``(n, k)`` or ``(n,)``, as one 2-D product
+    over all of a's rows: each row meets the same products in the same order, so the same
+    numbers as numpy's stacked product (``tests/test_disturbances.py`` holds it), which
+    loops over the leading axes and at a batch's ``(B, N, n)`` took five times as long."""
+    return (a.reshape(-1, a.shape[-1]) @ m).reshape(a.shape[:-1] + m.shape[1:])
+
+
 def filter_step(state: NDArray[np.float64], filt: DiscreteFilter,
                 noise: NDArray[np.float64]) -> NDArray[np.float64]:
     """One step of a Dryden filter: ``(..., n)`` state and ``(..., n)`` standard normals."""
-    return state @ filt.ad.T + noise @ filt.chol_q.T
+    return rows_times(state, filt.ad.T) + rows_times(noise, filt.chol_q.T)
 
 
 def add_turbulence(wind: NDArray[np.float64], states: list[NDArray[np.float64]],
@@ -123,7 +163,7 @@ def add_turbulence(wind: NDArray[np.float64], states: list[NDArray[np.float64]],
     """Add the turbulence of filter ``states`` (u along the mean wind at angle a, v across
     it, w up) to ``wind`` ``(..., N, 3)`` in place; cos a and sin a broadcast against
     ``(..., N)``."""
-    u, v, w = (sigma_mps[k] * (states[k] @ filters[k].c) for k in range(3))
+    u, v, w = (sigma_mps[k] * rows_times(states[k], filters[k].c) for k in range(3))
     wind[..., 0] += u * cos_a - v * sin_a
     wind[..., 1] += u * sin_a + v * cos_a
     wind[..., 2] += w
@@ -186,24 +226,14 @@ class DisturbanceModel:
         self.wind_axes = (np.cos(a), np.sin(a))  # (cos, sin) of the mean wind's direction
         g = config.gusts
         self._gust_on = g.rate_per_min > 0
-        if self._gust_on:
-            self._gust_start = rng.exponential(60.0 / g.rate_per_min, self.shape)
-            self._draw_gusts(np.ones(self.shape, dtype=bool))
+        if self._gust_on:  # every UAV's first gust, as if one had just ended at t = 0
+            self._gust_start = np.zeros(self.shape)
+            self._gust_duration = np.zeros(self.shape)
+            self._gust_amp, self._gust_dir = np.zeros(self.shape), np.zeros(self.shape)
+            self._next_gusts(np.ones(self.shape, dtype=bool))
         self._current = self._wind_at_now()
 
     # ------------------------------------------------------------------------------------
-    def _draw_gusts(self, which: NDArray[np.bool_]) -> None:
-        g = self.config.gusts
-        if not hasattr(self, "_gust_amp"):
-            self._gust_amp = np.zeros(self.shape)
-            self._gust_duration = np.ones(self.shape)
-            self._gust_dir = np.zeros(self.shape)
-        k = int(which.sum())
-        self._gust_amp[which] = self._rng.uniform(*g.amplitude_mps, k)
-        self._gust_duration[which] = (2.0 * self._rng.uniform(*g.half_length_m, k)
-                                      / self.config.turbulence_airspeed_mps)
-        self._gust_dir[which] = self._rng.uniform(0.0, 2.0 * np.pi, k)
-
     def _wind_at_now(self) -> NDArray[np.float64]:
         """``(B, N, 3)`` wind (w_x, w_z, w_up) at the current time."""
         wind = np.zeros(self.shape + (3,))
@@ -227,9 +257,11 @@ class DisturbanceModel:
 
     def _next_gusts(self, ended: NDArray[np.bool_]) -> None:
         """Draw the next gust of every UAV whose gust has passed (a Poisson wait after it)."""
-        wait = self._rng.exponential(60.0 / self.config.gusts.rate_per_min, int(ended.sum()))
-        self._gust_start[ended] = (self._gust_start + self._gust_duration)[ended] + wait
-        self._draw_gusts(ended)
+        wait, uniforms = gust_draws(self._rng, int(np.count_nonzero(ended)),
+                                    self.config.gusts.rate_per_min)
+        next_gusts_into(self._gust_start, self._gust_duration, self._gust_amp, self._gust_dir,
+                        ended, wait, uniforms, self.config.gusts,
+                        self.config.turbulence_airspeed_mps)
 
     def step(self) -> Disturbance:
         """The disturbance of the next decision step (wind at its start and its rate)."""
