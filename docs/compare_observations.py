@@ -1,0 +1,91 @@
+"""How many observation features two commits give differently, to the bit: a CoopVecEnv of
+1,024 teams of 8 UAVs (point mass, a plan pool of 64) under the same random actions.
+
+Run from the repository root: python docs/compare_observations.py OLD_COMMIT NEW_COMMIT
+[--steps 800] [--teams 1024] [--uavs 8]
+
+Each commit is checked out into a temporary worktree (removed at the end) and run in a fresh
+interpreter; prints the number of float32 features compared, how many differ, and the first
+few with their values and the distance between them in units of the last place.
+"""
+
+from __future__ import annotations
+
+import argparse
+import subprocess
+import sys
+import tempfile
+from pathlib import Path
+
+import numpy as np
+
+HERE = Path(__file__).resolve().parent
+#: Run in each commit's tree: the observations of every step, saved to argv[2].
+RUN = r"""
+import sys
+import numpy as np
+sys.path.insert(0, sys.argv[1])
+import uav_coop_env
+assert uav_coop_env.__file__.startswith(sys.argv[1]), uav_coop_env.__file__
+from uav_coop_env.env_config import EnvConfig
+from uav_coop_env.plan_pool import PlanPool
+from uav_coop_env.vector import CoopVecEnv
+
+steps, teams, uavs = (int(v) for v in sys.argv[3:6])
+kwargs = {"scenario": "random", "plant": "point_mass", "n_uavs": uavs}
+pool = PlanPool.build(EnvConfig.from_kwargs(**kwargs), 64, np.random.default_rng(1))
+env = CoopVecEnv(n_teams=teams, seed=3, plan_pool=pool, **kwargs)
+env.reset()
+rng = np.random.default_rng(2)
+out = np.lib.format.open_memmap(sys.argv[2], mode="w+", dtype=np.float32,
+                                shape=(steps, env.num_envs, env.observation_space.shape[0]))
+for s in range(steps):
+    out[s] = env.step(rng.uniform(-1, 1, (env.num_envs, 2)).astype(np.float32))[0]
+out.flush()
+"""
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("old")
+    parser.add_argument("new")
+    parser.add_argument("--steps", type=int, default=800)
+    parser.add_argument("--teams", type=int, default=1024)
+    parser.add_argument("--uavs", type=int, default=8)
+    args = parser.parse_args(argv)
+    root = HERE.parent
+    with tempfile.TemporaryDirectory() as tmp:
+        observations = {}
+        for name, commit in (("old", args.old), ("new", args.new)):
+            tree = Path(tmp) / name
+            subprocess.run(["git", "-C", str(root), "worktree", "add", "-f", "--detach",
+                            str(tree), commit], check=True, capture_output=True)
+            try:
+                log = subprocess.run(["git", "-C", str(root), "log", "-1", "--format=%h %s",
+                                      commit], check=True, capture_output=True, text=True)
+                print(f"{name}: {log.stdout.strip()[:80]}", flush=True)
+                path = Path(tmp) / f"{name}.npy"
+                done = subprocess.run(
+                    [sys.executable, "-c", RUN, str(tree), str(path), str(args.steps),
+                     str(args.teams), str(args.uavs)], capture_output=True, text=True,
+                    cwd=tmp, env={"PATH": "/usr/bin:/bin"})
+                if done.returncode:
+                    raise SystemExit(done.stderr[-2000:])
+                observations[name] = np.load(path, mmap_mode="r")
+            finally:
+                subprocess.run(["git", "-C", str(root), "worktree", "remove", "--force",
+                                str(tree)], capture_output=True)
+        old, new = observations["old"], observations["new"]
+        differ = np.argwhere(old != new)
+        print(f"{old.size:,} float32 features ({args.steps} steps x {old.shape[1]:,} agents "
+              f"x {old.shape[2]}): {len(differ):,} differ")
+        for step, agent, feature in differ[:10].tolist():
+            a, b = old[step, agent, feature], new[step, agent, feature]
+            ulps = abs(float(a) - float(b)) / float(np.spacing(np.abs(a)))
+            print(f"  step {step}, agent {agent}, feature {feature}: {a!r} -> {b!r} "
+                  f"({ulps:.0f} units in the last place)")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
