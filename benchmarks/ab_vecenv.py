@@ -13,12 +13,13 @@ from __future__ import annotations
 
 import argparse
 import statistics
-import subprocess
 import sys
-import tempfile
 from pathlib import Path
 
 HERE = Path(__file__).resolve().parent
+sys.path.insert(0, str(HERE))
+from commit_trees import commit_trees, run_script  # noqa: E402
+
 #: Run in each commit's tree (its package first on the path); this checkout's benchmarks.
 MEASURE = r"""
 import sys
@@ -44,38 +45,19 @@ def main(argv: list[str] | None = None) -> int:
     args = parser.parse_args(argv)
     if args.rounds < 1:
         raise SystemExit("--rounds must be >= 1")
-    root = HERE.parent
-    with tempfile.TemporaryDirectory() as tmp:
-        trees = {}
-        for name, commit in (("old", args.old), ("new", args.new)):
-            trees[name] = Path(tmp) / name
-            subprocess.run(["git", "-C", str(root), "worktree", "add", "-f", "--detach",
-                            str(trees[name]), commit], check=True, capture_output=True)
-        try:
-            results: dict[str, list[list[float]]] = {"old": [], "new": []}
-            for name, commit in (("old", args.old), ("new", args.new)):
-                log = subprocess.run(["git", "-C", str(root), "log", "-1", "--format=%h %s",
-                                      commit], check=True, capture_output=True, text=True)
-                print(f"{name}: {log.stdout.strip()[:80]}")
-            for round_ in range(1, args.rounds + 1):
-                for name, tree in trees.items():
-                    done = subprocess.run([sys.executable, "-c", MEASURE, str(HERE)],
-                                          capture_output=True, text=True, cwd=tmp,
-                                          env={"PYTHONPATH": str(tree), "PATH": "/usr/bin:/bin"})
-                    if done.returncode:
-                        raise SystemExit(done.stderr[-2000:])
-                    results[name].append([float(v) for v in done.stdout.split()])
-                    print(f"round {round_}, {name}: " + ", ".join(
-                        f"{c} {v:,.2f}" for c, v in zip(COLUMNS, results[name][-1], strict=True)),
-                        flush=True)
-            print("| what | old | new |\n|---|---|---|")
-            for k, column in enumerate(COLUMNS):
-                old, new = (statistics.median(r[k] for r in results[n]) for n in ("old", "new"))
-                print(f"| {column}, median of rounds | {old:,.2f} | {new:,.2f} |")
-        finally:
-            for tree in trees.values():
-                subprocess.run(["git", "-C", str(root), "worktree", "remove", "--force",
-                                str(tree)], capture_output=True)
+    with commit_trees({"old": args.old, "new": args.new}) as (trees, tmp):
+        results: dict[str, list[list[float]]] = {"old": [], "new": []}
+        for round_ in range(1, args.rounds + 1):
+            for name, tree in trees.items():
+                out = run_script(MEASURE, [str(HERE)], tmp, pythonpath=tree)
+                results[name].append([float(v) for v in out.split()])
+                print(f"round {round_}, {name}: " + ", ".join(
+                    f"{c} {v:,.2f}" for c, v in zip(COLUMNS, results[name][-1], strict=True)),
+                    flush=True)
+        print("| what | old | new |\n|---|---|---|")
+        for k, column in enumerate(COLUMNS):
+            old, new = (statistics.median(r[k] for r in results[n]) for n in ("old", "new"))
+            print(f"| {column}, median of rounds | {old:,.2f} | {new:,.2f} |")
     return 0
 
 

@@ -19,12 +19,13 @@ last 200 steps (a wrapper times each call, which adds ~1 us a stage).
 from __future__ import annotations
 
 import argparse
-import subprocess
 import sys
-import tempfile
 from pathlib import Path
 
 HERE = Path(__file__).resolve().parent
+sys.path.insert(0, str(HERE))
+from commit_trees import commit_trees, run_script  # noqa: E402
+
 #: Run in each commit's tree (its package first on the path), this checkout's benchmarks.
 MEASURE = r"""
 import sys, time
@@ -96,30 +97,12 @@ def main(argv: list[str] | None = None) -> int:
     args = parser.parse_args(argv)
     if args.rounds < 1 or args.steps < 50 or args.agents < 4 or args.agents % 4:
         raise SystemExit("--rounds >= 1, --steps >= 50, --agents a multiple of 4")
-    root = HERE.parent
-    with tempfile.TemporaryDirectory() as tmp:
-        trees = {}
-        for name, commit in (("old", args.old), ("new", args.new)):
-            trees[name] = Path(tmp) / name
-            subprocess.run(["git", "-C", str(root), "worktree", "add", "-f", "--detach",
-                            str(trees[name]), commit], check=True, capture_output=True)
-            log = subprocess.run(["git", "-C", str(root), "log", "-1", "--format=%h %s",
-                                  commit], check=True, capture_output=True, text=True)
-            print(f"{name}: {log.stdout.strip()[:80]}")
-        try:
-            for round_ in range(1, args.rounds + 1):
-                for name in ("old", "new"):
-                    done = subprocess.run(
-                        [sys.executable, "-c", MEASURE, str(trees[name]), str(args.agents),
-                         str(args.steps)], capture_output=True, text=True, cwd=tmp,
-                        env={"PYTHONPATH": str(HERE), "PATH": "/usr/bin:/bin"})
-                    if done.returncode:
-                        raise SystemExit(done.stderr[-2000:])
-                    print(f"round {round_}, {name}: {done.stdout.strip()}", flush=True)
-        finally:
-            for tree in trees.values():
-                subprocess.run(["git", "-C", str(root), "worktree", "remove", "--force",
-                                str(tree)], capture_output=True)
+    with commit_trees({"old": args.old, "new": args.new}) as (trees, tmp):
+        for round_ in range(1, args.rounds + 1):
+            for name, tree in trees.items():
+                out = run_script(MEASURE, [str(tree), str(args.agents), str(args.steps)], tmp,
+                                 pythonpath=HERE)
+                print(f"round {round_}, {name}: {out.strip()}", flush=True)
     return 0
 
 

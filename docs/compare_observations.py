@@ -12,14 +12,15 @@ few with their values and the distance between them in units of the last place.
 from __future__ import annotations
 
 import argparse
-import subprocess
 import sys
-import tempfile
 from pathlib import Path
 
 import numpy as np
 
 HERE = Path(__file__).resolve().parent
+sys.path.insert(0, str(HERE.parent / "benchmarks"))
+from commit_trees import commit_trees, run_script  # noqa: E402
+
 #: Run in each commit's tree: the observations of every step, saved to argv[2].
 RUN = r"""
 import sys
@@ -53,28 +54,13 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--teams", type=int, default=1024)
     parser.add_argument("--uavs", type=int, default=8)
     args = parser.parse_args(argv)
-    root = HERE.parent
-    with tempfile.TemporaryDirectory() as tmp:
+    with commit_trees({"old": args.old, "new": args.new}) as (trees, tmp):
         observations = {}
-        for name, commit in (("old", args.old), ("new", args.new)):
-            tree = Path(tmp) / name
-            subprocess.run(["git", "-C", str(root), "worktree", "add", "-f", "--detach",
-                            str(tree), commit], check=True, capture_output=True)
-            try:
-                log = subprocess.run(["git", "-C", str(root), "log", "-1", "--format=%h %s",
-                                      commit], check=True, capture_output=True, text=True)
-                print(f"{name}: {log.stdout.strip()[:80]}", flush=True)
-                path = Path(tmp) / f"{name}.npy"
-                done = subprocess.run(
-                    [sys.executable, "-c", RUN, str(tree), str(path), str(args.steps),
-                     str(args.teams), str(args.uavs)], capture_output=True, text=True,
-                    cwd=tmp, env={"PATH": "/usr/bin:/bin"})
-                if done.returncode:
-                    raise SystemExit(done.stderr[-2000:])
-                observations[name] = np.load(path, mmap_mode="r")
-            finally:
-                subprocess.run(["git", "-C", str(root), "worktree", "remove", "--force",
-                                str(tree)], capture_output=True)
+        for name, tree in trees.items():
+            path = tmp / f"{name}.npy"
+            run_script(RUN, [str(tree), str(path), str(args.steps), str(args.teams),
+                             str(args.uavs)], tmp)
+            observations[name] = np.load(path, mmap_mode="r")
         old, new = observations["old"], observations["new"]
         differ = np.argwhere(old != new)
         print(f"{old.size:,} float32 features ({args.steps} steps x {old.shape[1]:,} agents "

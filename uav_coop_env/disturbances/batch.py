@@ -64,7 +64,6 @@ class EpisodeDisturbances:
         self.dt = template.dt
         self._filters = list(template._filters)
         self.sigma_mps = template.sigma_mps
-        self._gust_rate = template.config.gusts.rate_per_min
         self._gusts = template.config.gusts
         self._gust_airspeed_mps = template.config.turbulence_airspeed_mps
         self._gust_on = template._gust_on
@@ -158,7 +157,7 @@ class EpisodeDisturbances:
                 for e, k in zip(episodes.tolist(), counts[episodes].tolist(), strict=True):
                     model = self._models[e]
                     assert model is not None
-                    wait, u = gust_draws(model._rng, k, self._gust_rate)
+                    wait, u = gust_draws(model._rng, k, self._gusts.rate_per_min)
                     waits.append(wait)
                     uniforms.append(u)
                 next_gusts_into(g["start"], g["duration"], g["amp"], g["dir"], ended,
