@@ -1,6 +1,7 @@
-"""The vectorised sin/cos of the observations (``_sincos_kernel``) against the C library's,
-value by value: within a unit in the last place over the whole reduced range, equal to it
-beyond that range, and NaN for what is not finite."""
+"""The sin/cos of the observations and of the point-mass plant (``_sincos_kernel``) against
+the C library's, value by value: within two units in the last place over the whole reduced
+range, equal to it beyond that range, and NaN for what is not finite; its scalar form equal
+to its vectorised one."""
 
 from __future__ import annotations
 
@@ -61,3 +62,28 @@ def test_not_finite_gives_nan():
     c, s = _both([math.nan, math.inf, -math.inf, 1.0])
     assert np.isnan(c[:3]).all() and np.isnan(s[:3]).all()
     assert np.isfinite([c[3], s[3]]).all()  # its neighbours' NaN leave it alone
+
+
+def test_the_scalar_form_gives_the_vectorised_values_to_the_bit():
+    """The point-mass plant takes its start headings' cos and sin in lanes for a chunk of
+    bodies and one at a time for a body it integrates again alone: the two must agree."""
+    from numba import njit
+
+    from uav_coop_env._sincos_kernel import sincos
+
+    @njit
+    def one_at_a_time(x, c, s):
+        for m in range(x.shape[0]):
+            c[m], s[m] = sincos(x[m])
+
+    rng = np.random.default_rng(1)
+    x = np.concatenate([rng.uniform(-40.0, 40.0, 50_000),
+                        np.arange(-200, 201) * (math.pi / 4), [0.0, -0.0, 5e-324],
+                        [REDUCTION_LIMIT_RAD, -REDUCTION_LIMIT_RAD * 1.0000001, 1e300],
+                        [math.nan, math.inf, -math.inf]])
+    c, s = _both(x)
+    c1, s1 = np.empty_like(x), np.empty_like(x)
+    one_at_a_time(x, c1, s1)
+    np.testing.assert_array_equal(c1, c)
+    np.testing.assert_array_equal(s1, s)
+    assert (np.signbit(s1) == np.signbit(s)).all()

@@ -1,10 +1,12 @@
 """``sincos_into``: sine and cosine of many angles at once, in a loop the compiler runs in
-SIMD lanes, within one unit in the last place of the C library's.
+SIMD lanes, within two units in the last place of the C library's; ``sincos``: the same
+values one at a time.
 
 The observations need cos and sin of every UAV's heading and of its heading relative to the
-path, each step; the C library's ``sin``/``cos`` are calls, one value at a time, ~10 ns each
-here, and at 16,384 agents they were a third of the observation kernel. This is the classic
-construction, written out so that it vectorises:
+path, each step, and the point-mass plant those of every body's heading at the start of a
+step; the C library's ``sin``/``cos`` are calls, one value at a time, ~10 ns each here: at
+16,384 agents they were a third of the observation kernel's time and over a third of the
+plant's. This is the classic construction, written out so that it vectorises:
 
 1. Reduction: q = round(x / (pi/2)) and r = x - q pi/2, with pi/2 split into a high part of
    31 significant bits (q times it is exact for |q| < 2^22) and a low part (Cody and
@@ -46,30 +48,46 @@ _C3, _C4, _C5 = -2.75573141792967388112e-7, 2.08757008419747316778e-9, \
     -1.13585365213876817300e-11
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", inline="always")
+def _reduced_sincos(v):
+    """``(cos v, sin v)`` by the reduction and polynomials above, correct for
+    ``|v| <= REDUCTION_LIMIT_RAD``; the one copy of the arithmetic, so the scalar and the
+    vectorised forms give the same bits. No branch: the loops that call it vectorise."""
+    q = np.floor(v * _TWO_OVER_PI + 0.5)
+    r = (v - q * _PIO2_HIGH) - q * _PIO2_LOW
+    z = r * r
+    s = r + r * z * (_S0 + z * (_S1 + z * (_S2 + z * (_S3 + z * (_S4 + z * _S5)))))
+    s = r if z == 0.0 else s  # sin(-0) = -0 (the sum above makes it +0)
+    c = 1.0 - 0.5 * z + z * z * (_C0 + z * (_C1 + z * (_C2 + z * (_C3 + z * (_C4
+                                                                          + z * _C5)))))
+    quadrant = np.int64(q) if abs(v) <= REDUCTION_LIMIT_RAD else 0
+    # Quadrant 1: (sin, cos) = (c, -s); 2: (-s, -c); 3: (-c, s).
+    odd = (quadrant & 1) != 0
+    s_q, c_q = (c, s) if odd else (s, c)
+    return (-c_q if ((quadrant + 1) & 2) != 0 else c_q), (-s_q if (quadrant & 2) != 0 else s_q)
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def sincos(v):
+    """``(cos v, sin v)`` for one float64: ``sincos_into``'s values (the C library's
+    beyond ``REDUCTION_LIMIT_RAD`` and for what is not finite)."""
+    if abs(v) <= REDUCTION_LIMIT_RAD:
+        return _reduced_sincos(v)
+    return math.cos(v), math.sin(v)
+
+
+@njit(cache=True, error_model="numpy", inline="always")
 def sincos_into(x, cos_out, sin_out):
     """``cos_out[m], sin_out[m] = cos(x[m]), sin(x[m])`` for 1-D float64 arrays ``x``.
 
     Within two units in the last place of ``math.cos``/``math.sin`` (a quarter of the values
     differ from theirs, by one unit mostly), plus, near the zeros, the reduction's ~1e-26
     rad a quarter-turn of the angle; the same values as theirs beyond
-    ``REDUCTION_LIMIT_RAD``; NaN for NaN and +-inf, as theirs. The tests hold all of it."""
+    ``REDUCTION_LIMIT_RAD``; NaN for NaN and +-inf, as theirs. The tests hold all of it.
+    Inlined into its callers, so a short array (a chunk of bodies) costs no call."""
     n = x.shape[0]
     for m in range(n):
-        v = x[m]
-        q = np.floor(v * _TWO_OVER_PI + 0.5)
-        r = (v - q * _PIO2_HIGH) - q * _PIO2_LOW
-        z = r * r
-        s = r + r * z * (_S0 + z * (_S1 + z * (_S2 + z * (_S3 + z * (_S4 + z * _S5)))))
-        s = r if z == 0.0 else s  # sin(-0) = -0 (the sum above makes it +0)
-        c = 1.0 - 0.5 * z + z * z * (_C0 + z * (_C1 + z * (_C2 + z * (_C3 + z * (_C4
-                                                                              + z * _C5)))))
-        quadrant = np.int64(q) if abs(v) <= REDUCTION_LIMIT_RAD else 0
-        # Quadrant 1: (sin, cos) = (c, -s); 2: (-s, -c); 3: (-c, s).
-        odd = (quadrant & 1) != 0
-        s_q, c_q = (c, s) if odd else (s, c)
-        sin_out[m] = -s_q if (quadrant & 2) != 0 else s_q
-        cos_out[m] = -c_q if ((quadrant + 1) & 2) != 0 else c_q
+        cos_out[m], sin_out[m] = _reduced_sincos(x[m])
     for m in range(n):
         if not abs(x[m]) <= REDUCTION_LIMIT_RAD:  # (NaN too)
             cos_out[m], sin_out[m] = math.cos(x[m]), math.sin(x[m])

@@ -17,9 +17,10 @@ the step's start heading; they come from one sin/cos per decision step rotated b
 angle with Taylor series (``angles.small_turn``: error < 1e-12 below 0.3 rad; a larger turn
 within one decision step is done exactly), so the step has no other transcendental calls.
 The arithmetic is plain IEEE (no fast-math: no multiply-adds fused or terms reordered by
-the compiler, so the bits do not depend on the CPU's instruction set; the start heading's
-cos and sin are the C library's), and the loop over bodies runs in SIMD lanes
-(``step_bodies``).
+the compiler, so the bits do not depend on the CPU's instruction set), the start heading's
+cos and sin are our own (``_sincos_kernel.sincos``: within two units in the last place of
+the C library's, and the same on every platform below 1e5 rad), and the loop over bodies
+runs in SIMD lanes (``step_bodies``).
 """
 
 from __future__ import annotations
@@ -31,6 +32,7 @@ import numpy as np
 from numba import njit
 from numpy.typing import ArrayLike, NDArray
 
+from uav_coop_env._sincos_kernel import sincos, sincos_into
 from uav_coop_env.angles import SMALL_TURN_RAD, small_turn
 from uav_coop_env.atmosphere import GRAVITY_MPS2 as G
 from uav_coop_env.config_fields import require_positive
@@ -140,8 +142,7 @@ def step_one_body(state, command, wind, wind_rate, bias, p, n_sub, h, m, out):
     what ``step_bodies`` gives every body, and its reference in the tests."""
     n_target, v_target = _targets(command, bias, p, m)
     rates = (p[0], p[1], p[2], p[3])
-    psi0 = state[m, _PSI]
-    c0, s0 = math.cos(psi0), math.sin(psi0)
+    c0, s0 = sincos(state[m, _PSI])
     x, z, v, dpsi, n = state[m, _X], state[m, _Z], state[m, _V], 0.0, state[m, _N]
     t = 0.0
     for _ in range(n_sub):
@@ -161,8 +162,8 @@ def step_bodies(state, command, wind, wind_rate, bias, p, n_sub, h, out):
     """One decision step for every body (see module doc); layout ``PointMass``.
 
     ``p`` = (tau_n, K_V, a_acc, a_dec, n_max, V_min, V_max). Bodies go in chunks of
-    ``_CHUNK``: gathered into columns (with the start heading's cos and sin, the only
-    library calls), integrated with the series for every turn in a loop that vectorises,
+    ``_CHUNK``: gathered into columns (with the start heading's cos and sin, in SIMD lanes
+    too), integrated with the series for every turn in a loop that vectorises,
     written back; a body whose heading turned more than ``SMALL_TURN_RAD`` within the step
     is integrated again alone with the exact turn (``step_one_body``). Every body's state is
     therefore ``step_one_body``'s to the bit (IEEE arithmetic in one order, no fast-math),
@@ -173,17 +174,19 @@ def step_bodies(state, command, wind, wind_rate, bias, p, n_sub, h, out):
                                   np.empty(_CHUNK))
     wr0, wr1, v, dpsi = np.empty(_CHUNK), np.empty(_CHUNK), np.empty(_CHUNK), np.empty(_CHUNK)
     n, x, z = np.empty(_CHUNK), np.empty(_CHUNK), np.empty(_CHUNK)
-    large = np.empty(_CHUNK, dtype=np.bool_)
+    large, psi0 = np.empty(_CHUNK, dtype=np.bool_), np.empty(_CHUNK)
     for first in range(0, total, _CHUNK):
         lanes = min(_CHUNK, total - first)
         for j in range(lanes):
             m = first + j
             n_target[j], v_target[j] = _targets(command, bias, p, m)
-            psi0 = state[m, _PSI]
-            c0[j], s0[j] = math.cos(psi0), math.sin(psi0)
+            psi0[j] = state[m, _PSI]
             x[j], z[j], v[j], dpsi[j], n[j] = (state[m, _X], state[m, _Z], state[m, _V], 0.0,
                                                state[m, _N])
             wr0[j], wr1[j], large[j] = wind_rate[m, 0], wind_rate[m, 1], False
+        # The start heading's cos and sin in SIMD lanes (C-library calls took over a third
+        # of the step), ``step_one_body``'s values to the bit.
+        sincos_into(psi0[:lanes], c0[:lanes], s0[:lanes])
         t = 0.0
         for _ in range(n_sub):
             for j in range(lanes):
