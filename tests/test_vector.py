@@ -115,18 +115,66 @@ def test_vecenv_outputs_have_sb3_types_and_stay_in_bounds():
         assert all(space.contains(o) for o in obs)
 
 
-def test_each_sub_env_gets_an_info_dict_of_its_own_every_step():
-    """SB3 wrappers write into the infos of some sub-envs (VecNormalize, VecMonitor): a
-    write must reach that sub-env's info only, and never the next step's."""
-    vec = CoopVecEnv(n_teams=2, seed=0, plan_pool=2, scenario="random", plant="point_mass")
+def test_done_sub_envs_get_infos_of_their_own_and_flying_ones_a_read_only_empty_one():
+    """SB3's wrappers write into the infos of sub-envs that are done (VecNormalize,
+    VecMonitor, VecFrameStack): each of those is a dict of its own, a write reaches that one
+    only and never the next step's. The others share one empty info that refuses any change
+    loudly, so nothing written there can leak into another sub-env's."""
+    import copy
+    import pickle
+
+    from uav_coop_env.vector import FLYING_INFO
+
+    vec = CoopVecEnv(n_teams=2, seed=5, scenario=near_scenario(), plant="point_mass",
+                     action_mode="residual", max_cycles=300)
     vec.reset()
     actions = np.zeros((8, 2), dtype=np.float32)
-    first = vec.step(actions)[3]
-    assert len({id(info) for info in first}) == 8
-    first[0]["written"] = True
-    second = vec.step(actions)[3]
-    assert all("written" not in info for info in first[1:] + second)
-    assert not {id(info) for info in first} & {id(info) for info in second}
+    done_infos = []
+    for _ in range(320):
+        _, _, done, infos = vec.step(actions)
+        for k, info in enumerate(infos):
+            assert (info is FLYING_INFO) == (not done[k])
+        mine = [info for k, info in enumerate(infos) if done[k]]
+        assert len({id(info) for info in mine}) == len(mine)
+        for info in mine:
+            info["written"] = True
+        done_infos.extend(mine)
+    assert len(done_infos) >= 8 and "written" not in FLYING_INFO
+    assert len({id(info) for info in done_infos}) == len(done_infos)  # never one reused
+    for change in (lambda d: d.__setitem__("x", 1), lambda d: d.update(x=1),
+                   lambda d: d.setdefault("x", 1), lambda d: d.pop("x", None),
+                   lambda d: d.popitem(), lambda d: d.clear(), lambda d: d.__delitem__("x"),
+                   lambda d: d.__ior__({"x": 1})):
+        with pytest.raises(TypeError, match="read-only empty dict.*dict\\(info\\)"):
+            change(FLYING_INFO)
+    assert FLYING_INFO == {} and isinstance(FLYING_INFO, dict)
+    own = FLYING_INFO.copy()
+    own["x"] = 1
+    assert type(own) is dict and FLYING_INFO == {}
+    assert pickle.loads(pickle.dumps(FLYING_INFO)) is FLYING_INFO
+    assert copy.deepcopy([FLYING_INFO])[0] is FLYING_INFO
+
+
+def test_sb3_wrappers_run_over_the_vecenv_through_ends_and_resets():
+    """VecMonitor and VecNormalize write into the done sub-envs' infos; over episodes that
+    end and auto-reset they run, and VecMonitor's episode lengths are the steps flown."""
+    from stable_baselines3.common.vec_env import VecMonitor, VecNormalize
+
+    vec = VecNormalize(VecMonitor(CoopVecEnv(n_teams=2, seed=5, scenario=near_scenario(),
+                                             plant="point_mass", action_mode="residual",
+                                             max_cycles=300)))
+    vec.reset()
+    lengths = np.zeros(vec.num_envs, dtype=int)
+    episodes = 0
+    for _ in range(320):
+        _, _, done, infos = vec.step(np.zeros((vec.num_envs, 2), dtype=np.float32))
+        lengths += 1
+        for k in np.flatnonzero(done):
+            assert infos[k]["episode"]["l"] == lengths[k]
+            assert infos[k]["terminal_observation"].shape == vec.observation_space.shape
+            lengths[k] = 0
+            episodes += not infos[k].get("padding", False)
+    assert episodes >= 8
 
 
 def test_pool_episodes_draw_fresh_wind_and_bias():

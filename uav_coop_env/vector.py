@@ -21,6 +21,10 @@ observation of the team's next episode (SB3's convention), the infos of that ste
 change, min separation, success; None where undefined: spread and heading unless every UAV
 arrived) and agent 0's info ``"is_success"``.
 
+**Infos**: a sub-env that flies on gets ``FLYING_INFO``, one empty dict shared by all of
+them that refuses changes (``TypeError``; copy it to add keys); a sub-env that is done gets a
+dict of its own, which SB3's wrappers may write into.
+
 **Seeding**: ``seed(s)`` (or ``seed=`` at construction) makes team b's episodes those of
 ``uav_coop_v0`` reset with ``seed=s + b`` and then without a seed (the VecEnv/ParallelEnv
 equivalence test holds this). ``plan_pool > 0`` draws each episode's geometry from a pool
@@ -32,7 +36,6 @@ from __future__ import annotations
 
 import time
 from collections.abc import Sequence
-from itertools import repeat
 from typing import Any
 
 import numpy as np
@@ -52,8 +55,36 @@ from uav_coop_env.env_config import EnvConfig
 from uav_coop_env.parallel_env import check_seed, finite_or_none
 from uav_coop_env.plan_pool import PlanPool
 
-#: What a step's info starts as (each sub-env gets a copy; never handed out itself).
-_NO_INFO: dict[str, Any] = {}
+
+class FlyingInfo(dict):
+    """The info of a sub-env that flies on this step: empty, and one object shared by all of
+    them, so it refuses every change (``TypeError``); ``dict(info)`` or ``info.copy()`` is a
+    plain dict to add to. Read like any empty dict (``get``, ``in``, ``len``, iteration).
+
+    Why shared: at 16,384 sub-envs a fresh dict each, made and freed every step, cost a tenth
+    of the step. Stable-Baselines3's wrappers write only into the infos of sub-envs that are
+    done (``terminal_observation``, ``episode``), and those get dicts of their own."""
+
+    __slots__ = ()
+
+    def _refuse(self, *args: Any, **kwargs: Any) -> Any:
+        raise TypeError("CoopVecEnv: the info of a sub-env that flies on is one read-only empty "
+                        "dict shared by all of them; copy it first (dict(info)) to add keys")
+
+    __setitem__ = __delitem__ = __ior__ = _refuse
+    update = setdefault = pop = popitem = clear = _refuse
+
+    def __reduce__(self) -> tuple[Any, ...]:
+        return (_flying_info, ())
+
+
+def _flying_info() -> FlyingInfo:
+    """The one ``FlyingInfo`` (what an unpickled one becomes)."""
+    return FLYING_INFO
+
+
+#: Every flying sub-env's info, every step.
+FLYING_INFO = FlyingInfo()
 
 
 class CoopVecEnv(VecEnv):
@@ -154,9 +185,9 @@ class CoopVecEnv(VecEnv):
         # ones no longer flying read zeros, in place (np.where would copy every agent's).
         obs = res.observations
 
-        # A new dict per sub-env (SB3 wrappers write into some), made by copying an empty
-        # one: ~20 % cheaper than a comprehension of literals at 16,384 sub-envs.
-        infos: list[dict[str, Any]] = [*map(dict.copy, repeat(_NO_INFO, self.num_envs))]
+        # Sub-envs that fly on share one read-only empty info (FlyingInfo); each that is done
+        # gets a dict of its own below.
+        infos: list[dict[str, Any]] = [FLYING_INFO] * self.num_envs
         zeros = np.zeros(obs.shape[2], dtype=np.float32)
         elapsed = round(time.perf_counter() - self._started, 6)
         ended = np.flatnonzero(dones)
@@ -167,7 +198,7 @@ class CoopVecEnv(VecEnv):
             infos[k] = {"terminal_observation": zeros, "padding": True}
         for k in ended[was_flying].tolist():
             b, i = divmod(k, n)
-            info = infos[k]
+            info = infos[k] = {}
             info["terminal_observation"] = obs[b, i].copy()
             if res.truncated[b, i]:
                 info["TimeLimit.truncated"] = True
