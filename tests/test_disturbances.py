@@ -169,3 +169,57 @@ def test_the_gusts_draws_are_the_generators_uniform_draws_to_the_bit():
         for got, expected in zip((amplitude, duration, direction), want, strict=True):
             np.testing.assert_array_equal(got, expected)
         assert new.random() == old.random()  # and the generator is left where it was
+
+
+def _numpy_wind(shape, mean, axes, sigma, outputs, time_s, gusts):
+    """The wind written out in numpy, one array operation at a time (the formulas of
+    ``_wind_kernel``, as the disturbances computed them before it): the reference its
+    compiled pass must equal to the bit."""
+    wind = np.zeros(shape + (3,))
+    wind[..., :2] = mean[:, None, :]
+    cos_a, sin_a = axes[:, 0, None], axes[:, 1, None]
+    if outputs:
+        u, v, w = (sigma[k] * outputs[k] for k in range(3))
+        wind[..., 0] += u * cos_a - v * sin_a
+        wind[..., 1] += u * sin_a + v * cos_a
+        wind[..., 2] += w
+    if gusts:
+        start, duration, amplitude, direction = gusts
+        local = time_s[:, None] - start
+        inside = (local >= 0) & (local <= duration)
+        shape = 0.5 * (1.0 - np.cos(2.0 * np.pi * np.clip(local / duration, 0, 1)))
+        speed = np.where(inside, amplitude * shape, 0.0)
+        wind[..., 0] += speed * np.cos(direction)
+        wind[..., 1] += speed * np.sin(direction)
+    return wind
+
+
+@pytest.mark.parametrize("turbulence, gusts", [(True, True), (True, False), (False, True)])
+def test_the_compiled_wind_is_the_numpy_formulas_to_the_bit(turbulence, gusts):
+    from uav_coop_env.disturbances._wind_kernel import wind_into
+    from uav_coop_env.disturbances.model import NO_ROWS
+
+    rng = np.random.default_rng(7)
+    b, n = 300, 5
+    mean = rng.normal(0.0, 5.0, (b, 2))
+    a = rng.uniform(0, 2 * np.pi, b)
+    axes = np.stack([np.cos(a), np.sin(a)], axis=1)
+    sigma = np.array([1.5, 1.2, 0.8])
+    outputs = [rng.normal(size=(b, n)) for _ in range(3)] if turbulence else []
+    time_s = rng.uniform(0.0, 300.0, b)
+    # Gusts before, inside (its edges included) and after the instant.
+    start = time_s[:, None] - rng.uniform(-5.0, 15.0, (b, n))
+    duration = rng.uniform(1.0, 10.0, (b, n))
+    start[:3, 0] = time_s[:3]                      # at its start
+    start[3:6, 1] = time_s[3:6] - duration[3:6, 1]  # at its end
+    gust_arrays = [start, duration, rng.uniform(0, 15, (b, n)),
+                   rng.uniform(0, 2 * np.pi, (b, n))] if gusts else []
+    got = np.empty((b, n, 3))
+    wind_into(got, mean, axes, sigma, *(outputs or [NO_ROWS] * 3), time_s,
+              *(gust_arrays or [NO_ROWS] * 4))
+    want = _numpy_wind((b, n), mean, axes, sigma, outputs, time_s, gust_arrays)
+    np.testing.assert_array_equal(got, want)
+    if gusts:  # and the gusts are there: some inside, some not
+        calm = _numpy_wind((b, n), mean, axes, sigma, outputs, time_s, [])
+        inside = np.abs(got[..., :2] - calm[..., :2]).max(axis=-1) > 0
+        assert 0.2 < inside.mean() < 0.9

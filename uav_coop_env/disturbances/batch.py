@@ -12,8 +12,8 @@ few array operations over all of them, with the same numbers to the bit:
   steps in one call, so each episode draws the normals of many steps at once into a buffer,
   up to (and including) the first step at which one of its gusts can end; the gust is drawn
   at that step as the model draws it, and the buffer refills after it.
-* **the same arithmetic**: the filter step, the turbulence and the gust shapes are the
-  functions of ``model.py``, applied to the stacked arrays.
+* **the same arithmetic**: the filter step and the wind (``model.py``'s functions and
+  ``_wind_kernel.wind_into``) applied to the stacked arrays.
 
 ``tests/test_disturbance_batch.py`` holds the winds equal to those of B separate models.
 """
@@ -23,13 +23,14 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import NDArray
 
+from uav_coop_env.disturbances._wind_kernel import wind_into
 from uav_coop_env.disturbances.model import (
+    NO_ROWS,
     DisturbanceModel,
-    add_gusts,
-    add_turbulence,
     filter_step,
     gust_draws,
     next_gusts_into,
+    turbulence_outputs,
 )
 from uav_coop_env.disturbances.sample import Disturbance
 
@@ -165,15 +166,14 @@ class EpisodeDisturbances:
                                 self._gusts, self._gust_airspeed_mps)
 
     def _wind_at_now(self, sel: Episodes, count: int) -> NDArray[np.float64]:
-        wind = np.zeros((count,) + self._current.shape[1:])
-        wind[..., :2] = self._mean_wind[sel, None, :]
-        if self._filters:
-            add_turbulence(wind, [s[sel] for s in self._states], self._filters, self.sigma_mps,
-                           self._axes[sel, 0, None], self._axes[sel, 1, None])
-        if self._gust_on:
-            g = self._gust
-            add_gusts(wind, self.time_s[sel, None], g["start"][sel], g["duration"][sel],
-                      g["amp"][sel], g["dir"][sel])
+        """``(count, N, 3)`` wind of the episodes ``sel`` now (``wind_into``, the model's)."""
+        wind = np.empty((count,) + self._current.shape[1:])
+        g = self._gust
+        gusts = ((g["start"][sel], g["duration"][sel], g["amp"][sel], g["dir"][sel])
+                 if self._gust_on else (NO_ROWS, NO_ROWS, NO_ROWS, NO_ROWS))
+        wind_into(wind, self._mean_wind[sel], self._axes[sel], self.sigma_mps,
+                  *turbulence_outputs([s[sel] for s in self._states], self._filters),
+                  self.time_s[sel], *gusts)
         return wind
 
     def step(self, idx: NDArray[np.intp] | None = None) -> Disturbance:

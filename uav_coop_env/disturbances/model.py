@@ -15,6 +15,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from uav_coop_env.angles import heading_vector
+from uav_coop_env.disturbances._wind_kernel import wind_into
 from uav_coop_env.disturbances.dryden import (
     SEVERITIES,
     DiscreteFilter,
@@ -156,30 +157,21 @@ def filter_step(state: NDArray[np.float64], filt: DiscreteFilter,
     return rows_times(state, filt.ad.T) + rows_times(noise, filt.chol_q.T)
 
 
-def add_turbulence(wind: NDArray[np.float64], states: list[NDArray[np.float64]],
-                   filters: tuple[DiscreteFilter, ...] | list[DiscreteFilter],
-                   sigma_mps: NDArray[np.float64], cos_a: float | NDArray[np.float64],
-                   sin_a: float | NDArray[np.float64]) -> None:
-    """Add the turbulence of filter ``states`` (u along the mean wind at angle a, v across
-    it, w up) to ``wind`` ``(..., N, 3)`` in place; cos a and sin a broadcast against
-    ``(..., N)``."""
-    u, v, w = (sigma_mps[k] * rows_times(states[k], filters[k].c) for k in range(3))
-    wind[..., 0] += u * cos_a - v * sin_a
-    wind[..., 1] += u * sin_a + v * cos_a
-    wind[..., 2] += w
+#: What ``wind_into`` takes for the turbulence or the gusts that are off: no rows.
+NO_ROWS = np.zeros((0, 0))
+NO_ROWS.flags.writeable = False
 
 
-def add_gusts(wind: NDArray[np.float64], time_s: float | NDArray[np.float64],
-              start: NDArray[np.float64],
-              duration: NDArray[np.float64], amplitude: NDArray[np.float64],
-              direction: NDArray[np.float64]) -> None:
-    """Add each UAV's 1-cosine gust (``GustConfig``) at ``time_s`` to ``wind`` in place."""
-    local = time_s - start
-    inside = (local >= 0) & (local <= duration)
-    shape = 0.5 * (1.0 - np.cos(2.0 * np.pi * np.clip(local / duration, 0, 1)))
-    speed = np.where(inside, amplitude * shape, 0.0)
-    wind[..., 0] += speed * np.cos(direction)
-    wind[..., 1] += speed * np.sin(direction)
+def turbulence_outputs(states: list[NDArray[np.float64]],
+                       filters: tuple[DiscreteFilter, ...] | list[DiscreteFilter]
+                       ) -> tuple[NDArray[np.float64], NDArray[np.float64],
+                                  NDArray[np.float64]]:
+    """The u, v and w filters' outputs ``(B, N)`` (unit intensity) for ``wind_into``, or
+    three ``NO_ROWS`` without turbulence."""
+    if not filters:
+        return NO_ROWS, NO_ROWS, NO_ROWS
+    return (rows_times(states[0], filters[0].c), rows_times(states[1], filters[1].c),
+            rows_times(states[2], filters[2].c))
 
 
 class DisturbanceModel:
@@ -235,14 +227,15 @@ class DisturbanceModel:
 
     # ------------------------------------------------------------------------------------
     def _wind_at_now(self) -> NDArray[np.float64]:
-        """``(B, N, 3)`` wind (w_x, w_z, w_up) at the current time."""
-        wind = np.zeros(self.shape + (3,))
-        wind[..., :2] = self.config.wind_mps
-        if self._filters:
-            add_turbulence(wind, self._states, self._filters, self.sigma_mps, *self.wind_axes)
-        if self._gust_on:
-            add_gusts(wind, self.time_s, self._gust_start, self._gust_duration,
-                      self._gust_amp, self._gust_dir)
+        """``(B, N, 3)`` wind (w_x, w_z, w_up) at the current time (``wind_into``)."""
+        b = self.shape[0]
+        wind = np.empty(self.shape + (3,))
+        gusts = ((self._gust_start, self._gust_duration, self._gust_amp, self._gust_dir)
+                 if self._gust_on else (NO_ROWS, NO_ROWS, NO_ROWS, NO_ROWS))
+        wind_into(wind, np.tile(self.config.wind_mps, (b, 1)),
+                  np.tile(np.asarray(self.wind_axes, dtype=float), (b, 1)), self.sigma_mps,
+                  *turbulence_outputs(self._states, self._filters), np.full(b, self.time_s),
+                  *gusts)
         return wind
 
     def _advance(self) -> None:
