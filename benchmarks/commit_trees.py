@@ -6,6 +6,7 @@ script run in a fresh interpreter against one of them.
 
 from __future__ import annotations
 
+import os
 import subprocess
 import sys
 import tempfile
@@ -42,10 +43,13 @@ def commit_trees(commits: dict[str, str]) -> Iterator[tuple[dict[str, Path], Pat
 
 def run_script(code: str, args: list[str], cwd: Path, pythonpath: Path | str = "") -> str:
     """Run ``python -c code *args`` in ``cwd`` with only ``pythonpath`` on the path (no
-    checkout's package but the one the script puts first); its stdout, or SystemExit with
+    checkout's package but the one the script puts first), in this process's environment
+    otherwise (variables such as ``OPENBLAS_CORETYPE`` choose the BLAS kernels, whose
+    rounding the learned policies' evaluations depend on); its stdout, or SystemExit with
     the end of its stderr."""
+    env = {**os.environ, "PYTHONPATH": str(pythonpath)}
     done = subprocess.run([sys.executable, "-c", code, *args], capture_output=True, text=True,
-                          cwd=cwd, env={"PYTHONPATH": str(pythonpath), "PATH": "/usr/bin:/bin"})
+                          cwd=cwd, env=env)
     if done.returncode:
         raise SystemExit(done.stderr[-2000:])
     return done.stdout

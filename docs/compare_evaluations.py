@@ -53,8 +53,9 @@ def without_timings(summary: str) -> str:
     lines, column = [], None
     for line in summary.splitlines():
         cells = line.split("|")
-        if "ms / decision" in cells:
-            column = cells.index("ms / decision")
+        names = [cell.strip() for cell in cells]
+        if "ms / decision" in names:
+            column = names.index("ms / decision")
         elif column is not None and len(cells) > column and re.search(r"\d", cells[column]):
             cells[column] = " "
         elif not line.startswith("|"):
