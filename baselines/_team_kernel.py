@@ -25,6 +25,8 @@ from uav_coop_env.angles import rotate_unit, small_turn, wrap_to_pi_into
 from uav_coop_env.atmosphere import GRAVITY_MPS2 as G
 
 CPSO, PSO = 0, 1
+#: Particles a vector register holds (AVX-512: 8 doubles; AVX2 machines take two of 4).
+_LANES = 8
 
 
 class TeamProblem(NamedTuple):
@@ -78,16 +80,17 @@ def _distance(dx, dz, fast):
 
 
 @njit(cache=True, inline="always")
-def _track_slot(px, pz, psi, sx, sz, best2, at_psi, slot_x, slot_z):
+def _track_slot(px, pz, psi, sx, sz, best2, at_psi, row, slot_x, slot_z):
     """The closest approach to the slot (sx, sz) so far: where the particles' positions
     ``px``, ``pz`` (P,) are nearer than ``best2`` (squared, m^2), it and the heading and the
-    position there (``at_psi``, ``slot_x``, ``slot_z``) take the new values."""
+    position there (row ``row`` of ``at_psi`` (N, P), ``slot_x``, ``slot_z``) take the new
+    values."""
     for p in range(px.shape[0]):
         x_p, z_p = px[p], pz[p]
         d2 = (x_p - sx) ** 2 + (z_p - sz) ** 2
         better = d2 < best2[p]
         best2[p] = d2 if better else best2[p]
-        at_psi[p] = psi[p] if better else at_psi[p]
+        at_psi[row, p] = psi[p] if better else at_psi[row, p]
         slot_x[p] = x_p if better else slot_x[p]
         slot_z[p] = z_p if better else slot_z[p]
 
@@ -129,18 +132,22 @@ def _predict(xt, q, pos, v_end, psi_end, slot_dist, slot_psi, slot_bearing, fast
         best2[:] = math.inf
         slot_x[:], slot_z[:] = pose[i, 0], pose[i, 1]
         sx, sz = slots[i, 0], slots[i, 1]
-        overload, rate, at_psi = xt[i], xt[n_uav + i], slot_psi[i]
+        # The particles' overloads are row i of xt, their speed rates row n_uav + i. The
+        # loops index xt and pos in full rather than through row views: numba counts the
+        # references of every view it makes (two atomic calls each), and the horizon loop
+        # made ~300 views an evaluation: 1.2 us of the 3 us an evaluation of one particle
+        # took. The arithmetic is the same.
+        rate_row = n_uav + i
         track = terminal[i]
         for k in range(horizon):
             ff = feedforward[k, i]
-            row_x, row_z = pos[k, i, 0], pos[k, i, 1]
             if not exact_possible:
                 # The turn and the move below in one pass (the same arithmetic per particle):
                 # one loop's overhead a step instead of two. The move is written out in both
                 # (an inlined helper that writes the arrays kept these loops from vectorising:
                 # an evaluation took 3x as long).
                 for p in range(n_p):
-                    n_k = min(n_max, max(-n_max, overload[p] + ff))
+                    n_k = min(n_max, max(-n_max, xt[i, p] + ff))
                     vp = v[p]
                     a = dt * G * n_k / vp
                     sin_a, cos_a = _turn_series(a, fast)
@@ -150,13 +157,13 @@ def _predict(xt, q, pos, v_end, psi_end, slot_dist, slot_psi, slot_bearing, fast
                     x_p = px[p] + dt * (vp * cp + wx)
                     z_p = pz[p] + dt * (vp * sp + wz)
                     px[p], pz[p] = x_p, z_p
-                    v[p] = min(v_max, max(v_min, vp + dt * rate[p]))
-                    row_x[p], row_z[p] = x_p, z_p
+                    v[p] = min(v_max, max(v_min, vp + dt * xt[rate_row, p]))
+                    pos[k, i, 0, p], pos[k, i, 1, p] = x_p, z_p
                 if track:
-                    _track_slot(px, pz, psi, sx, sz, best2, at_psi, slot_x, slot_z)
+                    _track_slot(px, pz, psi, sx, sz, best2, slot_psi, i, slot_x, slot_z)
                 continue
             for p in range(n_p):
-                n_k = min(n_max, max(-n_max, overload[p] + ff))
+                n_k = min(n_max, max(-n_max, xt[i, p] + ff))
                 a = dt * G * n_k / v[p]
                 turn[p] = a
                 # rotate_unit's series branch, inlined so the loop stays call-free.
@@ -175,10 +182,10 @@ def _predict(xt, q, pos, v_end, psi_end, slot_dist, slot_psi, slot_bearing, fast
                 x_p = px[p] + dt * (vp * cp + wx)
                 z_p = pz[p] + dt * (vp * sp + wz)
                 px[p], pz[p] = x_p, z_p
-                v[p] = min(v_max, max(v_min, vp + dt * rate[p]))
-                row_x[p], row_z[p] = x_p, z_p
+                v[p] = min(v_max, max(v_min, vp + dt * xt[rate_row, p]))
+                pos[k, i, 0, p], pos[k, i, 1, p] = x_p, z_p
             if track:
-                _track_slot(px, pz, psi, sx, sz, best2, at_psi, slot_x, slot_z)
+                _track_slot(px, pz, psi, sx, sz, best2, slot_psi, i, slot_x, slot_z)
         v_end[i, :], psi_end[i, :] = v, psi
         if track:  # one atan2 per UAV, at its predicted closest approach
             for p in range(n_p):
@@ -202,11 +209,25 @@ def team_cost(x, mode, q):
 def team_cost_of_columns(xt, mode, q, fast):
     """``team_cost`` of the particles as columns, ``xt`` ``(2N, P)``; ``fast``: the fast
     kernel's arithmetic (``_turn_series``, ``_distance``)."""
+    # The particle loops run over a whole number of vector lanes (_LANES): the particles
+    # beyond the last whole vector otherwise run one at a time, in every one of the ~100
+    # loops an evaluation has, and the 4 of 100 cost as much as ~25 in vectors. The padding
+    # repeats particle 0 and its costs are dropped; each particle's arithmetic is unchanged.
+    n_p = xt.shape[1]
+    lanes = -(-n_p // _LANES) * _LANES
+    if lanes != n_p:
+        padded = np.empty((xt.shape[0], lanes))
+        for j in range(xt.shape[0]):
+            for p in range(n_p):
+                padded[j, p] = xt[j, p]
+            for p in range(n_p, lanes):
+                padded[j, p] = xt[j, 0]
+        xt = padded
     # Each branch inlines the body with a constant switch, which the compiler folds: a
     # switch read inside the particle loops would keep them from vectorising.
     if fast:
-        return _team_cost_body(xt, mode, q, True)
-    return _team_cost_body(xt, mode, q, False)
+        return _team_cost_body(xt, mode, q, True)[:n_p]
+    return _team_cost_body(xt, mode, q, False)[:n_p]
 
 
 @njit(cache=True, error_model="numpy", inline="always")
@@ -274,9 +295,9 @@ def _team_cost_body(xt, mode, q, fast):  # noqa: C901 (one compiled pass: splitt
             if flying[i] and flying[j]:
                 closest2[:] = math.inf
                 for k in range(horizon):
-                    xi, zi, xj, zj = pos[k, i, 0], pos[k, i, 1], pos[k, j, 0], pos[k, j, 1]
                     for p in range(n_p):
-                        dx, dz = xi[p] - xj[p], zi[p] - zj[p]
+                        dx = pos[k, i, 0, p] - pos[k, j, 0, p]
+                        dz = pos[k, i, 1, p] - pos[k, j, 1, p]
                         closest2[p] = min(closest2[p], dx * dx + dz * dz)
                 for p in range(n_p):
                     closest = math.sqrt(closest2[p])

@@ -23,6 +23,7 @@ from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
+from numba import njit
 
 from uav_coop_env.atmosphere import GRAVITY_MPS2
 from uav_coop_env.dubins_path import shortest_path
@@ -93,8 +94,10 @@ class AuthorityReplanner:
         c = self.config
         flying = np.array([a in env.agents for a in env.possible_agents])
         executed = env.executed_commands[:, 0]
-        limited = flying & (np.abs(executed) < np.abs(commanded) - c.detect_margin)
-        self._limited_steps = np.where(limited, self._limited_steps + 1, 0)
+        if not _count_limited_steps(self._limited_steps, flying, executed,
+                                    np.ascontiguousarray(commanded, dtype=np.float64),
+                                    float(c.detect_margin), int(c.detect_steps)):
+            return
         for i in np.flatnonzero(self._limited_steps >= c.detect_steps).tolist():
             authority = float(abs(executed[i]))
             if i not in self._paths and self._plan_unflyable(env, i, authority):
@@ -181,3 +184,19 @@ class AuthorityReplanner:
             self._paths[i] = (table, float(proj.s[0, 0]))
             out[i] = (table, proj)
         return out
+
+
+# Compiled: this runs every decision step of Guidance and Dubins-CPSO, where numpy's handful
+# of array operations on a few numbers took ~5 us of a 0.2 ms decision.
+@njit(cache=True)
+def _count_limited_steps(steps, flying, executed, commanded, margin, detect_steps):
+    """Count, per UAV, the consecutive steps in which a flying UAV's executed |n_z| was below
+    its commanded |n_z| by more than ``margin``, in ``steps`` ``(N,)`` int64 (in place; reset
+    to 0 by a step that was not limited). Returns whether any count reached
+    ``detect_steps``."""
+    due = False
+    for i in range(steps.size):
+        limited = flying[i] and abs(executed[i]) < abs(commanded[i]) - margin
+        steps[i] = steps[i] + 1 if limited else 0
+        due |= steps[i] >= detect_steps
+    return due

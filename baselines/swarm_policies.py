@@ -49,14 +49,13 @@ from typing import Any
 
 import numpy as np
 
-from baselines._fast_team_kernel import optimise_team_fast
-from baselines._team_kernel import CPSO, PSO, TeamProblem, optimise_team, swarm_bounds
+from baselines._decision_kernel import solve_team_exact, solve_team_fast
+from baselines._team_kernel import CPSO, PSO
 from baselines.policy import actions_from_commands
 from baselines.replan import AuthorityReplanner, ReplanConfig
 from baselines.swarm import SwarmConfig
 from uav_coop_env.atmosphere import GRAVITY_MPS2
 from uav_coop_env.config_fields import check_range, require_positive
-from uav_coop_env.metrics import TRIM_OVERLOAD
 
 #: The compiled swarms a planner can decide with (``SwarmPlannerConfig.kernel``).
 KERNELS = ("exact", "fast")
@@ -179,68 +178,57 @@ class _SwarmPolicy:
         self._slots = np.array([u.slot for u in env.plan.uavs])
         #: The plan's common arrival time, s (the plan adds up its paths' lengths to give it).
         self._planned_arrival_s = env.plan.arrival_time_s
-
-    def _bounds(self, env: Any, window: float | None, offset: np.ndarray | None,
-                speed_cap: np.ndarray | None = None):
-        """The decision's search box (``_team_kernel.swarm_bounds``); the window is around
-        the previous command, from the first step on (the episode starts from trim)."""
-        lim = env.limits
+        #: ``(2,)`` the ring's centre, m, and the swarm's parameters (``SwarmConfig``).
+        self._centre = np.asarray(env.scenario.target, dtype=float)
+        self._swarm_params = self.config.swarm.as_array()
+        # What a decision without a feed-forward or a speed cap passes (read-only to the
+        # kernel; made once, not every step).
         n_uav = len(env.possible_agents)
-        v_min, v_max = lim.speed_range_mps
-        last = (np.full(n_uav, TRIM_OVERLOAD) if self._last is None
-                else np.ascontiguousarray(self._last[:n_uav]))
-        return swarm_bounds(
-            env.airspeeds, last, math.nan if window is None else float(window),
-            np.zeros(n_uav) if offset is None else offset,
-            np.full(n_uav, v_max) if speed_cap is None else speed_cap,
-            float(lim.max_overload), float(v_min), float(self.config.max_speed_rate_mps2),
-            float(env.unwrapped.config.dt))
+        self._no_feedforward = np.zeros((self.config.horizon_steps, n_uav))
+        self._no_offset = np.zeros(n_uav)
+        self._speed_limit = np.full(n_uav, float(env.limits.speed_range_mps[1]))
 
     def _solve(self, env: Any, target: np.ndarray, tangent: np.ndarray,
                heading_weight: np.ndarray,
                feedforward: np.ndarray | None, window: float | None, t_end: float,
-               terminal: np.ndarray, speed_cap: np.ndarray | None = None
+               terminal: np.ndarray, speed_cap: np.ndarray | None = None,
+               pose: np.ndarray | None = None, speed: np.ndarray | None = None
                ) -> dict[str, np.ndarray]:
-        """Optimise (compiled), remember the commanded decision (for the window and the
-        warm start), and turn it into actions."""
+        """Optimise (compiled: ``_decision_kernel``), remember the commanded decision (for
+        the search window and the warm start), and turn it into actions. The search box's
+        overloads lie within ``window`` of the previous command (from the first step on:
+        the episode starts from trim) and, with ``feedforward``, are offsets to its first
+        row. ``pose`` ``(N, 3)`` and ``speed`` ``(N,)``: ``env.poses`` and
+        ``env.airspeeds`` where the caller has read them already."""
         cfg = self.config
+        lim = env.limits
         n_uav = len(env.possible_agents)
-        h = cfg.horizon_steps
-        offset = None if feedforward is None else feedforward[0]
-        low, high = self._bounds(env, window, offset, speed_cap)
-        seeds = np.zeros((0, 2 * n_uav))
-        if self._last is not None:
-            seeds = self._last.copy()[None]
-            if offset is not None:
-                seeds[0, :n_uav] -= offset
-        flying = np.array([a in env.agents for a in env.possible_agents])
-        v_min, v_max = env.limits.speed_range_mps
-        ff = np.zeros((h, n_uav)) if feedforward is None else feedforward
-        problem = TeamProblem(
-            pose=np.ascontiguousarray(env.poses), speed=env.airspeeds, wind=env.wind_estimate,
-            dt=float(env.unwrapped.config.dt), horizon=int(h), v_min=float(v_min),
-            v_max=float(v_max), n_max=float(env.limits.max_overload),
-            target=np.ascontiguousarray(target), tangent=tangent, heading_weight=heading_weight,
-            flying=flying, feedforward=ff, safety=float(cfg.safety_distance_m),
-            collision=float(cfg.collision_distance_m),
-            separation_weight=float(cfg.separation_weight),
-            spread_weight=float(cfg.spread_weight_m_per_s),
-            crash_penalty=float(cfg.crash_penalty), t_end=float(t_end),
-            slots=self._slots,
-            centre=np.asarray(env.scenario.target, dtype=float), terminal=terminal)
-        budget = (cfg.swarm.particles, cfg.swarm.generations, cfg.swarm.as_array(), seeds,
-                  self._mode, problem)
-        if cfg.kernel == "fast":
-            key = int(self.rng.integers(0, 2**63 - 1))
-            best, _ = optimise_team_fast(key, low, high, *budget)
-        else:
-            best, _ = optimise_team(self.rng, low, high, *budget)
-        command = best.copy()
-        if offset is not None:
-            command[:n_uav] += offset
+        v_min, v_max = lim.speed_range_mps
+        pose = np.ascontiguousarray(env.poses if pose is None else pose)
+        speed = env.airspeeds if speed is None else speed
+        has_offset = feedforward is not None
+        fast = cfg.kernel == "fast"
+        # The fast kernel takes one key a decision from the policy's Generator, the exact
+        # one the Generator itself.
+        stream = int(self.rng.integers(0, 2**63 - 1)) if fast else self.rng
+        solve = solve_team_fast if fast else solve_team_exact
+        command, speed_cmd = solve(
+            stream, np.zeros(0) if self._last is None else self._last,
+            math.nan if window is None else float(window),
+            self._no_offset if feedforward is None else feedforward[0], has_offset,
+            self._speed_limit if speed_cap is None else speed_cap,
+            float(cfg.max_speed_rate_mps2), _SPEED_GAIN, cfg.swarm.particles,
+            cfg.swarm.generations, self._swarm_params, self._mode, pose, speed,
+            env.wind_estimate, float(env.unwrapped.config.dt), int(cfg.horizon_steps),
+            float(v_min), float(v_max), float(lim.max_overload),
+            np.ascontiguousarray(target), tangent, heading_weight,
+            np.array([a in env.agents for a in env.possible_agents]),
+            self._no_feedforward if feedforward is None else feedforward,
+            float(cfg.safety_distance_m), float(cfg.collision_distance_m),
+            float(cfg.separation_weight), float(cfg.spread_weight_m_per_s),
+            float(cfg.crash_penalty), float(t_end), self._slots, self._centre, terminal)
         self._last = command
-        speed = env.airspeeds + command[n_uav:] / _SPEED_GAIN
-        return actions_from_commands(env, command[:n_uav], speed)
+        return actions_from_commands(env, command[:n_uav], speed_cmd)
 
 
 class DubinsCPSOPolicy(_SwarmPolicy):
@@ -283,7 +271,6 @@ class DubinsCPSOPolicy(_SwarmPolicy):
         table = env.reference_table
         v0 = env.limits.nominal_speed_mps
         spacing = v0 * dt
-        s = env.path_progress.s
         h = cfg.horizon_steps
         n_uav = len(env.possible_agents)
         before = set(self.replanner.replanned)
@@ -303,31 +290,33 @@ class DubinsCPSOPolicy(_SwarmPolicy):
                 share = (env.time_s + h * dt - t_r) / max(arrival - t_r, dt)
                 target_s = progress + (lengths - progress) * share
         else:  # the paper's: H waypoints past the nearest one
-            target_s = (np.round(s / spacing) + h) * spacing
+            target_s = (np.round(env.path_progress.s / spacing) + h) * spacing
         wx, wz, wpsi = (v[0] for v in table.point(target_s[None]))  # new arrays
         for i, (own, proj) in replanned.items():  # a re-planned UAV aims along its new path
             aim = target_s[i] if cfg.schedule == "time" else (
                 (np.round(proj.s[0, 0] / spacing) + h) * spacing)
             x, z, psi = own.point(np.array([[aim]]))
             wx[i], wz[i], wpsi[i] = x[0, 0], z[0, 0], psi[0, 0]
+        pose, speed = np.ascontiguousarray(env.poses), env.airspeeds
         feedforward = None
         if cfg.curvature_feedforward:
             # The path's own turn along the predicted progress: n = V V0 kappa / g.
-            ahead = s[None, :] + spacing * np.arange(h)[:, None]
+            ahead = env.path_progress.s[None, :] + spacing * np.arange(h)[:, None]
             kappa = table.curvature(ahead[:, None, :])[:, 0, :]  # (H, N)
             for i, (own, proj) in replanned.items():
                 kappa[:, i] = [own.curvature(np.array([[proj.s[0, 0] + spacing * k]]))[0, 0]
                                for k in range(h)]
-            feedforward = env.airspeeds * v0 * kappa / GRAVITY_MPS2
+            feedforward = speed * v0 * kappa / GRAVITY_MPS2
         # The terminal phase starts by the distance to the slot itself, not along the path:
         # a UAV pushed far off its path (the projection then follows no longer) still gets it.
-        near = (np.hypot(*(env.poses[:, :2] - self._slots[:, :2]).T)
-                < cfg.terminal_heading_distance_m)
+        to_slot = pose[:, :2] - self._slots[:, :2]
+        near = np.hypot(to_slot[:, 0], to_slot[:, 1]) < cfg.terminal_heading_distance_m
         weight = np.where(near, cfg.terminal_heading_weight_m_per_rad,
                           cfg.heading_weight_m_per_rad)
         return self._solve(env, np.stack([wx, wz], axis=-1), wpsi, weight,
                            feedforward, cfg.max_overload_change, 0.0, near,
-                           speed_cap=self.replanner.speed_caps(env) if replanned else None)
+                           speed_cap=self.replanner.speed_caps(env) if replanned else None,
+                           pose=pose, speed=speed)
 
 
 #: Traditional PSO: CPSO's swarm without chaos, crossover or mutation (module docstring).

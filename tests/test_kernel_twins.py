@@ -508,6 +508,32 @@ def _wrap_array(angles, out):
     wrap_to_pi_into(angles, out)
 
 
+def test_absolute_actions_for_commands_equal_numpy_to_the_bit():
+    """The inverse of the absolute action mapping (``ParallelEnv.action_for_command``) against
+    its numpy definition: stack, clip in float64, cast; beyond the limits, NaN, -0.0, and the
+    round trip through ``commands_from_actions`` inside the limits."""
+    from uav_coop_env.action_mapping import absolute_actions_for_commands, commands_from_actions
+    from uav_coop_env.limits import VehicleLimits
+
+    limits = VehicleLimits()
+    v0, v_max = limits.nominal_speed_mps, limits.speed_range_mps[1]
+    rng = np.random.default_rng(5)
+    n_z, speed = rng.uniform(-3, 3, 400), rng.uniform(40.0, 160.0, 400)
+    n_z[:5], speed[5:8] = (np.nan, -0.0, 0.0, 1e300, -np.inf), (np.nan, np.inf, v0)
+    want = np.clip(np.column_stack([n_z / limits.max_overload, (speed - v0) / (v_max - v0)]),
+                   -1.0, 1.0).astype(np.float32)
+    got = absolute_actions_for_commands(n_z, speed, limits)
+    assert got.dtype == np.float32 and got.shape == (400, 2)
+    np.testing.assert_array_equal(got, want)
+    assert np.array_equal(np.signbit(got), np.signbit(want))
+    inside = rng.uniform(-1, 1, (50, 2))
+    back = commands_from_actions(inside, limits)
+    np.testing.assert_allclose(absolute_actions_for_commands(back[:, 0], back[:, 1], limits),
+                               inside, atol=1e-6)
+    with pytest.raises(ValueError, match="n_z and speed_mps"):
+        absolute_actions_for_commands(np.zeros(4), np.zeros(3), limits)
+
+
 def test_compiled_angle_wrap_equals_numpy_to_the_bit():
     """``wrap_scalar_to_pi`` (compiled kernels' wrap, with its shortcut inside one turn) and
     its array form ``wrap_to_pi_into`` against numpy's ``wrap_to_pi``, and

@@ -11,6 +11,7 @@ Either way the result is limited to the vehicle's overload and speed range.
 from __future__ import annotations
 
 import numpy as np
+from numba import njit
 from numpy.typing import NDArray
 
 from uav_coop_env.limits import VehicleLimits
@@ -53,3 +54,41 @@ def commands_from_actions(actions: NDArray[np.float64], limits: VehicleLimits,
     cmd[..., 0] = cmd[..., 0].clip(-n_max, n_max)
     cmd[..., 1] = cmd[..., 1].clip(v_min, v_max)
     return cmd
+
+
+
+def absolute_actions_for_commands(n_z: NDArray[np.float64], speed_mps: NDArray[np.float64],
+                                  limits: VehicleLimits) -> NDArray[np.float32]:
+    """``(N, 2)`` float32 absolute-mode actions that command the ``(N,)`` overloads ``n_z``
+    and airspeeds ``speed_mps`` (m/s): the inverse of ``commands_from_actions``' absolute
+    mode, each action clipped to [-1, 1] in float64 (NaN stays NaN), then rounded to
+    float32."""
+    n_z = np.ascontiguousarray(n_z, dtype=np.float64)
+    speed_mps = np.ascontiguousarray(speed_mps, dtype=np.float64)
+    if n_z.ndim != 1 or speed_mps.shape != n_z.shape:
+        raise ValueError(f"n_z and speed_mps must be (N,) arrays of one shape; got "
+                         f"{n_z.shape} and {speed_mps.shape}")
+    out = np.empty((n_z.size, 2), dtype=np.float32)
+    _absolute_actions_into(n_z, speed_mps, float(limits.max_overload),
+                           float(limits.nominal_speed_mps), float(limits.speed_range_mps[1]),
+                           out)
+    return out
+
+
+# Compiled: scripted planners call this every step, and numpy's stack, clip and cast of a
+# few numbers took ~5 us.
+@njit(cache=True)
+def _absolute_actions_into(n_z, speed_mps, n_max, v0, v_max, out):
+    for i in range(n_z.size):
+        out[i, 0] = _clip_unit(n_z[i] / n_max)
+        out[i, 1] = _clip_unit((speed_mps[i] - v0) / (v_max - v0))
+
+
+@njit(cache=True, inline="always")
+def _clip_unit(a):
+    """``a`` clipped to [-1, 1] as ``numpy.clip`` does it (NaN stays NaN)."""
+    if a < -1.0:
+        return -1.0
+    if a > 1.0:
+        return 1.0
+    return a

@@ -50,7 +50,7 @@ from gymnasium import spaces
 from pettingzoo import ParallelEnv
 
 from uav_coop_env._env_kernels import first_nonfinite_row
-from uav_coop_env.action_mapping import numeric_actions
+from uav_coop_env.action_mapping import absolute_actions_for_commands, numeric_actions
 from uav_coop_env.core import CoopCore
 from uav_coop_env.env_config import EnvConfig
 from uav_coop_env.rewards import TERMS
@@ -211,11 +211,7 @@ class raw_env(ParallelEnv):  # noqa: N801, D101 (PettingZoo naming; its __doc__ 
         ``speed_mps`` (the inverse of the action mapping; clipped to [-1, 1])."""
         if self.config.action_mode != "absolute":
             raise ValueError("action_for_command needs action_mode='absolute'")
-        lim = self.core.limits
-        v0, v_max = lim.nominal_speed_mps, lim.speed_range_mps[1]
-        a = np.column_stack([np.asarray(n_z, float) / lim.max_overload,
-                             (np.asarray(speed_mps, float) - v0) / (v_max - v0)])
-        return np.clip(a, -1.0, 1.0).astype(np.float32)
+        return absolute_actions_for_commands(n_z, speed_mps, self.core.limits)
 
     def reset(self, seed: int | None = None, options: dict | None = None):
         seed = check_seed(seed)
