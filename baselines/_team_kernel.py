@@ -124,6 +124,8 @@ def _predict(xt, q, pos, v_end, psi_end, slot_dist, slot_psi, slot_bearing, fast
     slot_x, slot_z = np.empty(n_p), np.empty(n_p)
     wx, wz = wind[0], wind[1]
     for i in range(n_uav):
+        if not flying[i]:  # the cost reads nothing of a UAV no longer flying
+            continue
         # (written so that a speed of zero or below, or NaN, also counts as possible)
         exact_possible = not dt * G * n_max <= 0.29 * min(v_min, speed[i])
         c0, s0 = math.cos(pose[i, 2]), math.sin(pose[i, 2])
@@ -290,9 +292,24 @@ def _team_cost_body(xt, mode, q, fast):  # noqa: C901 (one compiled pass: splitt
             cost[p] += spread_weight * (hi[p] - lo[p])
     crash = np.zeros(n_p, dtype=np.bool_)
     closest2 = np.empty(n_p)
+    # How far each UAV's predicted position can get from where it is within the horizon, m:
+    # every step moves it by dt * |V (cos, sin) + w| <= dt (V + |w|), V its speed now or at
+    # most v_max after. A pair farther apart now than both reaches plus the larger of the
+    # safety and collision distances (and 1 m for round-off) keeps every particle's every
+    # predicted separation beyond both: its terms add exactly 0 and no crash, so it is
+    # skipped (far apart is most pairs most of the time; the same bits either way).
+    wind_speed = math.sqrt(wind[0] * wind[0] + wind[1] * wind[1])
+    keep_out = max(safety, collision) + 1.0
     for i in range(n_uav):
         for j in range(i + 1, n_uav):
             if flying[i] and flying[j]:
+                # (NaN speeds give a NaN reach, and such a pair is never skipped)
+                fastest = ((v_max if speed[i] <= v_max else speed[i])
+                           + (v_max if speed[j] <= v_max else speed[j]))
+                reach = horizon * dt * (fastest + 2.0 * wind_speed)
+                if (math.hypot(pose[i, 0] - pose[j, 0], pose[i, 1] - pose[j, 1])
+                        > reach + keep_out):
+                    continue
                 closest2[:] = math.inf
                 for k in range(horizon):
                     for p in range(n_p):

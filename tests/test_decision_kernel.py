@@ -15,7 +15,7 @@ from baselines._fast_team_kernel import optimise_team_fast
 from baselines._team_kernel import CPSO, PSO, TeamProblem, optimise_team, swarm_bounds
 from baselines.replan import _count_limited_steps
 from baselines.swarm import SwarmConfig
-from tests.swarm_oracle import random_team_problem
+from tests.swarm_oracle import numpy_team_cost, random_team_problem
 from uav_coop_env.metrics import TRIM_OVERLOAD
 
 _SPEED_GAIN = 0.15
@@ -107,3 +107,34 @@ def test_limited_step_counter_matches_its_numpy_formula():
         want = np.where(limited, want + 1, 0)
         np.testing.assert_array_equal(steps, want)
         assert due == bool((want >= 3).any())
+
+
+@pytest.mark.parametrize("mode", [CPSO, PSO])
+def test_pairs_skipped_as_far_apart_are_those_no_particle_brings_near(mode):
+    """Two UAVs flying head-on at full speed close by 1,200 m over the horizon; the cost
+    skips a pair only when it is farther apart than every particle can close, so across the
+    distances where the separation penalty starts (1,700 m: 500 m left) the cost is the
+    numpy oracle's, which computes every pair."""
+    from baselines._team_kernel import team_cost
+
+    rng = np.random.default_rng(4)
+    x, args = random_team_problem(rng, 1.0, particles=48)
+    x[:, 2:4] = 0.0  # the two that meet fly straight (the rest of the decision random)
+    x[:, 6:8] = 1.5  # and speed up
+    fields = list(args)
+    fields[1] = np.full(4, 120.0)  # at v_max already
+    fields[2] = np.zeros(2)
+    fields[11] = np.array([True, True, True, True])
+    fields[13], fields[14] = 500.0, 50.0
+    for distance in (1650.0, 1690.0, 1699.0, 1701.0, 1710.0, 1760.0):
+        pose = np.array([[-9000.0, 0.0, 0.0], [9000.0, 0.0, 0.0],
+                         [0.0, 0.0, 0.0], [distance, 0.0, math.pi]])
+        fields[0] = pose
+        got = team_cost(np.ascontiguousarray(x), mode, TeamProblem(*fields))
+        want = numpy_team_cost(x, mode, *fields)
+        np.testing.assert_allclose(got, want, rtol=1e-12, atol=1e-9)
+        if distance < 1700.0:  # the penalty is there, so the pair was not skipped
+            unpenalised = fields.copy()
+            unpenalised[15] = 0.0  # separation_weight
+            assert (got > team_cost(np.ascontiguousarray(x), mode,
+                                    TeamProblem(*unpenalised))).all()
