@@ -56,7 +56,6 @@ def commands_from_actions(actions: NDArray[np.float64], limits: VehicleLimits,
     return cmd
 
 
-
 def absolute_actions_for_commands(n_z: NDArray[np.float64], speed_mps: NDArray[np.float64],
                                   limits: VehicleLimits) -> NDArray[np.float32]:
     """``(N, 2)`` float32 absolute-mode actions that command the ``(N,)`` overloads ``n_z``
