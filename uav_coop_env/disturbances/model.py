@@ -216,6 +216,10 @@ class DisturbanceModel:
             self.sigma_mps = np.zeros(3)
         a = np.deg2rad(config.wind_direction_deg)
         self.wind_axes = (np.cos(a), np.sin(a))  # (cos, sin) of the mean wind's direction
+        # ``wind_into``'s per-episode rows of the mean wind and its axes (the same for every
+        # episode of the model), made once rather than every step.
+        self._mean_rows = np.tile(np.asarray(config.wind_mps, dtype=float), (batch, 1))
+        self._axes_rows = np.tile(np.asarray(self.wind_axes, dtype=float), (batch, 1))
         g = config.gusts
         self._gust_on = g.rate_per_min > 0
         if self._gust_on:  # every UAV's first gust, as if one had just ended at t = 0
@@ -228,14 +232,12 @@ class DisturbanceModel:
     # ------------------------------------------------------------------------------------
     def _wind_at_now(self) -> NDArray[np.float64]:
         """``(B, N, 3)`` wind (w_x, w_z, w_up) at the current time (``wind_into``)."""
-        b = self.shape[0]
         wind = np.empty(self.shape + (3,))
         gusts = ((self._gust_start, self._gust_duration, self._gust_amp, self._gust_dir)
                  if self._gust_on else (NO_ROWS, NO_ROWS, NO_ROWS, NO_ROWS))
-        wind_into(wind, np.tile(self.config.wind_mps, (b, 1)),
-                  np.tile(np.asarray(self.wind_axes, dtype=float), (b, 1)), self.sigma_mps,
-                  *turbulence_outputs(self._states, self._filters), np.full(b, self.time_s),
-                  *gusts)
+        wind_into(wind, self._mean_rows, self._axes_rows, self.sigma_mps,
+                  *turbulence_outputs(self._states, self._filters),
+                  np.full(self.shape[0], self.time_s), *gusts)
         return wind
 
     def _advance(self) -> None:
