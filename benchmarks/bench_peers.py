@@ -13,6 +13,7 @@ Random actions; one torch thread for VMAS; our point mass unless the row says 6-
 | ParallelEnv, 6-DOF | env-steps/s, N = 4 | the same | >= 2x |
 | ParallelEnv, 6-DOF, Heun (``six_dof_heun``) | env-steps/s, N = 4 | the same | >= 2x |
 | ParallelEnv, 6-DOF, Adams-Bashforth (``six_dof_ab2``) | env-steps/s, N = 4 | the same | >= 2x |
+| ParallelEnv, 6-DOF, RK4 over 8 lanes (``six_dof_lanes``) | env-steps/s, N = 4 | the same | >= 2x |
 | CoopVecEnv, 256 agents | agent-steps/s | VMAS ``simple_spread``, 4 agents x 64 envs | >= 2x |
 | CoopVecEnv, 4096 agents | agent-steps/s | VMAS, 1024 envs | >= 1x |
 | CoopVecEnv, 16,384 agents (``--large``) | agent-steps/s | VMAS, 4096 envs | >= 1x |
@@ -113,7 +114,8 @@ def main() -> None:
              "VMAS 1024 envs", 1.0),
             ("CoopVecEnv 4096 agents, turbulence + gusts (agent-steps/s)",
              ours_vec(4096, **DISTURBED), ours_vec(4096), "ours without them", 0.5)]
-    cheaper = (("six_dof_heun", "Heun's integrator"), ("six_dof_ab2", "Adams-Bashforth"))
+    cheaper = (("six_dof_heun", "Heun's integrator"), ("six_dof_ab2", "Adams-Bashforth"),
+               ("six_dof_lanes", "RK4 over 8 lanes"))
     for k, (plant, integrator) in enumerate(c for c in cheaper if c[0] in PLANTS):
         # (the package measured may predate them: before_after.sh)
         rows.insert(2 + k, (f"ParallelEnv N=4, 6-DOF with {integrator} (env-steps/s)",

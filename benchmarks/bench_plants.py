@@ -5,7 +5,8 @@ Run: python benchmarks/bench_plants.py [--quick]
 Targets: point-mass >= 5,000,000/s at B*N = 4096; 6-DOF >= 100,000/s at 4096 and
 >= 10,000/s at 4 (the ParallelEnv case). Random commands within the limits, calm air; the
 figures include the Python-side validation of every call. "six_dof_heun" and "six_dof_ab2"
-are the 6-DOF with Heun's and the two-step Adams-Bashforth integrator instead of RK4.
+are the 6-DOF with Heun's and the two-step Adams-Bashforth integrator instead of RK4;
+"six_dof_lanes" the same RK4 as "six_dof", 8 bodies per vector instruction.
 
 Then the 6-DOF's accuracy for each integrator and internal step: the largest position
 difference over 12 km of flight (turns both ways at up to the overload limit, speed changes,
@@ -30,7 +31,8 @@ from uav_coop_env.plants import (
 )
 
 TARGETS = {("point_mass", 4096): 5e6,
-           **{(name, bodies): target for name in ("six_dof", "six_dof_heun", "six_dof_ab2")
+           **{(name, bodies): target
+              for name in ("six_dof", "six_dof_heun", "six_dof_ab2", "six_dof_lanes")
               for bodies, target in ((4096, 1e5), (4, 1e4))}}
 
 
@@ -51,14 +53,15 @@ def rate(plant, bodies: int, seconds: float) -> float:
 
 def position_error_m(internal_dt_s: float, integrator: str = "rk4",
                      reference_dt_s: float = 0.0025, distance_m: float = 12_000.0,
-                     reference_autopilot_substeps: int = 1) -> float:
+                     reference_autopilot_substeps: int = 1, kernel: str = "per_body") -> float:
     """Largest distance, over ``distance_m`` of flight of 4 UAVs, between the 6-DOF flown
-    by ``integrator`` at ``internal_dt_s`` and by RK4 at ``reference_dt_s`` with its
-    autopilot sampled every ``reference_autopilot_substeps`` substeps (the same commands
-    and air), m."""
+    by ``integrator`` (and ``kernel``) at ``internal_dt_s`` and by RK4 at ``reference_dt_s``
+    with its autopilot sampled every ``reference_autopilot_substeps`` substeps (the same
+    commands and air), m."""
     from uav_coop_env.disturbances import DisturbanceConfig, DisturbanceModel
 
-    plants = [SixDofPlant(SixDofConfig(internal_dt_s=internal_dt_s, integrator=integrator)),
+    plants = [SixDofPlant(SixDofConfig(internal_dt_s=internal_dt_s, integrator=integrator,
+                                       kernel=kernel)),
               SixDofPlant(SixDofConfig(internal_dt_s=reference_dt_s,
                                        autopilot_substeps=reference_autopilot_substeps))]
     v0, n_max = plants[0].limits.nominal_speed_mps, plants[0].limits.max_overload
@@ -92,6 +95,7 @@ def main() -> None:
         "six_dof": SixDofPlant(),
         "six_dof_heun": make_plant("six_dof_heun"),
         "six_dof_ab2": make_plant("six_dof_ab2"),
+        "six_dof_lanes": make_plant("six_dof_lanes"),
         "six_dof (internal step 0.02 s)": SixDofPlant(SixDofConfig(internal_dt_s=0.02)),
         "point_mass (internal step 0.1 s)": PointMassPlant(PointMassConfig(internal_dt_s=0.1)),
     }
@@ -110,6 +114,16 @@ def main() -> None:
         error = position_error_m(0.01, integrator, reference_autopilot_substeps=4)
         print(f"six_dof, {integrator} at 0.01 s: largest position error over 12 km against "
               f"RK4 at 0.0025 s with the same 100 Hz autopilot: {error:.3g} m")
+    for reference_autopilot_substeps, against in ((1, "(autopilot at 400 Hz)"),
+                                                  (4, "with the same 100 Hz autopilot")):
+        error = position_error_m(0.01, kernel="lanes",
+                                 reference_autopilot_substeps=reference_autopilot_substeps)
+        print(f"six_dof_lanes (rk4) at 0.01 s: largest position error over 12 km against RK4 "
+              f"at 0.0025 s {against}: {error:.3g} m")
+    lanes, per_body = (position_error_m(0.01, kernel=kernel, reference_dt_s=0.01)
+                       for kernel in ("lanes", "per_body"))
+    print(f"six_dof_lanes against six_dof (both RK4 at 0.01 s) over 12 km: {lanes:.3g} m "
+          f"(six_dof against itself: {per_body:.3g} m)")
 
 
 if __name__ == "__main__":

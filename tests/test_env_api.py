@@ -53,7 +53,8 @@ def test_metadata_and_agents():
     assert uav_coop_v0.raw_env is type(env)
 
 
-@pytest.mark.parametrize("plant", ["point_mass", "six_dof", "six_dof_heun", "six_dof_ab2"])
+@pytest.mark.parametrize("plant", ["point_mass", "six_dof", "six_dof_heun", "six_dof_ab2",
+                                   "six_dof_lanes"])
 def test_pettingzoo_parallel_api(plant):
     parallel_api_test(uav_coop_v0.parallel_env(plant=plant), num_cycles=120)
 

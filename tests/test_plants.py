@@ -25,6 +25,8 @@ FULL = SixDofPlant(SixDofConfig(level_flight=False))
 HEUN = make_plant("six_dof_heun")  # level flight, Heun's integrator
 AB2 = make_plant("six_dof_ab2")  # level flight, two-step Adams-Bashforth
 FULL_AB2 = SixDofPlant(SixDofConfig(level_flight=False, integrator="ab2"))
+LANES = make_plant("six_dof_lanes")  # level flight, RK4 over 8 bodies per vector
+FULL_LANES = SixDofPlant(SixDofConfig(level_flight=False, kernel="lanes"))
 POINT = PointMassPlant()
 
 
@@ -58,7 +60,8 @@ def test_trim_point_is_plausible():
     assert abs(math.degrees(float(trim.elevator_rad))) < LEVEL.config.actuators.max_elevator_deg
 
 
-@pytest.mark.parametrize("plant", [LEVEL, FULL], ids=["level", "full"])
+@pytest.mark.parametrize("plant", [LEVEL, FULL, LANES, FULL_LANES],
+                         ids=["level", "full", "lanes", "full_lanes"])
 def test_straight_and_level_for_60_s(plant):
     s0 = plant.initial_state(np.array([[0.0, 0.0, 0.7]]))
     hist = _fly(plant, s0, _constant(0.0, 100.0, 120))[:, 0, 0]
@@ -84,8 +87,9 @@ def test_recovers_from_an_upset_to_straight_and_level():
 
 
 # ----- steady turns -------------------------------------------------------------------------
-@pytest.mark.parametrize("plant", [LEVEL, FULL, HEUN, AB2, FULL_AB2, POINT],
-                         ids=["level", "full", "heun", "ab2", "full_ab2", "point_mass"])
+@pytest.mark.parametrize("plant", [LEVEL, FULL, HEUN, AB2, FULL_AB2, LANES, FULL_LANES, POINT],
+                         ids=["level", "full", "heun", "ab2", "full_ab2", "lanes", "full_lanes",
+                              "point_mass"])
 @pytest.mark.parametrize("speed", [80.0, 100.0, 120.0])
 @pytest.mark.parametrize("n_z", [0.5, 1.0, -1.0])
 def test_steady_turn_rate_and_radius_match_closed_form(plant, speed, n_z):
@@ -108,8 +112,8 @@ def test_steady_turn_rate_and_radius_match_closed_form(plant, speed, n_z):
 
 
 # ----- step responses -----------------------------------------------------------------------
-@pytest.mark.parametrize("plant", [LEVEL, FULL, HEUN, AB2, FULL_AB2],
-                         ids=["level", "full", "heun", "ab2", "full_ab2"])
+@pytest.mark.parametrize("plant", [LEVEL, FULL, HEUN, AB2, FULL_AB2, LANES, FULL_LANES],
+                         ids=["level", "full", "heun", "ab2", "full_ab2", "lanes", "full_lanes"])
 @pytest.mark.parametrize("n_z", [0.5, 1.0, -1.0])
 def test_overload_step_response(plant, n_z):
     # Read every substep; AB2's steps of several substeps (a one-substep step of it is a
@@ -127,8 +131,8 @@ def test_overload_step_response(plant, n_z):
     assert tail.mean() == pytest.approx(1.0, abs=0.01)
 
 
-@pytest.mark.parametrize("plant", [LEVEL, HEUN, AB2, POINT],
-                         ids=["six_dof", "heun", "ab2", "point_mass"])
+@pytest.mark.parametrize("plant", [LEVEL, HEUN, AB2, LANES, POINT],
+                         ids=["six_dof", "heun", "ab2", "lanes", "point_mass"])
 @pytest.mark.parametrize("target", [80.0, 120.0])
 def test_speed_steps_settle_within_60_s(plant, target):
     s0 = plant.initial_state(np.array([[0.0, 0.0, 0.0]]))
@@ -149,8 +153,8 @@ def test_point_mass_speed_response_is_first_order():
 
 
 # ----- disturbances -------------------------------------------------------------------------
-@pytest.mark.parametrize("plant", [LEVEL, HEUN, AB2, POINT],
-                         ids=["six_dof", "heun", "ab2", "point_mass"])
+@pytest.mark.parametrize("plant", [LEVEL, HEUN, AB2, LANES, POINT],
+                         ids=["six_dof", "heun", "ab2", "lanes", "point_mass"])
 def test_constant_wind_displaces_the_track_by_wind_times_time(plant):
     wind = np.array([3.0, -4.0])
     s0 = plant.initial_state(np.array([[0.0, 0.0, 1.0]]))
@@ -163,8 +167,8 @@ def test_constant_wind_displaces_the_track_by_wind_times_time(plant):
     assert windy[lay.V] == pytest.approx(calm[lay.V], abs=1e-6)  # airspeed unaffected
 
 
-@pytest.mark.parametrize("plant", [LEVEL, HEUN, AB2, POINT],
-                         ids=["six_dof", "heun", "ab2", "point_mass"])
+@pytest.mark.parametrize("plant", [LEVEL, HEUN, AB2, LANES, POINT],
+                         ids=["six_dof", "heun", "ab2", "lanes", "point_mass"])
 @pytest.mark.parametrize("bias", [0.02, 0.05])
 def test_actuator_bias_scales_the_turn_rate(plant, bias):
     s0 = plant.initial_state(np.array([[0.0, 0.0, 0.0]]))
@@ -200,8 +204,8 @@ def test_six_dof_and_point_mass_paths_agree_within_2_percent():
     assert gap.max() < 0.02 * flown
 
 
-@pytest.mark.parametrize("plant", [LEVEL, FULL, AB2, POINT],
-                         ids=["level", "full", "ab2", "point_mass"])
+@pytest.mark.parametrize("plant", [LEVEL, FULL, AB2, LANES, FULL_LANES, POINT],
+                         ids=["level", "full", "ab2", "lanes", "full_lanes", "point_mass"])
 def test_batch_of_8_equals_each_alone(plant):
     rng = np.random.default_rng(1)
     poses = np.column_stack([rng.uniform(-2e4, 2e4, (8, 2)), rng.uniform(0, 6, 8)])
@@ -288,8 +292,9 @@ def test_the_autopilot_period_is_checked():
 
 
 # ----- robustness -----------------------------------------------------------------------------
-@pytest.mark.parametrize("plant", [LEVEL, FULL, HEUN, AB2, FULL_AB2, POINT],
-                         ids=["level", "full", "heun", "ab2", "full_ab2", "point_mass"])
+@pytest.mark.parametrize("plant", [LEVEL, FULL, HEUN, AB2, FULL_AB2, LANES, FULL_LANES, POINT],
+                         ids=["level", "full", "heun", "ab2", "full_ab2", "lanes", "full_lanes",
+                              "point_mass"])
 def test_random_commands_beyond_limits_stay_finite_and_in_envelope(plant):
     rng = np.random.default_rng(2)
     m = 1000

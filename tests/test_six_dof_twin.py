@@ -20,7 +20,7 @@ import pytest
 from uav_coop_env.atmosphere import GRAVITY_MPS2 as G
 from uav_coop_env.atmosphere import isa_density
 from uav_coop_env.plants import _six_dof_kernel as k
-from uav_coop_env.plants.six_dof import SixDofConfig, SixDofPlant
+from uav_coop_env.plants.six_dof import KERNELS, SixDofConfig, SixDofPlant
 
 
 def _unit_rows(*components):
@@ -202,11 +202,13 @@ def test_rigid_body_derivative_equals_the_vector_form(level_flight):
         assert flow[k.F_BETA] == pytest.approx(beta[m], abs=1e-12)
 
 
-@pytest.mark.parametrize(("integrator", "autopilot_substeps"),
-                         [("rk4", 1), ("heun", 1), ("ab2", 1), ("rk4", 5), ("ab2", 5)])
+@pytest.mark.parametrize(("integrator", "autopilot_substeps", "kernel"),
+                         [("rk4", 1, "per_body"), ("heun", 1, "per_body"), ("ab2", 1, "per_body"),
+                          ("rk4", 5, "per_body"), ("ab2", 5, "per_body"), ("rk4", 1, "lanes"),
+                          ("rk4", 5, "lanes")])
 @pytest.mark.parametrize("level_flight", [True, False])
 def test_compiled_step_equals_the_numpy_integrator(level_flight, integrator,
-                                                   autopilot_substeps):
+                                                   autopilot_substeps, kernel):
     rng = np.random.default_rng(7 + level_flight)
     plant, state = _flown_states(level_flight, rng, integrator, autopilot_substeps)
     p = plant._params
@@ -217,7 +219,7 @@ def test_compiled_step_equals_the_numpy_integrator(level_flight, integrator,
     bias = rng.uniform(-0.05, 0.05, n)
     h = plant.config.internal_dt_s
     out = np.empty_like(state)
-    k.step_bodies(state, command, wind, wind_rate, bias, p, 50, h, out)
+    KERNELS[kernel](state, command, wind, wind_rate, bias, p, 50, h, out)
     twin = numpy_step(state, command, wind, wind_rate, bias, p, 50, h, integrator,
                       autopilot_substeps)
     # Over 0.5 s of flight: positions to a millimetre, angles to micro-radians.

@@ -3,8 +3,8 @@ point-mass model for fast training.
 
 Both take states ``(B, N, columns)`` and ``step(state, command, disturbance, dt)`` with
 ``command[..., :] = (n_z, airspeed_mps)``; ``make_plant(name)`` picks one of ``PLANTS``:
-"six_dof", "six_dof_heun" and "six_dof_ab2" (the same aircraft, cheaper integrators) or
-"point_mass".
+"six_dof", "six_dof_heun" and "six_dof_ab2" (the same aircraft, cheaper integrators),
+"six_dof_lanes" (the same RK4, 8 bodies per vector instruction) or "point_mass".
 """
 
 from __future__ import annotations
@@ -24,6 +24,7 @@ from uav_coop_env.plants.six_dof import (
     SixDofPlant,
     TrimPoint,
     integrator_config,
+    lanes_config,
     trim_level,
 )
 
@@ -51,6 +52,10 @@ register_plant("point_mass", PointMassPlant, PointMassConfig)
 #: the tasks' default (their published results use RK4).
 for _integrator in ("heun", "ab2"):
     register_plant(f"six_dof_{_integrator}", SixDofPlant, integrator_config(_integrator))
+#: The same RK4 6-DOF over 8 bodies per vector instruction: the tasks' ``six_dof`` to
+#: round-off, ~5x its speed on large batches (not yet the tasks' default: their published
+#: results were made by the per-body kernel, and round-off moves a chaotic flight's digits).
+register_plant("six_dof_lanes", SixDofPlant, lanes_config)
 
 
 def make_plant(name: str, config: Any = None, limits: CommandLimits | None = None) -> Any:

@@ -75,24 +75,39 @@ def effective_alpha(alpha, a_lin, a_stall):
     mag = abs(alpha)
     if mag <= a_lin:
         return alpha
-    span = a_stall - a_lin
-    eff = a_lin + span * (1.0 - math.exp(-(mag - a_lin) / span))
+    return bent_alpha(alpha, a_lin, a_stall, math.exp(-(mag - a_lin) / (a_stall - a_lin)))
+
+
+@njit(cache=True, fastmath=True, inline="always")
+def bent_alpha(alpha, a_lin, a_stall, decay):
+    """``effective_alpha`` beyond a_lin, given ``decay`` = exp(-(|alpha| - a_lin) /
+    (a_stall - a_lin))."""
+    eff = a_lin + (a_stall - a_lin) * (1.0 - decay)
     return eff if alpha > 0 else -eff
 
 
 @njit(cache=True, fastmath=True, inline="always")
-def flow_trig(cth, sth, cp, sp, cg, sg, cd, sd):
-    """alpha, beta and the sines/cosines of alpha, beta, gamma_V (angle relations of Eq. (1)).
-
-    Inputs are cos/sin of theta, pitch, roll and (yaw - psi_V); taking them precomputed lets
-    the derivative evaluate each trigonometric function once.
-    """
+def flow_ratios(cth, sth, cp, sp, cg, sg, cd, sd):
+    """The sines and cosines of alpha, beta and gamma_V, ``(sa, ca, sb, cb, sgv, cgv)``
+    (angle relations of Eq. (1)), from the cosines and sines of theta, pitch, roll and
+    (yaw - psi_V)."""
     sb = min(1.0, max(-1.0, cth * (cg * sd + sp * sg * cd) - sth * cp * sg))
     cb = math.sqrt(1.0 - sb * sb)
     sa = min(1.0, max(-1.0, (cth * (sp * cg * cd - sg * sd) - sth * cp * cg) / cb))
     ca = math.sqrt(1.0 - sa * sa)
     sgv = min(1.0, max(-1.0, (ca * sb * sp - sa * sb * cg * cp + cb * sg * cp) / cth))
     cgv = math.sqrt(1.0 - sgv * sgv)
+    return sa, ca, sb, cb, sgv, cgv
+
+
+@njit(cache=True, fastmath=True, inline="always")
+def flow_trig(cth, sth, cp, sp, cg, sg, cd, sd):
+    """alpha, beta and the sines/cosines of alpha, beta, gamma_V (``flow_ratios``).
+
+    Inputs are cos/sin of theta, pitch, roll and (yaw - psi_V); taking them precomputed lets
+    the derivative evaluate each trigonometric function once.
+    """
+    sa, ca, sb, cb, sgv, cgv = flow_ratios(cth, sth, cp, sp, cg, sg, cd, sd)
     return math.asin(sa), math.asin(sb), sa, ca, sb, cb, sgv, cgv
 
 
@@ -107,9 +122,10 @@ def flow_angles(th, pv, pitch, yaw, roll):
 
 
 @njit(cache=True, fastmath=True, inline="always")
-def aero_coefficients(alpha, beta, p, q_bar_x, q_bar_y, q_bar_z, dx, dy, dz):
-    """Lift, side, drag and moment coefficients (see aero.AeroModel)."""
-    cl = p[I_CL0] + p[I_CLA] * effective_alpha(alpha, p[I_ALIN], p[I_ASTALL]) + p[I_CLD] * dz
+def aero_coefficients(alpha, eff_alpha, beta, p, q_bar_x, q_bar_y, q_bar_z, dx, dy, dz):
+    """Lift, side, drag and moment coefficients (see aero.AeroModel); ``eff_alpha`` is
+    ``effective_alpha(alpha, ...)``."""
+    cl = p[I_CL0] + p[I_CLA] * eff_alpha + p[I_CLD] * dz
     cz = p[I_CZB] * beta + p[I_CZD] * dy
     cd = p[I_CD0] + p[I_K] * (cl * cl + cz * cz)
     mx = p[I_MXB] * beta + p[I_MXD] * dx + p[I_MXP] * q_bar_x
@@ -153,14 +169,35 @@ def rigid_body_at(y, wind, wind_rate, rho, p, out, flow, cth, sth, trig):
     """``rigid_body`` with the cosines and sines of the angles given: ``trig`` =
     ``attitude_trig(y)`` (cos, sin of psi_V, pitch, roll, yaw - psi_V), or the same carried
     along by the angles' increments (``turn_trig``)."""
-    vel = y[V]
-    cpv, spv, cp, sp, cg, sg, cd, sd = trig
+    _, _, cp, sp, cg, sg, cd, sd = trig
     alpha, beta, sa, ca, sb, cb, sgv, cgv = flow_trig(cth, sth, cp, sp, cg, sg, cd, sd)
+    eff_alpha = effective_alpha(alpha, p[I_ALIN], p[I_ASTALL])
+    rates, qs, drag = rigid_body_rates(y, wind, wind_rate, rho, p, cth, sth, trig, alpha,
+                                       eff_alpha, beta, sa, ca, sb, cb, sgv, cgv)
+    (out[X], out[ALT], out[Z], out[V], out[TH], out[PV], out[PITCH], out[YAW], out[ROLL],
+     out[WX], out[WY], out[WZ]) = rates
+    flow[F_ALPHA], flow[F_BETA], flow[F_SA], flow[F_CA], flow[F_CB] = alpha, beta, sa, ca, cb
+    flow[F_SGV], flow[F_CGV], flow[F_CTH], flow[F_STH] = sgv, cgv, cth, sth
+    flow[F_CP], flow[F_SP], flow[F_CG], flow[F_SG] = trig[2], trig[3], trig[4], trig[5]
+    flow[F_QS], flow[F_DRAG] = qs, drag
+
+
+@njit(cache=True, fastmath=True, inline="always")
+def rigid_body_rates(y, wind, wind_rate, rho, p, cth, sth, trig, alpha, eff_alpha, beta, sa,
+                     ca, sb, cb, sgv, cgv):
+    """The rigid body's rates, columns X .. OMEGA_Z of the derivative as a tuple, then q S
+    and the drag (N), given the flow angles, ``effective_alpha`` and the angles' cosines and
+    sines: the arithmetic of Eq. (1), shared by ``rigid_body_at`` and the lane kernel
+    (``_six_dof_lanes``), which take the transcendental functions in their own ways. ``y``,
+    ``wind`` and ``wind_rate`` are anything indexed like a state row and 3-vectors (arrays
+    or tuples)."""
+    vel = y[V]
+    cpv, spv, cp, sp, cg, sg, _, _ = trig
     qs = 0.5 * rho * vel * vel * p[I_S]
     qsl = qs * p[I_L]
     lv = p[I_L] / vel
-    cl, cz, cd, mx, my, mz = aero_coefficients(alpha, beta, p, y[WX] * lv, y[WY] * lv,
-                                               y[WZ] * lv, y[DX], y[DY], y[DZ])
+    cl, cz, cd, mx, my, mz = aero_coefficients(alpha, eff_alpha, beta, p, y[WX] * lv,
+                                               y[WY] * lv, y[WZ] * lv, y[DX], y[DY], y[DZ])
     lift, side, drag = cl * qs, cz * qs, cd * qs
     m = p[I_MASS]
     thrust = y[P]
@@ -175,25 +212,22 @@ def rigid_body_at(y, wind, wind_rate, rho, p, out, flow, cth, sth, trig):
             - m * w_yt)
     f_zt = thrust * (sa * sgv - ca * sb * cgv) + lift * sgv + side * cgv - m * w_zt
     level = p[I_LEVEL] > 0.5
-    out[V] = f_xt / m
-    out[TH] = 0.0 if level else f_yt / (m * vel)
-    out[PV] = -f_zt / (m * vel * cth)
-    out[X] = vel * cth * cpv + wind[0]
-    out[Z] = vel * cth * spv + wind[1]
-    out[ALT] = 0.0 if level else vel * sth + wind[2]
     jx, jy, jz = p[I_JX], p[I_JY], p[I_JZ]
     wx, wy, wz = y[WX], y[WY], y[WZ]
-    out[WX] = (mx * qsl - (jz - jy) * wz * wy) / jx
-    out[WY] = (my * qsl - (jx - jz) * wx * wz) / jy
-    out[WZ] = (mz * qsl - (jy - jx) * wy * wx) / jz
     yaw_part = wy * cg - wz * sg
-    out[PITCH] = wy * sg + wz * cg
-    out[YAW] = yaw_part / cp
-    out[ROLL] = wx - sp / cp * yaw_part
-    flow[F_ALPHA], flow[F_BETA], flow[F_SA], flow[F_CA], flow[F_CB] = alpha, beta, sa, ca, cb
-    flow[F_SGV], flow[F_CGV], flow[F_CTH], flow[F_STH] = sgv, cgv, cth, sth
-    flow[F_CP], flow[F_SP], flow[F_CG], flow[F_SG] = cp, sp, cg, sg
-    flow[F_QS], flow[F_DRAG] = qs, drag
+    return ((vel * cth * cpv + wind[0],                               # X
+             0.0 if level else vel * sth + wind[2],                   # ALT
+             vel * cth * spv + wind[1],                               # Z
+             f_xt / m,                                                # V
+             0.0 if level else f_yt / (m * vel),                      # TH
+             -f_zt / (m * vel * cth),                                 # PV
+             wy * sg + wz * cg,                                       # PITCH
+             yaw_part / cp,                                           # YAW
+             wx - sp / cp * yaw_part,                                 # ROLL
+             (mx * qsl - (jz - jy) * wz * wy) / jx,                   # WX
+             (my * qsl - (jx - jz) * wx * wz) / jy,                   # WY
+             (mz * qsl - (jy - jx) * wy * wx) / jz),                  # WZ
+            qs, drag)
 
 
 @njit(cache=True, fastmath=True, inline="always")
@@ -208,11 +242,20 @@ def path_angle_trig(y, level, cth0, sth0):
 
 @njit(cache=True, fastmath=True, inline="always")
 def actuator_rates(y, u, p, out):
-    """Fin servos (first-order lag with a rate limit) and throttle (first-order lag)."""
+    """Fin servos (first-order lag with a rate limit) and throttle (first-order lag), into
+    ``out``."""
+    out[DX], out[DY], out[DZ], out[P] = actuator_terms(y, u, p)
+
+
+@njit(cache=True, fastmath=True, inline="always")
+def actuator_terms(y, u, p):
+    """``actuator_rates`` as the tuple (d DX, d DY, d DZ, d P)/dt (``u``: an array or a
+    tuple of the four commands)."""
     tau, rate = p[I_TAUF], p[I_FRATE]
-    for k in range(3):
-        out[DX + k] = min(rate, max(-rate, (u[k] - y[DX + k]) / tau))
-    out[P] = (u[3] - y[P]) / p[I_TAUP]
+    return (min(rate, max(-rate, (u[0] - y[DX]) / tau)),
+            min(rate, max(-rate, (u[1] - y[DY]) / tau)),
+            min(rate, max(-rate, (u[2] - y[DZ]) / tau)),
+            (u[3] - y[P]) / p[I_TAUP])
 
 
 @njit(cache=True, fastmath=True, inline="always")

@@ -14,6 +14,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 import uav_coop_env.plants._six_dof_kernel as kernel
+import uav_coop_env.plants._six_dof_lanes as lanes
 from uav_coop_env.atmosphere import GRAVITY_MPS2, isa_density
 from uav_coop_env.config_fields import bounded, check_declared, one_of, require_positive
 from uav_coop_env.disturbances.sample import Disturbance
@@ -77,6 +78,8 @@ class AutopilotGains:
 #: The 6-DOF plant's integrators (``SixDofConfig.integrator``) and their kernel codes.
 INTEGRATOR_CODES = {"rk4": kernel.RK4, "heun": kernel.HEUN, "ab2": kernel.AB2}
 INTEGRATORS = tuple(INTEGRATOR_CODES)
+#: The 6-DOF plant's compiled steps (``SixDofConfig.kernel``).
+KERNELS = {"per_body": kernel.step_bodies, "lanes": lanes.step_bodies_lanes}
 
 
 @dataclass(frozen=True)
@@ -111,10 +114,19 @@ class SixDofConfig:
     its autopilot is sampled, as the accuracy reference of ``benchmarks/bench_plants.py``
     does (RK4 at 0.0025 s with the autopilot at 100 Hz: 4)."""
 
+    kernel: str = one_of("per_body", tuple(KERNELS), omit_at_default=True)
+    """"per_body" (one body at a time, libm's trigonometry: what every published 6-DOF
+    result used) or "lanes" (8 bodies per vector instruction, polynomial trigonometry a few
+    ulp from libm's: the same RK4 flight to round-off, ~5x as fast on 4,096 bodies and ~2.5x
+    on 4; RK4 only). ``"six_dof_lanes"`` is this plant with "lanes"."""
+
     def __post_init__(self) -> None:
         if not 1e-4 <= self.internal_dt_s <= 0.05:
             raise ValueError(f"internal_dt_s must be in [1e-4, 0.05] s; got {self.internal_dt_s}")
-        check_declared(self)  # integrator, autopilot_substeps
+        check_declared(self)  # integrator, autopilot_substeps, kernel
+        if self.kernel == "lanes" and self.integrator != "rk4":
+            raise ValueError(f"kernel 'lanes' integrates by 'rk4' only; got integrator "
+                             f"{self.integrator!r} (use kernel='per_body' for it)")
 
 
 def pack_parameters(config: SixDofConfig) -> NDArray[np.float64]:
@@ -197,6 +209,12 @@ def integrator_config(integrator: str) -> Callable[..., SixDofConfig]:
     return config
 
 
+def lanes_config(**fields: Any) -> SixDofConfig:
+    """The config maker of the plant ``"six_dof_lanes"``: ``SixDofConfig`` with
+    ``kernel="lanes"``, the other fields as given."""
+    return SixDofConfig(**{"kernel": "lanes", **fields})
+
+
 class SixDofPlant(BatchedPlant):
     """Batched 6-DOF plant (paper Eq. (1)/(2)). State layout: ``layout.SixDof``."""
 
@@ -209,6 +227,7 @@ class SixDofPlant(BatchedPlant):
         if not isinstance(self.config, SixDofConfig):
             raise TypeError(f"config must be a SixDofConfig; got {type(config).__name__}")
         self._params = pack_parameters(self.config)
+        self._kernel = KERNELS[self.config.kernel]
         #: Trims of one speed and altitude (the usual reset: every UAV at V0 and one height),
         #: by (speed m/s, altitude m); the aero model is frozen, so a trim never changes.
         self._trims: dict[tuple[float, float], TrimPoint] = {}
