@@ -1,5 +1,6 @@
 """The vectorizable polynomials of ``plants._lane_math`` against libm (``math``/numpy),
-compiled inside loops as the lane kernel uses them, on dense grids and at the edges."""
+compiled inside loops as the lane kernel uses them, on dense grids and at the edges (the
+sine and cosine it takes are ``_sincos_kernel``'s, held in ``test_sincos_kernel.py``)."""
 
 from __future__ import annotations
 
@@ -14,16 +15,9 @@ from uav_coop_env.plants._lane_math import (
     LANE_FASTMATH,
     atan_ratio,
     exp_nonpositive,
-    sin_cos,
 )
 
 EPS = np.finfo(np.float64).eps
-
-
-@njit(error_model="numpy", fastmath=LANE_FASTMATH)
-def _sin_cos_loop(x, cos_out, sin_out):
-    for i in range(x.size):
-        cos_out[i], sin_out[i] = sin_cos(x[i])
 
 
 @njit(error_model="numpy", fastmath=LANE_FASTMATH)
@@ -36,31 +30,6 @@ def _atan_loop(y, x, out):
 def _exp_loop(x, out):
     for i in range(x.size):
         out[i] = exp_nonpositive(x[i])
-
-
-def _sin_cos(x):
-    c, s = np.empty_like(x), np.empty_like(x)
-    _sin_cos_loop(x, c, s)
-    return c, s
-
-
-@pytest.mark.parametrize("reach", [1.0, 10.0, 1e3, 1e6])
-def test_sin_cos_within_an_ulp_of_libm_over_the_reduced_range(reach):
-    """Within 1 ulp of 1 (absolute) up to 1e6 rad: the three-part Cody-Waite reduction keeps
-    its order (no reassociation), so the error does not grow with |x|."""
-    x = np.random.default_rng(0).uniform(-reach, reach, 100_000)
-    x = np.concatenate([x, np.arange(-8, 9) * (np.pi / 4), [0.0, -0.0, 1e-300, np.pi / 2]])
-    c, s = _sin_cos(x)
-    assert np.abs(c - np.cos(x)).max() <= EPS
-    assert np.abs(s - np.sin(x)).max() <= EPS
-
-
-def test_sin_cos_keeps_the_unit_circle_and_the_quadrants():
-    x = np.linspace(-20.0, 20.0, 40_001)
-    c, s = _sin_cos(x)
-    assert np.abs(c * c + s * s - 1.0).max() <= 4 * EPS
-    assert (np.sign(c) == np.sign(np.cos(x))).mean() > 0.9999  # only at the exact zeros
-    assert (np.sign(s) == np.sign(np.sin(x))).mean() > 0.9999
 
 
 def test_atan_ratio_equals_atan2_for_positive_x_to_two_ulp():

@@ -78,3 +78,19 @@ def test_lanes_take_rk4_only():
         SixDofConfig(kernel="lanes", integrator="heun")
     with pytest.raises(ValueError, match=r"kernel must be one of \('per_body', 'lanes'\)"):
         SixDofConfig(kernel="simd")
+
+
+def test_a_block_with_an_angle_beyond_the_sines_reduction_is_stepped_per_body():
+    """A heading of 2e5 rad (beyond ``_sincos_kernel.REDUCTION_LIMIT_RAD``) sends its block
+    of 8 to the per-body kernel, whose bits it then gets; the next block stays in lanes."""
+    lanes, per_body = (SixDofPlant(SixDofConfig(kernel=kernel)) for kernel in
+                       ("lanes", "per_body"))
+    rng = np.random.default_rng(9)
+    poses = np.column_stack([rng.uniform(-5e3, 5e3, (12, 2)), rng.uniform(-3.0, 3.0, 12)])
+    poses[3, 2] += 2e5
+    state = lanes.initial_state(poses[None])
+    command = np.stack([rng.uniform(-1.0, 1.0, 12), rng.uniform(80.0, 120.0, 12)], -1)[None]
+    a, b = lanes.step(state, command), per_body.step(state, command)
+    assert np.array_equal(a[0, :8], b[0, :8])
+    assert not np.array_equal(a[0, 8:], b[0, 8:])  # round-off apart, not the same code
+    np.testing.assert_allclose(a[0, 8:], b[0, 8:], rtol=1e-10, atol=1e-10)

@@ -1,31 +1,23 @@
-"""Branch-free sine/cosine, arctangent and exponential that LLVM can vectorize.
+"""Branch-free arctangent and exponential that LLVM can vectorize (the sine and cosine are
+``_sincos_kernel``'s).
 
-A loop that calls ``math.sin`` (or ``atan2``, ``asin``, ``exp``) cannot be vectorized: numba
-has no vector math library here, so each call stays a scalar call into libm. These
-polynomials are plain arithmetic, ``np.rint`` and selects, so a loop over bodies that uses
-them runs 8 bodies per AVX-512 instruction (``_six_dof_lanes``). Each is within a few units
-in the last place of libm over its whole domain (``tests/test_lane_math.py`` holds them to
-``math`` on dense grids and at the edges).
+A loop that calls ``math.atan2`` (or ``asin``, ``exp``) cannot be vectorized: numba has no
+vector math library here, so each call stays a scalar call into libm. These polynomials are
+plain arithmetic, ``np.rint`` and selects, so a loop over bodies that uses them runs 8
+bodies per AVX-512 instruction (``_six_dof_lanes``). Each is within two units in the last
+place of libm over its whole domain (``tests/test_lane_math.py`` holds them to ``math`` on
+dense grids and at the edges).
 
-The coefficients: Taylor's for sine and cosine on [-pi/4, pi/4] (their remainders there are
-below 1e-19); for the arctangent on [-tan(pi/8), tan(pi/8)], a least-squares fit of
+The arctangent's coefficients, on [-tan(pi/8), tan(pi/8)]: a least-squares fit of
 (atan(r) - r) / r^3 as a polynomial in r^2, made at 40 digits by mpmath on 200 Chebyshev
 nodes (maximum error 1 ulp there).
 """
 
 from __future__ import annotations
 
-import math
-
 import numpy as np
 from numba import njit
 
-_TWO_OVER_PI = 2.0 / math.pi
-# pi/2 in three parts (Cody-Waite), the first two of 33 significant bits, so that k times
-# each is exact for |k| < 2^20 (|x| below ~1.6e6 rad).
-_PIO2_HI = 1.5707963267341256
-_PIO2_MID = 6.077100506303966e-11
-_PIO2_LO = 2.0222662487959506e-21
 _TAN_PI_8 = 0.41421356237309503
 _PI_4 = 0.7853981633974483
 _PI_2 = 1.5707963267948966
@@ -36,34 +28,11 @@ _ATAN = (-0.33333333333333187, 0.1999999999995094, -0.1428571427995913, 0.111111
 #: exp(-k / 2) for k = 0 .. 88, the table ``exp_nonpositive`` scales its series by.
 _EXP_HALF_STEPS = np.exp(-0.5 * np.arange(89))
 #: The fast-math flags of these functions and of the loops that inline them: no
-#: reassociation (it would undo the Cody-Waite reduction's order) and no approximate
-#: reciprocals; fused multiply-adds allowed.
+#: reassociation (it would undo the order of ``_sincos_kernel``'s Cody-Waite reduction, and
+#: of these series) and no approximate reciprocals; fused multiply-adds allowed.
 LANE_FASTMATH = {"contract", "nsz"}
 #: Below this ``exp_nonpositive`` returns exp(-44) ~ 8e-20 (what it is used for adds it to 1).
 EXP_FLOOR = -44.0
-
-
-@njit(cache=True, error_model="numpy", fastmath=LANE_FASTMATH, inline="always")
-def sin_cos(x):
-    """``(cos x, sin x)`` for finite x (rad) of magnitude below ~1.6e6: x reduced by
-    multiples of pi/2 into [-pi/4, pi/4], the Taylor series of both there, and the quadrant
-    chosen by selects."""
-    k = np.rint(x * _TWO_OVER_PI)
-    r = ((x - k * _PIO2_HI) - k * _PIO2_MID) - k * _PIO2_LO
-    q = np.int64(k)
-    z = r * r
-    s = r + r * z * (-1.0 / 6.0 + z * (1.0 / 120.0 + z * (-1.0 / 5040.0 + z * (
-        1.0 / 362880.0 + z * (-1.0 / 39916800.0 + z * (1.0 / 6227020800.0 + z * (
-            -1.0 / 1307674368000.0 + z * (1.0 / 355687428096000.0))))))))
-    c = 1.0 + z * (-0.5 + z * (1.0 / 24.0 + z * (-1.0 / 720.0 + z * (1.0 / 40320.0 + z * (
-        -1.0 / 3628800.0 + z * (1.0 / 479001600.0 + z * (-1.0 / 87178291200.0 + z * (
-            1.0 / 20922789888000.0))))))))
-    odd = (q & 1) != 0  # quadrants 1 and 3 swap the two
-    sine = c if odd else s
-    cosine = s if odd else c
-    sine = -sine if (q & 2) != 0 else sine  # quadrants 2 and 3
-    cosine = -cosine if ((q + 1) & 2) != 0 else cosine  # quadrants 1 and 2
-    return cosine, sine
 
 
 @njit(cache=True, error_model="numpy", fastmath=LANE_FASTMATH, inline="always")

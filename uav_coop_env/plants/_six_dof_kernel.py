@@ -290,7 +290,16 @@ def turn_demand(n_cmd, n_v, max_bank):
 
 @njit(cache=True, fastmath=True, inline="always")
 def autopilot(y, flow, n_cmd, v_cmd, p, u, level_bank, level_n_total):
-    """Inner loops: (horizontal overload, airspeed) commands -> fin and thrust commands.
+    """``autopilot_commands`` into ``u``."""
+    u[0], u[1], u[2], u[3] = autopilot_commands(
+        y, flow, n_cmd, v_cmd, p, p[I_LEVEL] > 0.5, level_bank, level_n_total,
+        math.atan2(flow[F_SGV], flow[F_CGV]))
+
+
+@njit(cache=True, fastmath=True, inline="always")
+def autopilot_commands(y, flow, n_cmd, v_cmd, p, level, level_bank, level_n_total, gv):
+    """Inner loops: (horizontal overload, airspeed) commands -> fin and thrust commands,
+    the tuple (aileron, rudder, elevator, thrust), each within its limit.
 
     Bank-to-turn: the overload is produced by banking the lift vector to
     gamma_V = -atan2(n_h, n_v) (negative bank turns toward increasing psi) with total load
@@ -308,12 +317,10 @@ def autopilot(y, flow, n_cmd, v_cmd, p, u, level_bank, level_n_total):
     vel = y[V]
     alpha, beta = flow[F_ALPHA], flow[F_BETA]
     sa, ca = flow[F_SA], flow[F_CA]
-    gv = math.atan2(flow[F_SGV], flow[F_CGV])
     qs = flow[F_QS]
     qsl = qs * p[I_L]
     lv = p[I_L] / vel
     m = p[I_MASS]
-    level = p[I_LEVEL] > 0.5
     if level:  # n_v = 1: the caller's once-per-step bank and total load
         bank, n_total = level_bank, level_n_total
     else:
@@ -361,10 +368,10 @@ def autopilot(y, flow, n_cmd, v_cmd, p, u, level_bank, level_n_total):
     # Speed: thrust = drag + gravity along the path + m * K_V * (V_cmd - V).
     thrust_cmd = (flow[F_DRAG] + m * G * flow[F_STH] + m * p[I_KV] * (v_cmd - vel)) / (
         ca * flow[F_CB])
-    u[0] = min(p[I_DXMAX], max(-p[I_DXMAX], aileron))
-    u[1] = min(p[I_DYMAX], max(-p[I_DYMAX], rudder))
-    u[2] = min(p[I_DZMAX], max(-p[I_DZMAX], elevator))
-    u[3] = min(p[I_PMAX], max(0.0, thrust_cmd))
+    return (min(p[I_DXMAX], max(-p[I_DXMAX], aileron)),
+            min(p[I_DYMAX], max(-p[I_DYMAX], rudder)),
+            min(p[I_DZMAX], max(-p[I_DZMAX], elevator)),
+            min(p[I_PMAX], max(0.0, thrust_cmd)))
 
 
 @njit(cache=True, fastmath=True, inline="always")

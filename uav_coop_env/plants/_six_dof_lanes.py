@@ -6,12 +6,13 @@ sines and twice for asin, and a loop with such calls cannot be vectorized. Here 
 go in blocks of ``LANES`` (8 doubles: one AVX-512 register; two AVX2 ones): a block's
 states, slopes and inputs lie in vectors of one row of ``LANES`` per quantity, and each RK4
 stage is one loop over the block's lanes whose body is the whole derivative (``_slopes``,
-compiled once, not inlined into each stage: that kept the compile to seconds), with the
-transcendental functions taken from ``_lane_math`` (polynomials, a few ulp from libm), so
-LLVM runs the 8 lanes in one instruction each. The arithmetic of Eq. (1) is the
+inlined once, in a loop over the four stages: inlined into each stage, it took two minutes
+to compile), with the transcendental functions taken from ``_sincos_kernel`` and
+``_lane_math`` (polynomials within two ulp of libm), so LLVM runs the 8 lanes in one
+instruction each. The arithmetic of Eq. (1) is the
 per-body kernel's own (``flow_ratios``, ``rigid_body_rates``, ``actuator_terms``,
-``bent_alpha``); the digital autopilot, sampled once a substep, is the per-body kernel's
-``autopilot`` itself, run lane by lane.
+``bent_alpha``), and so is the digital autopilot's (``autopilot_commands``), sampled once
+a substep.
 
 The result is the per-body RK4's to round-off (``tests/test_six_dof_lanes.py``: within
 ~1e-9 m after minutes of flight), not to the bit: the polynomials and the order in which
@@ -27,8 +28,10 @@ import numpy as np
 from numba import njit
 from numba.np.unsafe.ndarray import to_fixed_tuple
 
+from uav_coop_env._sincos_kernel import REDUCTION_LIMIT_RAD
+from uav_coop_env._sincos_kernel import _reduced_sincos as sin_cos
 from uav_coop_env.atmosphere import isa_density_jit
-from uav_coop_env.plants._lane_math import LANE_FASTMATH, atan_ratio, exp_nonpositive, sin_cos
+from uav_coop_env.plants._lane_math import LANE_FASTMATH, atan_ratio, exp_nonpositive
 from uav_coop_env.plants._six_dof_kernel import (
     ALPHA,
     ALT,
@@ -37,7 +40,9 @@ from uav_coop_env.plants._six_dof_kernel import (
     DX,
     DY,
     DZ,
+    F_CGV,
     F_CTH,
+    F_SGV,
     I_ALIN,
     I_AP_EVERY,
     I_ASTALL,
@@ -59,16 +64,20 @@ from uav_coop_env.plants._six_dof_kernel import (
     P,
     V,
     actuator_terms,
-    autopilot,
+    autopilot_commands,
     bent_alpha,
     flow_ratios,
     rigid_body_rates,
+    step_bodies,
     turn_demand,
 )
 
 #: Bodies per block: one 512-bit vector of doubles.
 LANES = 8
 _N_PARAMS = len(PARAM_NAMES)
+#: Angles (rad) above which a block goes to the per-body kernel: ``_sincos_kernel``'s
+#: reduction limit less what one decision step can turn.
+_ANGLE_LIMIT_RAD = REDUCTION_LIMIT_RAD - 1e3
 # Rows of a block's scratch vector (each LANES long): the state, the state a stage is
 # evaluated at, that stage's slope, the RK4 sum of the slopes so far, what the stage hands
 # the autopilot (``F_*`` order); then the held autopilot output, the wind at the step start
@@ -194,26 +203,48 @@ _slopes_once = njit(cache=True, error_model="numpy", fastmath=LANE_FASTMATH)(_sl
 
 
 @njit(cache=True, error_model="numpy", fastmath=LANE_FASTMATH, inline="always")
-def _sample_autopilot(s, p, row, flow, u):
-    """The per-body kernel's ``autopilot`` for each lane, at the state and the flow of the
-    first stage just evaluated (rows ``R_Y``, ``R_FLOW``), its output held in rows ``R_U``,
-    and that stage's actuator slopes made under it. Lane by lane (it calls atan2): once a
-    substep, against the four vectorized stages."""
+def _sample_autopilot(s, params, level):
+    """The per-body kernel's control law (``autopilot_commands``) for each lane, at the
+    state and the flow of the first stage just evaluated (rows ``R_Y``, ``R_FLOW``), its
+    output held in rows ``R_U``, and that stage's actuator slopes made under it. ``level``
+    is a literal: in level flight the loop vectorizes; in the full mode the altitude hold's
+    bank (``turn_demand``, libm's atan2) keeps it lane by lane."""
     for lane in range(LANES):
-        for j in range(NX):
-            row[j] = s[_at(R_Y + j, lane)]
-        row[ALT_REF] = s[_at(R_ALT_REF, lane)]
-        for j in range(N_FLOW):
-            flow[j] = s[_at(R_FLOW + j, lane)]
-        autopilot(row, flow, s[_at(R_NCMD, lane)], s[_at(R_VCMD, lane)], p, u,
-                  s[_at(R_BANK, lane)], s[_at(R_NTOT, lane)])
-        act = actuator_terms(row, u, p)
-        for j in range(4):
-            s[_at(R_U + j, lane)] = u[j]
+        y = (s[_at(R_Y, lane)], s[_at(R_Y + 1, lane)], s[_at(R_Y + 2, lane)],
+             s[_at(R_Y + 3, lane)], s[_at(R_Y + 4, lane)], s[_at(R_Y + 5, lane)],
+             s[_at(R_Y + 6, lane)], s[_at(R_Y + 7, lane)], s[_at(R_Y + 8, lane)],
+             s[_at(R_Y + 9, lane)], s[_at(R_Y + 10, lane)], s[_at(R_Y + 11, lane)],
+             s[_at(R_Y + 12, lane)], s[_at(R_Y + 13, lane)], s[_at(R_Y + 14, lane)],
+             s[_at(R_Y + 15, lane)], s[_at(R_ALT_REF, lane)])  # ALT_REF is column 16
+        flow = (s[_at(R_FLOW, lane)], s[_at(R_FLOW + 1, lane)], s[_at(R_FLOW + 2, lane)],
+                s[_at(R_FLOW + 3, lane)], s[_at(R_FLOW + 4, lane)], s[_at(R_FLOW + 5, lane)],
+                s[_at(R_FLOW + 6, lane)], s[_at(R_FLOW + 7, lane)], s[_at(R_FLOW + 8, lane)],
+                s[_at(R_FLOW + 9, lane)], s[_at(R_FLOW + 10, lane)],
+                s[_at(R_FLOW + 11, lane)], s[_at(R_FLOW + 12, lane)],
+                s[_at(R_FLOW + 13, lane)], s[_at(R_FLOW + 14, lane)])
+        u = autopilot_commands(y, flow, s[_at(R_NCMD, lane)], s[_at(R_VCMD, lane)], params,
+                               level, s[_at(R_BANK, lane)], s[_at(R_NTOT, lane)],
+                               atan_ratio(flow[F_SGV], flow[F_CGV]))  # cos gamma_V >= 0
+        act = actuator_terms(y, u, params)
+        s[_at(R_U, lane)] = u[0]
+        s[_at(R_U + 1, lane)] = u[1]
+        s[_at(R_U + 2, lane)] = u[2]
+        s[_at(R_U + 3, lane)] = u[3]
         s[_at(R_K + DX, lane)] = act[0]
         s[_at(R_K + DY, lane)] = act[1]
         s[_at(R_K + DZ, lane)] = act[2]
         s[_at(R_K + P, lane)] = act[3]
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def _beyond_reduction(state, first, used):
+    """Whether a body of the block has an angle the step could take past
+    ``REDUCTION_LIMIT_RAD`` (or one that is not finite)."""
+    for m in range(first, first + used):
+        for col in (TH, PV, PITCH, YAW, ROLL):
+            if not abs(state[m, col]) <= _ANGLE_LIMIT_RAD:
+                return True
+    return False
 
 
 @njit(cache=True, error_model="numpy", fastmath=LANE_FASTMATH)
@@ -221,16 +252,20 @@ def step_bodies_lanes(state, command, wind, wind_rate, bias, p, n_sub, h, out):
     """``_six_dof_kernel.step_bodies`` by RK4 (whatever ``p``'s integrator code), ``LANES``
     bodies at a time: the same arguments (``(M, NS)`` states, ``(M, 2)`` commands, ``(M, 3)``
     wind and wind rate, ``(M,)`` bias, the parameter vector, ``n_sub`` substeps of ``h`` s,
-    ``out``) and the same outputs to round-off."""
+    ``out``) and the same outputs to round-off. A block with an angle beyond what the
+    sine's reduction takes (``_ANGLE_LIMIT_RAD``: ~16,000 turns) is stepped by the per-body
+    kernel instead."""
     params = to_fixed_tuple(p, _N_PARAMS)
     level = p[I_LEVEL] > 0.5
     autopilot_every = int(p[I_AP_EVERY])
     s = np.zeros(N_ROWS * LANES)
-    row = np.empty(state.shape[1])  # one lane's state, for the autopilot
-    flow = np.empty(N_FLOW)
-    u = np.empty(4)
     for first in range(0, state.shape[0], LANES):
         used = min(LANES, state.shape[0] - first)
+        if _beyond_reduction(state, first, used):
+            step_bodies(state[first:first + used], command[first:first + used],
+                        wind[first:first + used], wind_rate[first:first + used],
+                        bias[first:first + used], p, n_sub, h, out[first:first + used])
+            continue
         for lane in range(LANES):
             m = first + min(lane, used - 1)  # unused lanes fly a copy of the last body
             for j in range(NX):
@@ -257,7 +292,10 @@ def step_bodies_lanes(state, command, wind, wind_rate, bias, p, n_sub, h, out):
                 _stage_state(s, step, level)
                 _slopes(s, t + step, params)
                 if stage == 0 and i % autopilot_every == 0:
-                    _sample_autopilot(s, p, row, flow, u)
+                    if level:
+                        _sample_autopilot(s, params, True)
+                    else:
+                        _sample_autopilot(s, params, False)
                 if stage < 3:
                     _add_to_sum(s, (1.0, 2.0, 2.0)[stage], stage == 0)
             sixth = h / 6.0
