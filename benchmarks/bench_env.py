@@ -3,7 +3,8 @@
 Run: python benchmarks/bench_env.py [--quick]
 
 Targets: point-mass >= 10,000 env-steps/s, 6-DOF (RK4, Heun's method: ``six_dof_heun``,
-and two-step Adams-Bashforth: ``six_dof_ab2``) >= 2,500 env-steps/s (N = 4), reset
+two-step Adams-Bashforth: ``six_dof_ab2``, RK4 in SIMD lanes: ``six_dof_lanes``)
+>= 2,500 env-steps/s (N = 4), reset
 including planning <= 5 ms at N = 4 and <= 20 ms at N = 16. PettingZoo's
 ``performance_benchmark`` runs too, and MPE2's ``simple_spread`` (N = 4, continuous) beside
 it when ``mpe2`` is installed.
@@ -59,11 +60,11 @@ def main() -> None:
     args = parser.parse_args()
     seconds = 1.0 if args.quick else 5.0
     targets = {"point_mass": 10_000, "six_dof": 2_500, "six_dof_heun": 2_500,
-               "six_dof_ab2": 2_500}
+               "six_dof_ab2": 2_500, "six_dof_lanes": 2_500}
     for plant in (p for p in targets if p in PLANTS):  # the package measured may predate one
         env = uav_coop_v0.parallel_env(plant=plant)
         rate = steps_per_second(env, seconds)
-        print(f"uav_coop_v0 {plant:12s} N=4: {rate:8,.0f} env-steps/s "
+        print(f"uav_coop_v0 {plant:13s} N=4: {rate:8,.0f} env-steps/s "
               f"(target {targets[plant]:,}: {rate / targets[plant]:.2f}x); "
               f"reset {reset_ms(env):.1f} ms (target 20 ms)")
         from pettingzoo.test import performance_benchmark

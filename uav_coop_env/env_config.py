@@ -86,8 +86,8 @@ class EnvConfig:
     plant: str = "six_dof"
     """A name in ``plants.PLANTS``: "six_dof" (paper Eq. (1)/(2)), "six_dof_heun" and
     "six_dof_ab2" (the same, cheaper integrators: ~1.5-1.8x and ~4x the plant's speed),
-    "six_dof_lanes" (the same RK4 to round-off, 8 bodies per vector instruction: ~3.5x on
-    large batches, ~1.7x on 4 UAVs) or "point_mass" (fast)."""
+    "six_dof_lanes" (the same RK4 to round-off, 8 bodies per vector instruction: ~4x on
+    large batches, ~2x on 4 UAVs) or "point_mass" (fast)."""
     n_uavs: int = bounded(4, 1, 64, integer=True)
     """Team size N (the paper scenario has exactly 4)."""
     max_cycles: int = bounded(1200, 1, 100000, integer=True)

@@ -53,7 +53,7 @@ register_plant("point_mass", PointMassPlant, PointMassConfig)
 for _integrator in ("heun", "ab2"):
     register_plant(f"six_dof_{_integrator}", SixDofPlant, integrator_config(_integrator))
 #: The same RK4 6-DOF over 8 bodies per vector instruction: the tasks' ``six_dof`` to
-#: round-off, ~5x its speed on large batches (not yet the tasks' default: their published
+#: round-off, ~4x its speed on large batches (not yet the tasks' default: their published
 #: results were made by the per-body kernel, and round-off moves a chaotic flight's digits).
 register_plant("six_dof_lanes", SixDofPlant, lanes_config)
 

@@ -4,18 +4,18 @@
 every derivative evaluation there calls libm eight times for the attitude's cosines and
 sines and twice for asin, and a loop with such calls cannot be vectorized. Here the bodies
 go in blocks of ``LANES`` (8 doubles: one AVX-512 register; two AVX2 ones): a block's
-states, slopes and inputs lie in vectors of one row of ``LANES`` per quantity, and each RK4
-stage is one loop over the block's lanes whose body is the whole derivative (``_slopes``,
-inlined once, in a loop over the four stages: inlined into each stage, it took two minutes
-to compile), with the transcendental functions taken from ``_sincos_kernel`` and
-``_lane_math`` (polynomials within two ulp of libm), so LLVM runs the 8 lanes in one
-instruction each. The arithmetic of Eq. (1) is the
-per-body kernel's own (``flow_ratios``, ``rigid_body_rates``, ``actuator_terms``,
-``bent_alpha``), and so is the digital autopilot's (``autopilot_commands``), sampled once
-a substep.
+states, slopes and inputs lie in one scratch vector, one row of ``LANES`` per quantity,
+and each RK4 stage is one loop over the block's lanes whose body is the whole derivative
+(``_slopes``, inlined once, in a loop over the four stages: inlined into each stage, it
+took two minutes to compile), with the transcendental functions taken from
+``_sincos_kernel`` and ``_lane_math`` (polynomials within two ulp of libm), so LLVM runs
+the 8 lanes in one instruction each. The arithmetic of Eq. (1) is the per-body kernel's
+own (``flow_ratios``, ``rigid_body_rates``, ``actuator_terms``, ``bent_alpha``), and so is
+the digital autopilot's (``autopilot_commands``), sampled once a substep.
 
 The result is the per-body RK4's to round-off (``tests/test_six_dof_lanes.py``: within
-~1e-9 m after minutes of flight), not to the bit: the polynomials and the order in which
+1e-6 m after a minute of hard manoeuvring; ~5e-12 m over the 12 km of
+``benchmarks/bench_plants.py``), not to the bit: the polynomials and the order in which
 LLVM fuses multiply-adds differ. A block's unused lanes (the last block of a batch that is
 not a multiple of ``LANES``) fly a copy of its last body and are dropped.
 """

@@ -116,9 +116,9 @@ class SixDofConfig:
 
     kernel: str = one_of("per_body", tuple(KERNELS), omit_at_default=True)
     """"per_body" (one body at a time, libm's trigonometry: what every published 6-DOF
-    result used) or "lanes" (8 bodies per vector instruction, polynomial trigonometry a few
-    ulp from libm's: the same RK4 flight to round-off, ~5x as fast on 4,096 bodies and ~2.5x
-    on 4; RK4 only). ``"six_dof_lanes"`` is this plant with "lanes"."""
+    result used) or "lanes" (8 bodies per vector instruction, polynomial trigonometry within
+    two ulp of libm's: the same RK4 flight to round-off, ~4x as fast on 4,096 bodies and
+    ~2x on 4; RK4 only). ``"six_dof_lanes"`` is this plant with "lanes"."""
 
     def __post_init__(self) -> None:
         if not 1e-4 <= self.internal_dt_s <= 0.05:
