@@ -30,7 +30,7 @@ def test_every_row_has_ours_the_peer_and_the_ratio():
                          timeout=600).stdout
     rows = [line for line in out.splitlines() if line.startswith("| ") and "---" not in line
             and not line.startswith("| what")]
-    assert len(rows) == 7, out
+    assert len(rows) == 8, out
     for row in rows:
         cells = [c.strip() for c in row.strip("|").split("|")]
         assert "not installed" not in row, row
