@@ -94,3 +94,23 @@ def test_a_block_with_an_angle_beyond_the_sines_reduction_is_stepped_per_body():
     assert np.array_equal(a[0, :8], b[0, :8])
     assert not np.array_equal(a[0, 8:], b[0, 8:])  # round-off apart, not the same code
     np.testing.assert_allclose(a[0, 8:], b[0, 8:], rtol=1e-10, atol=1e-10)
+
+
+def test_a_body_gone_non_finite_does_not_reach_the_next_block():
+    """The kernel called directly (the plant would refuse such a state): body 2 of the first
+    block is NaN; the second block's bodies fly exactly as they do in a batch of their own."""
+    from uav_coop_env.plants._six_dof_lanes import step_bodies_lanes
+
+    plant = SixDofPlant(SixDofConfig(kernel="lanes"))
+    rng = np.random.default_rng(11)
+    poses = np.column_stack([rng.uniform(-5e3, 5e3, (13, 2)), rng.uniform(-3.0, 3.0, 13)])
+    state = plant.initial_state(poses[None])[0]
+    state[2, SixDof.V] = np.nan
+    command = np.stack([rng.uniform(-1.0, 1.0, 13), rng.uniform(80.0, 120.0, 13)], -1)
+    wind, bias = np.zeros((13, 3)), np.zeros(13)
+    out, alone = np.empty_like(state), np.empty_like(state[8:])
+    step_bodies_lanes(state, command, wind, wind, bias, plant._params, 50, 0.01, out)
+    step_bodies_lanes(state[8:], command[8:], wind[8:], wind[8:], bias[8:], plant._params, 50,
+                      0.01, alone)
+    assert np.isnan(out[2]).any() and np.isfinite(out[8:]).all()
+    assert np.array_equal(out[8:], alone)

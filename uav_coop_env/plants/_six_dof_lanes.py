@@ -102,12 +102,14 @@ def _at(row, lane):
 
 @njit(cache=True, error_model="numpy", fastmath=LANE_FASTMATH, inline="always")
 def _stage_state(s, step, level):
-    """The stage's state ``y + step * k`` (rows ``R_YT``; k: the last stage's slope) and the
-    cosine and sine of its path angle (rows ``R_CTH``, ``R_STH``; in level flight the
-    step's own: Eq. (2) holds theta)."""
+    """The stage's state ``y + step * k`` (rows ``R_YT``; k: the last stage's slope), y
+    itself for ``step`` 0 (so that a slope left by the block before, even a NaN one, never
+    reaches this block), and the cosine and sine of its path angle (rows ``R_CTH``,
+    ``R_STH``; in level flight the step's own: Eq. (2) holds theta)."""
     for j in range(NX):
         for lane in range(LANES):
-            s[_at(R_YT + j, lane)] = s[_at(R_Y + j, lane)] + step * s[_at(R_K + j, lane)]
+            y = s[_at(R_Y + j, lane)]
+            s[_at(R_YT + j, lane)] = y if step == 0.0 else y + step * s[_at(R_K + j, lane)]
     for lane in range(LANES):
         if level:
             cth, sth = s[_at(R_CTH0, lane)], s[_at(R_STH0, lane)]
