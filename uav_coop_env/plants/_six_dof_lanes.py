@@ -101,6 +101,27 @@ def _at(row, lane):
 
 
 @njit(cache=True, error_model="numpy", fastmath=LANE_FASTMATH, inline="always")
+def _state_at(s, row, lane):
+    """State columns 0 .. NX-1 of ``lane`` from rows ``row`` .., as a tuple (written out:
+    a tuple indexed by a loop variable would keep the loops from vectorizing)."""
+    return (s[_at(row, lane)], s[_at(row + 1, lane)], s[_at(row + 2, lane)],
+            s[_at(row + 3, lane)], s[_at(row + 4, lane)], s[_at(row + 5, lane)],
+            s[_at(row + 6, lane)], s[_at(row + 7, lane)], s[_at(row + 8, lane)],
+            s[_at(row + 9, lane)], s[_at(row + 10, lane)], s[_at(row + 11, lane)],
+            s[_at(row + 12, lane)], s[_at(row + 13, lane)], s[_at(row + 14, lane)],
+            s[_at(row + 15, lane)])
+
+
+@njit(cache=True, error_model="numpy", fastmath=LANE_FASTMATH, inline="always")
+def _store_actuator_slopes(s, lane, act):
+    """The servos' and throttle's slopes ``act`` (``actuator_terms``) into rows ``R_K``."""
+    s[_at(R_K + DX, lane)] = act[0]
+    s[_at(R_K + DY, lane)] = act[1]
+    s[_at(R_K + DZ, lane)] = act[2]
+    s[_at(R_K + P, lane)] = act[3]
+
+
+@njit(cache=True, error_model="numpy", fastmath=LANE_FASTMATH, inline="always")
 def _stage_state(s, step, level):
     """The stage's state ``y + step * k`` (rows ``R_YT``; k: the last stage's slope), y
     itself for ``step`` 0 (so that a slope left by the block before, even a NaN one, never
@@ -140,12 +161,7 @@ def _slopes(s, t_at, params):
     p = params
     a_lin, a_stall = p[I_ALIN], p[I_ASTALL]
     for lane in range(LANES):
-        y = (s[_at(R_YT, lane)], s[_at(R_YT + 1, lane)], s[_at(R_YT + 2, lane)],
-             s[_at(R_YT + 3, lane)], s[_at(R_YT + 4, lane)], s[_at(R_YT + 5, lane)],
-             s[_at(R_YT + 6, lane)], s[_at(R_YT + 7, lane)], s[_at(R_YT + 8, lane)],
-             s[_at(R_YT + 9, lane)], s[_at(R_YT + 10, lane)], s[_at(R_YT + 11, lane)],
-             s[_at(R_YT + 12, lane)], s[_at(R_YT + 13, lane)], s[_at(R_YT + 14, lane)],
-             s[_at(R_YT + 15, lane)])
+        y = _state_at(s, R_YT, lane)
         rate = (s[_at(R_WIND_RATE, lane)], s[_at(R_WIND_RATE + 1, lane)],
                 s[_at(R_WIND_RATE + 2, lane)])
         wind = (s[_at(R_WIND, lane)] + rate[0] * t_at,
@@ -178,11 +194,7 @@ def _slopes(s, t_at, params):
         s[_at(R_K + 11, lane)] = rates[11]
         u = (s[_at(R_U, lane)], s[_at(R_U + 1, lane)], s[_at(R_U + 2, lane)],
              s[_at(R_U + 3, lane)])
-        act = actuator_terms(y, u, p)
-        s[_at(R_K + DX, lane)] = act[0]
-        s[_at(R_K + DY, lane)] = act[1]
-        s[_at(R_K + DZ, lane)] = act[2]
-        s[_at(R_K + P, lane)] = act[3]
+        _store_actuator_slopes(s, lane, actuator_terms(y, u, p))
         s[_at(R_FLOW + 0, lane)] = alpha
         s[_at(R_FLOW + 1, lane)] = beta
         s[_at(R_FLOW + 2, lane)] = sa
@@ -212,12 +224,7 @@ def _sample_autopilot(s, params, level):
     is a literal: in level flight the loop vectorizes; in the full mode the altitude hold's
     bank (``turn_demand``, libm's atan2) keeps it lane by lane."""
     for lane in range(LANES):
-        y = (s[_at(R_Y, lane)], s[_at(R_Y + 1, lane)], s[_at(R_Y + 2, lane)],
-             s[_at(R_Y + 3, lane)], s[_at(R_Y + 4, lane)], s[_at(R_Y + 5, lane)],
-             s[_at(R_Y + 6, lane)], s[_at(R_Y + 7, lane)], s[_at(R_Y + 8, lane)],
-             s[_at(R_Y + 9, lane)], s[_at(R_Y + 10, lane)], s[_at(R_Y + 11, lane)],
-             s[_at(R_Y + 12, lane)], s[_at(R_Y + 13, lane)], s[_at(R_Y + 14, lane)],
-             s[_at(R_Y + 15, lane)], s[_at(R_ALT_REF, lane)])  # ALT_REF is column 16
+        y = _state_at(s, R_Y, lane) + (s[_at(R_ALT_REF, lane)],)  # ALT_REF: column 16
         flow = (s[_at(R_FLOW, lane)], s[_at(R_FLOW + 1, lane)], s[_at(R_FLOW + 2, lane)],
                 s[_at(R_FLOW + 3, lane)], s[_at(R_FLOW + 4, lane)], s[_at(R_FLOW + 5, lane)],
                 s[_at(R_FLOW + 6, lane)], s[_at(R_FLOW + 7, lane)], s[_at(R_FLOW + 8, lane)],
@@ -227,15 +234,11 @@ def _sample_autopilot(s, params, level):
         u = autopilot_commands(y, flow, s[_at(R_NCMD, lane)], s[_at(R_VCMD, lane)], params,
                                level, s[_at(R_BANK, lane)], s[_at(R_NTOT, lane)],
                                atan_ratio(flow[F_SGV], flow[F_CGV]))  # cos gamma_V >= 0
-        act = actuator_terms(y, u, params)
         s[_at(R_U, lane)] = u[0]
         s[_at(R_U + 1, lane)] = u[1]
         s[_at(R_U + 2, lane)] = u[2]
         s[_at(R_U + 3, lane)] = u[3]
-        s[_at(R_K + DX, lane)] = act[0]
-        s[_at(R_K + DY, lane)] = act[1]
-        s[_at(R_K + DZ, lane)] = act[2]
-        s[_at(R_K + P, lane)] = act[3]
+        _store_actuator_slopes(s, lane, actuator_terms(y, u, params))
 
 
 @njit(cache=True, error_model="numpy", inline="always")
