@@ -1,9 +1,10 @@
 """Reference-path following baselines: ``DubinsPolicy`` (the paper's pure static planning) and
 ``GuidancePolicy`` (a vector-field follower with arrival-time consensus, beyond the paper).
 
-The follower is the vector-field law of ``uav_coop_env.guidance`` (Nelson et al. 2007, the
-family of the paper's Ref. [23]; formulas there), rate-limited; the last stretch steers the
-air heading. The same law is the nominal command of the env's residual action mode.
+The follower is the vector-field law of ``uav_coop_env.geometry.path_following`` (Nelson
+et al. 2007, the family of the paper's Ref. [23]; formulas there), rate-limited; the last
+stretch steers the air heading. The same law is the nominal command of the env's residual
+action mode.
 """
 
 from __future__ import annotations
@@ -15,7 +16,7 @@ import numpy as np
 
 from baselines.policy import actions_from_commands
 from baselines.replan import AuthorityReplanner, ReplanConfig
-from uav_coop_env.guidance import FollowerGains, rate_limit, vector_field_overload
+from uav_coop_env.geometry.path_following import FollowerGains, rate_limit, vector_field_overload
 
 __all__ = ["DubinsConfig", "DubinsPolicy", "FollowerGains", "GuidanceConfig", "GuidancePolicy",
            "PathFollower"]
@@ -34,8 +35,8 @@ class PathFollower:
     def raw_overload(self, env: Any, table: Any = None, proj: Any = None,
                      agents: np.ndarray | None = None) -> np.ndarray:
         """Overload commands before the rate limit
-        (``uav_coop_env.guidance.vector_field_overload``): ``(N,)`` on the env's reference
-        paths, or, given a one-episode ``table`` and ``proj`` over the UAVs ``agents``,
+        (``uav_coop_env.geometry.path_following.vector_field_overload``): ``(N,)`` on the env's
+        reference paths, or, given a one-episode ``table`` and ``proj`` over the UAVs ``agents``,
         ``(len(agents),)`` on those paths instead."""
         if table is None:
             prog = env.path_progress
@@ -82,8 +83,8 @@ class DubinsPolicy:
 
     Speed: the command is V0 at every step, whatever the wind or the schedule.
 
-    Lateral loop (``uav_coop_env.guidance.vector_field_overload``, then ``rate_limit``), each
-    decision step, from the UAV's projection on its own reference path:
+    Lateral loop (``uav_coop_env.geometry.path_following.vector_field_overload``, then
+    ``rate_limit``), each decision step, from the UAV's projection on its own reference path:
 
     1. curvature feed-forward: the path's curvature, averaged over +-1 s of flight around the
        UAV, times the ground speed, gives the course rate the path itself asks for;

@@ -20,6 +20,7 @@ How a policy is named (``uav-coop evaluate --policies``):
 
 from __future__ import annotations
 
+from importlib import resources
 from pathlib import Path
 from typing import Any
 
@@ -27,8 +28,9 @@ import numpy as np
 
 from baselines.policy_file import ModelFileError, load_policy, read_metadata
 
-#: Folder of the shipped models.
-MODELS_DIR = Path(__file__).resolve().parent.parent / "training" / "models"
+#: Folder of the shipped models: package data of ``baselines`` (``pyproject.toml``), found
+#: through the installed package, so a wheel's install finds them as a checkout does.
+MODELS_DIR = Path(str(resources.files("baselines") / "models"))
 ALGOS = ("ppo", "sac")
 #: Prefix of the opt-in spelling for trusted SB3 zips ("ppo-zip:PATH").
 TRUSTED_ZIP = "-zip"

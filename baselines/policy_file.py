@@ -26,7 +26,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from uav_coop_env.atomic_io import atomic_write, atomic_write_text
+from baselines.results_io import atomic_write, atomic_write_text
 
 #: Version of the ``"network"`` entry; a reader refuses any other.
 NETWORK_FORMAT = 1
@@ -58,7 +58,7 @@ class PolicyNetwork:
         output: a name in ``OUTPUTS``.
         action_low, action_high: (A,) action box.
         observation_fields: the observation layout it reads, as ``[name, size]`` pairs
-            (``uav_coop_env.observation.ObservationLayout.fields``).
+            (``uav_coop_env.sim.observation_layout.ObservationLayout.fields``).
     """
 
     weights: tuple[NDArray[np.float32], ...]

@@ -7,11 +7,11 @@ from typing import Any
 
 from baselines.guidance import DubinsPolicy, GuidancePolicy
 from baselines.learned import SHIPPED_MODELS, LearnedPolicy, is_learned, resolve_model
-from baselines.swarm_policies import PURE_PSO, DubinsCPSOPolicy, PSOPolicy, SwarmPlannerConfig
+from baselines.swarm.policies import PURE_PSO, DubinsCPSOPolicy, PSOPolicy, SwarmPlannerConfig
 
 #: The one list of scripted policies: name -> constructor (no arguments). The harness, the
 #: CLI help and the docs read it. Learned ones are named by ``learned.SHIPPED_MODELS`` (the
-#: models in training/models/), "ppo:PATH" / "sac:PATH" (safe files) or "ppo-zip:PATH" /
+#: models in baselines/models/), "ppo:PATH" / "sac:PATH" (safe files) or "ppo-zip:PATH" /
 #: "sac-zip:PATH" (trusted SB3 zips), all resolved by ``baselines.learned``. A new scripted
 #: policy is its own module plus one ``register_policy`` line (``CONTRIBUTING.md``).
 POLICIES: dict[str, Callable[[], Any]] = {}

@@ -25,11 +25,11 @@ from typing import Any
 import numpy as np
 from numba import njit
 
-from uav_coop_env.atmosphere import GRAVITY_MPS2
-from uav_coop_env.dubins_path import shortest_path
+from uav_coop_env.common.atmosphere import GRAVITY_MPS2
+from uav_coop_env.geometry.dubins_path import shortest_path
+from uav_coop_env.geometry.reference_path import ReferencePath
+from uav_coop_env.geometry.reference_table import Projection, ReferenceTable
 from uav_coop_env.planning import plan_to_assigned_slots
-from uav_coop_env.reference import ReferencePath
-from uav_coop_env.reference_table import Projection, ReferenceTable
 
 #: The end of a team re-plan's path where it may come near its slot, m; before it, a pass
 #: within three capture radii of the slot would count as the arrival.
@@ -186,8 +186,8 @@ class AuthorityReplanner:
         return out
 
 
-# Compiled: this runs every decision step of Guidance and Dubins-CPSO, where numpy's handful
-# of array operations on a few numbers took ~5 us of a 0.2 ms decision.
+# Compiled: this runs every decision step of Guidance and Dubins-CPSO, where numpy's per-call
+# overhead on a handful of numbers would be a sizeable share of the decision.
 @njit(cache=True)
 def _count_limited_steps(steps, flying, executed, commanded, margin, detect_steps):
     """Count, per UAV, the consecutive steps in which a flying UAV's executed |n_z| was below

@@ -1,12 +1,12 @@
 #!/usr/bin/env bash
 # Two commits' speed measured in one session, alternately (two rounds), nothing else running:
-# the peers benchmark (this checkout's bench_peers.py, run against each commit's package),
-# bench_env.py (ParallelEnv rates and resets, also this checkout's), each commit's own
-# bench_planners.py and bench_plants.py, and the default `uav-coop evaluate`, timed.
+# each commit's own peers benchmark (bench_peers.py: MPE2 and VMAS beside ours in the same
+# process), bench_env.py (ParallelEnv rates and resets), bench_planners.py and
+# bench_plants.py, and the default `uav-coop evaluate`, timed.
 #
 # Run from the repository root, in a venv with the bench extra and pyswarms
 # (pip install torch==2.13.0 && pip install -e ".[bench]" pyswarms):
-#     bash benchmarks/before_after.sh OLD_COMMIT NEW_COMMIT > docs/results/speed_before_after.txt
+#     bash benchmarks/before_after.sh OLD_COMMIT NEW_COMMIT > benchmarks/results/latest.txt
 # Each commit is checked out into a temporary worktree (removed at the end). With ONLY=peers
 # in the environment only the peers benchmark runs (a few minutes instead of ~30); with
 # ONLY=planners only each commit's bench_planners.py (a minute or two).
@@ -23,7 +23,7 @@ echo "after:  $(git log -1 --format='%h %s' "$2" | cut -c1-80)"
 echo "machine: $(nproc) cores,$(grep -m1 'model name' /proc/cpuinfo | cut -d: -f2), $($py --version 2>&1)"
 cd "$tmp"
 for tree in old new; do  # warm-up: each tree's numba cache
-    PYTHONPATH=$tmp/$tree $py "$here/benchmarks/bench_env.py" --quick > /dev/null 2>&1
+    PYTHONPATH=$tmp/$tree $py "$tmp/$tree/benchmarks/bench_env.py" --quick > /dev/null 2>&1
     PYTHONPATH=$tmp/$tree $py "$tmp/$tree/benchmarks/bench_planners.py" --quick > /dev/null 2>&1
 done
 for round in 1 2; do
@@ -33,18 +33,20 @@ for round in 1 2; do
             PYTHONPATH=$tmp/$tree $py "$tmp/$tree/benchmarks/bench_planners.py" --quick 2>&1
             continue
         fi
-        PYTHONPATH=$tmp/$tree $py "$here/benchmarks/bench_peers.py" --repeats 3 --large 2>&1 \
+        PYTHONPATH=$tmp/$tree $py "$tmp/$tree/benchmarks/bench_peers.py" --repeats 3 --large 2>&1 \
             | grep "^|\|medians"
         [ "${ONLY:-}" = peers ] && continue
         echo "--- bench_env"
-        PYTHONPATH=$tmp/$tree $py "$here/benchmarks/bench_env.py" 2>&1
+        PYTHONPATH=$tmp/$tree $py "$tmp/$tree/benchmarks/bench_env.py" 2>&1
         echo "--- bench_planners"
         PYTHONPATH=$tmp/$tree $py "$tmp/$tree/benchmarks/bench_planners.py" --quick 2>&1
         echo "--- bench_plants"
         PYTHONPATH=$tmp/$tree $py "$tmp/$tree/benchmarks/bench_plants.py" --quick 2>&1
         rm -rf "$tmp/evaluate"
         start=$(date +%s.%N)
-        PYTHONPATH=$tmp/$tree $py -m uav_coop_env.cli evaluate --out "$tmp/evaluate" --no-plots \
+        # The command line's module: uav_coop_cli.main, or uav_coop_env.cli before 1.0's tree.
+        cli=uav_coop_cli.main; [ -d "$tmp/$tree/uav_coop_cli" ] || cli=uav_coop_env.cli
+        PYTHONPATH=$tmp/$tree $py -m $cli evaluate --out "$tmp/evaluate" --no-plots \
             > /dev/null 2>&1
         rc=$?
         echo "--- default uav-coop evaluate: $(echo "$(date +%s.%N) - $start" | bc) s (exit $rc)"

@@ -18,10 +18,10 @@ import time
 
 import numpy as np
 
-from uav_coop_env.dubins import shortest_lengths
-from uav_coop_env.dubins_path import shortest_path
+from uav_coop_env.geometry.dubins import shortest_lengths
+from uav_coop_env.geometry.dubins_path import shortest_path
 from uav_coop_env.planning import plan_cooperative
-from uav_coop_env.scenarios import paper_starts, random_starts
+from uav_coop_env.sim.scenarios import paper_starts, random_starts
 
 
 def _best_time(fn, repeats: int) -> float:

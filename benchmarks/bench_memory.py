@@ -2,7 +2,7 @@
 ``uav-coop evaluate`` run; each sampled as it runs, to show whether it grows with the steps.
 
 Run from the repository root: python -m benchmarks.bench_memory [--agents 16384] [--steps 1000]
-[--trials 1000] [--pool 512] (it reads resident memory with ``tools.flight_checks``).
+[--trials 1000] [--pool 512] (it reads resident memory with ``studies.flight_checks``).
 
 The VecEnv draws its geometries from a plan pool of 512 (planning 4,096 teams at every
 reset would take minutes); its reference table holds the pool's paths sampled every 5 m.
@@ -19,11 +19,11 @@ import time
 
 import numpy as np
 
-from tools.flight_checks import resident_mib
+from studies.flight_checks import resident_mib
 
 
 def vecenv_memory(agents: int, steps: int, pool: int) -> None:
-    from uav_coop_env.vector import CoopVecEnv
+    from uav_coop_env.envs.vector import CoopVecEnv
 
     before = resident_mib()
     env = CoopVecEnv(n_teams=agents // 4, seed=0, plan_pool=pool, plant="point_mass",
@@ -49,7 +49,7 @@ def vecenv_memory(agents: int, steps: int, pool: int) -> None:
 
 
 def evaluate_memory(trials: int) -> None:
-    from baselines.evaluate import EvalConfig, evaluate
+    from baselines.harness.monte_carlo import EvalConfig, evaluate
 
     samples: list[float] = []
     done = threading.Event()

@@ -39,10 +39,10 @@ from bench_env import simple_spread_module, steps_per_second  # noqa: E402
 from bench_vecenv import rate_vec  # noqa: E402
 
 from uav_coop_env import uav_coop_v0  # noqa: E402
-from uav_coop_env.env_config import EnvConfig  # noqa: E402
-from uav_coop_env.plan_pool import PlanPool  # noqa: E402
+from uav_coop_env.envs.vector import CoopVecEnv  # noqa: E402
 from uav_coop_env.plants import PLANTS  # noqa: E402
-from uav_coop_env.vector import CoopVecEnv  # noqa: E402
+from uav_coop_env.sim.plan_pool import PlanPool  # noqa: E402
+from uav_coop_env.tasks import make_config
 
 KWARGS = {"scenario": "random", "plant": "point_mass"}
 
@@ -67,7 +67,7 @@ DISTURBED = {"turbulence": "moderate", "gust_rate_per_min": 1.0}
 def ours_vec(agents: int, **extra: object) -> Callable[[float], float]:
     teams = agents // 4
     kwargs = {**KWARGS, **extra}
-    pool = PlanPool.build(EnvConfig.from_kwargs(**kwargs), min(256, 4 * teams),
+    pool = PlanPool.build(make_config(**kwargs), min(256, 4 * teams),
                           np.random.default_rng(0))
     env = CoopVecEnv(n_teams=teams, seed=0, plan_pool=pool, **kwargs)
     return lambda seconds: rate_vec(env, seconds)

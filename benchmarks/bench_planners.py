@@ -18,7 +18,7 @@ import time
 
 import numpy as np
 
-from baselines.evaluate import POLICIES
+from baselines.harness.monte_carlo import POLICIES
 from uav_coop_env import uav_coop_v0
 
 
@@ -69,7 +69,7 @@ def main() -> None:
 def first_decision_problem():
     """The Dubins-CPSO team problem of the paper scenario's first decision and its bounds
     (overload +-1, speed rate +-1.5 m/s^2): what both optimisers below solve."""
-    from baselines._team_kernel import CPSO, TeamProblem
+    from baselines.swarm._team_kernel import CPSO, TeamProblem
 
     env = uav_coop_v0.parallel_env(plant="point_mass", action_mode="absolute")
     env.reset(seed=0)
@@ -92,9 +92,9 @@ def optimiser_ms(steps: int, kernel: str = "exact") -> float:
     """Our compiled swarm (Dubins-CPSO's configuration) on ``first_decision_problem``, by
     the exact or the fast kernel (``SwarmPlannerConfig.kernel``; the fast one draws a new
     key from the same Generator for each decision, as the policy does)."""
-    from baselines._fast_team_kernel import optimise_team_fast
-    from baselines._team_kernel import optimise_team
-    from baselines.swarm import SwarmConfig
+    from baselines.swarm._fast_team_kernel import optimise_team_fast
+    from baselines.swarm._team_kernel import optimise_team
+    from baselines.swarm.optimizer import SwarmConfig
 
     (mode, problem), (low, high) = first_decision_problem()
     config, rng = SwarmConfig(), np.random.default_rng(0)
@@ -116,7 +116,7 @@ def optimiser_ms(steps: int, kernel: str = "exact") -> float:
 def pyswarms_ms(pyswarms, steps: int) -> float:
     """GlobalBestPSO with the same budget on the Dubins-CPSO team cost of
     ``first_decision_problem`` (the cost is compiled; pyswarms' own loop is numpy)."""
-    from baselines._team_kernel import team_cost
+    from baselines.swarm._team_kernel import team_cost
 
     args, bounds = first_decision_problem()
     n = bounds[0].size // 2

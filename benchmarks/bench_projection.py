@@ -28,9 +28,9 @@ import numpy as np
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from bench_vecenv import KWARGS  # noqa: E402
 
-from uav_coop_env.env_config import EnvConfig  # noqa: E402
-from uav_coop_env.plan_pool import PlanPool  # noqa: E402
-from uav_coop_env.vector import CoopVecEnv  # noqa: E402
+from uav_coop_env.envs.vector import CoopVecEnv  # noqa: E402
+from uav_coop_env.sim.plan_pool import PlanPool  # noqa: E402
+from uav_coop_env.tasks import make_config
 
 #: Bytes read before each projection with ``--flush``: twice the last-level cache of most
 #: CPUs.
@@ -41,7 +41,7 @@ def measure(agents: int, steps: int, repeats: int,
             flush: bool = False) -> tuple[float, float, float]:
     """(median cross-track m, ms by runs, ms by the scan) for ``agents`` agents."""
     teams = agents // 4
-    pool = PlanPool.build(EnvConfig.from_kwargs(**KWARGS), min(256, 4 * teams),
+    pool = PlanPool.build(make_config(**KWARGS), min(256, 4 * teams),
                           np.random.default_rng(0))
     env = CoopVecEnv(n_teams=teams, seed=0, plan_pool=pool, **KWARGS)
     env.reset()

@@ -23,9 +23,9 @@ from typing import Any
 import numpy as np
 
 from uav_coop_env import uav_coop_v0
-from uav_coop_env.env_config import EnvConfig
-from uav_coop_env.plan_pool import PlanPool
-from uav_coop_env.vector import CoopVecEnv
+from uav_coop_env.envs.vector import CoopVecEnv
+from uav_coop_env.sim.plan_pool import PlanPool
+from uav_coop_env.tasks import make_config
 
 KWARGS = {"scenario": "random", "plant": "point_mass"}
 
@@ -91,7 +91,7 @@ def main() -> None:
     print("agents | CoopVecEnv | SuperSuit concat | ParallelEnv loop | vs SuperSuit")
     for agents in sizes:
         teams = agents // 4
-        pool = PlanPool.build(EnvConfig.from_kwargs(**KWARGS), min(256, 4 * teams),
+        pool = PlanPool.build(make_config(**KWARGS), min(256, 4 * teams),
                               np.random.default_rng(0))
         vec = rate_vec(CoopVecEnv(n_teams=teams, seed=0, plan_pool=pool, **KWARGS), seconds)
         ss = float("nan")

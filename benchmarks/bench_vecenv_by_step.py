@@ -34,14 +34,14 @@ sys.path.insert(0, sys.argv[1])
 import uav_coop_env
 assert uav_coop_env.__file__.startswith(sys.argv[1]), uav_coop_env.__file__
 from bench_vecenv import KWARGS
-import uav_coop_env.core as core_mod
-import uav_coop_env.core_observations as core_obs
-from uav_coop_env.env_config import EnvConfig
-from uav_coop_env.plan_pool import PlanPool
-from uav_coop_env.vector import CoopVecEnv
+import uav_coop_env.sim.core as core_mod
+import uav_coop_env.sim.observations as core_obs
+from uav_coop_env.envs.vector import CoopVecEnv
+from uav_coop_env.sim.plan_pool import PlanPool
+from uav_coop_env.tasks import make_config
 
 agents, steps = int(sys.argv[2]), int(sys.argv[3])
-pool = PlanPool.build(EnvConfig.from_kwargs(**KWARGS), 256, np.random.default_rng(0))
+pool = PlanPool.build(make_config(**KWARGS), 256, np.random.default_rng(0))
 env = CoopVecEnv(n_teams=agents // 4, seed=0, plan_pool=pool, **KWARGS)
 stages = {}
 

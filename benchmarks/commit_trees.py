@@ -1,6 +1,6 @@
 """Two commits side by side, for the scripts that compare them (``ab_vecenv.py``,
-``bench_vecenv_by_step.py``, ``docs/compare_observations.py``,
-``docs/compare_evaluations.py``): each checked out into a temporary git worktree, and a
+``bench_vecenv_by_step.py``, ``benchmarks/compare_observations.py``,
+``benchmarks/compare_evaluations.py``): each checked out into a temporary git worktree, and a
 script run in a fresh interpreter against one of them.
 """
 

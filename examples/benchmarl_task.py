@@ -28,7 +28,7 @@ from torchrl.envs import EnvBase
 from torchrl.envs.libs.pettingzoo import PettingZooWrapper
 
 from uav_coop_env import uav_coop_v0
-from uav_coop_env.env_config import EnvConfig
+from uav_coop_env.sim.config import EnvConfig
 
 
 def _keep(spec: Composite, groups: list[str], key: str) -> Composite:

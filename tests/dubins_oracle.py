@@ -1,4 +1,4 @@
-"""Brute-force Dubins oracle, independent of the closed forms in ``uav_coop_env.dubins``.
+"""Brute-force Dubins oracle, independent of the closed forms in ``uav_coop_env.geometry.dubins``.
 
 For each word the first arc angle ``t`` is scanned on a fine grid and the rest of the path is
 solved for numerically: a CSC word needs the straight line leaving the first circle to be

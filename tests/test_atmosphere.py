@@ -3,7 +3,12 @@
 import numpy as np
 import pytest
 
-from uav_coop_env.atmosphere import isa_density, isa_density_jit, isa_pressure, isa_temperature
+from uav_coop_env.common.atmosphere import (
+    isa_density,
+    isa_density_jit,
+    isa_pressure,
+    isa_temperature,
+)
 
 
 @pytest.mark.parametrize(("h", "t", "p", "rho"), [

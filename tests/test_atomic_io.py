@@ -6,7 +6,7 @@ import os
 
 import pytest
 
-from uav_coop_env.atomic_io import atomic_write, atomic_write_text
+from baselines.results_io import atomic_write, atomic_write_text
 
 
 def test_writes_and_replaces(tmp_path):

@@ -7,13 +7,13 @@ import csv
 import numpy as np
 import pytest
 
-import baselines.evaluate as ev
-from baselines.evaluate import EvalConfig, evaluate, run_episode
+import baselines.harness.monte_carlo as ev
 from baselines.guidance import DubinsPolicy, FollowerGains, GuidanceConfig, GuidancePolicy
+from baselines.harness.monte_carlo import EvalConfig, evaluate, run_episode
 from baselines.policy import Policy
 from tests.swarm_oracle import numpy_team_cost, random_team_problem
 from uav_coop_env import uav_coop_v0
-from uav_coop_env.atmosphere import GRAVITY_MPS2
+from uav_coop_env.common.atmosphere import GRAVITY_MPS2
 
 
 def _fly(policy, seed=0, scenario="paper"):
@@ -149,7 +149,7 @@ def test_eval_config_validation(kwargs, match):
 
 @pytest.mark.parametrize("name", ["pso", "dubins-cpso", "pso-fast", "dubins-cpso-fast"])
 def test_swarm_planners_respect_limits_and_replay(name):
-    from baselines.evaluate import POLICIES
+    from baselines.harness.monte_carlo import POLICIES
 
     def fly(seed):
         env = uav_coop_v0.parallel_env(scenario="random", plant="point_mass", max_cycles=30)
@@ -180,7 +180,7 @@ def test_swarm_planners_respect_limits_and_replay(name):
 @pytest.mark.parametrize("n_max", [1.0, 30.0])
 @pytest.mark.parametrize("mode", [0, 1])
 def test_compiled_team_cost_matches_numpy(mode, n_max):
-    from baselines._team_kernel import TeamProblem, team_cost
+    from baselines.swarm._team_kernel import TeamProblem, team_cost
 
     x, args = random_team_problem(np.random.default_rng(mode), n_max)
     np.testing.assert_allclose(team_cost(x, mode, TeamProblem(*args)),
@@ -191,7 +191,7 @@ def test_compiled_team_cost_matches_numpy(mode, n_max):
 @pytest.mark.parametrize("window", [None, 0.4])
 @pytest.mark.parametrize("offset", [False, True])
 def test_swarm_bounds_match_numpy(window, offset):
-    from baselines._team_kernel import swarm_bounds
+    from baselines.swarm._team_kernel import swarm_bounds
 
     rng = np.random.default_rng(7)
     n, n_max, v_min, rate, dt = 5, 1.2, 80.0, 1.5, 0.5
@@ -241,7 +241,7 @@ def test_dubins_cpso_meets_the_paper_bounds_six_dof():
 
 def test_dubins_cpso_experimental_options_fly_within_limits():
     """The documented, off-by-default options still produce valid commands."""
-    from baselines.swarm_policies import DubinsCPSOPolicy, SwarmPlannerConfig
+    from baselines.swarm.policies import DubinsCPSOPolicy, SwarmPlannerConfig
 
     cfg = SwarmPlannerConfig(curvature_feedforward=True, heading_weight_m_per_rad=300.0,
                              schedule="position", terminal_heading_distance_m=0.0)
@@ -260,7 +260,7 @@ def test_dubins_cpso_experimental_options_fly_within_limits():
 def test_rate_limits_apply_from_the_first_step(name):
     """The UAVs start trimmed (n = 0): the first command is limited like any other, and the
     metric counts it (a 1.2 km opening arc needs n = 0.85, more than either limit)."""
-    from baselines.evaluate import make_policy
+    from baselines.harness.monte_carlo import make_policy
 
     policy = make_policy(name)
     env = uav_coop_v0.parallel_env(scenario="paper", plant="point_mass", max_cycles=6)
@@ -283,7 +283,7 @@ def test_residual_nominal_ramps_from_trim():
 
 def test_pso_is_traditional_pso():
     """The paper's "PSO" row: no chaos, no crossover or mutation, no search window."""
-    from baselines.swarm_policies import PSOPolicy
+    from baselines.swarm.policies import PSOPolicy
 
     swarm = PSOPolicy().config.swarm
     assert (swarm.chaos_factor, swarm.crossover_probability, swarm.mutation_probability) == (
@@ -311,7 +311,7 @@ def test_envelope_counts_a_missing_uav_as_a_failure():
 
 def _fly_faults(seed: int, replan: bool, cpso: bool = False, team: bool = True):
     from baselines.replan import ReplanConfig
-    from baselines.swarm_policies import DubinsCPSOPolicy, SwarmPlannerConfig
+    from baselines.swarm.policies import DubinsCPSOPolicy, SwarmPlannerConfig
 
     config = ReplanConfig(enabled=replan, team=team)
     policy = (DubinsCPSOPolicy(SwarmPlannerConfig(replan=config)) if cpso
@@ -400,7 +400,7 @@ def test_a_ramped_wind_offset_leaves_the_start_to_the_ground_path():
     """``FollowerGains.wind_offset_ramp_m``: far from the final stretch the ramped law is the
     wind-blind law exactly (no air-mass shift), where the held shift is a cross-track error
     from the first step; inside the stretch the two are the same law."""
-    from uav_coop_env.guidance import vector_field_overload
+    from uav_coop_env.geometry.path_following import vector_field_overload
 
     env = uav_coop_v0.parallel_env(scenario="paper", plant="point_mass", action_mode="absolute")
     env.reset(seed=0)

@@ -13,7 +13,7 @@ from uav_coop_env import __version__
 
 
 def _run(*args: str) -> subprocess.CompletedProcess:
-    return subprocess.run([sys.executable, "-m", "uav_coop_env.cli", *args], capture_output=True,
+    return subprocess.run([sys.executable, "-m", "uav_coop_cli.main", *args], capture_output=True,
                           text=True, timeout=120)
 
 

@@ -10,8 +10,8 @@ import numpy as np
 import pytest
 
 from uav_coop_env import uav_coop_v0
-from uav_coop_env.comms import TeamComms
-from uav_coop_env.observation import NEIGHBOUR_POSITION_SCALE_M, TIMING_SCALE_S
+from uav_coop_env.sim.comms import TeamComms
+from uav_coop_env.sim.observation_layout import NEIGHBOUR_POSITION_SCALE_M, TIMING_SCALE_S
 
 
 def _actions(env, rng):

@@ -15,8 +15,9 @@ RUN = ["--policies", "dubins,guidance", "--scenario", "random", "--plant", "poin
        "--trials", "8", "--seed", "11", "--workers", "2", "--no-plots"]
 
 
-def _command(out: Path) -> list[str]:
-    return [sys.executable, "-m", "uav_coop_env.cli", "evaluate", *RUN, "--out", str(out)]
+def _command(out: Path, trials: int = 8) -> list[str]:
+    run = [*RUN[:RUN.index("--trials") + 1], str(trials), *RUN[RUN.index("--trials") + 2:]]
+    return [sys.executable, "-m", "uav_coop_cli.main", "evaluate", *run, "--out", str(out)]
 
 
 def _rows(out: Path) -> list[dict]:
@@ -76,18 +77,20 @@ def test_a_second_run_on_a_busy_folder_refuses_and_a_killed_one_leaves_no_lock(t
     and writes nothing. The lock is the kernel's (flock): once the first is killed the
     folder is free, and the same command resumes there."""
     out = tmp_path / "shared"
-    first = subprocess.Popen(_command(out), stdout=subprocess.DEVNULL,
+    # 2 x 40 trials: long enough that the first run still holds the folder when the second
+    # has started up, even on a loaded machine.
+    first = subprocess.Popen(_command(out, trials=40), stdout=subprocess.DEVNULL,
                              stderr=subprocess.DEVNULL)
     deadline = time.monotonic() + 120
     while not (out / "episodes.csv").exists() and time.monotonic() < deadline:
         time.sleep(0.05)
-    second = subprocess.run(_command(out), capture_output=True, text=True)
+    second = subprocess.run(_command(out, trials=40), capture_output=True, text=True)
     assert second.returncode != 0
     assert f"{out} is in use: another uav-coop evaluate is writing there" in second.stderr
     first.send_signal(signal.SIGKILL)
     first.wait()
-    subprocess.run(_command(out), check=True, capture_output=True)
-    assert len(_rows(out)) == 16
+    subprocess.run(_command(out, trials=40), check=True, capture_output=True)
+    assert len(_rows(out)) == 80
 
 
 def test_a_cut_or_foreign_results_file_is_refused_and_left_as_it_is(tmp_path):
@@ -95,7 +98,7 @@ def test_a_cut_or_foreign_results_file_is_refused_and_left_as_it_is(tmp_path):
     the line), never a traceback from the CSV reader, and the file is not overwritten."""
     import pytest
 
-    from baselines.evaluate import CorruptResultsError, EvalConfig, evaluate
+    from baselines.harness.monte_carlo import CorruptResultsError, EvalConfig, evaluate
 
     whole = tmp_path / "whole"
     config = EvalConfig(policies=("dubins",), scenario="random", plant="point_mass",
@@ -117,7 +120,7 @@ def test_a_cut_or_foreign_results_file_is_refused_and_left_as_it_is(tmp_path):
                      plots=False)
         assert str(folder / "episodes.csv") in str(info.value), name
         assert (folder / "episodes.csv").read_bytes() == content, name
-    cli = subprocess.run([sys.executable, "-m", "uav_coop_env.cli", "evaluate", "--policies",
+    cli = subprocess.run([sys.executable, "-m", "uav_coop_cli.main", "evaluate", "--policies",
                           "dubins", "--plant", "point_mass", "--trials", "2", "--seed", "3",
                           "--workers", "1", "--no-plots", "--out", str(tmp_path / "foreign")],
                          capture_output=True, text=True)

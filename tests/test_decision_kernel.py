@@ -1,4 +1,4 @@
-"""The swarm planners' decision in one compiled call (``baselines._decision_kernel``) against
+"""The swarm planners' decision in one compiled call (``baselines.swarm._decision_kernel``) against
 the same decision assembled from its parts in numpy; the team cost of any number of
 particles against each particle's own; the re-planner's compiled step counter against its
 numpy formula."""
@@ -10,13 +10,13 @@ import math
 import numpy as np
 import pytest
 
-from baselines._decision_kernel import solve_team_exact, solve_team_fast
-from baselines._fast_team_kernel import optimise_team_fast
-from baselines._team_kernel import CPSO, PSO, TeamProblem, optimise_team, swarm_bounds
 from baselines.replan import _count_limited_steps
-from baselines.swarm import SwarmConfig
+from baselines.swarm._decision_kernel import solve_team_exact, solve_team_fast
+from baselines.swarm._fast_team_kernel import optimise_team_fast
+from baselines.swarm._team_kernel import CPSO, PSO, TeamProblem, optimise_team, swarm_bounds
+from baselines.swarm.optimizer import SwarmConfig
 from tests.swarm_oracle import numpy_team_cost, random_team_problem
-from uav_coop_env.metrics import TRIM_OVERLOAD
+from uav_coop_env.common.limits import TRIM_OVERLOAD
 
 _SPEED_GAIN = 0.15
 
@@ -78,7 +78,7 @@ def test_compiled_decision_equals_its_parts(kernel, mode, first, has_offset, cap
 def test_cost_of_any_particle_count_is_each_particles_own(mode, n_max):
     """The cost pads the particles to whole vectors: every particle's cost, among 1 to 103
     others, is the one it has evaluated in a block of 8 (no padding), to the bit."""
-    from baselines._team_kernel import team_cost_of_columns
+    from baselines.swarm._team_kernel import team_cost_of_columns
 
     rng = np.random.default_rng(3)
     x, args = random_team_problem(rng, n_max, particles=104)
@@ -115,7 +115,7 @@ def test_pairs_skipped_as_far_apart_are_those_no_particle_brings_near(mode):
     skips a pair only when it is farther apart than every particle can close, so across the
     distances where the separation penalty starts (1,700 m: 500 m left) the cost is the
     numpy oracle's, which computes every pair."""
-    from baselines._team_kernel import team_cost
+    from baselines.swarm._team_kernel import team_cost
 
     rng = np.random.default_rng(4)
     x, args = random_team_problem(rng, 1.0, particles=48)

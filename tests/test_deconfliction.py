@@ -9,16 +9,15 @@ import dataclasses
 import numpy as np
 import pytest
 
-from uav_coop_env.atmosphere import GRAVITY_MPS2
-from uav_coop_env.env_config import EnvConfig
-from uav_coop_env.plan_pool import draw_scenario, plan_for
+from uav_coop_env.common.atmosphere import GRAVITY_MPS2
 from uav_coop_env.planning.separation import planned_separation
-from uav_coop_env.tasks import get_task
+from uav_coop_env.sim.plan_pool import draw_scenario, plan_for
+from uav_coop_env.tasks import get_task, make_config
 
 
 def _configs():
-    off = EnvConfig.from_kwargs(task="random-v0", plant="point_mass")
-    on = EnvConfig.from_kwargs(task="random-v0", plant="point_mass",
+    off = make_config(task="random-v0", plant="point_mass")
+    on = make_config(task="random-v0", plant="point_mass",
                                planner=dataclasses.replace(off.planner, deconflict=True))
     return off, on
 
@@ -70,13 +69,14 @@ def test_deconfliction_keeps_clear_plans_and_clears_conflicting_ones():
             assert s1 >= s0
     before, after = np.array(before), np.array(after)
     assert (before < 500).sum() >= 5  # the check has conflicts to work on
-    # Measured on 1,000 plans in docs/results/planned_separation.md; here a reduced floor.
+    # Measured on 1,000 plans in docs/results/planned_separation/planned_separation.md; here a
+    # reduced floor.
     assert (after < 500).sum() <= 0.5 * (before < 500).sum()
 
 
 def _crowded(n_plans, first_seed=8100):
-    off = EnvConfig.from_kwargs(task="crowded-n8-v0", plant="point_mass")
-    on = EnvConfig.from_kwargs(task="crowded-n8-v1", plant="point_mass")
+    off = make_config(task="crowded-n8-v0", plant="point_mass")
+    on = make_config(task="crowded-n8-v1", plant="point_mass")
     assert on.planner.deconflict and not off.planner.deconflict
     return off, on, [_scenario(off, first_seed + k) for k in range(n_plans)]
 
@@ -156,7 +156,7 @@ def test_start_escape_flies_its_straight_option_at_any_radius():
 def _fly_controls(start, speed, curvature, dt):
     """Poses ``(T + 1, 3)`` of a UAV holding curvature ``curvature[k]`` over step k (exact
     arcs, so any piecewise-constant turn schedule is flown without integration error)."""
-    from uav_coop_env.dubins_path import advance_pose
+    from uav_coop_env.geometry.dubins_path import advance_pose
 
     poses = [np.asarray(start, dtype=float)]
     for k in curvature:
@@ -211,7 +211,8 @@ def test_deconflicted_crowded_plans_keep_equal_lengths_and_well_formed_legs():
 
 
 def test_deconfliction_clears_most_crowded_conflicts_the_starts_allow():
-    # Measured on 1,000 plans per team size in docs/results/planned_separation.md (N = 8:
+    # Measured on 1,000 plans per team size in
+    # docs/results/planned_separation/planned_separation.md (N = 8:
     # 5.7 % of the paper's plans >= 500 m, 48.6 % deconflicted, 85.7 % of those whose starts
     # allow it); here a reduced version.
     from uav_coop_env.planning.separation import pairwise_closest_m, start_escape_m
@@ -237,7 +238,7 @@ def _jointly_brute_force(starts, speed, radius, distance, levels=3, horizon=30.0
     """Every combination of constant turns, each pair's distance stepped finely."""
     import itertools
 
-    from uav_coop_env.dubins_path import advance_pose
+    from uav_coop_env.geometry.dubins_path import advance_pose
 
     t = np.arange(0.0, horizon + 0.1, 0.1)
     kappa = np.linspace(-1, 1, levels) / radius
@@ -274,15 +275,16 @@ def test_starts_jointly_allow_against_every_combination():
 
 
 def test_exhaustive_departures_keep_500_m_wherever_one_turn_each_allows_it():
-    # docs/results/planned_separation.md, N = 8: with deconflict_departure_search=
+    # docs/results/planned_separation/planned_separation.md, N = 8: with
+    # deconflict_departure_search=
     # "exhaustive" and deconflict_clear_m=0, every plan whose starts allow 500 m jointly (one
     # left, straight or right at R_min per UAV) keeps 500 m; the greedy legs of v1 do not.
     # A reduced version on scenarios of crowded-n8 where the v1 legs fall short.
     from uav_coop_env.planning.separation import pairwise_closest_m, starts_jointly_allow
 
-    off = EnvConfig.from_kwargs(task="crowded-n8-v0", plant="point_mass")
-    v1 = EnvConfig.from_kwargs(task="crowded-n8-v1", plant="point_mass")
-    exhaustive = EnvConfig.from_kwargs(task="crowded-n8-v1", plant="point_mass", planner={
+    off = make_config(task="crowded-n8-v0", plant="point_mass")
+    v1 = make_config(task="crowded-n8-v1", plant="point_mass")
+    exhaustive = make_config(task="crowded-n8-v1", plant="point_mass", planner={
         "deconflict": True, "deconflict_departure_search": "exhaustive",
         "deconflict_clear_m": 0.0})
     r_min = v1.planner.min_turn_radius_m
@@ -328,13 +330,14 @@ def test_joint_choice_finds_a_combination_wherever_one_exists():
 
 
 def test_joint_departures_clear_n16_plans_the_v1_search_leaves_in_conflict():
-    # docs/results/planned_separation.md, N = 16: of the scenarios whose starts allow 500 m
+    # docs/results/planned_separation/planned_separation.md, N = 16: of the scenarios whose starts
+    # allow 500 m
     # with one departure turn per UAV, the "joint" search (crowded-n16-v2) clears far more
     # than v1. A reduced version: three such scenarios, each in conflict under v1.
     from uav_coop_env.planning.separation import pairwise_closest_m, starts_jointly_allow
 
-    v1 = EnvConfig.from_kwargs(task="crowded-n16-v1", plant="point_mass")
-    v2 = EnvConfig.from_kwargs(task="crowded-n16-v2", plant="point_mass")
+    v1 = make_config(task="crowded-n16-v1", plant="point_mass")
+    v2 = make_config(task="crowded-n16-v2", plant="point_mass")
     assert v2.planner.deconflict_departure_search == "joint"
     for seed in (5_000_309, 5_000_627, 5_000_665):
         scenario = draw_scenario(v1, np.random.default_rng(seed).spawn(3)[0])
@@ -362,13 +365,13 @@ def test_what_the_crowded_tasks_trials_starts_rule_out():
     from uav_coop_env.tasks import get_task
 
     # (proven out for any flight, for any plan, one turn each allows, the bound rules out
-    # 100 m, 50 m): docs/results/crowded_trials.md.
+    # 100 m, 50 m): docs/results/crowded_trials/crowded_trials.md.
     published = {"crowded-n8-v2": (41, 44, 46, 0, 0), "crowded-n16-v2": (85, 90, 5, 4, 0),
                  "crowded-n8-v3": (48, 49, 46, 0, 0), "crowded-n16-v3": (93, 94, 3, 1, 0),
                  "crowded-n8-v4": (0, 0, 100, 0, 0), "crowded-n16-v4": (0, 0, 100, 0, 0),
                  "crowded-n16-v5": (0, 0, 100, 0, 0), "crowded-n16-v6": (0, 0, 100, 0, 0)}
     for task, expected in published.items():
-        config = EnvConfig.from_kwargs(task=task, plant="point_mass")
+        config = make_config(task=task, plant="point_mass")
         speed, r_min = config.vehicle.nominal_speed_mps, config.planner.min_turn_radius_m
         counts = np.zeros(5, dtype=int)
         for k, seed in enumerate(get_task(task).eval_seeds):
@@ -421,17 +424,19 @@ def test_max_min_choice_against_every_combination():
 
 
 @pytest.mark.parametrize(("task", "seed", "summed_m"), [
-    ("crowded-n8-v2", 2_850_073, 43.0),   # docs/results/crowded_trials.md: 43 m summed
+    # docs/results/crowded_trials/crowded_trials.md: 43 m summed
+    ("crowded-n8-v2", 2_850_073, 43.0),
     ("crowded-n16-v2", 2_950_041, 4.0),   # 4 m summed
 ])
 def test_worst_first_lifts_the_pair_the_summed_objective_leaves_inside_collision(
         task, seed, summed_m):
-    # docs/results/crowded_trials.md: the summed objective plans a pair within the 50 m
+    # docs/results/crowded_trials/crowded_trials.md: the summed objective plans a pair within the
+    # 50 m
     # collision distance where the bound allows far more; putting the worst pair first
     # (the v3 tasks' planner) keeps every pair at least 75 m apart on the same starts.
     from uav_coop_env.planning.separation import pairwise_closest_m, start_verdict
 
-    summed = EnvConfig.from_kwargs(task=task, plant="point_mass")
+    summed = make_config(task=task, plant="point_mass")
     planner = dataclasses.replace(summed.planner, deconflict_departure_search="joint",
                                   deconflict_objective="worst-first")
     worst_first = dataclasses.replace(summed, planner=planner)
@@ -449,7 +454,8 @@ def test_worst_first_lifts_the_pair_the_summed_objective_leaves_inside_collision
 
 
 @pytest.mark.parametrize(("task", "seed", "expect_m"), [
-    # docs/results/crowded_trials.md: on this v4 trial the worst-first search alone stops at
+    # docs/results/crowded_trials/crowded_trials.md: on this v4 trial the worst-first search alone
+    # stops at
     # 305 m, the summed search clears every pair; on this v2 trial the summed search leaves a
     # pair 4 m apart, the worst-first search keeps it at least 75 m.
     ("crowded-n16-v4", 2_480_022, 500.0),
@@ -458,7 +464,7 @@ def test_worst_first_lifts_the_pair_the_summed_objective_leaves_inside_collision
 def test_sum_then_worst_first_keeps_the_better_of_the_two_searches(task, seed, expect_m):
     from uav_coop_env.planning.separation import pairwise_closest_m
 
-    base = EnvConfig.from_kwargs(task=task, plant="point_mass")
+    base = make_config(task=task, plant="point_mass")
     scenario = draw_scenario(base, np.random.default_rng(seed).spawn(1)[0].spawn(3)[0])
 
     def closest(objective: str) -> float:
@@ -474,15 +480,16 @@ def test_sum_then_worst_first_keeps_the_better_of_the_two_searches(task, seed, e
 
 
 def test_a_retry_with_more_swaps_clears_a_plan_the_first_searches_leave_short():
-    # docs/results/separable_separation.md: this N = 16 team of random_separable (not an
+    # docs/results/separable_separation/separable_separation.md: this N = 16 team of
+    # random_separable (not an
     # evaluation seed) has starts that allow 500 m, and the v4 planner leaves a pair 350 m
     # apart; with deconflict_retry_swaps=192 (the v1 Table A2 tasks') the searches run
     # again with four times the swaps and the plan keeps 500 m.
     from uav_coop_env.planning import PlannerConfig
     from uav_coop_env.planning.separation import pairwise_closest_m, start_verdict
 
-    first = EnvConfig.from_kwargs(task="crowded-n16-v4", plant="point_mass")
-    retry = EnvConfig.from_kwargs(task="crowded-n16-v4", plant="point_mass",
+    first = make_config(task="crowded-n16-v4", plant="point_mass")
+    retry = make_config(task="crowded-n16-v4", plant="point_mass",
                                   planner={"deconflict_retry_swaps": 192})
     scenario = draw_scenario(first, np.random.default_rng(8_000_113).spawn(3)[0])
     assert start_verdict(scenario.starts, first.vehicle, first.planner.min_turn_radius_m,
@@ -499,8 +506,8 @@ def test_a_retry_with_more_swaps_clears_a_plan_the_first_searches_leave_short():
 def test_a_retry_leaves_a_clear_plan_as_it_was():
     # A plan the first searches clear is never planned again: the same paths to the bit.
     task = "crowded-n8-v4"
-    first = EnvConfig.from_kwargs(task=task, plant="point_mass")
-    retry = EnvConfig.from_kwargs(task=task, plant="point_mass",
+    first = make_config(task=task, plant="point_mass")
+    retry = make_config(task=task, plant="point_mass",
                                   planner={"deconflict_retry_swaps": 192})
     seed = get_task(task).eval_seed
     scenario = draw_scenario(first, np.random.default_rng(seed).spawn(1)[0].spawn(3)[0])
@@ -511,12 +518,13 @@ def test_a_retry_leaves_a_clear_plan_as_it_was():
 
 
 def test_the_retry_on_departure_legs_of_its_own_clears_what_more_swaps_alone_do_not():
-    # docs/results/separable_separation.md: on this N = 16 team of random_separable (not an
+    # docs/results/separable_separation/separable_separation.md: on this N = 16 team of
+    # random_separable (not an
     # evaluation seed) the retry with the first search's legs (10-30 s) still leaves a pair
     # 417 m apart; crowded-n16-v5's retry, on legs of 5-60 s, keeps every pair 500 m apart.
     from uav_coop_env.planning import PlannerConfig
 
-    config = EnvConfig.from_kwargs(task="crowded-n16-v5", plant="point_mass")
+    config = make_config(task="crowded-n16-v5", plant="point_mass")
     assert config.planner.deconflict_retry_departure_s == (5.0, 10.0, 15.0, 20.0, 30.0, 45.0,
                                                            60.0)
     scenario = draw_scenario(config, np.random.default_rng(8_001_242).spawn(3)[0])
@@ -534,13 +542,14 @@ def test_the_retry_on_departure_legs_of_its_own_clears_what_more_swaps_alone_do_
 
 
 def test_the_retry_on_finer_legs_clears_the_plans_v5_leaves_short():
-    # docs/results/separable_separation.md: on this N = 16 team crowded-n16-v5's planner
+    # docs/results/separable_separation/separable_separation.md: on this N = 16 team
+    # crowded-n16-v5's planner
     # keeps its closest pair 483 m apart; crowded-n16-v6's retry, on legs every 2.5-7.5 s
     # from 5 to 60 s, keeps every pair 500 m apart (509 m) on a plan to the slots.
-    config = EnvConfig.from_kwargs(task="crowded-n16-v6", plant="point_mass")
+    config = make_config(task="crowded-n16-v6", plant="point_mass")
     legs = config.planner.deconflict_retry_departure_s
     assert legs[0] == 5.0 and legs[-1] == 60.0 and max(np.diff(legs)) == 7.5
-    assert len(legs) > len(EnvConfig.from_kwargs(
+    assert len(legs) > len(make_config(
         task="crowded-n16-v5", plant="point_mass").planner.deconflict_retry_departure_s)
     scenario = draw_scenario(config, np.random.default_rng(8_002_152).spawn(3)[0])
     plan = plan_for(config, scenario)

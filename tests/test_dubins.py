@@ -10,9 +10,9 @@ from hypothesis import given
 from hypothesis import strategies as st
 
 from tests.dubins_oracle import integrate_path, oracle_length
-from uav_coop_env import dubins
-from uav_coop_env.dubins import WORDS, shortest_lengths
-from uav_coop_env.dubins_path import path_of_word, shortest_path
+from uav_coop_env.geometry import dubins
+from uav_coop_env.geometry.dubins import WORDS, shortest_lengths
+from uav_coop_env.geometry.dubins_path import path_of_word, shortest_path
 
 
 def _heading_error(a, b):

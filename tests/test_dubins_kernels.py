@@ -13,7 +13,7 @@ import math
 import numpy as np
 import pytest
 
-from uav_coop_env.dubins import (
+from uav_coop_env.geometry.dubins import (
     WORDS,
     all_pairs_lengths,
     radius_grid_lengths,
@@ -108,7 +108,7 @@ def test_split_lengths_equal_the_two_halves_pair_by_pair_to_the_bit(words):
 def test_without_the_jit_the_same_functions_give_the_reference_lengths(monkeypatch):
     """With ``NUMBA_DISABLE_JIT`` the dispatchers take numpy (the compiled loops would run
     as slow Python): the lengths agree with the compiled ones to round-off."""
-    import uav_coop_env.dubins as dubins
+    import uav_coop_env.geometry.dubins as dubins
     import uav_coop_env.planning.intermediate as intermediate
 
     rng = np.random.default_rng(6)

@@ -244,8 +244,8 @@ def test_non_numeric_action_names_the_agent_and_changes_nothing(env, bad):
 
 
 def test_non_numeric_actions_on_the_other_faces():
-    from uav_coop_env.centralized_env import UAVCoopCentralEnv
-    from uav_coop_env.vector import CoopVecEnv
+    from uav_coop_env.envs.centralized import UAVCoopCentralEnv
+    from uav_coop_env.envs.vector import CoopVecEnv
 
     central = UAVCoopCentralEnv(**FAST)
     central.reset(seed=0)

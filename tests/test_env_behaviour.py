@@ -8,9 +8,9 @@ import numpy as np
 import pytest
 
 from uav_coop_env import uav_coop_v0
-from uav_coop_env.metrics import closest_approach
-from uav_coop_env.rewards import TERMS
-from uav_coop_env.scenarios import (
+from uav_coop_env.sim.metrics import closest_approach
+from uav_coop_env.sim.rewards import TERMS
+from uav_coop_env.sim.scenarios import (
     PAPER_START_HEADINGS_DEG,
     PAPER_START_POSITIONS_M,
     Scenario,
@@ -264,8 +264,8 @@ def test_flying_past_the_slot_costs_the_miss_penalty_once():
 
 
 def test_worst_arrival_still_beats_a_miss():
-    from uav_coop_env.env_config import RewardWeights
-    from uav_coop_env.rewards import reward_terms
+    from uav_coop_env.sim.config import RewardWeights
+    from uav_coop_env.sim.rewards import reward_terms
 
     one = np.ones((1, 1))
     kw = {"progress_m": 0 * one, "flown_m": one, "cross_track_m": 0 * one,

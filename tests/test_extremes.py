@@ -1,5 +1,5 @@
 """Every fault and disturbance option at its extremes keeps both plants finite and inside the
-vehicle's envelope (``tools.flight_checks``; the full sweep is ``python -m tools.extremes``),
+vehicle's envelope (``studies.flight_checks``; the full sweep is ``python -m studies.extremes``),
 and options beyond their ends are refused when the environment is built, naming the field."""
 
 from __future__ import annotations
@@ -7,10 +7,10 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from tools.extremes import draw_options, run_episode
-from tools.flight_checks import Envelope, FlightStats
+from studies.extremes import draw_options, run_episode
+from studies.flight_checks import Envelope, FlightStats
 from uav_coop_env import uav_coop_v0
-from uav_coop_env.env_config import EnvConfig
+from uav_coop_env.sim.config import EnvConfig
 
 
 def test_the_envelope_is_the_airframes():

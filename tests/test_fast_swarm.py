@@ -1,4 +1,4 @@
-"""The swarm planners' fast kernel (``baselines._fast_team_kernel``) against numpy: its draws
+"""The swarm planners' fast kernel (``baselines.swarm._fast_team_kernel``) against numpy: its draws
 against SplitMix64's published outputs, its cost against the team-cost oracle, and the whole
 optimiser against a numpy twin that draws the same counters."""
 
@@ -7,15 +7,15 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from baselines._fast_team_kernel import (
+from baselines.swarm._fast_team_kernel import (
     fast_team_cost,
     optimise_team_fast,
     splitmix64,
     uniform,
 )
-from baselines._team_kernel import CPSO, PSO, TeamProblem
-from baselines.swarm import SwarmConfig
-from baselines.swarm_policies import PURE_PSO
+from baselines.swarm._team_kernel import CPSO, PSO, TeamProblem
+from baselines.swarm.optimizer import SwarmConfig
+from baselines.swarm.policies import PURE_PSO
 from tests.swarm_oracle import numpy_team_cost, random_team_problem
 
 _MASK = (1 << 64) - 1
@@ -146,7 +146,7 @@ def test_fast_optimiser_matches_its_numpy_twin(mode, swarm):
 
 
 def test_unknown_kernel_is_refused():
-    from baselines.swarm_policies import SwarmPlannerConfig
+    from baselines.swarm.policies import SwarmPlannerConfig
 
     with pytest.raises(ValueError, match="kernel must be one of"):
         SwarmPlannerConfig(kernel="turbo")

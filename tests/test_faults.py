@@ -7,10 +7,10 @@ import numpy as np
 import pytest
 
 from uav_coop_env import uav_coop_v0
-from uav_coop_env.faults import AUTHORITY_LOSS, BIAS_JUMP, LOST, FaultDraw
-from uav_coop_env.metrics import Trajectory, episode_metrics, spread_of
+from uav_coop_env.envs.vector import CoopVecEnv
 from uav_coop_env.plants.layout import PointMass
-from uav_coop_env.vector import CoopVecEnv
+from uav_coop_env.sim.faults import AUTHORITY_LOSS, BIAS_JUMP, LOST, FaultDraw
+from uav_coop_env.sim.metrics import Trajectory, episode_metrics, spread_of
 
 
 def _env_with(kind: int, fault: str, time_s: float = 20.0, uav: int = 1):

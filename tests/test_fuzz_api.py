@@ -29,10 +29,10 @@ from hypothesis import strategies as st
 from hypothesis.stateful import RuleBasedStateMachine, initialize, precondition, rule
 
 from uav_coop_env import uav_coop_v0
-from uav_coop_env.centralized_env import UAVCoopCentralEnv
+from uav_coop_env.envs.centralized import UAVCoopCentralEnv
 
 pytest.importorskip("stable_baselines3")
-from uav_coop_env.vector import CoopVecEnv  # noqa: E402
+from uav_coop_env.envs.vector import CoopVecEnv  # noqa: E402
 
 #: The lost-UAV task with its fault early: one agent departs mid-episode, so departed-agent
 #: calls are reached; turbulence and lossy links are left to the soak.

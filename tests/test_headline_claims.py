@@ -15,7 +15,7 @@ from concurrent.futures import ProcessPoolExecutor
 import numpy as np
 import pytest
 
-from baselines.evaluate import ENVELOPE, run_episode
+from baselines.harness.monte_carlo import ENVELOPE, run_episode
 
 TABLE3_PATH_M = {"dubins": 28924.5, "dubins-cpso": 29066.1}
 

@@ -11,7 +11,7 @@ from pettingzoo.test import seed_test
 from pettingzoo.utils.conversions import parallel_to_aec
 
 from uav_coop_env import uav_coop_v0
-from uav_coop_env.parallel_env import FLAT_INFO_KEYS
+from uav_coop_env.envs.parallel import FLAT_INFO_KEYS
 
 
 def _random_actions(env, rng):

@@ -12,11 +12,16 @@ import pytest
 from numba import njit
 
 from uav_coop_env import uav_coop_v0
-from uav_coop_env._reference_kernel import KIND, ROUGH_ATAN2_ERROR_RAD, project, rough_atan2
-from uav_coop_env.angles import wrap_to_pi_into
+from uav_coop_env.common.angles import wrap_to_pi_into
+from uav_coop_env.geometry._projection_kernel import (
+    KIND,
+    ROUGH_ATAN2_ERROR_RAD,
+    project,
+    rough_atan2,
+)
+from uav_coop_env.geometry.reference_table import ReferenceTable
 from uav_coop_env.planning import plan_cooperative
-from uav_coop_env.reference_table import ReferenceTable
-from uav_coop_env.scenarios import paper_starts
+from uav_coop_env.sim.scenarios import paper_starts
 
 
 def _brute_force(path, point, s_guess, half_window=200.0, step=0.05):
@@ -64,8 +69,8 @@ def _tables_of_every_geometry():
     """Reference tables whose paths have lines, arcs of several radii (down to 150 m, where
     the 1,000 m window holds more than 2.5 rad of arc), the straight extension, and (the
     last table) Dubins paths joined into more runs than the run arrays first hold (8)."""
-    from uav_coop_env.dubins_path import shortest_path
-    from uav_coop_env.reference import ReferencePath
+    from uav_coop_env.geometry.dubins_path import shortest_path
+    from uav_coop_env.geometry.reference_path import ReferencePath
 
     rng = np.random.default_rng(3)
     plan = plan_cooperative(paper_starts(), (0.0, 0.0), design_wind_mps=5.7)
@@ -193,7 +198,7 @@ def test_the_projections_rough_arctangent_is_within_its_bound():
 def test_a_run_off_its_own_geometry_is_scanned():
     # A run whose samples do not lie on its line (here: one sample moved 1 cm) is scanned
     # whole, and the projection is still the scan's.
-    from uav_coop_env._reference_kernel import SCAN
+    from uav_coop_env.geometry._projection_kernel import SCAN
 
     table = _tables_of_every_geometry()[0]
     table.z[0, 0, 40] += 0.01
@@ -282,7 +287,7 @@ def test_observation_kernel_equals_the_feature_table(n_neighbors):
 
 def _numpy_point_mass_step(state, command, wind, wind_rate, bias, config, dt):
     """The point-mass module docstring's equations, RK4 in numpy with plain cos/sin."""
-    from uav_coop_env.atmosphere import GRAVITY_MPS2 as g
+    from uav_coop_env.common.atmosphere import GRAVITY_MPS2 as g
     from uav_coop_env.plants.layout import PointMass as L
 
     lim = config.limits
@@ -344,7 +349,7 @@ def test_point_mass_batch_equals_its_bodies_one_at_a_time_to_the_bit():
     body that turned over ``SMALL_TURN_RAD`` alone: every body's state must be
     ``step_one_body``'s, whatever its place in a chunk (150 bodies: two full chunks and a
     part), turning little or much."""
-    from uav_coop_env.angles import SMALL_TURN_RAD
+    from uav_coop_env.common.angles import SMALL_TURN_RAD
     from uav_coop_env.plants import make_plant
     from uav_coop_env.plants.layout import PointMass as L
     from uav_coop_env.plants.point_mass import step_bodies, step_one_body
@@ -375,9 +380,9 @@ def test_point_mass_batch_equals_its_bodies_one_at_a_time_to_the_bit():
 def _numpy_bookkeeping(core, w):
     """What ``CoopCore._bookkeep`` computes, written out in numpy (``events.detect_events``,
     ``rewards.reward_terms`` and the progress rules of ``core.py``), on copies."""
-    from uav_coop_env.events import detect_events
-    from uav_coop_env.metrics import heading_errors_of
-    from uav_coop_env.rewards import reward_terms
+    from uav_coop_env.sim.events import detect_events
+    from uav_coop_env.sim.metrics import heading_errors_of
+    from uav_coop_env.sim.rewards import reward_terms
 
     c, dt = core.config, core.config.dt
     e = detect_events(w.pos0, w.pos1, w.psi0, w.psi1, core.slots, w.flying,
@@ -474,9 +479,9 @@ def test_command_kernels_equal_the_numpy_mapping_to_the_bit(mode):
     """``step_commands`` and ``held_commands`` against ``action_mapping.commands_from_actions``
     and the ``np.where`` rule they replace: actions outside [-1, 1], commands beyond the
     limits, agents that left."""
-    from uav_coop_env._env_kernels import held_commands, step_commands
-    from uav_coop_env.action_mapping import commands_from_actions
-    from uav_coop_env.limits import VehicleLimits
+    from uav_coop_env.common.limits import VehicleLimits
+    from uav_coop_env.sim._step_kernels import held_commands, step_commands
+    from uav_coop_env.sim.actions import commands_from_actions
 
     limits, scale = VehicleLimits(), (0.3, 0.7)
     rng = np.random.default_rng(3)
@@ -512,8 +517,8 @@ def test_absolute_actions_for_commands_equal_numpy_to_the_bit():
     """The inverse of the absolute action mapping (``ParallelEnv.action_for_command``) against
     its numpy definition: stack, clip in float64, cast; beyond the limits, NaN, -0.0, and the
     round trip through ``commands_from_actions`` inside the limits."""
-    from uav_coop_env.action_mapping import absolute_actions_for_commands, commands_from_actions
-    from uav_coop_env.limits import VehicleLimits
+    from uav_coop_env.common.limits import VehicleLimits
+    from uav_coop_env.sim.actions import absolute_actions_for_commands, commands_from_actions
 
     limits = VehicleLimits()
     v0, v_max = limits.nominal_speed_mps, limits.speed_range_mps[1]
@@ -539,7 +544,7 @@ def test_compiled_angle_wrap_equals_numpy_to_the_bit():
     its array form ``wrap_to_pi_into`` against numpy's ``wrap_to_pi``, and
     ``mod_2pi_scalar`` against ``mod_2pi``: the same float, sign of zero included, at the
     edges of the shortcut (+-pi and one ulp inside), far outside it, and at inf and NaN."""
-    from uav_coop_env.angles import mod_2pi, mod_2pi_scalar, wrap_scalar_to_pi, wrap_to_pi
+    from uav_coop_env.common.angles import mod_2pi, mod_2pi_scalar, wrap_scalar_to_pi, wrap_to_pi
 
     rng = np.random.default_rng(0)
     edges = [math.pi, -math.pi, np.nextafter(math.pi, 0.0), np.nextafter(-math.pi, 0.0),
@@ -577,7 +582,7 @@ def test_the_projections_four_sample_tournament_is_the_scans_rule():
     pattern of ties, infinities and NaNs among the four, after any best so far."""
     from itertools import product
 
-    from uav_coop_env._reference_kernel import _consider
+    from uav_coop_env.geometry._projection_kernel import _consider
 
     def scan_rule(d, lo, best, best_d):
         for q, value in enumerate(d, start=lo):

@@ -3,7 +3,7 @@
     physics and geometry  <-  the environment package  <-  baselines  <-  training
 
 The package never imports ``baselines`` or ``training``; importing it loads no RL library
-at all (the Gymnasium ids are registered by ``uav_coop_env.registration``, which every
+at all (the Gymnasium ids are registered by ``uav_coop_env.envs.registration``, which every
 environment face imports); plants, Dubins geometry, planning and disturbances load no
 gymnasium and no pettingzoo.
 """
@@ -13,8 +13,11 @@ from __future__ import annotations
 import json
 import subprocess
 import sys
+from pathlib import Path
 
 import pytest
+
+from tests.import_graph import import_graph
 
 RL = ("gymnasium", "pettingzoo", "torch", "stable_baselines3", "supersuit")
 ABOVE = ("baselines", "training")
@@ -30,10 +33,11 @@ def _loaded_after(statement: str) -> set[str]:
     return set(json.loads(out.stdout.strip().splitlines()[-1]))
 
 
-@pytest.mark.parametrize("module", ["uav_coop_env", "uav_coop_env.plants", "uav_coop_env.dubins",
-                                    "uav_coop_env.dubins_path",
+@pytest.mark.parametrize("module", ["uav_coop_env", "uav_coop_env.plants",
+                                    "uav_coop_env.geometry.dubins",
+                                    "uav_coop_env.geometry.dubins_path",
                                     "uav_coop_env.planning", "uav_coop_env.disturbances",
-                                    "uav_coop_env.metrics"])
+                                    "uav_coop_env.sim.metrics"])
 def test_the_package_and_its_physics_load_no_rl_library(module):
     loaded = _loaded_after(f"import {module}")
     assert not loaded & set(RL + ABOVE), loaded & set(RL + ABOVE)
@@ -42,7 +46,6 @@ def test_the_package_and_its_physics_load_no_rl_library(module):
 @pytest.mark.parametrize("statement", [
     "import uav_coop_env",
     "from uav_coop_env import uav_coop_v0; uav_coop_v0.parallel_env(plant='point_mass')",
-    "import uav_coop_env.cli",
 ])
 def test_the_package_loads_no_learning_library_and_nothing_above_it(statement):
     loaded = _loaded_after(statement)
@@ -51,9 +54,9 @@ def test_the_package_loads_no_learning_library_and_nothing_above_it(statement):
 
 
 @pytest.mark.parametrize("statement", [
-    "import gymnasium; gymnasium.make('uav_coop_env.registration:UAVCoop-v0')",
+    "import gymnasium; gymnasium.make('uav_coop_env.envs.registration:UAVCoop-v0')",
     "import gymnasium; from uav_coop_env import uav_coop_v0; gymnasium.make('UAVCoop-v0')",
-    "import gymnasium; import uav_coop_env.vector; gymnasium.make('UAVCoop-v0')",
+    "import gymnasium; import uav_coop_env.envs.vector; gymnasium.make('UAVCoop-v0')",
 ])
 def test_every_face_makes_the_gymnasium_id_available(statement):
     assert "uav_coop_env" in _loaded_after(statement)
@@ -66,49 +69,120 @@ def test_the_gymnasium_id_is_not_there_before_any_face_is_imported():
     assert out.stdout.strip() == "False"
 
 
+def test_the_command_line_starts_without_a_learning_library():
+    # ``uav-coop --help`` and the scripted evaluations must not pay for torch's import.
+    loaded = _loaded_after("import uav_coop_cli.main")
+    assert not loaded & {"torch", "stable_baselines3"}, loaded & {"torch", "stable_baselines3"}
+
+
 def test_baselines_load_no_training():
-    loaded = _loaded_after("import baselines.evaluate, baselines.plots")
+    loaded = _loaded_after("import baselines.harness.monte_carlo, baselines.harness.plots")
     assert "training" not in loaded and "torch" not in loaded
 
 
-def _module_level_imports() -> dict[str, set[str]]:
-    """Module -> the project modules it imports at module level (not inside functions or
-    ``if TYPE_CHECKING:``); ``from pkg import sub`` counts as importing ``pkg.sub``."""
-    import ast
-    from pathlib import Path
+ROOT = Path(__file__).resolve().parent.parent
 
-    root = Path(__file__).resolve().parent.parent
-    files = {}
-    for pkg in ("uav_coop_env", "baselines", "training"):
-        for f in (root / pkg).rglob("*.py"):
-            name = ".".join(f.relative_to(root).with_suffix("").parts)
-            files[name.removesuffix(".__init__")] = f
-    graph: dict[str, set[str]] = {name: set() for name in files}
-    for name, f in files.items():
-        for node in ast.parse(f.read_text()).body:
-            if isinstance(node, ast.Import):
-                targets = [a.name for a in node.names]
-            elif isinstance(node, ast.ImportFrom) and node.module:
-                subs = [f"{node.module}.{a.name}" for a in node.names]
-                targets = [s for s in subs if s in files] or [node.module]
-            else:
-                continue
-            graph[name] |= {t for t in targets if t in files and t != name}
-    return graph
+#: Block of the environment package -> the blocks its modules may import (their own included).
+#: ``root`` is the package's ``__init__`` (it imports nothing; ``uav_coop_v0`` loads lazily).
+ENV_BLOCKS = {
+    "root": {"root"},
+    "common": {"common"},
+    "geometry": {"common", "geometry"},
+    "disturbances": {"common", "disturbances"},
+    "planning": {"common", "geometry", "planning"},
+    "plants": {"common", "disturbances", "plants"},
+    "sim": {"common", "geometry", "disturbances", "planning", "plants", "sim"},
+    "tasks": {"common", "sim", "tasks"},
+    "envs": {"common", "geometry", "disturbances", "planning", "plants", "sim", "tasks",
+             "envs"},
+    "uav_coop_v0": {"envs", "uav_coop_v0"},
+}
+#: Package -> the packages it may import.
+PACKAGE_FLOORS = {
+    "uav_coop_env": {"uav_coop_env"},
+    "baselines": {"uav_coop_env", "baselines"},
+    "training": {"uav_coop_env", "baselines", "training"},
+    "uav_coop_cli": {"uav_coop_env", "baselines", "training", "uav_coop_cli"},
+}
+#: Blocks that must name no RL library anywhere in their code.
+NO_RL_BLOCKS = ("common", "geometry", "disturbances", "planning", "plants", "sim", "tasks")
+RL_LIBRARIES = {*RL, "ray", "torchrl", "tensordict", "vmas", "benchmarl"}
+
+
+def _block(module: str) -> str:
+    """The block of an environment module: ``uav_coop_env.sim.core`` -> ``sim``."""
+    parts = module.split(".")
+    return "root" if len(parts) == 1 else parts[1].removesuffix(".py")
+
+
+def layer_violations(root: Path) -> list[str]:
+    """Every import, anywhere in the code under ``root``, that breaks a rule above."""
+    graph = import_graph(root)
+    found = []
+    for module, deps in sorted(graph.internal.items()):
+        package = module.split(".")[0]
+        for dep in sorted(deps):
+            where = f"{module} imports {dep} (line {graph.lines[module, dep]})"
+            if dep.split(".")[0] not in PACKAGE_FLOORS[package]:
+                found.append(f"{where}: {package} is below {dep.split('.')[0]}")
+            elif package == "uav_coop_env" and dep.startswith("uav_coop_env"):
+                if _block(dep) not in ENV_BLOCKS[_block(module)]:
+                    found.append(f"{where}: {_block(module)} is below {_block(dep)}")
+        if package == "uav_coop_env" and _block(module) in NO_RL_BLOCKS:
+            for library in sorted(graph.external[module] & RL_LIBRARIES):
+                found.append(f"{module} imports {library}: {_block(module)} names no RL library")
+    return found
+
+
+def test_every_import_keeps_to_the_layers():
+    assert layer_violations(ROOT) == []
+
+
+def test_every_block_of_the_package_is_a_known_one():
+    blocks = {_block(m) for m in import_graph(ROOT).internal if m.startswith("uav_coop_env")}
+    assert blocks == set(ENV_BLOCKS)
 
 
 def test_no_import_cycle_anywhere():
-    graph = _module_level_imports()
-    state: dict[str, int] = {}  # 1: on the current path, 2: done
+    assert import_graph(ROOT).cycle() is None
 
-    def visit(module: str, path: list[str]) -> None:
-        state[module] = 1
-        for dep in sorted(graph[module]):
-            assert state.get(dep) != 1, " -> ".join(path + [dep])
-            if dep not in state:
-                visit(dep, path + [dep])
-        state[module] = 2
 
-    for module in sorted(graph):
-        if module not in state:
-            visit(module, [module])
+def _planted_copy(tmp_path: Path, module_file: str, code: str) -> Path:
+    """A copy of the packages' sources with ``code`` appended to ``module_file``."""
+    for package in ("uav_coop_env", "baselines", "training", "uav_coop_cli"):
+        for path in (ROOT / package).rglob("*.py"):
+            copy = tmp_path / path.relative_to(ROOT)
+            copy.parent.mkdir(parents=True, exist_ok=True)
+            copy.write_text(path.read_text())
+    target = tmp_path / module_file
+    target.write_text(target.read_text() + "\n\n" + code + "\n")
+    return tmp_path
+
+
+@pytest.mark.parametrize("module_file, code, expected", [
+    # an upward import hidden in a function
+    ("uav_coop_env/geometry/dubins.py", "def _planted():\n    import baselines.registry",
+     "uav_coop_env.geometry.dubins imports baselines.registry"),
+    # a type-only import of the core from the geometry
+    ("uav_coop_env/geometry/reference_table.py",
+     "from typing import TYPE_CHECKING\nif TYPE_CHECKING:\n"
+     "    from uav_coop_env.sim.core import CoopCore",
+     "geometry is below sim"),
+    # the simulation core naming an RL library inside a function
+    ("uav_coop_env/sim/rewards.py", "def _planted():\n    import gymnasium",
+     "uav_coop_env.sim.rewards imports gymnasium"),
+    # the baselines reaching up into training, relatively
+    ("baselines/registry.py", "def _planted():\n    from ..training import train",
+     "baselines.registry imports training.train"),
+])
+def test_a_planted_import_that_breaks_a_rule_is_found(tmp_path, module_file, code, expected):
+    found = layer_violations(_planted_copy(tmp_path, module_file, code))
+    assert any(expected in line for line in found), found
+
+
+def test_a_planted_function_level_cycle_is_found(tmp_path):
+    # common.angles is imported by geometry.dubins' kernel; an import back closes a circle.
+    root = _planted_copy(tmp_path, "uav_coop_env/common/angles.py",
+                         "def _planted():\n    from uav_coop_env.geometry import dubins")
+    cycle = import_graph(root).cycle()
+    assert cycle is not None and "uav_coop_env.common.angles" in cycle

@@ -7,7 +7,7 @@ import math
 import numpy as np
 import pytest
 
-from uav_coop_env.metrics import (
+from uav_coop_env.sim.metrics import (
     Trajectory,
     closest_approach,
     episode_metrics,
@@ -116,7 +116,7 @@ def test_not_all_arrived_and_collision_fail_success():
 
 def test_compiled_step_events_equal_the_metrics_geometry():
     """The core's compiled event geometry is the same as metrics.py's (one definition)."""
-    from uav_coop_env._env_kernels import step_events
+    from uav_coop_env.sim._step_kernels import step_events
 
     rng = np.random.default_rng(4)
     b, n = 3, 5
@@ -139,7 +139,7 @@ def test_compiled_step_events_equal_the_metrics_geometry():
 
 
 def test_fraction_of_steps_at_a_limit():
-    from uav_coop_env.metrics import fraction_of_steps_at, overload_changes
+    from uav_coop_env.sim.metrics import fraction_of_steps_at, overload_changes
 
     traj = _straight_pair()
     # UAV 0 flies 11 steps, UAV 1 16: 27 flying agent-steps. Changes of 0.3 or more: UAV 1's

@@ -24,7 +24,7 @@ def test_the_numpy_actor_equals_sb3_predict(tmp_path, algo):
     from stable_baselines3 import PPO, SAC
 
     from training.export import network_from_sb3
-    from uav_coop_env.vector import CoopVecEnv
+    from uav_coop_env.envs.vector import CoopVecEnv
 
     env = CoopVecEnv(n_teams=1, seed=0, plan_pool=2, plant="point_mass", scenario="random")
     model = {"ppo": PPO, "sac": SAC}[algo]("MlpPolicy", env, seed=4, device="cpu",
@@ -179,7 +179,7 @@ def test_a_policy_with_its_own_features_extractor_is_not_exported_silently():
     from stable_baselines3.common.torch_layers import BaseFeaturesExtractor
 
     from training.export import network_from_sb3
-    from uav_coop_env.vector import CoopVecEnv
+    from uav_coop_env.envs.vector import CoopVecEnv
 
     class Scaled(BaseFeaturesExtractor):
         def __init__(self, space):

@@ -7,8 +7,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from uav_coop_env.dubins import WORDS
-from uav_coop_env.dubins_path import DubinsPath, advance_pose
+from uav_coop_env.geometry.dubins import WORDS
+from uav_coop_env.geometry.dubins_path import DubinsPath, advance_pose
 
 
 def _numpy_advance(x, z, psi, length, curvature):
@@ -83,7 +83,7 @@ def test_grid_sampling_of_a_reference_path_equals_its_sample_to_the_bit(n_segmen
     against ``ReferencePath.sample`` on the same grid: chains of Dubins paths joined end to
     end, zero-length pieces and whole zero-length paths among them, a start heading stored
     wrapped (so a heading offset), and a grid running past the end."""
-    from uav_coop_env.reference import ReferencePath
+    from uav_coop_env.geometry.reference_path import ReferencePath
 
     rng = np.random.default_rng(n_segments)
     for trial in range(12):

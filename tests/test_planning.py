@@ -8,8 +8,8 @@ import math
 import numpy as np
 import pytest
 
-from uav_coop_env.dubins import CSC_WORDS, shortest_length_codes
-from uav_coop_env.dubins_path import shortest_path
+from uav_coop_env.geometry.dubins import CSC_WORDS, shortest_length_codes
+from uav_coop_env.geometry.dubins_path import shortest_path
 from uav_coop_env.planning import PlannerConfig, plan_cooperative
 from uav_coop_env.planning.assignment import hungarian, min_variance_assignments
 from uav_coop_env.planning.intermediate import min_variance_selection
@@ -20,7 +20,7 @@ from uav_coop_env.planning.slots import (
     ring_slots,
     slot_candidates,
 )
-from uav_coop_env.scenarios import paper_starts, random_starts
+from uav_coop_env.sim.scenarios import paper_starts, random_starts
 
 
 def _lengths(q0, q1, r, words="all"):
@@ -433,8 +433,8 @@ def test_random_starts_keep_the_safety_distance():
 def test_random_plans_have_equal_lengths():
     """The slot alternatives close the cases where Eq. (3) and (4) cannot (5 of these 50
     plans keep metres to kilometres of spread with the paper's single slot choice)."""
-    from uav_coop_env.env_config import EnvConfig
-    from uav_coop_env.plan_pool import draw_scenario, plan_for
+    from uav_coop_env.sim.config import EnvConfig
+    from uav_coop_env.sim.plan_pool import draw_scenario, plan_for
 
     config = EnvConfig(scenario="random")
     single = EnvConfig(scenario="random", planner=PlannerConfig(slot_alternatives=1))

@@ -7,7 +7,7 @@ import math
 import numpy as np
 import pytest
 
-from uav_coop_env.atmosphere import GRAVITY_MPS2 as G
+from uav_coop_env.common.atmosphere import GRAVITY_MPS2 as G
 from uav_coop_env.plants import (
     Disturbance,
     PointMass,

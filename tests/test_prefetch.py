@@ -8,7 +8,7 @@ import pytest
 from numba import njit
 from numba.core.errors import TypingError
 
-from uav_coop_env._prefetch import prefetch
+from uav_coop_env.common._prefetch import prefetch
 
 
 @njit

@@ -6,14 +6,14 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from baselines.episode import run_episode
-from baselines.evaluate import EvalConfig
 from baselines.guidance import DubinsPolicy
+from baselines.harness.episode import run_episode
+from baselines.harness.monte_carlo import EvalConfig
 from baselines.registry import POLICIES, register_policy
+from uav_coop_cli.main import _build_parser
 from uav_coop_env import uav_coop_v0
-from uav_coop_env.cli import _build_parser
 from uav_coop_env.plants import PLANTS, PointMassConfig, PointMassPlant, register_plant
-from uav_coop_env.scenarios import SCENARIOS, Scenario, ScenarioSpec, register_scenario
+from uav_coop_env.sim.scenarios import SCENARIOS, Scenario, ScenarioSpec, register_scenario
 
 
 class LaggyPointMass(PointMassPlant):
@@ -82,7 +82,7 @@ def test_registering_twice_or_an_unknown_name_is_refused(registered):
 
 def test_one_vehicle_reaches_plant_planner_actions_and_followers():
     """The vehicle limits are defined once (EnvConfig.vehicle) and every part reads them."""
-    from uav_coop_env.limits import VehicleLimits
+    from uav_coop_env.common.limits import VehicleLimits
     from uav_coop_env.planning import PlannerConfig
 
     vehicle = VehicleLimits(nominal_speed_mps=80.0, max_overload=0.8, altitude_m=2000.0)

@@ -6,9 +6,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from uav_coop_env.env_config import EnvConfig
-from uav_coop_env.limits import VehicleLimits
-from uav_coop_env.plan_pool import draw_scenario, plan_for
+from uav_coop_env.common.limits import VehicleLimits
 from uav_coop_env.planning.config import PlannerConfig
 from uav_coop_env.planning.separation import (
     escape_from_m,
@@ -17,8 +15,10 @@ from uav_coop_env.planning.separation import (
     start_separation_bound_m,
     start_verdict,
 )
-from uav_coop_env.scenarios import random_starts, separable_starts
-from uav_coop_env.tasks import get_task
+from uav_coop_env.sim.config import EnvConfig
+from uav_coop_env.sim.plan_pool import draw_scenario, plan_for
+from uav_coop_env.sim.scenarios import random_starts, separable_starts
+from uav_coop_env.tasks import get_task, make_config
 
 VEHICLE = VehicleLimits()
 SPEED = VEHICLE.nominal_speed_mps
@@ -74,7 +74,7 @@ def test_the_rule_is_what_separates_the_two_scenarios():
 
 
 def test_a_sector_too_narrow_for_the_rule_is_refused_by_name():
-    config = EnvConfig.from_kwargs(scenario="random_separable", n_uavs=16,
+    config = make_config(scenario="random_separable", n_uavs=16,
                                    random_bearing_range_deg=(-1.0, 1.0))
     with pytest.raises(ValueError, match="scenario's start rule"):
         draw_scenario(config, np.random.default_rng(0))
@@ -83,7 +83,8 @@ def test_a_sector_too_narrow_for_the_rule_is_refused_by_name():
 @pytest.mark.parametrize(("task", "trials"), [("crowded-n8-v4", 4), ("crowded-n16-v4", 2),
                                                ("crowded-n16-v5", 2), ("crowded-n16-v6", 2)])
 def test_separable_task_plans_keep_every_pair_the_safety_distance(task, trials):
-    # The reduced form of docs/results/crowded_trials.md's v4, v5 and v6 rows (every trial's plan
+    # The reduced form of docs/results/crowded_trials/crowded_trials.md's v4, v5 and v6 rows (every
+    # trial's plan
     # keeps 500 m); the whole 100 trials are the slow test below.
     _assert_plans_keep_500_m(task, list(get_task(task).eval_seeds)[:trials])
 
@@ -96,7 +97,7 @@ def test_separable_task_plans_keep_every_pair_the_safety_distance_in_every_trial
 
 
 def _assert_plans_keep_500_m(task: str, seeds: list[int]) -> None:
-    config = EnvConfig.from_kwargs(task=task, plant="point_mass")
+    config = make_config(task=task, plant="point_mass")
     for seed in seeds:
         scenario = draw_scenario(config, np.random.default_rng(seed).spawn(1)[0].spawn(3)[0])
         plan = plan_for(config, scenario)

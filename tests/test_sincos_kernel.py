@@ -9,7 +9,7 @@ import math
 
 import numpy as np
 
-from uav_coop_env._sincos_kernel import REDUCTION_LIMIT_RAD, sincos_into
+from uav_coop_env.common._sincos_kernel import REDUCTION_LIMIT_RAD, sincos_into
 
 
 def _both(x):
@@ -69,7 +69,7 @@ def test_the_scalar_form_gives_the_vectorised_values_to_the_bit():
     bodies and one at a time for a body it integrates again alone: the two must agree."""
     from numba import njit
 
-    from uav_coop_env._sincos_kernel import sincos
+    from uav_coop_env.common._sincos_kernel import sincos
 
     @njit
     def one_at_a_time(x, c, s):

@@ -17,8 +17,8 @@ import math
 import numpy as np
 import pytest
 
-from uav_coop_env.atmosphere import GRAVITY_MPS2 as G
-from uav_coop_env.atmosphere import isa_density
+from uav_coop_env.common.atmosphere import GRAVITY_MPS2 as G
+from uav_coop_env.common.atmosphere import isa_density
 from uav_coop_env.plants import _six_dof_kernel as k
 from uav_coop_env.plants.six_dof import KERNELS, SixDofConfig, SixDofPlant
 

@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 
 from uav_coop_env import uav_coop_v0
-from uav_coop_env.parallel_env import FLAT_INFO_KEYS
+from uav_coop_env.envs.parallel import FLAT_INFO_KEYS
 from uav_coop_env.tasks import task_names
 
 #: Metrics that are NaN by definition when some UAV did not arrive (docs/design.md).
@@ -59,8 +59,8 @@ def test_soak_every_task(task, plant):
 def test_soak_whole_flights_by_the_follower():
     """Random residuals on the path follower fly every task's plans to their end on both
     plants, so arrivals, collisions, misses and faults all happen: no exception, nothing
-    non-finite, nothing outside the airframe's envelope (``tools.flight_checks``)."""
-    from tools.soak import soak_episodes
+    non-finite, nothing outside the airframe's envelope (``studies.flight_checks``)."""
+    from studies.soak import soak_episodes
 
     result = soak_episodes(16, max_cycles=1200, seed=3, progress=False, follower=True)
     assert result["exceptions"] == 0, result["exception_messages"]

@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from baselines.swarm import SwarmConfig, optimise
+from baselines.swarm.optimizer import SwarmConfig, optimise
 
 
 def _sphere(center):

@@ -11,21 +11,22 @@ import gymnasium
 import numpy as np
 import pytest
 
-from baselines.evaluate import EvalConfig, ResumeMismatchError, evaluate, read_rows
-from baselines.leaderboard import LeaderboardConfig, build_leaderboard, wilson_interval
+from baselines.harness.leaderboard import LeaderboardConfig, build_leaderboard, wilson_interval
+from baselines.harness.monte_carlo import EvalConfig, ResumeMismatchError, evaluate, read_rows
+from uav_coop_cli.main import parse_env_overrides
 from uav_coop_env import uav_coop_v0
-from uav_coop_env.cli import parse_env_overrides
-from uav_coop_env.env_config import EnvConfig
+from uav_coop_env.envs.vector import CoopVecEnv
+from uav_coop_env.sim.config import EnvConfig
 from uav_coop_env.tasks import (
     TASKS,
     TaskSpec,
     config_digest,
     get_task,
+    make_config,
     overrides_of,
     register_task,
     task_names,
 )
-from uav_coop_env.vector import CoopVecEnv
 
 #: Every task's full configuration, pinned. A change here is a new task version: register
 #: ``name-v(N+1)`` and leave the old one as it is.
@@ -59,13 +60,14 @@ PINNED = {
 def test_every_task_is_pinned_to_its_full_configuration():
     assert set(TASKS) == set(PINNED)
     for name, spec in TASKS.items():
-        assert config_digest(EnvConfig.from_kwargs(task=name), spec) == PINNED[name], name
+        assert config_digest(make_config(task=name), spec) == PINNED[name], name
 
 
 def test_every_task_has_a_card_with_its_seeds():
     from pathlib import Path
 
-    cards = (Path(__file__).resolve().parent.parent / "docs" / "tasks.md").read_text()
+    docs = Path(__file__).resolve().parent.parent / "docs"
+    cards = (docs / "tasks.md").read_text() + (docs / "crowded.md").read_text()
     for name, spec in TASKS.items():
         assert f"`{name}`" in cards, name
         assert f"{spec.eval_seed:,}" in cards, name
@@ -76,20 +78,20 @@ def test_options_that_act_only_when_switched_on_enter_the_digest_only_then():
     # tasks, which leave it off, keep their digests; a task that switches it on sees it.
     off = get_task("crowded-n8-v0")
     on = get_task("crowded-n8-v1")
-    base_off = EnvConfig.from_kwargs(task="crowded-n8-v0")
+    base_off = make_config(task="crowded-n8-v0")
     assert config_digest(base_off, off) == config_digest(
-        EnvConfig.from_kwargs(task="crowded-n8-v0", planner={"deconflict_swaps": 3}), off)
-    base_on = EnvConfig.from_kwargs(task="crowded-n8-v1")
+        make_config(task="crowded-n8-v0", planner={"deconflict_swaps": 3}), off)
+    base_on = make_config(task="crowded-n8-v1")
     assert config_digest(base_on, on) != config_digest(
-        EnvConfig.from_kwargs(task="crowded-n8-v1",
+        make_config(task="crowded-n8-v1",
                               planner={"deconflict": True, "deconflict_swaps": 3}), on)
 
 
 def test_the_digest_sees_defaults_and_seeds():
     spec = get_task("random")
-    base = EnvConfig.from_kwargs(task="random")
+    base = make_config(task="random")
     assert config_digest(base, spec) != config_digest(
-        EnvConfig.from_kwargs(task="random", capture_radius_m=99.0), spec)
+        make_config(task="random", capture_radius_m=99.0), spec)
     moved = TaskSpec(**{**spec.__dict__, "env": dict(spec.env), "eval_seed": 2_900_000})
     assert config_digest(base, spec) != config_digest(base, moved)
 
@@ -116,15 +118,15 @@ def test_a_nested_dict_beside_a_task_updates_the_tasks_own_field_by_field():
     from uav_coop_env.tasks import overrides_of
 
     spec = get_task("crowded-n16-v2")
-    config = EnvConfig.from_kwargs(task="crowded-n16-v2", planner={"deconflict_swaps": 96})
+    config = make_config(task="crowded-n16-v2", planner={"deconflict_swaps": 96})
     for key, value in spec.env["planner"].items():  # the task's own planner fields kept
         assert getattr(config.planner, key) == value, key
     assert config.planner.deconflict_swaps == 96
     assert set(overrides_of(config)) == {"planner"}
-    windy = EnvConfig.from_kwargs(task="windy-v0", planner={"deconflict": True})
+    windy = make_config(task="windy-v0", planner={"deconflict": True})
     assert windy.planner.min_turn_radius_m == 1300.0 and windy.planner.deconflict
     # An instance replaces the task's planner whole.
-    whole = EnvConfig.from_kwargs(task="crowded-n16-v2", planner=PlannerConfig())
+    whole = make_config(task="crowded-n16-v2", planner=PlannerConfig())
     assert not whole.planner.deconflict
 
 
@@ -141,7 +143,7 @@ def test_task_names_resolve_to_the_newest_version_and_errors_name_the_choices():
     with pytest.raises(ValueError, match="windy-v0"):
         get_task("gale")
     with pytest.raises(ValueError, match="task"):
-        EnvConfig.from_kwargs(task="gale")
+        make_config(task="gale")
     with pytest.raises(ValueError, match="already registered"):
         register_task(TASKS["windy-v0"])
     with pytest.raises(ValueError, match="overlap"):
@@ -158,7 +160,7 @@ def test_keywords_beside_a_task_override_it_and_are_reported():
     assert env.config.turbulence == "moderate" and env.config.n_uavs == 6
     assert overrides_of(env.config) == {"plant": "point_mass", "n_uavs": 6,
                                         "wind_max_mps": 7.0}
-    assert overrides_of(EnvConfig.from_kwargs(task="windy")) == {}
+    assert overrides_of(make_config(task="windy")) == {}
     assert overrides_of(EnvConfig()) == {}
 
 
@@ -283,14 +285,14 @@ def test_the_published_leaderboard_is_the_committed_board():
     """README's headline and docs/leaderboard.md are what ``uav-coop leaderboard`` wrote."""
     from pathlib import Path
 
-    from baselines.leaderboard import board_markdown, headline_markdown
+    from baselines.harness.leaderboard import board_markdown, headline_markdown
 
     root = Path(__file__).resolve().parent.parent
     board = json.loads((root / "docs" / "leaderboard.json").read_text())
     assert (root / "docs" / "leaderboard.md").read_text() == board_markdown(board)
     assert headline_markdown(board) in (root / "README.md").read_text()
     assert set(board["tasks"]) == set(task_names())  # every task is on the board
-    from baselines.leaderboard import DEFAULT_POLICIES  # what a plain rebuild flies
+    from baselines.harness.leaderboard import DEFAULT_POLICIES  # what a plain rebuild flies
     assert all(list(t["policies"]) == list(DEFAULT_POLICIES) for t in board["tasks"].values())
     for name, t in board["tasks"].items():  # every policy on all of a task's trials
         assert {e["trials"] for e in t["policies"].values()} == {TASKS[name].eval_trials}

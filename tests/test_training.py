@@ -19,8 +19,8 @@ from baselines.learned import (  # noqa: E402
     LearnedPolicy,
 )
 from training.config import TrainConfig  # noqa: E402
+from uav_coop_cli.main import main  # noqa: E402
 from uav_coop_env import uav_coop_v0  # noqa: E402
-from uav_coop_env.cli import main  # noqa: E402
 
 SMOKE = ["--timesteps", "4096", "--n-envs", "2", "--plan-pool", "8", "--eval-freq", "0",
          "--eval-episodes", "2"]

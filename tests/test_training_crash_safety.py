@@ -18,7 +18,7 @@ import pytest
 
 pytest.importorskip("stable_baselines3")
 
-from uav_coop_env.cli import main  # noqa: E402
+from uav_coop_cli.main import main  # noqa: E402
 
 FREQ = 1024  # evaluations and checkpoints every FREQ timesteps (8 sub-envs: 128 steps)
 
@@ -54,7 +54,7 @@ def test_sigkill_mid_run_then_the_same_command_continues_without_gaps(tmp_path, 
     assert _evaluated(whole) == expected and _history(whole) == expected
 
     killed = tmp_path / "killed"
-    command = [sys.executable, "-m", "uav_coop_env.cli", *_args(killed, steps, cfg)]
+    command = [sys.executable, "-m", "uav_coop_cli.main", *_args(killed, steps, cfg)]
     proc = subprocess.Popen(command, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
                             env={**os.environ, "PYTHONPATH": str(Path.cwd())})
     deadline = time.monotonic() + 180

@@ -10,8 +10,8 @@ pytest.importorskip("stable_baselines3")
 from stable_baselines3.common.vec_env import VecCheckNan  # noqa: E402
 
 from uav_coop_env import uav_coop_v0  # noqa: E402
-from uav_coop_env.scenarios import Scenario  # noqa: E402
-from uav_coop_env.vector import CoopVecEnv  # noqa: E402
+from uav_coop_env.envs.vector import CoopVecEnv  # noqa: E402
+from uav_coop_env.sim.scenarios import Scenario  # noqa: E402
 
 
 def near_scenario() -> Scenario:
@@ -123,7 +123,7 @@ def test_done_sub_envs_get_infos_of_their_own_and_flying_ones_a_read_only_empty_
     import copy
     import pickle
 
-    from uav_coop_env.vector import FLYING_INFO
+    from uav_coop_env.envs.vector import FLYING_INFO
 
     vec = CoopVecEnv(n_teams=2, seed=5, scenario=near_scenario(), plant="point_mass",
                      action_mode="residual", max_cycles=300)
@@ -227,7 +227,7 @@ def test_same_seed_same_experience_across_processes():
 
     script = (
         "import hashlib, numpy as np\n"
-        "from uav_coop_env.vector import CoopVecEnv\n"
+        "from uav_coop_env.envs.vector import CoopVecEnv\n"
         "v = CoopVecEnv(n_teams=2, seed=9, plan_pool=3, scenario='random', plant='point_mass',"
         " max_cycles=30)\n"
         "h = hashlib.sha256(v.reset().tobytes())\n"

@@ -8,7 +8,7 @@ import csv
 
 import pytest
 
-from baselines.evaluate import EvalConfig, evaluate
+from baselines.harness.monte_carlo import EvalConfig, evaluate
 
 RUN = {"policies": ("dubins", "guidance"), "scenario": "random", "plant": "point_mass",
        "trials": 3, "seed": 7, "workers": 2}

@@ -1,8 +1,10 @@
-"""Training of learned comparators (stable-baselines3) on ``uav_coop_env.vector.CoopVecEnv``.
+"""Training of learned comparators (stable-baselines3) on the batched env
+(``uav_coop_env.envs.vector.CoopVecEnv``).
 
 - ``config.TrainConfig``: one training run (no RL import; the CLI reads its defaults).
 - ``train.train``: ``uav-coop train`` (PPO / SAC, held-out evaluation, checkpoints, resume).
-- ``evaluation.evaluate_policy_batched``: one batched episode per held-out seed.
+- ``held_out.evaluate_policy_batched``: one batched episode per held-out seed.
 - ``supersuit_route.make_supersuit_vec_env``: the SuperSuit path to SB3, for comparison.
-- ``models/``: the shipped PPO and SAC policies (``baselines.learned.LearnedPolicy``).
+- the shipped PPO and SAC policies it trained live in ``baselines/models/`` (package data,
+  flown by ``baselines.learned.LearnedPolicy``).
 """

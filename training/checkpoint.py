@@ -19,7 +19,7 @@ from typing import Any
 
 import numpy as np
 
-from uav_coop_env.atomic_io import atomic_write
+from baselines.results_io import atomic_write
 
 #: Version of the checkpoint layout; a reader refuses any other.
 CHECKPOINT_FORMAT = 1

@@ -10,10 +10,11 @@ import dataclasses
 from dataclasses import dataclass, field
 from typing import Any
 
-from uav_coop_env.config_fields import bounded, check_declared, reject_unknown
-from uav_coop_env.env_config import ACTION_MODES
+from uav_coop_env.common.config_fields import bounded, check_declared, reject_unknown
 from uav_coop_env.plants import PLANTS
-from uav_coop_env.scenarios import SCENARIOS
+from uav_coop_env.sim.config import ACTION_MODES
+from uav_coop_env.sim.scenarios import SCENARIOS
+from uav_coop_env.tasks import make_config
 
 ALGOS = ("ppo", "sac")
 
@@ -124,10 +125,9 @@ class TrainConfig:
                 raise ValueError(f"{name} must be in [{low}, {high}]; got {getattr(self, name)}")
         if not isinstance(self.env, dict):
             raise ValueError(f"env must be a dict of EnvConfig keywords; got {self.env!r}")
-        from uav_coop_env.env_config import EnvConfig
 
         try:
-            EnvConfig.from_kwargs(**self.env_kwargs())
+            make_config(**self.env_kwargs())
         except (TypeError, ValueError) as exc:
             raise ValueError(f"env: {exc}") from exc
         if not self.net_arch or any(not isinstance(w, int) or w < 1 for w in self.net_arch):

@@ -14,7 +14,7 @@ from typing import Any
 import numpy as np
 
 from baselines.policy_file import PolicyNetwork, save_policy
-from uav_coop_env.observation import ObservationLayout
+from uav_coop_env.sim.observation_layout import ObservationLayout
 
 #: torch activation class name -> ``policy_file.ACTIVATIONS`` name.
 _ACTIVATION_NAMES = {"Tanh": "tanh", "ReLU": "relu"}

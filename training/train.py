@@ -5,7 +5,7 @@ Run folder ``out/``:
 
 - ``config.json``: the ``TrainConfig`` (a resume must match it, ``timesteps`` aside);
 - ``logs/``: SB3's TensorBoard events and ``progress.csv`` (one subfolder per (re)start);
-- ``eval.csv``: every evaluation (timesteps, plant, ``training.evaluation.SUMMARY_KEYS``),
+- ``eval.csv``: every evaluation (timesteps, plant, ``training.held_out.SUMMARY_KEYS``),
   rewritten atomically; ``learning_curve.png`` drawn from it;
 - ``evaluations/T.safetensors`` (+ ``.json``): the policy as evaluated at timestep ``T``;
 - ``checkpoint.pt``: the resume point (``training.checkpoint``: weights, optimisers, counters,
@@ -40,11 +40,11 @@ from typing import Any
 import numpy as np
 
 from baselines.policy_file import load_policy, save_policy
+from baselines.results_io import atomic_write_text
 from training.checkpoint import read_checkpoint, restore, save_checkpoint
 from training.config import TrainConfig
-from training.evaluation import SUMMARY_KEYS, evaluate_policy_batched
 from training.export import network_from_sb3
-from uav_coop_env.atomic_io import atomic_write_text
+from training.held_out import SUMMARY_KEYS, evaluate_policy_batched
 
 EVAL_COLUMNS = ("timesteps", "wall_s", "plant") + SUMMARY_KEYS
 #: Folder of the per-evaluation policy snapshots inside a run folder.
@@ -121,7 +121,7 @@ def plot_learning_curve(rows: list[dict[str, Any]], path: str | os.PathLike,
                         title: str = "") -> None:
     """Success rate, median arrival spread, median heading error and mean return per agent
     against timesteps, one line per evaluation plant."""
-    from uav_coop_env.plotting import pyplot, save_figure
+    from baselines.harness.plots import pyplot, save_figure
 
     plt = pyplot()
     fig, axes = plt.subplots(2, 2, figsize=(10, 7), sharex=True)
@@ -216,9 +216,9 @@ def run_evaluation(model: Any, config: TrainConfig, out: Path, rows: list[dict[s
 
 
 def _n_neighbors(config: TrainConfig) -> int:
-    from uav_coop_env.env_config import EnvConfig
+    from uav_coop_env.tasks import make_config
 
-    return int(EnvConfig.from_kwargs(**config.env_kwargs()).n_neighbors)
+    return int(make_config(**config.env_kwargs()).n_neighbors)
 
 
 def _write_best(config: TrainConfig, out: Path, rows: list[dict[str, Any]]) -> int | None:
@@ -310,7 +310,7 @@ def train(config: TrainConfig, progress: bool = True) -> dict[str, Any]:
     import torch
     from stable_baselines3.common.logger import configure
 
-    from uav_coop_env.vector import CoopVecEnv
+    from uav_coop_env.envs.vector import CoopVecEnv
 
     torch.set_num_threads(config.torch_threads)
     out = Path(config.out)

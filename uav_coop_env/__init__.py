@@ -3,9 +3,9 @@
 
 - ``from uav_coop_env import uav_coop_v0``: the PettingZoo environment (parallel and AEC);
 - ``gymnasium.make("UAVCoop-v0")``: the centralized single-agent form, once any environment
-  face or ``uav_coop_env.registration`` is imported (or, in one line,
-  ``gymnasium.make("uav_coop_env.registration:UAVCoop-v0")``);
-- ``uav_coop_env.vector.CoopVecEnv``: many teams batched, as a stable-baselines3 VecEnv;
+  face or ``uav_coop_env.envs.registration`` is imported (or, in one line,
+  ``gymnasium.make("uav_coop_env.envs.registration:UAVCoop-v0")``);
+- ``uav_coop_env.envs.vector.CoopVecEnv``: many teams batched, as a stable-baselines3 VecEnv;
 - ``dubins``, ``planning``, ``plants``, ``disturbances``, ``metrics``: the building blocks.
 
 Importing the package loads no RL library, not even gymnasium: the building blocks are

@@ -27,7 +27,8 @@ from dataclasses import dataclass
 from types import MappingProxyType
 from typing import Any
 
-from uav_coop_env.config_fields import ACTS_ONLY_WITH, OMIT_AT_DEFAULT
+from uav_coop_env.common.config_fields import ACTS_ONLY_WITH, OMIT_AT_DEFAULT
+from uav_coop_env.sim.config import EnvConfig
 
 #: A versioned task name: letters, digits, hyphens, then "-v" and the version number.
 _VERSIONED = re.compile(r"^(?P<base>[a-z][a-z0-9-]*?)-v(?P<version>\d+)$")
@@ -139,6 +140,19 @@ def task_kwargs(name: str, **overrides: Any) -> dict[str, Any]:
     return {**spec.env, **merged, "task": spec.full_name}
 
 
+def make_config(**kwargs: Any) -> EnvConfig:
+    """The ``EnvConfig`` of the environments' keyword arguments: with ``task`` (a bare name
+    such as ``"windy"`` or a full one such as ``"windy-v0"``), the task's keywords with the
+    others applied over them (``task_kwargs``) and the task's full name as its label;
+    without, ``EnvConfig.from_kwargs(**kwargs)``."""
+    task = kwargs.pop("task", None)
+    if task is None:
+        return EnvConfig.from_kwargs(**kwargs)
+    resolved = task_kwargs(task, **kwargs)
+    label = resolved.pop("task")
+    return dataclasses.replace(EnvConfig.from_kwargs(**resolved), task=label)
+
+
 def _plain(value: Any) -> Any:
     """A JSON-able form of a config value (dataclasses as dicts, tuples as lists; fields
     whose switch is off left out, ``config_fields.ACTS_ONLY_WITH``, and later fields at
@@ -176,7 +190,7 @@ def overrides_of(config: Any) -> dict[str, Any]:
     a config built without a task)."""
     if getattr(config, "task", None) is None:
         return {}
-    reference = type(config).from_kwargs(**task_kwargs(config.task))
+    reference = make_config(task=config.task)
     mine, theirs = task_fields(config), task_fields(reference)
     return {k: v for k, v in mine.items() if v != theirs[k]}
 
@@ -226,7 +240,8 @@ for _n, _seed, _seed_v1 in ((8, 2_300_000, 2_800_000), (16, 2_400_000, 2_900_000
                  f"closer than 500 m whatever the plan"))
 # v2 (N = 8): the planner's departure turns chosen among every combination, and the search
 # stopped only where no pair falls short of what its starts allow. At N = 16 that changes
-# none of the planned-separation study's shares (docs/results/planned_separation.md);
+# none of the planned-separation study's shares
+# (docs/results/planned_separation/planned_separation.md);
 # crowded-n16-v2 below takes the "joint" search instead.
 register_task(TaskSpec(
     name="crowded-n8", version=2, eval_seed=2_850_000,
@@ -241,8 +256,8 @@ register_task(TaskSpec(
              "on the ring; the plan keeps its paths 500 m apart wherever one constant turn "
              "per UAV out of the start can, but some starts force a pair closer whatever "
              "the plan"))
-# v2 (N = 16): the "joint" departure search, which at N = 16 clears 27 of the 32 scenarios
-# of the planned-separation study whose starts allow 500 m with one turn per UAV (v1: 11).
+# v2 (N = 16): the "joint" departure search, which clears most scenarios v1's leaves short
+# where the starts allow 500 m (each version's figures: docs/crowded.md).
 register_task(TaskSpec(
     name="crowded-n16", version=2, eval_seed=2_950_000,
     env={**_RANDOM, "n_uavs": 16, "random_bearing_range_deg": (-10.0, 10.0),
@@ -256,8 +271,8 @@ register_task(TaskSpec(
              "apart on the ring; in most trials the starts alone force a pair closer than "
              "500 m whatever the plan (separation.start_separation_bound_m proves it)"))
 # v3 (N = 8 and 16): the search puts the worst pair first (deconflict_objective=
-# "worst-first"): v2's summed objective left pairs planned within the 50 m collision distance
-# in 1 of crowded-n8-v2's and 4 of crowded-n16-v2's trials, where the starts allow more.
+# "worst-first"): v2's summed objective left some pairs planned within the collision
+# distance where the starts allow more.
 for _n, _seed in ((8, 2_350_000), (16, 2_450_000)):
     register_task(TaskSpec(
         name=f"crowded-n{_n}", version=3, eval_seed=_seed,
@@ -275,8 +290,8 @@ for _n, _seed in ((8, 2_350_000), (16, 2_450_000)):
                  + " the starts alone force a pair closer than 500 m whatever the plan "
                    "(separation.start_separation_bound_m proves it)"))
 # v4 (N = 8 and 16): starts that allow the safety distance (the scenario random_separable):
-# in v3's trials the starts alone ruled 500 m out for 49 of 100 teams at N = 8 and 94 at
-# N = 16, so 500 m could not be asked of the plan; here it can in every trial. The planner
+# in many of v3's trials the starts alone ruled 500 m out, so 500 m could not be asked of
+# the plan; here it can in every trial. The planner
 # searches with the summed objective first and worst-first where that leaves a pair short
 # ("sum-then-worst-first"): on these starts the summed search clears more plans.
 for _n, _seed in ((8, 2_380_000), (16, 2_480_000)):
@@ -295,9 +310,7 @@ for _n, _seed in ((8, 2_380_000), (16, 2_480_000)):
                  f"apart on the ring, so their paths cross; the starts leave a way apart, "
                  f"often a narrow one, and the plan must find it for every pair at once"))
 # v5 (N = 16): v4 with a retry where the searches leave a pair short: four times the swaps,
-# on departure legs of 5-60 s. On 1,000 random_separable teams v4's planner leaves 34 plans
-# short of 500 m; the retry with more swaps alone leaves 5 of 1,000 others, and with these
-# legs 2 of 1,000 more (docs/results/separable_separation.md, on teams neither was tuned on).
+# on departure legs of 5-60 s (what it clears: docs/results/separable_separation/).
 _V4_N16 = TASKS["crowded-n16-v4"]
 register_task(dataclasses.replace(
     _V4_N16, version=5, eval_seed=2_490_000,
@@ -306,9 +319,8 @@ register_task(dataclasses.replace(
         "deconflict_retry_departure_s": (5.0, 10.0, 15.0, 20.0, 30.0, 45.0, 60.0)}},
     description=_V4_N16.description + " with a retry"))
 # v6 (N = 16): v5 with the retry on finer departure legs (every 2.5 s to 20 s, then 25, 30
-# and every 7.5 s to 60 s). v5 leaves 2 of 1,000 held-out plans and 1 of its 100 evaluation plans
-# short of 500 m (483-492 m); these legs were chosen on those three, and on 1,000 teams
-# neither was tuned on every plan keeps 500 m (docs/results/separable_separation.md).
+# and every 7.5 s to 60 s), chosen on the few plans v5 leaves short and checked on teams
+# they were not chosen on (docs/results/separable_separation/).
 _V5_N16 = TASKS["crowded-n16-v5"]
 register_task(dataclasses.replace(
     _V5_N16, version=6, eval_seed=2_495_000,
@@ -343,7 +355,7 @@ register_task(TaskSpec(
 # with the deconflicting planner of crowded-n8-v4 and crowded-n16-v4, and a retry with four
 # times the swaps where its searches leave a pair short. The paper's planner (v0) leaves
 # 29-50 of each of these tasks' 100 evaluation plans with a pair closer than 500 m, and 2-6
-# within the 50 m collision distance (docs/results/crowded_trials.md).
+# within the 50 m collision distance (docs/results/crowded_trials/crowded_trials.md).
 _DECONFLICTED = {"deconflict": True, "deconflict_departure_search": "joint",
                  "deconflict_objective": "sum-then-worst-first", "deconflict_clear_m": 0.0,
                  "deconflict_retry_swaps": 192}

@@ -13,8 +13,8 @@ from typing import Any
 from pettingzoo.utils.conversions import parallel_to_aec_wrapper
 from pettingzoo.utils.wrappers import OrderEnforcingWrapper
 
-import uav_coop_env.registration  # noqa: F401  (importing any face registers the Gymnasium ids)
-from uav_coop_env.parallel_env import raw_env
+import uav_coop_env.envs.registration  # noqa: F401  (importing any face registers the Gymnasium ids)
+from uav_coop_env.envs.parallel import raw_env
 
 
 def parallel_env(**kwargs: Any) -> raw_env:

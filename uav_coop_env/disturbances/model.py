@@ -14,7 +14,8 @@ from functools import lru_cache
 import numpy as np
 from numpy.typing import NDArray
 
-from uav_coop_env.angles import heading_vector
+from uav_coop_env.common.angles import heading_vector
+from uav_coop_env.common.limits import VehicleLimits
 from uav_coop_env.disturbances._wind_kernel import wind_into
 from uav_coop_env.disturbances.dryden import (
     SEVERITIES,
@@ -23,7 +24,6 @@ from uav_coop_env.disturbances.dryden import (
     dryden_parameters,
 )
 from uav_coop_env.disturbances.sample import Disturbance
-from uav_coop_env.limits import VehicleLimits
 
 
 @dataclass(frozen=True)

@@ -2,12 +2,8 @@
 intermediate points. ``plan_cooperative`` is the entry point."""
 
 from uav_coop_env.planning.config import PlannerConfig
-from uav_coop_env.planning.plan import (
-    CooperativePlan,
-    UAVPlan,
-    plan_cooperative,
-    plan_to_assigned_slots,
-)
+from uav_coop_env.planning.plan import plan_cooperative, plan_to_assigned_slots
+from uav_coop_env.planning.plan_types import CooperativePlan, UAVPlan
 
 __all__ = ["CooperativePlan", "PlannerConfig", "UAVPlan", "plan_cooperative",
            "plan_to_assigned_slots"]

@@ -12,7 +12,7 @@ import math
 import numpy as np
 from numba import njit
 
-from uav_coop_env._dubins_kernel import shortest_kernel, split_length
+from uav_coop_env.geometry._dubins_kernel import shortest_kernel, split_length
 
 
 @njit(cache=True)

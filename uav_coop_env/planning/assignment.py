@@ -27,10 +27,9 @@ from numpy.typing import NDArray
 def hungarian(cost: NDArray[np.float64]) -> NDArray[np.int64]:
     """Minimum-cost perfect assignment of a square cost matrix (Kuhn-Munkres, O(n^3)).
 
-    Why ours and not SciPy's ``linear_sum_assignment``: alone, SciPy's is as fast (0.9 / 2.1
-    / 9.2 us at n = 8 / 16 / 32, ours 1.2 / 2.6 / 9.7 us), but the iterated search below calls
-    it thousands of times per plan from a compiled loop; with SciPy's the loop is Python and
-    a random plan takes 23.9 ms at N = 8 and 33.4 ms at N = 16, against 14.5 and 28.8 ms.
+    Why ours and not SciPy's ``linear_sum_assignment``: alone, SciPy's is as fast, but the
+    iterated search below calls it thousands of times per plan from a compiled loop, which
+    SciPy's would turn into a Python loop.
 
     Shortest augmenting paths with row/column potentials: each row is added in turn and the
     potentials are shifted by the smallest reduced cost until a free column is reached. The

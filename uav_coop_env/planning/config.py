@@ -5,7 +5,7 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 from typing import Any
 
-from uav_coop_env.config_fields import (
+from uav_coop_env.common.config_fields import (
     ACTS_ONLY_WITH,
     OMIT_AT_DEFAULT,
     bounded,
@@ -14,8 +14,8 @@ from uav_coop_env.config_fields import (
     one_of,
     reject_unknown,
 )
-from uav_coop_env.dubins import WORDS
-from uav_coop_env.limits import VehicleLimits
+from uav_coop_env.common.limits import VehicleLimits
+from uav_coop_env.geometry.dubins import WORDS
 
 
 @dataclass(frozen=True)
@@ -29,7 +29,7 @@ class PlannerConfig:
     terminal_radius_m: float = bounded(6000.0, 0.0, 1e6, low_open=True)
     """Radius of the ring of terminal slots around the target, m. Not stated in the paper
     (Fig. 1 shows slots "uniformly distributed within a specified area"); 6 km is the
-    calibration's (``docs/calibrate_paper.py``, ``docs/paper.md``): with it the flown paths
+    calibration's (``studies/calibrate_paper.py``, ``docs/paper.md``): with it the flown paths
     and the Dubins run's wind-driven spread come near Table 3's (28.9 km, 12 s), where 2 km
     gives 25.0 km and 4.7 s."""
 
@@ -85,7 +85,7 @@ class PlannerConfig:
 
     deconflict_swaps: int = bounded(48, 0, 4096, integer=True, acts_only_with="deconflict")
     """Most swapped-slot plans tried when deconflicting, after the slot choices (each is a
-    full Eq. (3)-(4) plan: about 15 ms for N = 8 on one core)."""
+    full Eq. (3)-(4) plan, the search's main cost)."""
 
     deconflict_departure_s: tuple[float, ...] = field(
         default=(10.0, 20.0, 30.0), metadata={ACTS_ONLY_WITH: "deconflict"})

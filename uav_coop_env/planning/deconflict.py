@@ -32,13 +32,14 @@ from __future__ import annotations
 import dataclasses
 from collections.abc import Callable
 from functools import partial
-from typing import TYPE_CHECKING
 
 import numpy as np
 from numpy.typing import NDArray
 
-from uav_coop_env.dubins_path import DubinsPath, advance_pose
+from uav_coop_env.geometry.dubins_path import DubinsPath, advance_pose
+from uav_coop_env.geometry.reference_path import ReferencePath
 from uav_coop_env.planning.config import PlannerConfig
+from uav_coop_env.planning.plan_types import CooperativePlan
 from uav_coop_env.planning.separation import (
     PLANNED_SEPARATION_DT_S,
     conflict_depth_m,
@@ -48,10 +49,6 @@ from uav_coop_env.planning.separation import (
     start_escape_m,
 )
 from uav_coop_env.planning.slots import SlotChoice, assigned_choice, ring_slots
-from uav_coop_env.reference import ReferencePath
-
-if TYPE_CHECKING:
-    from uav_coop_env.planning.plan import CooperativePlan
 
 #: A plan's score, lower is better: ``separation_key`` (the objective: minus the worst
 #: pair's capped closest approach or 0, then the conflict depth, m), then minus the closest
@@ -218,8 +215,8 @@ def _offer_departures(best: _Best, legs: list[DubinsPath], s: NDArray[np.float64
 
 #: Cap on each step of the "worst-first" search for the departure combination whose worst
 #: pair keeps the most, beyond ``EXHAUSTIVE_LEGS_MAX_N`` UAVs (``separation.max_min_choice``;
-#: a node is one UAV's turn chosen, ~30 us): uncapped, one N = 16 start of a hundred took
-#: minutes. Like ``JOINT_DEPARTURE_TRIES``, it shapes the plans of the tasks that use it.
+#: a node is one UAV's turn chosen): uncapped, a crowded N = 16 start can take minutes.
+#: Like ``JOINT_DEPARTURE_TRIES``, it shapes the plans of the tasks that use it.
 MAX_MIN_NODES = 5000
 
 #: How many departure combinations the "joint" search tries after the first (each one plan

@@ -13,8 +13,8 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import NDArray
 
-from uav_coop_env.angles import wrap_to_pi
-from uav_coop_env.dubins import jit_disabled, kernel_word_args, shortest_length_codes
+from uav_coop_env.common.angles import wrap_to_pi
+from uav_coop_env.geometry.dubins import jit_disabled, kernel_word_args, shortest_length_codes
 
 _BISECTION_STEPS = 50
 #: A refined heading is accepted when its path length is this close to the common length, m.
@@ -93,7 +93,7 @@ def split_lengths(starts: NDArray[np.float64], midpoints: NDArray[np.float64],
     """
     if jit_disabled():
         return split_lengths_by_pairs(starts, midpoints, goals, radii, headings, words)
-    from uav_coop_env._dubins_kernel import split_kernel
+    from uav_coop_env.geometry._dubins_kernel import split_kernel
 
     allowed, paper = kernel_word_args(words)
     lengths = np.empty(headings.shape)

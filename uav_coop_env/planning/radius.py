@@ -13,14 +13,14 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import NDArray
 
-from uav_coop_env.atmosphere import GRAVITY_MPS2
-from uav_coop_env.dubins import (
+from uav_coop_env.common.atmosphere import GRAVITY_MPS2
+from uav_coop_env.common.limits import flyable_radius_m
+from uav_coop_env.geometry.dubins import (
     jit_disabled,
     kernel_word_args,
     radius_grid_lengths,
     shortest_length_codes,
 )
-from uav_coop_env.limits import flyable_radius_m
 from uav_coop_env.planning.config import PlannerConfig
 
 _BISECTION_STEPS = 40  # grid step / 2^40: far below a micrometre of radius

@@ -8,16 +8,14 @@ separation differs from it by how far each follower strays from its path and its
 
 from __future__ import annotations
 
-from typing import TYPE_CHECKING, NamedTuple
+from typing import NamedTuple
 
 import numpy as np
 from numpy.typing import NDArray
 
-from uav_coop_env.dubins_path import advance_pose
-from uav_coop_env.limits import VehicleLimits
-
-if TYPE_CHECKING:
-    from uav_coop_env.planning.plan import CooperativePlan
+from uav_coop_env.common.limits import VehicleLimits
+from uav_coop_env.geometry.dubins_path import advance_pose
+from uav_coop_env.planning.plan_types import CooperativePlan
 
 #: Time step of the check, s: at 100 m/s two UAVs close at most 100 m between samples on
 #: crossing tracks, well under the 500 m the check is for.

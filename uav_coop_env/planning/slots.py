@@ -13,8 +13,8 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from uav_coop_env.angles import TWO_PI, wrap_to_pi
-from uav_coop_env.dubins import all_pairs_lengths, shortest_length_codes
+from uav_coop_env.common.angles import TWO_PI, wrap_to_pi
+from uav_coop_env.geometry.dubins import all_pairs_lengths, shortest_length_codes
 from uav_coop_env.planning.assignment import min_variance_assignments
 from uav_coop_env.planning.config import PlannerConfig
 

@@ -32,8 +32,8 @@ import math
 import numpy as np
 from numba import njit
 
-from uav_coop_env.angles import rotate_unit
-from uav_coop_env.atmosphere import GRAVITY_MPS2, isa_density_jit
+from uav_coop_env.common.angles import rotate_unit
+from uav_coop_env.common.atmosphere import GRAVITY_MPS2, isa_density_jit
 from uav_coop_env.plants.layout import SIX_DOF_INTEGRATED, SixDof
 
 G = GRAVITY_MPS2

@@ -28,9 +28,9 @@ import numpy as np
 from numba import njit
 from numba.np.unsafe.ndarray import to_fixed_tuple
 
-from uav_coop_env._sincos_kernel import REDUCTION_LIMIT_RAD
-from uav_coop_env._sincos_kernel import _reduced_sincos as sin_cos
-from uav_coop_env.atmosphere import isa_density_jit
+from uav_coop_env.common._sincos_kernel import REDUCTION_LIMIT_RAD
+from uav_coop_env.common._sincos_kernel import _reduced_sincos as sin_cos
+from uav_coop_env.common.atmosphere import isa_density_jit
 from uav_coop_env.plants._lane_math import LANE_FASTMATH, atan_ratio, exp_nonpositive
 from uav_coop_env.plants._six_dof_kernel import (
     ALPHA,

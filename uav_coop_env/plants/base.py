@@ -13,8 +13,8 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from uav_coop_env.common.limits import VehicleLimits
 from uav_coop_env.disturbances.sample import Disturbance
-from uav_coop_env.limits import VehicleLimits
 
 #: The plants' name for the vehicle limits they apply to commands.
 CommandLimits = VehicleLimits

@@ -32,10 +32,10 @@ import numpy as np
 from numba import njit
 from numpy.typing import ArrayLike, NDArray
 
-from uav_coop_env._sincos_kernel import sincos, sincos_into
-from uav_coop_env.angles import SMALL_TURN_RAD, small_turn
-from uav_coop_env.atmosphere import GRAVITY_MPS2 as G
-from uav_coop_env.config_fields import require_positive
+from uav_coop_env.common._sincos_kernel import sincos, sincos_into
+from uav_coop_env.common.angles import SMALL_TURN_RAD, small_turn
+from uav_coop_env.common.atmosphere import GRAVITY_MPS2 as G
+from uav_coop_env.common.config_fields import require_positive
 from uav_coop_env.plants.base import BatchedPlant, CommandLimits
 from uav_coop_env.plants.layout import PointMass
 

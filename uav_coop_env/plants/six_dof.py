@@ -15,8 +15,8 @@ from numpy.typing import ArrayLike, NDArray
 
 import uav_coop_env.plants._six_dof_kernel as kernel
 import uav_coop_env.plants._six_dof_lanes as lanes
-from uav_coop_env.atmosphere import GRAVITY_MPS2, isa_density
-from uav_coop_env.config_fields import bounded, check_declared, one_of, require_positive
+from uav_coop_env.common.atmosphere import GRAVITY_MPS2, isa_density
+from uav_coop_env.common.config_fields import bounded, check_declared, one_of, require_positive
 from uav_coop_env.disturbances.sample import Disturbance
 from uav_coop_env.plants.aero import AeroModel
 from uav_coop_env.plants.base import BatchedPlant, CommandLimits

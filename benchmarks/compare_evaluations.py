@@ -1,0 +1,122 @@
+"""How far two commits' evaluations of the same trials differ: ``uav-coop evaluate`` run in
+each commit's checkout with the same arguments, then every ``episodes.csv`` row compared
+(the decision time, a timing, left out) and the summary tables compared without their
+timing column.
+
+Run from the repository root: python benchmarks/compare_evaluations.py OLD_COMMIT NEW_COMMIT
+[evaluate's arguments; default: --policies ppo,sac --scenario random --trials 100 --seed 0
+--plant point_mass --workers 2]
+
+Each commit is checked out into a temporary worktree (removed at the end) and evaluated in
+a fresh interpreter. Prints how many rows differ, the largest relative difference of each
+numeric column that moved (with its policy and trial), how many yes/no cells changed, and
+whether the two ``summary.md`` are the same but for the decision times.
+"""
+
+from __future__ import annotations
+
+import csv
+import math
+import re
+import sys
+from pathlib import Path
+
+HERE = Path(__file__).resolve().parent
+sys.path.insert(0, str(HERE))
+from commit_trees import commit_trees, run_script  # noqa: E402
+
+DEFAULT = ["--policies", "ppo,sac", "--scenario", "random", "--trials", "100", "--seed", "0",
+           "--plant", "point_mass", "--workers", "2"]
+#: Columns that are timings, not results.
+TIMING_COLUMNS = {"decision_ms"}
+
+#: Run in each commit's tree: its own ``uav-coop evaluate`` with argv[2:], out to argv[1].
+RUN = r"""
+import sys
+tree = sys.argv[1]
+sys.path.insert(0, tree)
+import baselines, uav_coop_env
+assert uav_coop_env.__file__.startswith(tree) and baselines.__file__.startswith(tree)
+try:  # the command line's home since 1.0's tree; uav_coop_env.cli before
+    from uav_coop_cli.main import main
+except ImportError:
+    from uav_coop_env.cli import main
+sys.argv = ["uav-coop", "evaluate", "--out", *sys.argv[2:]]
+raise SystemExit(main())
+"""
+
+
+def read_rows(folder: Path) -> list[dict[str, str]]:
+    with open(folder / "episodes.csv", newline="") as f:
+        return list(csv.DictReader(f))
+
+
+def without_timings(summary: str) -> str:
+    """``summary.md`` with the cells of its "ms / decision" column blanked."""
+    lines, column = [], None
+    for line in summary.splitlines():
+        cells = line.split("|")
+        names = [cell.strip() for cell in cells]
+        if "ms / decision" in names:
+            column = names.index("ms / decision")
+        elif column is not None and len(cells) > column and re.search(r"\d", cells[column]):
+            cells[column] = " "
+        elif not line.startswith("|"):
+            column = None
+        lines.append("|".join(cells))
+    return "\n".join(lines)
+
+
+def compare(old: Path, new: Path) -> None:
+    a, b = read_rows(old), read_rows(new)
+    if len(a) != len(b):
+        print(f"{len(a)} rows against {len(b)}: not the same trials")
+        return
+    moved_rows, flipped = 0, 0
+    worst: dict[str, tuple[float, str, str]] = {}
+    for x, y in zip(a, b, strict=True):
+        moved = False
+        for key in x:
+            if key in TIMING_COLUMNS or x[key] == y[key]:
+                continue
+            moved = True
+            try:
+                u, v = float(x[key]), float(y[key])
+            except ValueError:
+                flipped += 1
+                continue
+            if math.isnan(u) or math.isnan(v):
+                flipped += 1
+                continue
+            rel = abs(u - v) / max(abs(u), abs(v))
+            if rel > worst.get(key, (0.0, "", ""))[0]:
+                worst[key] = (rel, x["policy"], x["trial"])
+        moved_rows += moved
+    print(f"rows: {len(a)}; differing: {moved_rows}; yes/no or defined/undefined cells "
+          f"changed: {flipped}")
+    for key, (rel, policy, trial) in sorted(worst.items(), key=lambda kv: -kv[1][0]):
+        print(f"  {key}: largest relative difference {rel:.2e} ({policy}, trial {trial})")
+    same = without_timings((old / "summary.md").read_text()) == without_timings(
+        (new / "summary.md").read_text())
+    print(f"summary.md the same but for the decision times: {'yes' if same else 'no'}")
+    if not same:
+        print((new / "summary.md").read_text())
+
+
+def main(argv: list[str] | None = None) -> int:
+    args = sys.argv[1:] if argv is None else argv
+    if len(args) < 2:
+        print(__doc__)
+        return 2
+    old, new, extra = args[0], args[1], args[2:] or DEFAULT
+    print("evaluate", " ".join(extra))
+    with commit_trees({"old": old, "new": new}) as (trees, tmp):
+        for name, tree in trees.items():
+            run_script(RUN, [str(tree), str(tmp / f"out_{name}"), *extra], cwd=tmp,
+                       pythonpath=tree)
+        compare(tmp / "out_old", tmp / "out_new")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -1,1 +1,0 @@
-"""Long-running checks that print figures (soak, extremes sweep); reduced versions run in tests."""
