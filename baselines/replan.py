@@ -29,7 +29,7 @@ from uav_coop_env.common.atmosphere import GRAVITY_MPS2
 from uav_coop_env.geometry.dubins_path import shortest_path
 from uav_coop_env.geometry.reference_path import ReferencePath
 from uav_coop_env.geometry.reference_table import Projection, ReferenceTable
-from uav_coop_env.planning import plan_to_assigned_slots
+from uav_coop_env.planning.plan import plan_to_assigned_slots
 
 #: The end of a team re-plan's path where it may come near its slot, m; before it, a pass
 #: within three capture radii of the slot would count as the arrival.

@@ -186,3 +186,10 @@ def test_a_planted_function_level_cycle_is_found(tmp_path):
                          "def _planted():\n    from uav_coop_env.geometry import dubins")
     cycle = import_graph(root).cycle()
     assert cycle is not None and "uav_coop_env.common.angles" in cycle
+
+
+def test_the_longest_chain_of_imports_is_at_most_16_modules():
+    # Every import counted. 21 when the tree was first split into blocks; the aim is 10
+    # (docs/design.md, "Architecture"): a longer chain is a new floor nobody planned.
+    chain = import_graph(ROOT).longest_chain()
+    assert len(chain) <= 16, " -> ".join(chain)

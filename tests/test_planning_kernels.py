@@ -1,5 +1,5 @@
-"""The planner's compiled bisections (``planning/_bisection_kernel.py``) against their numpy
-references, to the bit: plans must not depend on which one ran."""
+"""The planner's compiled bisections (``planning/_bisection_kernel.py``) against numpy
+references written out here, to the bit."""
 
 from __future__ import annotations
 
@@ -7,6 +7,29 @@ import numpy as np
 import pytest
 
 from uav_coop_env.planning import intermediate, radius
+
+
+def _radius_bisection_numpy(starts, goals, lo, hi, target, words):
+    """Eq. (3)'s radius bisection in numpy: the end whose length has grown to ``target``
+    moves in, ``radius._BISECTION_STEPS`` times."""
+    for _ in range(radius._BISECTION_STEPS):
+        mid = 0.5 * (lo + hi)
+        grows = radius._lengths(starts, goals, mid, words) >= target
+        hi = np.where(grows, mid, hi)
+        lo = np.where(grows, lo, mid)
+    return lo, hi
+
+
+def _heading_bisection_numpy(starts, midpoints, goals, radii, lo, hi, lo_below, target, words):
+    """The intermediate heading's bisection in numpy."""
+    for _ in range(intermediate._BISECTION_STEPS):
+        mid = 0.5 * (lo + hi)
+        below = intermediate.split_lengths(starts, midpoints, goals, radii, mid[:, None],
+                                           words)[:, 0] <= target
+        move_lo = below == lo_below
+        lo = np.where(move_lo, mid, lo)
+        hi = np.where(move_lo, hi, mid)
+    return lo, hi
 
 
 def _poses(rng, m):
@@ -21,8 +44,8 @@ def test_radius_bisection_compiled_equals_numpy(words):
     lo = rng.uniform(1000.0, 2000.0, 40)
     hi = lo + 10.0
     target = float(np.median(radius._lengths(starts, goals, hi, words)))
-    ref = radius._bisect_numpy(starts, goals, lo.copy(), hi.copy(), target, words)
-    got = radius._bisect_compiled(starts, goals, lo.copy(), hi.copy(), target, words)
+    ref = _radius_bisection_numpy(starts, goals, lo.copy(), hi.copy(), target, words)
+    got = radius._bisect(starts, goals, lo.copy(), hi.copy(), target, words)
     np.testing.assert_array_equal(got[0], ref[0])
     np.testing.assert_array_equal(got[1], ref[1])
     assert (ref[1] - ref[0] < 1e-6).all() and not np.array_equal(ref[0], lo)  # it bisected
@@ -40,10 +63,10 @@ def test_heading_bisection_compiled_equals_numpy(words):
     at_lo = intermediate.split_lengths(starts, midpoints, goals, radii, lo[:, None], words)[:, 0]
     target = float(np.median(at_lo))
     lo_below = at_lo <= target
-    ref = intermediate._bisect_numpy(starts, midpoints, goals, radii, lo.copy(), hi.copy(),
-                                     lo_below, target, words)
-    got = intermediate._bisect_compiled(starts, midpoints, goals, radii, lo.copy(), hi.copy(),
-                                        lo_below, target, words)
+    ref = _heading_bisection_numpy(starts, midpoints, goals, radii, lo.copy(), hi.copy(),
+                                   lo_below, target, words)
+    got = intermediate._bisect(starts, midpoints, goals, radii, lo.copy(), hi.copy(),
+                               lo_below, target, words)
     np.testing.assert_array_equal(got[0], ref[0])
     np.testing.assert_array_equal(got[1], ref[1])
     assert (ref[0] != lo).any() and (ref[1] != hi).any()  # both ends moved somewhere

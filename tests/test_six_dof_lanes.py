@@ -92,7 +92,9 @@ def test_a_block_with_an_angle_beyond_the_sines_reduction_is_stepped_per_body():
     command = np.stack([rng.uniform(-1.0, 1.0, 12), rng.uniform(80.0, 120.0, 12)], -1)[None]
     a, b = lanes.step(state, command), per_body.step(state, command)
     assert np.array_equal(a[0, :8], b[0, :8])
-    assert not np.array_equal(a[0, 8:], b[0, 8:])  # round-off apart, not the same code
+    # The next block's bits are the lanes' own, as when it flies alone (on a machine where
+    # both kernels round alike they may equal the per-body kernel's too).
+    assert np.array_equal(a[0, 8:], lanes.step(state[:, 8:], command[:, 8:])[0])
     np.testing.assert_allclose(a[0, 8:], b[0, 8:], rtol=1e-10, atol=1e-10)
 
 

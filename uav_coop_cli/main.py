@@ -20,7 +20,7 @@ import numpy as np
 
 from baselines.results_io import atomic_write_text
 from uav_coop_env import __version__
-from uav_coop_env.planning import CooperativePlan
+from uav_coop_env.planning.plan_types import CooperativePlan
 from uav_coop_env.plants import PLANTS
 from uav_coop_env.sim.config import EnvConfig
 from uav_coop_env.sim.scenarios import SCENARIOS

@@ -7,6 +7,7 @@ import time
 from typing import Any
 
 from baselines.registry import make_policy
+from uav_coop_env.envs.parallel import raw_env
 from uav_coop_env.sim.metrics import fraction_of_steps_at
 
 METRICS = ("arrival_time_spread_s", "max_terminal_heading_error_deg",
@@ -24,13 +25,11 @@ def run_episode(policy_name: str, scenario: str | None, plant: str | None, seed:
     ``env_kwargs`` (any ``EnvConfig`` keyword, ``task`` included) go to the env beside the
     policy's own; ``scenario`` and ``plant`` (None: left to ``env_kwargs`` or the
     defaults) are two of them."""
-    from uav_coop_env import uav_coop_v0
-
     policy = make_policy(policy_name)
     given = {k: v for k, v in (("scenario", scenario), ("plant", plant)) if v is not None}
     kwargs = {**getattr(policy, "env_kwargs", {"action_mode": "absolute"}), **given,
               **(env_kwargs or {})}
-    env = uav_coop_v0.parallel_env(**kwargs)
+    env = raw_env(**kwargs)
     obs, _ = env.reset(seed=seed)
     policy.reset(env, seed)
     compute, steps = 0.0, 0

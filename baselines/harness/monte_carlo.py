@@ -364,7 +364,9 @@ def _evaluate_locked(config: EvalConfig, progress: bool, plots: bool) -> dict[st
     if plots:
         from baselines.harness.plots import plot_distributions, plot_paper_trajectories
 
-        plot_paper_trajectories(config.policies, config.plant, out / "trajectories_paper.png")
+        # Every policy once on the paper scenario (seed 0), beside the trials' distributions.
+        flown = [(name, *run_episode(name, "paper", config.plant, 0)) for name in config.policies]
+        plot_paper_trajectories(flown, config.plant, out / "trajectories_paper.png")
         plot_distributions(rows, config.policies, out / "distributions.png")
     return summary
 

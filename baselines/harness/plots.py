@@ -8,7 +8,7 @@ import math
 import os
 from collections.abc import Sequence
 from pathlib import Path
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -19,7 +19,7 @@ if TYPE_CHECKING:  # pragma: no cover
     from matplotlib.axes import Axes
     from matplotlib.figure import Figure
 
-    from uav_coop_env.planning import CooperativePlan
+    from uav_coop_env.planning.plan_types import CooperativePlan
 
 
 def plot_plan(plan: CooperativePlan, ax: Axes | None = None, title: str | None = None) -> Figure:
@@ -74,14 +74,13 @@ def save_figure(fig: Figure, path: str | os.PathLike, dpi: int = 120) -> None:
     pyplot().close(fig)
 
 
-def plot_paper_trajectories(policies: Sequence[str], plant: str, path: Path) -> None:
-    """Fly every policy once on the paper scenario (seed 0) and draw the ground tracks."""
-    from baselines.harness.episode import run_episode
-
+def plot_paper_trajectories(flown: Sequence[tuple[str, dict, Any]], plant: str,
+                            path: Path) -> None:
+    """Draw the ground tracks of episodes flown on the paper scenario: ``flown`` holds
+    (policy name, its row of metrics, the env after the episode) for each policy."""
     plt = pyplot()
-    fig, axes = plt.subplots(1, len(policies), figsize=(5.5 * len(policies), 5.5), squeeze=False)
-    for ax, name in zip(axes[0], policies, strict=True):
-        row, env = run_episode(name, "paper", plant, 0)
+    fig, axes = plt.subplots(1, len(flown), figsize=(5.5 * len(flown), 5.5), squeeze=False)
+    for ax, (name, row, env) in zip(axes[0], flown, strict=True):
         traj = env.unwrapped.trajectory
         plan = env.unwrapped.plan
         draw_ring(ax, plan.target, plan.ring_radius_m)

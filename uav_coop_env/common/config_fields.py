@@ -8,6 +8,8 @@ import math
 from collections.abc import Iterable
 from typing import Any
 
+import numpy as np
+
 
 def reject_unknown(cls: Any, keys: Iterable[str], what: str) -> None:
     """Raise ValueError naming the keys that are not fields of dataclass ``cls``.
@@ -103,3 +105,14 @@ def check_declared(config: Any) -> None:
                 raise ValueError(f"{f.name} must be a number in {bracket}{low}, {high}]; "
                                  f"got {value!r}")
             check_range(f.name, value, low, high, f.metadata["low_open"])
+
+
+def check_seed(seed: Any) -> int | None:
+    """Seeds are None or integers (numpy integers accepted), >= 0."""
+    if seed is None:
+        return None
+    if isinstance(seed, bool) or not isinstance(seed, int | np.integer):
+        raise TypeError(f"seed must be an int or None; got {type(seed).__name__}")
+    if seed < 0:
+        raise ValueError(f"seed must be >= 0; got {seed}")
+    return int(seed)

@@ -17,8 +17,9 @@ import numpy as np
 from gymnasium import spaces
 
 import uav_coop_env.envs.registration  # noqa: F401  (importing any face registers the Gymnasium ids)
-from uav_coop_env.envs.parallel import finite_or_none, raw_env
+from uav_coop_env.envs.parallel import raw_env
 from uav_coop_env.sim.actions import numeric_actions
+from uav_coop_env.sim.metrics import finite_or_none
 
 
 class UAVCoopCentralEnv(gym.Env):

@@ -49,9 +49,11 @@ import numpy as np
 from gymnasium import spaces
 from pettingzoo import ParallelEnv
 
+from uav_coop_env.common.config_fields import check_seed
 from uav_coop_env.sim._step_kernels import first_nonfinite_row
 from uav_coop_env.sim.actions import absolute_actions_for_commands, numeric_actions
 from uav_coop_env.sim.core import CoopCore
+from uav_coop_env.sim.metrics import finite_or_none
 from uav_coop_env.sim.rewards import TERMS
 from uav_coop_env.tasks import make_config
 
@@ -62,22 +64,6 @@ FLAT_INFO_KEYS = ("arrived", "collided", "lost", "arrival_time_s",
                   "planned_arrival_s", "overload_bias", "observation_clipped") + _REWARD_KEYS
 #: What a flat info holds for a value that does not exist yet (no NaN in infos).
 NOT_YET = -1.0
-
-
-def finite_or_none(metrics: dict[str, Any]) -> dict[str, Any]:
-    """``metrics`` with NaN (an undefined metric) replaced by None: None == None, NaN != NaN."""
-    return {k: (None if isinstance(v, float) and v != v else v) for k, v in metrics.items()}
-
-
-def check_seed(seed: Any) -> int | None:
-    """Seeds are None or integers (numpy integers accepted), >= 0."""
-    if seed is None:
-        return None
-    if isinstance(seed, bool) or not isinstance(seed, int | np.integer):
-        raise TypeError(f"seed must be an int or None; got {type(seed).__name__}")
-    if seed < 0:
-        raise ValueError(f"seed must be >= 0; got {seed}")
-    return int(seed)
 
 
 class raw_env(ParallelEnv):  # noqa: N801, D101 (PettingZoo naming; its __doc__ is the module's)

@@ -48,10 +48,11 @@ except ImportError as err:  # pragma: no cover - exercised only without the extr
                       "pip install 'uav_coop_env[train]'") from err
 
 import uav_coop_env.envs.registration  # noqa: F401  (importing any face registers the Gymnasium ids)
-from uav_coop_env.envs.parallel import check_seed, finite_or_none
+from uav_coop_env.common.config_fields import check_seed
 from uav_coop_env.sim._step_kernels import first_nonfinite_row, vector_step_tally, zero_inactive
 from uav_coop_env.sim.actions import numeric_actions
 from uav_coop_env.sim.core import CoopCore
+from uav_coop_env.sim.metrics import finite_or_none
 from uav_coop_env.sim.plan_pool import PlanPool
 from uav_coop_env.tasks import make_config
 

@@ -121,22 +121,10 @@ def split_lengths_by_pairs(starts: NDArray[np.float64], midpoints: NDArray[np.fl
     return (both[: n * k] + both[n * k:]).reshape(n, k)
 
 
-def _bisect_numpy(starts, midpoints, goals, radii, lo, hi, lo_below, target: float, words):
-    """The heading bisection of ``refine_to_common_length`` in numpy (the reference of
-    ``_bisect_compiled``)."""
-    for _ in range(_BISECTION_STEPS):
-        mid = 0.5 * (lo + hi)
-        below = split_lengths(starts, midpoints, goals, radii, mid[:, None], words)[:, 0] \
-            <= target
-        move_lo = below == lo_below
-        lo = np.where(move_lo, mid, lo)
-        hi = np.where(move_lo, hi, mid)
-    return lo, hi
-
-
-def _bisect_compiled(starts, midpoints, goals, radii, lo, hi, lo_below, target: float,
-                     words):
-    """The same bisection in one compiled call (``_bisection_kernel.bisect_headings``)."""
+def _bisect(starts, midpoints, goals, radii, lo, hi, lo_below, target: float, words):
+    """The heading bisection of ``refine_to_common_length`` in one compiled call
+    (``_bisection_kernel.bisect_headings``): each bracket's end on the side of ``lo_below``
+    moves to the midpoint while the length there stays on that side of ``target``."""
     from uav_coop_env.planning._bisection_kernel import bisect_headings
 
     allowed, paper = kernel_word_args(words)
@@ -187,8 +175,7 @@ def refine_to_common_length(starts, midpoints, goals, radii, grid: NDArray[np.fl
     lo = grid[col]
     hi = lo + (grid[1] - grid[0])
     lo_below = f[uav, col] <= 0
-    bisect = _bisect_numpy if jit_disabled() else _bisect_compiled
-    lo, hi = bisect(starts[uav], midpoints[uav], goals[uav], radii[uav], lo, hi, lo_below,
+    lo, hi = _bisect(starts[uav], midpoints[uav], goals[uav], radii[uav], lo, hi, lo_below,
                     float(target), words)
     sol = 0.5 * (lo + hi)
     sol_len = split_lengths(starts[uav], midpoints[uav], goals[uav], radii[uav],

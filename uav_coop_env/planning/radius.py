@@ -10,13 +10,14 @@ within ``L_max`` of the longest it can reach, and Eq. (4) has to close the rest.
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 from numpy.typing import NDArray
 
 from uav_coop_env.common.atmosphere import GRAVITY_MPS2
 from uav_coop_env.common.limits import flyable_radius_m
 from uav_coop_env.geometry.dubins import (
-    jit_disabled,
     kernel_word_args,
     radius_grid_lengths,
     shortest_length_codes,
@@ -30,18 +31,9 @@ def _lengths(starts, goals, radii, words) -> NDArray[np.float64]:
     return shortest_length_codes(starts, goals, radii, words)[0]
 
 
-def _bisect_numpy(starts, goals, lo, hi, target: float, words):
-    """The radius bisection of Eq. (3) in numpy (the reference of ``_bisect_compiled``)."""
-    for _ in range(_BISECTION_STEPS):
-        mid = 0.5 * (lo + hi)
-        grows = _lengths(starts, goals, mid, words) >= target
-        hi = np.where(grows, mid, hi)
-        lo = np.where(grows, lo, mid)
-    return lo, hi
-
-
-def _bisect_compiled(starts, goals, lo, hi, target: float, words):
-    """The same bisection in one compiled call (``_bisection_kernel.bisect_radii``)."""
+def _bisect(starts, goals, lo, hi, target: float, words):
+    """The radius bisection of Eq. (3) over ``[lo, hi]`` to ``target`` length, in one
+    compiled call (``_bisection_kernel.bisect_radii``)."""
     from uav_coop_env.planning._bisection_kernel import bisect_radii
 
     allowed, paper = kernel_word_args(words)
@@ -84,8 +76,7 @@ def optimise_turn_radii(starts: NDArray[np.float64], goals: NDArray[np.float64],
     if crossing.any():
         idx = np.flatnonzero(crossing)
         lo, hi = grid[first[idx] - 1], grid[first[idx]]
-        bisect = _bisect_numpy if jit_disabled() else _bisect_compiled
-        lo, hi = bisect(starts[idx], goals[idx], lo, hi, float(target), config.words)
+        lo, hi = _bisect(starts[idx], goals[idx], lo, hi, float(target), config.words)
         # A jump in L(R) (the shortest word switching) can sit inside the bracket; then keep
         # whichever end is closer to maxL.
         l_lo = _lengths(starts[idx], goals[idx], lo, config.words)
@@ -101,9 +92,13 @@ def tightest_flyable_radius_m(config: PlannerConfig, design_wind_mps: float) -> 
 
 
 def check_flyable(radii_m: NDArray[np.float64], config: PlannerConfig,
-                  design_wind_mps: float) -> None:
+                  design_wind_mps: float, wind_name: str = "design_wind_mps") -> None:
     """Raise ValueError if a planned radius needs more than ``config.max_overload`` at
-    V0 + ``design_wind_mps`` (a tailwind on the arc), unless ``allow_infeasible_turns``."""
+    V0 + ``design_wind_mps`` (a tailwind on the arc), unless ``allow_infeasible_turns``.
+
+    The one statement of the rule, for a plan's radii and for a configuration's tightest
+    arc alike (``EnvConfig`` checks ``min_turn_radius_m`` against its strongest wind, named
+    ``wind_name`` in the message)."""
     if config.allow_infeasible_turns:
         return
     speed = config.nominal_speed_mps + design_wind_mps
@@ -112,7 +107,9 @@ def check_flyable(radii_m: NDArray[np.float64], config: PlannerConfig,
     if tight < need:
         overload = speed * speed / (GRAVITY_MPS2 * tight)
         raise ValueError(
-            f"the plan has a {tight:.0f} m arc, which needs n = {overload:.2f} > max_overload "
-            f"{config.max_overload:g} at V0 + wind = {speed:.1f} m/s; the tightest flyable "
-            f"radius is {need:.0f} m: raise PlannerConfig.min_turn_radius_m (now "
-            f"{config.min_turn_radius_m:g} m) or set allow_infeasible_turns=True")
+            f"a {tight:.0f} m arc needs n = {overload:.2f} > max_overload "
+            f"{config.max_overload:g} at V0 + wind = {speed:.1f} m/s ({wind_name}="
+            f"{design_wind_mps:g}); the tightest flyable radius is {need:.0f} m: raise "
+            f"PlannerConfig.min_turn_radius_m (now {config.min_turn_radius_m:g} m), e.g. "
+            f"planner={{'min_turn_radius_m': {math.ceil(need / 100) * 100}}}, lower "
+            f"{wind_name}, or set allow_infeasible_turns=True")

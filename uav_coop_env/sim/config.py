@@ -7,9 +7,10 @@ that names the field and the allowed range (a typo must never fall back to a def
 from __future__ import annotations
 
 import dataclasses
-import math
 from dataclasses import dataclass, field
 from typing import Any
+
+import numpy as np
 
 from uav_coop_env.common.config_fields import (
     bounded,
@@ -19,8 +20,8 @@ from uav_coop_env.common.config_fields import (
     reject_unknown,
 )
 from uav_coop_env.common.limits import VehicleLimits
-from uav_coop_env.planning import PlannerConfig
-from uav_coop_env.planning.radius import tightest_flyable_radius_m
+from uav_coop_env.planning.config import PlannerConfig
+from uav_coop_env.planning.radius import check_flyable
 from uav_coop_env.plants import PLANTS
 from uav_coop_env.sim.faults import FAULTS
 from uav_coop_env.sim.scenarios import SCENARIOS, Scenario, ScenarioSpec
@@ -229,21 +230,14 @@ class EnvConfig:
     def _check_arcs_flyable_in_the_strongest_wind(self) -> None:
         """Where each episode draws its wind up to ``wind_max_mps``, every plan's tightest arc
         (``planner.min_turn_radius_m``: the longest path keeps it, Eq. (3)) must be flyable
-        at V0 + that wind, or every reset would refuse its plan; say so here, at
-        configuration time."""
+        at V0 + that wind (``planning.radius.check_flyable``), or every reset would refuse
+        its plan; say so here, at configuration time."""
         spec, planner = self.scenario_spec, self.planner
         assert planner is not None
-        if spec is None or not spec.wind_drawn or planner.allow_infeasible_turns:
+        if spec is None or not spec.wind_drawn:
             return
-        speed = planner.nominal_speed_mps + self.wind_max_mps
-        need = tightest_flyable_radius_m(planner, self.wind_max_mps)
-        if planner.min_turn_radius_m < need:
-            raise ValueError(
-                f"wind_max_mps={self.wind_max_mps:g} needs planned arcs of at least {need:.0f} m "
-                f"(n_max {planner.max_overload:g} at V0 + wind = {speed:g} m/s); "
-                f"planner.min_turn_radius_m is {planner.min_turn_radius_m:g} m: raise it, e.g. "
-                f"planner={{'min_turn_radius_m': {math.ceil(need / 100) * 100}}}, or lower "
-                f"wind_max_mps")
+        check_flyable(np.array([planner.min_turn_radius_m]), planner, self.wind_max_mps,
+                      wind_name="wind_max_mps")
 
     @property
     def scenario_spec(self) -> ScenarioSpec | None:

@@ -30,7 +30,7 @@ from uav_coop_env.geometry.path_following import (
     vector_field_overload,
 )
 from uav_coop_env.geometry.reference_table import Projection, ReferenceTable
-from uav_coop_env.planning import CooperativePlan
+from uav_coop_env.planning.plan_types import CooperativePlan
 from uav_coop_env.plants import make_plant
 from uav_coop_env.plants.base import substeps
 from uav_coop_env.sim._bookkeeping_kernel import bookkeeping, expected_arrivals

@@ -15,6 +15,7 @@ The array-level functions (``spread_of``, ``heading_errors_of``, ``max_heading_e
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
@@ -297,3 +298,8 @@ def online_episode_metrics(arrival_time_s: NDArray[np.float64],
         "all_arrived": all_arrived,
         "success": success_of(all_arrived, collided, spread, heading),
     }
+
+
+def finite_or_none(metrics: dict[str, Any]) -> dict[str, Any]:
+    """``metrics`` with NaN (an undefined metric) replaced by None: None == None, NaN != NaN."""
+    return {k: (None if isinstance(v, float) and v != v else v) for k, v in metrics.items()}

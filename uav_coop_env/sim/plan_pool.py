@@ -21,7 +21,8 @@ import numpy as np
 from tqdm.auto import tqdm
 
 from uav_coop_env.geometry.reference_table import ReferenceTable
-from uav_coop_env.planning import CooperativePlan, plan_cooperative
+from uav_coop_env.planning.plan import plan_cooperative
+from uav_coop_env.planning.plan_types import CooperativePlan
 from uav_coop_env.sim.config import EnvConfig
 from uav_coop_env.sim.scenarios import Scenario
 
