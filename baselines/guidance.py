@@ -39,15 +39,15 @@ class PathFollower:
         reference paths, or, given a one-episode ``table`` and ``proj`` over the UAVs ``agents``,
         ``(len(agents),)`` on those paths instead."""
         if table is None:
-            prog = env.path_progress
-            table = env.reference_table
+            prog = env.team.path_progress
+            table = env.team.reference_table
             proj = type(prog)(s=prog.s[None], cross=prog.cross[None], psi=prog.psi[None])
             agents = np.arange(len(env.possible_agents))
         assert agents is not None
-        return vector_field_overload(table, proj, env.airspeeds[None, agents],
-                                     env.ground_velocities[None, agents],
-                                     env.poses[None, agents, 2], env.limits.max_overload,
-                                     self.gains, env.wind_estimate)[0]
+        return vector_field_overload(table, proj, env.team.airspeeds_mps[None, agents],
+                                     env.team.ground_velocities_mps[None, agents],
+                                     env.team.poses[None, agents, 2], env.team.limits.max_overload,
+                                     self.gains, env.team.wind_estimate_mps)[0]
 
     @property
     def last(self) -> np.ndarray | None:
@@ -120,7 +120,7 @@ class DubinsPolicy:
 
     def act(self, observations: dict, env: Any) -> dict[str, np.ndarray]:
         n = self.follower.overload(env)
-        speed = (env.limits.nominal_speed_mps if self.config.speed_mps is None
+        speed = (env.team.limits.nominal_speed_mps if self.config.speed_mps is None
                  else self.config.speed_mps)
         return actions_from_commands(env, n, np.full(n.shape, speed))
 
@@ -179,21 +179,21 @@ class GuidancePolicy:
     def act(self, observations: dict, env: Any) -> dict[str, np.ndarray]:
         self.replanner.observe(env, self.follower.last)
         n = self.follower.raw_overload(env)
-        prog = env.path_progress
-        remaining = np.maximum(env.reference_table.lengths[0] - prog.s, 0.0)
+        prog = env.team.path_progress
+        remaining = np.maximum(env.team.reference_table.lengths[0] - prog.s, 0.0)
         path_heading = prog.psi.copy()
         for i, (table, proj) in self.replanner.progress(env).items():
             n[i] = self.follower.raw_overload(env, table, proj, np.array([i]))[0]
             remaining[i] = max(float(table.lengths[0, 0] - proj.s[0, 0]), 0.0)
             path_heading[i] = proj.psi[0, 0]
         n = self.follower.limited(n)
-        w = env.wind_estimate
+        w = env.team.wind_estimate_mps
         tail = w[0] * np.cos(path_heading) + w[1] * np.sin(path_heading)  # along the path
-        v_min = env.limits.speed_range_mps[0]
+        v_min = env.team.limits.speed_range_mps[0]
         v_max = self.replanner.speed_caps(env)  # V0 on a re-planned path
-        t = env.time_s
+        t = env.team.time_s
         flying = np.array([a in env.agents for a in env.possible_agents])
-        arrival = env.arrival_times
+        arrival = env.team.arrival_times_s
         arrived = np.isfinite(arrival)
         if arrived.any():
             target = float(np.mean(arrival[arrived]))

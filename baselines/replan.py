@@ -77,8 +77,8 @@ class AuthorityReplanner:
     def speed_caps(self, env: Any) -> np.ndarray:
         """``(N,)`` the highest airspeed each UAV may fly, m/s: V0 on a re-planned path (its
         arcs were sized for it), the vehicle's limit otherwise."""
-        caps = np.full(len(env.possible_agents), env.limits.speed_range_mps[1])
-        caps[list(self._paths)] = env.limits.nominal_speed_mps
+        caps = np.full(len(env.possible_agents), env.team.limits.speed_range_mps[1])
+        caps[list(self._paths)] = env.team.limits.nominal_speed_mps
         return caps
 
     @property
@@ -93,7 +93,7 @@ class AuthorityReplanner:
             return
         c = self.config
         flying = np.array([a in env.agents for a in env.possible_agents])
-        executed = env.executed_commands[:, 0]
+        executed = env.team.executed_commands[:, 0]
         if not _count_limited_steps(self._limited_steps, flying, executed,
                                     np.ascontiguousarray(commanded, dtype=np.float64),
                                     float(c.detect_margin), int(c.detect_steps)):
@@ -110,15 +110,15 @@ class AuthorityReplanner:
                     self._paths = {j: (t, 0.0) for j, t in team.items()}
 
     def _design_speed(self, env: Any) -> float:
-        return (env.limits.nominal_speed_mps + float(np.hypot(*env.wind_estimate))
+        return (env.team.limits.nominal_speed_mps + float(np.hypot(*env.team.wind_estimate_mps))
                 + self.config.speed_margin_mps)
 
     def _plan_unflyable(self, env: Any, i: int, authority: float) -> bool:
         """Whether the rest of UAV i's static path has an arc tighter than the authority
         left can hold at the design speed (if not, it flies on; re-planning would only
         lengthen its way)."""
-        table = env.reference_table
-        start = int(env.path_progress.s[i] / table.ds)
+        table = env.team.reference_table
+        start = int(env.team.path_progress.s[i] / table.ds)
         kappa = np.abs(table.kappa[table.rows[0], i, start:])
         need = self._design_speed(env) ** 2 * (kappa.max() if kappa.size else 0.0) / GRAVITY_MPS2
         return bool(need > self.config.load_fraction * authority)
@@ -127,7 +127,7 @@ class AuthorityReplanner:
         """UAV i's own new path (one row, one UAV) and its arcs' radius, m."""
         radius = self._design_speed(env) ** 2 / (
             GRAVITY_MPS2 * self.config.load_fraction * authority)
-        path = shortest_path(env.poses[i], env.plan.uavs[i].slot, radius)
+        path = shortest_path(env.team.poses[i], env.team.plan.uavs[i].slot, radius)
         return ReferenceTable([[ReferencePath((path,))]]), radius
 
     def _remaining(self, env: Any, j: int) -> float:
@@ -135,7 +135,7 @@ class AuthorityReplanner:
         if j in self._paths:
             table, s_prev = self._paths[j]
             return max(float(table.lengths[0, 0]) - s_prev, 0.0)
-        return max(float(env.reference_table.lengths[0, j] - env.path_progress.s[j]), 0.0)
+        return max(float(env.team.reference_table.lengths[0, j] - env.team.path_progress.s[j]), 0.0)
 
     def _others_cannot_wait(self, env: Any, i: int, table: ReferenceTable,
                             flying: np.ndarray) -> bool:
@@ -144,29 +144,29 @@ class AuthorityReplanner:
         others = [j for j in np.flatnonzero(flying).tolist() if j != i]
         if not others:
             return False
-        v_min = env.limits.speed_range_mps[0]
+        v_min = env.team.limits.speed_range_mps[0]
         latest = min(self._remaining(env, j) / v_min for j in others)
-        return float(table.lengths[0, 0]) / env.limits.nominal_speed_mps > latest
+        return float(table.lengths[0, 0]) / env.team.limits.nominal_speed_mps > latest
 
     def _team_paths(self, env: Any, radius: float,
                     flying: np.ndarray) -> dict[int, ReferenceTable] | None:
         """Equal-length paths for every flying UAV from where it is to its slot, every arc at
         ``radius`` or wider; None if no such plan is found."""
         index = np.flatnonzero(flying)
-        base = env.unwrapped.config.planner
+        base = env.team.planner
         config = dataclasses.replace(
             base, min_turn_radius_m=radius,
             max_turn_radius_m=max(base.max_turn_radius_m, radius + base.max_turn_radius_m
                                   - base.min_turn_radius_m),
             deconflict=False)
         try:
-            plan = plan_to_assigned_slots(env.poses[index], env.plan, index, config,
-                                          float(np.hypot(*env.wind_estimate)))
+            plan = plan_to_assigned_slots(env.team.poses[index], env.team.plan, index, config,
+                                          float(np.hypot(*env.team.wind_estimate_mps)))
         except ValueError:
             return None
         if plan.length_spread_m > self.config.team_length_tolerance_m:
             return None
-        capture = env.unwrapped.config.capture_radius_m
+        capture = env.team.capture_radius_m
         for u in plan.uavs:  # a path that passes its own slot on the way would end there
             s = np.arange(0.0, max(u.path.length - _FINAL_APPROACH_M, 0.0), 50.0)
             x, z, _, _ = u.path.sample(s)
@@ -180,7 +180,7 @@ class AuthorityReplanner:
         step's projection window)."""
         out = {}
         for i, (table, s_prev) in self._paths.items():
-            proj = table.project(env.poses[None, None, i, :2], np.array([[s_prev]]))
+            proj = table.project(env.team.poses[None, None, i, :2], np.array([[s_prev]]))
             self._paths[i] = (table, float(proj.s[0, 0]))
             out[i] = (table, proj)
         return out

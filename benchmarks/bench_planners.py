@@ -74,11 +74,12 @@ def first_decision_problem():
     env = uav_coop_v0.parallel_env(plant="point_mass", action_mode="absolute")
     env.reset(seed=0)
     n = len(env.possible_agents)
-    table, dt = env.reference_table, env.config.dt
+    table, dt = env.team.reference_table, env.config.dt
     target_s = np.full(n, 100.0 * 10 * dt)
     wx, wz, wpsi = table.point(target_s[None])
     args = (CPSO, TeamProblem(
-        np.ascontiguousarray(env.poses), env.airspeeds, env.wind_estimate, float(dt), 10, 80.0,
+        np.ascontiguousarray(env.team.poses), env.team.airspeeds_mps,
+        env.team.wind_estimate_mps, float(dt), 10, 80.0,
         120.0, 1.0, np.stack([wx[0], wz[0]], -1), wpsi[0], np.zeros(n), np.ones(n, bool),
         np.zeros((10, n)), 500.0, 50.0, 200.0, 100.0, 1e6, 0.0,
         np.array([u.slot for u in env.plan.uavs]),

@@ -7,6 +7,12 @@ Run from the repository root: python benchmarks/compare_evaluations.py OLD_COMMI
 [evaluate's arguments; default: --policies ppo,sac --scenario random --trials 100 --seed 0
 --plant point_mass --workers 2]
 
+or, for a change that must leave every result as it was (a refactor), with ``--every-task``
+instead of evaluate's arguments: the README's main job (50 random 6-DOF trials of the four
+scripted planners), the shipped PPO and SAC on 40 point-mass trials, and every task of the
+board (``docs/leaderboard.json``) with every scripted policy and PPO and SAC on its first
+4 evaluation trials, each compared in turn.
+
 Each commit is checked out into a temporary worktree (removed at the end) and evaluated in
 a fresh interpreter. Prints how many rows differ, the largest relative difference of each
 numeric column that moved (with its policy and trial), how many yes/no cells changed, and
@@ -16,6 +22,7 @@ whether the two ``summary.md`` are the same but for the decision times.
 from __future__ import annotations
 
 import csv
+import json
 import math
 import re
 import sys
@@ -103,18 +110,35 @@ def compare(old: Path, new: Path) -> None:
         print((new / "summary.md").read_text())
 
 
+#: The README's main job, the shipped learned policies, then each board task (``--every-task``).
+MAIN_JOB = ["--policies", "dubins,pso,dubins-cpso,guidance", "--scenario", "random", "--trials",
+            "50", "--seed", "0", "--plant", "six_dof", "--workers", "2"]
+LEARNED = ["--policies", "ppo,sac", "--scenario", "random", "--trials", "40", "--seed", "0",
+           "--plant", "point_mass", "--workers", "2"]
+EVERY_POLICY = "dubins,pso,dubins-cpso,guidance,pso-fast,dubins-cpso-fast,ppo,sac"
+
+
+def every_task_runs() -> list[list[str]]:
+    """The evaluations of ``--every-task``: the main job, the learned, each board task."""
+    tasks = json.loads((HERE.parent / "docs" / "leaderboard.json").read_text())["tasks"]
+    return [MAIN_JOB, LEARNED, *(["--policies", EVERY_POLICY, "--task", task, "--trials", "4",
+                                  "--workers", "2"] for task in tasks)]
+
+
 def main(argv: list[str] | None = None) -> int:
     args = sys.argv[1:] if argv is None else argv
     if len(args) < 2:
         print(__doc__)
         return 2
-    old, new, extra = args[0], args[1], args[2:] or DEFAULT
-    print("evaluate", " ".join(extra))
+    old, new = args[0], args[1]
+    runs = every_task_runs() if args[2:] == ["--every-task"] else [args[2:] or DEFAULT]
     with commit_trees({"old": old, "new": new}) as (trees, tmp):
-        for name, tree in trees.items():
-            run_script(RUN, [str(tree), str(tmp / f"out_{name}"), *extra], cwd=tmp,
-                       pythonpath=tree)
-        compare(tmp / "out_old", tmp / "out_new")
+        for k, extra in enumerate(runs):
+            print("evaluate", " ".join(extra), flush=True)
+            for name, tree in trees.items():
+                run_script(RUN, [str(tree), str(tmp / f"out_{name}_{k}"), "--no-plots",
+                                 *extra], cwd=tmp, pythonpath=tree)
+            compare(tmp / f"out_old_{k}", tmp / f"out_new_{k}")
     return 0
 
 

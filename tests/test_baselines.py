@@ -35,7 +35,7 @@ def _assert_commands_within_limits(env):
     """Every executed command of the episode obeyed |n_z| <= n_max and the speed range."""
     traj = env.unwrapped.trajectory
     cmd = traj.commands[traj.active]
-    lim = env.unwrapped.limits
+    lim = env.unwrapped.team.limits
     assert np.abs(cmd[:, 0]).max() <= lim.max_overload + 1e-9
     v_min, v_max = lim.speed_range_mps
     assert cmd[:, 1].min() >= v_min - 1e-9 and cmd[:, 1].max() <= v_max + 1e-9
@@ -339,7 +339,7 @@ def test_guidance_replans_a_uav_that_lost_turn_authority():
     table, _ = policy.replanner._paths[2]
     config, v = policy.replanner.config, policy.replanner._design_speed(env)
     need = v ** 2 * np.abs(table.kappa).max() / GRAVITY_MPS2
-    assert need <= config.load_fraction * 0.6 * env.unwrapped.limits.max_overload + 1e-9
+    assert need <= config.load_fraction * 0.6 * env.unwrapped.team.limits.max_overload + 1e-9
 
 
 def test_dubins_cpso_replans_a_uav_that_lost_turn_authority_and_retimes_the_team():
@@ -381,7 +381,7 @@ def test_a_uav_struck_near_its_slot_gets_the_whole_team_replanned(cpso):
     widest_curvature = max(np.abs(t.kappa).max() for t in tables)
     v = policy.replanner._design_speed(env)
     need = v ** 2 * widest_curvature / GRAVITY_MPS2
-    authority = 0.6 * env.unwrapped.limits.max_overload
+    authority = 0.6 * env.unwrapped.team.limits.max_overload
     assert need <= policy.replanner.config.load_fraction * authority + 1e-6
 
 
@@ -404,8 +404,8 @@ def test_a_ramped_wind_offset_leaves_the_start_to_the_ground_path():
 
     env = uav_coop_v0.parallel_env(scenario="paper", plant="point_mass", action_mode="absolute")
     env.reset(seed=0)
-    core = env.unwrapped
-    table, prog = core.reference_table, core.path_progress
+    team = env.unwrapped.team
+    table, prog = team.reference_table, team.path_progress
     assert prog.s.shape == (4,)
     wind = np.array([0.0, 9.0])
     held, ramped = FollowerGains(), FollowerGains(wind_offset_ramp_m=3000.0)
@@ -413,8 +413,9 @@ def test_a_ramped_wind_offset_leaves_the_start_to_the_ground_path():
     def command(gains, s, cross, w):
         x, z, psi = table.point(s)
         proj = type(prog)(s=s, cross=cross, psi=psi)
-        return vector_field_overload(table, proj, core.airspeeds[None], core.ground_velocities[
-            None], psi, core.limits.max_overload, gains, w)[0]
+        return vector_field_overload(table, proj, team.airspeeds_mps[None],
+                                     team.ground_velocities_mps[None], psi,
+                                     team.limits.max_overload, gains, w)[0]
 
     start = np.zeros((1, 4))
     blind = command(held, start, np.zeros((1, 4)), None)

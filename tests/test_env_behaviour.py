@@ -124,7 +124,7 @@ def test_agents_leave_when_they_arrive():
         for a in before:
             if term[a]:
                 assert a not in env.agents and infos[a]["arrived"]
-                assert infos[a]["arrival_time_s"] == env.unwrapped.arrival_times[
+                assert infos[a]["arrival_time_s"] == env.unwrapped.team.arrival_times_s[
                     env.unwrapped.agent_index(a)]
         seen_counts.add(len(env.agents))
     assert len(seen_counts) > 1  # they arrive at different steps, one by one
@@ -249,11 +249,11 @@ def test_flying_past_the_slot_costs_the_miss_penalty_once():
     env = uav_coop_v0.parallel_env(action_mode="residual", capture_radius_m=1.0, max_cycles=800,
                                    **FAST)
     env.reset(seed=0)
-    lengths = env.unwrapped.reference_table.lengths[0]
+    lengths = env.unwrapped.team.reference_table.lengths[0]
     charged, passed_at = [], None
     while env.agents:
         _, _, _, _, infos = env.step(_zero(env))
-        s = env.unwrapped.path_progress.s
+        s = env.unwrapped.team.path_progress.s
         if "uav_0" in infos:
             charged.append(infos["uav_0"]["reward_miss"])
             if passed_at is None and s[0] > lengths[0] + 1.0:

@@ -90,11 +90,11 @@ def test_one_vehicle_reaches_plant_planner_actions_and_followers():
                                    max_cycles=4)
     env.reset(seed=0)
     core = env.unwrapped.core
-    assert core.plant.limits == vehicle and env.unwrapped.limits == vehicle
+    assert core.plant.limits == vehicle and env.unwrapped.team.limits == vehicle
     assert env.unwrapped.plan.nominal_speed_mps == 80.0
     assert env.unwrapped.config.planner.max_overload == 0.8
     assert np.all(core.state[..., core.plant.layout.ALT] == 2000.0)
-    np.testing.assert_allclose(env.unwrapped.airspeeds, 80.0)
+    np.testing.assert_allclose(env.unwrapped.team.airspeeds_mps, 80.0)
     policy = DubinsPolicy()
     policy.reset(env, 0)
     obs = None

@@ -50,6 +50,6 @@ def run_episode(policy_name: str, scenario: str | None, plant: str | None, seed:
            "rate_limit_binding_fraction": (math.nan if limit is None else
                                            fraction_of_steps_at(traj, overload_change_limit=limit)),
            "saturated_fraction": fraction_of_steps_at(
-               traj, max_overload=env.unwrapped.limits.max_overload),
+               traj, max_overload=env.unwrapped.team.limits.max_overload),
            "decision_ms": 1e3 * compute / max(steps, 1), "steps": steps}
     return row, env

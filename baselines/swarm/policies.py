@@ -172,18 +172,18 @@ class _SwarmPolicy:
         self.rng = np.random.default_rng(seed)
         self._last: np.ndarray | None = None
         #: ``(N, 3)`` terminal slot poses of the episode's plan (read once, not every step).
-        self._slots = np.array([u.slot for u in env.plan.uavs])
+        self._slots = np.array([u.slot for u in env.team.plan.uavs])
         #: The plan's common arrival time, s (the plan adds up its paths' lengths to give it).
-        self._planned_arrival_s = env.plan.arrival_time_s
+        self._planned_arrival_s = env.team.plan.arrival_time_s
         #: ``(2,)`` the ring's centre, m, and the swarm's parameters (``SwarmConfig``).
-        self._centre = np.asarray(env.scenario.target, dtype=float)
+        self._centre = np.array(env.team.target_m, dtype=float)
         self._swarm_params = self.config.swarm.as_array()
         # What a decision without a feed-forward or a speed cap passes (read-only to the
         # kernel; made once, not every step).
         n_uav = len(env.possible_agents)
         self._no_feedforward = np.zeros((self.config.horizon_steps, n_uav))
         self._no_offset = np.zeros(n_uav)
-        self._speed_limit = np.full(n_uav, float(env.limits.speed_range_mps[1]))
+        self._speed_limit = np.full(n_uav, float(env.team.limits.speed_range_mps[1]))
 
     def _solve(self, env: Any, target: np.ndarray, tangent: np.ndarray,
                heading_weight: np.ndarray,
@@ -195,14 +195,14 @@ class _SwarmPolicy:
         the search window and the warm start), and turn it into actions. The search box's
         overloads lie within ``window`` of the previous command (from the first step on:
         the episode starts from trim) and, with ``feedforward``, are offsets to its first
-        row. ``pose`` ``(N, 3)`` and ``speed`` ``(N,)``: ``env.poses`` and
-        ``env.airspeeds`` where the caller has read them already."""
+        row. ``pose`` ``(N, 3)`` and ``speed`` ``(N,)``: ``env.team.poses`` and
+        ``env.team.airspeeds_mps`` where the caller has read them already."""
         cfg = self.config
-        lim = env.limits
+        lim = env.team.limits
         n_uav = len(env.possible_agents)
         v_min, v_max = lim.speed_range_mps
-        pose = np.ascontiguousarray(env.poses if pose is None else pose)
-        speed = env.airspeeds if speed is None else speed
+        pose = np.ascontiguousarray(env.team.poses if pose is None else pose)
+        speed = env.team.airspeeds_mps if speed is None else speed
         has_offset = feedforward is not None
         fast = cfg.kernel == "fast"
         # The fast kernel takes one key a decision from the policy's Generator, the exact
@@ -216,7 +216,7 @@ class _SwarmPolicy:
             self._speed_limit if speed_cap is None else speed_cap,
             float(cfg.max_speed_rate_mps2), _SPEED_GAIN, cfg.swarm.particles,
             cfg.swarm.generations, self._swarm_params, self._mode, pose, speed,
-            env.wind_estimate, float(env.unwrapped.config.dt), int(cfg.horizon_steps),
+            env.team.wind_estimate_mps, float(env.team.dt_s), int(cfg.horizon_steps),
             float(v_min), float(v_max), float(lim.max_overload),
             np.ascontiguousarray(target), tangent, heading_weight,
             np.array([a in env.agents for a in env.possible_agents]),
@@ -252,11 +252,11 @@ class DubinsCPSOPolicy(_SwarmPolicy):
         its path's end at a common arrival no earlier than the planned one, and no earlier
         than the re-planned UAVs can make at V0 (the others then fly slower: the same
         consensus as Guidance's, on the schedule)."""
-        t = env.time_s
-        progress = env.path_progress.s.copy()
-        lengths = env.reference_table.lengths[0].copy()
+        t = env.team.time_s
+        progress = env.team.path_progress.s.copy()
+        lengths = env.team.reference_table.lengths[0].copy()
         arrival = self._planned_arrival_s if self._retimed is None else self._retimed[1]
-        v0 = env.limits.nominal_speed_mps
+        v0 = env.team.limits.nominal_speed_mps
         for i, (table, proj) in replanned.items():
             progress[i], lengths[i] = float(proj.s[0, 0]), float(table.lengths[0, 0])
             arrival = max(arrival, t + (lengths[i] - progress[i]) / v0)
@@ -264,9 +264,9 @@ class DubinsCPSOPolicy(_SwarmPolicy):
 
     def act(self, observations: dict, env: Any) -> dict[str, np.ndarray]:
         cfg = self.config
-        dt = env.unwrapped.config.dt
-        table = env.reference_table
-        v0 = env.limits.nominal_speed_mps
+        dt = env.team.dt_s
+        table = env.team.reference_table
+        v0 = env.team.limits.nominal_speed_mps
         spacing = v0 * dt
         h = cfg.horizon_steps
         n_uav = len(env.possible_agents)
@@ -281,24 +281,24 @@ class DubinsCPSOPolicy(_SwarmPolicy):
             # planner makes them; a path left shorter is flown a little slower).
             if self._retimed is None:
                 lengths = table.lengths[0]
-                target_s = lengths * (env.time_s + h * dt) / self._planned_arrival_s
+                target_s = lengths * (env.team.time_s + h * dt) / self._planned_arrival_s
             else:
                 t_r, arrival, progress, lengths = self._retimed
-                share = (env.time_s + h * dt - t_r) / max(arrival - t_r, dt)
+                share = (env.team.time_s + h * dt - t_r) / max(arrival - t_r, dt)
                 target_s = progress + (lengths - progress) * share
         else:  # the paper's: H waypoints past the nearest one
-            target_s = (np.round(env.path_progress.s / spacing) + h) * spacing
+            target_s = (np.round(env.team.path_progress.s / spacing) + h) * spacing
         wx, wz, wpsi = (v[0] for v in table.point(target_s[None]))  # new arrays
         for i, (own, proj) in replanned.items():  # a re-planned UAV aims along its new path
             aim = target_s[i] if cfg.schedule == "time" else (
                 (np.round(proj.s[0, 0] / spacing) + h) * spacing)
             x, z, psi = own.point(np.array([[aim]]))
             wx[i], wz[i], wpsi[i] = x[0, 0], z[0, 0], psi[0, 0]
-        pose, speed = np.ascontiguousarray(env.poses), env.airspeeds
+        pose, speed = np.ascontiguousarray(env.team.poses), env.team.airspeeds_mps
         feedforward = None
         if cfg.curvature_feedforward:
             # The path's own turn along the predicted progress: n = V V0 kappa / g.
-            ahead = env.path_progress.s[None, :] + spacing * np.arange(h)[:, None]
+            ahead = env.team.path_progress.s[None, :] + spacing * np.arange(h)[:, None]
             kappa = table.curvature(ahead[:, None, :])[:, 0, :]  # (H, N)
             for i, (own, proj) in replanned.items():
                 kappa[:, i] = [own.curvature(np.array([[proj.s[0, 0] + spacing * k]]))[0, 0]
@@ -332,6 +332,6 @@ class PSOPolicy(_SwarmPolicy):
 
     def act(self, observations: dict, env: Any) -> dict[str, np.ndarray]:
         n_uav = len(env.possible_agents)
-        t_end = env.time_s + self.config.horizon_steps * env.unwrapped.config.dt
+        t_end = env.team.time_s + self.config.horizon_steps * env.team.dt_s
         return self._solve(env, np.ascontiguousarray(self._slots[:, :2]), np.zeros(n_uav),
                            np.zeros(n_uav), None, None, t_end, np.zeros(n_uav, dtype=bool))

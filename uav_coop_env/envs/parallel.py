@@ -55,6 +55,7 @@ from uav_coop_env.sim.actions import absolute_actions_for_commands, numeric_acti
 from uav_coop_env.sim.core import CoopCore
 from uav_coop_env.sim.metrics import finite_or_none
 from uav_coop_env.sim.rewards import TERMS
+from uav_coop_env.sim.team_view import TeamView
 from uav_coop_env.tasks import make_config
 
 _REWARD_KEYS = tuple(f"reward_{name}" for name in TERMS)
@@ -78,6 +79,7 @@ class raw_env(ParallelEnv):  # noqa: N801, D101 (PettingZoo naming; its __doc__ 
         self.agents: list[str] = []
         self._index = {a: i for i, a in enumerate(self.possible_agents)}
         self.core = CoopCore(self.config, batch=1)
+        self._team = TeamView(self.core)
         self.max_cycles = self.config.max_cycles
         low, high = self.core.layout.bounds()
         obs_space = spaces.Box(low, high, dtype=np.float32)
@@ -122,70 +124,22 @@ class raw_env(ParallelEnv):  # noqa: N801, D101 (PettingZoo naming; its __doc__ 
         """``metrics.Trajectory`` recorded so far."""
         return self.core.trajectory(0)
 
-    # Privileged state for scripted planners (read-only views; arrays in agent order) -------
+    # What scripted planners read of the team (sim/team_view.py) ------------------------
     @property
-    def time_s(self) -> float:
-        """Simulated time since reset, s."""
-        return float(self.core.time_s[0])
+    def team(self) -> TeamView:
+        """The team as a scripted policy may read it: poses, airspeeds, ground velocities,
+        the wind estimate, the plan, the reference paths and the progress along them, each
+        read-only, in agent order (``TeamView``)."""
+        return self._team
 
     def agent_index(self, agent: str) -> int:
-        """Index of ``agent`` in ``possible_agents`` (and in the arrays below)."""
+        """Index of ``agent`` in ``possible_agents`` (and in the team's arrays)."""
         return self._index[agent]
-
-    @property
-    def poses(self) -> np.ndarray:
-        """``(N, 3)`` plane poses (x_m, z_m, psi_rad), psi the air-relative heading."""
-        c = self.core
-        return np.column_stack([c.pos[0], c.plant.headings(c.state)[0]])
-
-    @property
-    def airspeeds(self) -> np.ndarray:
-        """``(N,)`` airspeeds, m/s."""
-        return self.core.plant.airspeeds(self.core.state)[0].copy()
-
-    @property
-    def ground_velocities(self) -> np.ndarray:
-        """``(N, 2)`` ground velocity over the last step, m/s."""
-        return self.core.ground_velocity[0].copy()
-
-    @property
-    def wind_estimate(self) -> np.ndarray:
-        """``(2,)`` the scenario's mean wind (w_x, w_z), m/s: what a wind estimator on board
-        would converge to (turbulence and gusts excluded)."""
-        return self.core.mean_wind[0].copy()
-
-    @property
-    def reference_table(self):
-        """``ReferenceTable``: every agent's reference path sampled on one arc-length grid."""
-        return self.core.table
-
-    @property
-    def path_progress(self):
-        """``Projection`` of each agent on its path: along-track s, cross-track, tangent."""
-        p = self.core.proj
-        return type(p)(s=p.s[0].copy(), cross=p.cross[0].copy(), psi=p.psi[0].copy())
-
-    @property
-    def limits(self):
-        """``CommandLimits`` (n_max, V0, speed range) of the plant."""
-        return self.core.limits
 
     @property
     def scenario(self):
         """The ``Scenario`` of the current episode (starts, target, wind)."""
         return self.core.scenarios[0]
-
-    @property
-    def executed_commands(self) -> np.ndarray:
-        """``(N, 2)`` the (n_z, V) commands the plants executed at the last step: what was
-        commanded, after any actuator limit (an authority-loss fault); before the first step
-        the trim command. An autopilot knows these (its actuators' saturation)."""
-        return self.core.last_command[0].copy()
-
-    @property
-    def arrival_times(self) -> np.ndarray:
-        """``(N,)`` interpolated arrival times so far, s (NaN: not arrived)."""
-        return self.core.arrival_time[0].copy()
 
     @property
     def overload_bias(self) -> np.ndarray:

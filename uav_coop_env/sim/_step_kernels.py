@@ -105,9 +105,9 @@ def observations(out, low, high, v0, state, psi_col, v_col, s, cross, path_psi, 
             mean = team[b, i] if per_agent_team else team[b, 0]
             o[_TIMING] = (eta[b, i] - mean) / TIMING_SCALE_S
             # sin, cos of (bearing - psi) and of (slot heading - psi) by the angle-difference
-            # identities, from the unit vectors: no atan2 and two sincos fewer an agent (over
-            # a quarter of the kernel's time). The float64 values move at round-off; the
-            # float32 features did not, in any of the checks of docs/speed.md.
+            # identities, from the unit vectors: no atan2 and two sincos fewer an agent. The
+            # float64 values move at round-off; the float32 features do not
+            # (benchmarks/compare_observations.py checks it).
             dist_to_slot, o[_BEARING], o[_BEARING + 1] = _bearing_from_heading(bx, bz, ch, sh)
             o[_RANGE] = dist_to_slot / DISTANCE_SCALE_M
             cs, ss = slot_unit[b, i, 0], slot_unit[b, i, 1]
