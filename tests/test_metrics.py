@@ -11,6 +11,9 @@ from uav_coop_env.sim.metrics import (
     Trajectory,
     closest_approach,
     episode_metrics,
+    finite_or_none,
+    fraction_of_steps_at,
+    heading_errors_of,
     max_command_overload_change,
     min_separation_m,
     pairwise_closest,
@@ -168,3 +171,82 @@ def test_online_metrics_follow_the_same_rules():
         offline["arrival_time_spread_s"])
     for key in ("max_command_overload_change", "min_separation_m", "all_arrived", "success"):
         assert online[key] == pytest.approx(offline[key]), key
+
+
+# ----- rules the mutation study (studies/mutation.py) found untested -----------------------
+
+def test_closest_approach_of_a_slow_or_still_point():
+    # 0.5 m in a step (|d|^2 = 0.25 < 1): the approach is still interpolated inside it.
+    tau, dist = closest_approach(np.array([-0.25, 3.0]), np.array([0.25, 3.0]), np.zeros(2))
+    assert tau == pytest.approx(0.5) and dist == pytest.approx(3.0)
+    # Not moving at all: the start is the closest point.
+    tau, dist = closest_approach(np.array([4.0, 3.0]), np.array([4.0, 3.0]), np.zeros(2))
+    assert tau == 0.0 and dist == pytest.approx(5.0)
+
+
+def test_heading_error_against_the_bearing_to_an_off_centre_target():
+    # At (1000, 500) heading -2.0 rad, the target (0, 0) lies at atan2(-500, -1000) =
+    # -2.67795 rad: 0.67795 rad = 38.843 deg off. Heading toward it: 0.
+    pose = np.array([[1000.0, 500.0, -2.0], [1000.0, 500.0, math.atan2(-500.0, -1000.0)]])
+    errors = heading_errors_of(pose, np.zeros(2))
+    np.testing.assert_allclose(errors, [38.843, 0.0], atol=1e-3)
+    # The same geometry moved by (300, -200), target with it.
+    shifted = pose + np.array([300.0, -200.0, 0.0])
+    np.testing.assert_allclose(heading_errors_of(shifted, np.array([300.0, -200.0])), errors)
+
+
+def test_command_changes_are_zero_where_nothing_flew():
+    traj = _straight_pair()
+    calm = Trajectory(**{**traj.__dict__, "commands": np.zeros_like(traj.commands)})
+    assert max_command_overload_change(calm) == 0.0  # inactive steps add nothing
+    empty = Trajectory(**{**traj.__dict__, "time_s": traj.time_s[:1],
+                          "positions_m": traj.positions_m[:1],
+                          "headings_rad": traj.headings_rad[:1],
+                          "speeds_mps": traj.speeds_mps[:1], "commands": traj.commands[:0],
+                          "active": traj.active[:0]})
+    assert max_command_overload_change(empty) == 0.0
+    grounded = Trajectory(**{**traj.__dict__, "active": np.zeros_like(traj.active)})
+    assert fraction_of_steps_at(grounded, overload_change_limit=0.25) == 0.0
+    assert fraction_of_steps_at(grounded, max_overload=1.0) == 0.0
+
+
+def test_a_path_flown_until_an_arrival_early_in_a_step():
+    # UAV 0 of the straight pair arrives 5 % into step 10 instead of 40 %: 5.025 s x 100 m/s.
+    traj = _straight_pair()
+    early = Trajectory(**{**traj.__dict__, "arrival_time_s": np.array([5.025, 7.6])})
+    np.testing.assert_allclose(path_lengths_m(early), [502.5, 760.0])
+
+
+def test_exactly_the_collision_distance_is_not_a_collision():
+    # "Closer than 50 m" (Sec. 3.2.2): a pair exactly 50 m apart has not collided.
+    traj = _straight_pair()
+    at = traj.positions_m.copy()
+    at[:, 1, 1] = 250.0  # 50 m from UAV 0 the whole time
+    m = episode_metrics(Trajectory(**{**traj.__dict__, "positions_m": at}))
+    assert m["min_separation_m"] == pytest.approx(50.0)
+    closer = at.copy()
+    closer[:, 1, 1] = 250.001  # 49.999 m
+    assert not _collided(Trajectory(**{**traj.__dict__, "positions_m": at}))
+    assert _collided(Trajectory(**{**traj.__dict__, "positions_m": closer}))
+
+
+def _collided(traj: Trajectory) -> bool:
+    """Whether ``episode_metrics`` counts a collision: the success of an otherwise perfect
+    copy of ``traj`` (every UAV on its slot at 5.2 s, heading at the target)."""
+    target = traj.target
+    pose = traj.arrival_pose.copy()
+    pose[:, 2] = np.arctan2(target[1] - pose[:, 1], target[0] - pose[:, 0])
+    perfect = Trajectory(**{**traj.__dict__, "arrival_time_s": np.array([5.2, 5.2]),
+                            "arrival_pose": pose})
+    return not episode_metrics(perfect)["success"]
+
+
+def test_a_trajectory_cannot_be_edited():
+    traj = _straight_pair()
+    with pytest.raises(AttributeError):
+        traj.time_s = np.zeros(21)  # type: ignore[misc]
+
+
+def test_undefined_metrics_become_none_and_the_rest_stay():
+    out = finite_or_none({"spread": math.nan, "heading": 0.4, "count": 3, "flag": True})
+    assert out == {"spread": None, "heading": 0.4, "count": 3, "flag": True}
