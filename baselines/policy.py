@@ -1,10 +1,10 @@
 """The interface every comparator implements, and helpers to map commands to actions.
 
 A policy is reset with the environment (after ``env.reset``) and then asked for one action
-per live agent each step. Scripted planners read privileged state through the env's public
-accessors (``poses``, ``airspeeds``, ``ground_velocities``, ``wind_estimate``,
-``reference_table``, ``path_progress``, ``arrival_times``, ``executed_commands``, ``limits``,
-``plan``) and never its private attributes; they act in ``action_mode="absolute"`` through
+per live agent each step. Scripted planners read the true state only through ``env.team``
+(``uav_coop_env.sim.team_view.TeamView``: poses, airspeeds, ground velocities, the wind
+estimate, the plan, the reference paths and the progress along them, read-only, with
+units) and never the env's own attributes; they act in ``action_mode="absolute"`` through
 ``env.action_for_command``.
 """
 

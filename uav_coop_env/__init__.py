@@ -6,7 +6,9 @@
   face or ``uav_coop_env.envs.registration`` is imported (or, in one line,
   ``gymnasium.make("uav_coop_env.envs.registration:UAVCoop-v0")``);
 - ``uav_coop_env.envs.vector.CoopVecEnv``: many teams batched, as a stable-baselines3 VecEnv;
-- ``dubins``, ``planning``, ``plants``, ``disturbances``, ``metrics``: the building blocks.
+- the blocks below them, each a folder (``docs/design.md``, "Architecture"): ``common``,
+  ``geometry``, ``planning``, ``plants``, ``disturbances``, ``sim`` (the batched core), and
+  ``envs`` (the faces); ``tasks`` names the benchmark's tasks.
 
 Importing the package loads no RL library, not even gymnasium: the building blocks are
 usable without one, and the environment modules load on first use.
